@@ -1,0 +1,30 @@
+//! The command-line jobs (DESIGN.md §4, a contract). `main.rs` parses arguments and maps errors to
+//! exit codes; everything else lives here so tests can drive it.
+
+pub mod deform;
+pub mod report;
+
+use std::path::Path;
+
+use crate::error::Error;
+
+/// Which engine runs the per-pose stages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backend {
+    /// A GPU adapter when one exists, else the CPU path (and say which).
+    Auto,
+    /// The GPU; exit 3 when there is no adapter.
+    Gpu,
+    /// The f64 CPU reference.
+    Cpu,
+}
+
+/// Checks an input file exists before work starts, so the error names it.
+pub fn require_file(path: &Path) -> Result<(), Error> {
+    if path.is_file() {
+        Ok(())
+    } else {
+        Err(Error::io(path, std::io::Error::new(std::io::ErrorKind::NotFound, "no such file")))
+    }
+}

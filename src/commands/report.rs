@@ -1,0 +1,39 @@
+//! The `--report` JSON (DESIGN.md §4).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::error::Error;
+
+/// What a run reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub backend: String,
+    pub adapter: Option<String>,
+    pub vertices: usize,
+    pub faces: usize,
+    pub curves: usize,
+    /// Largest and mean Newton steps of the binding.
+    pub bind_newton_steps_max: u32,
+    pub bind_newton_steps_mean: f64,
+    /// Detection results; null when `--detect` was not asked for.
+    pub detection: Option<serde_json::Value>,
+    /// Wall time per stage in milliseconds.
+    pub timings_ms: BTreeMap<String, f64>,
+    /// Anything the user should know (fallbacks taken, frame warnings).
+    pub notes: Vec<String>,
+}
+
+impl Report {
+    /// Writes the report atomically.
+    pub fn write(&self, path: &Path) -> Result<(), Error> {
+        let text = serde_json::to_string_pretty(self).expect("report serializes");
+        crate::mesh::write_atomically(path, |w| {
+            use std::io::Write;
+            w.write_all(text.as_bytes())?;
+            w.write_all(b"\n")
+        })
+    }
+}

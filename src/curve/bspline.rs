@@ -1,0 +1,435 @@
+//! B-spline axial curves (thesis eq 3, closed curves eq 18; DESIGN.md §2 "Curves").
+//!
+//! Open curves use the clamped uniform knot vector on [0, 1], so the curve meets its end control
+//! points. Closed curves are uniform periodic B-splines: the user's m distinct points P0..Pm-1 are
+//! extended with P0..Pp-1 and the knots are (j − p)/m, so the parameter domain is [0, 1) and t wraps.
+
+use glam::DVec3;
+
+/// Highest degree a curve may have (DESIGN.md §2).
+pub const MAX_DEGREE: usize = 5;
+
+/// A B-spline curve in f64, with everything needed to evaluate it and its first two derivatives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BSpline {
+    /// Degree p (1..=MAX_DEGREE).
+    pub degree: usize,
+    /// Whether the curve is periodic (t wraps modulo 1).
+    pub closed: bool,
+    /// The control points the basis runs over: for closed curves the user's points with the first
+    /// `degree` repeated at the end.
+    pub control_points: Vec<DVec3>,
+    /// The knot vector, `control_points.len() + degree + 1` values; the domain is
+    /// `[knots[degree], knots[n]]` = [0, 1].
+    pub knots: Vec<f64>,
+}
+
+/// Position and first two derivatives of a curve at one parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurvePoint {
+    pub position: DVec3,
+    pub d1: DVec3,
+    pub d2: DVec3,
+}
+
+impl CurvePoint {
+    /// Curvature κ = |c' × c''| / |c'|³ (0 where the speed vanishes).
+    #[must_use]
+    pub fn curvature(&self) -> f64 {
+        let speed = self.d1.length();
+        if speed < 1e-300 {
+            return 0.0;
+        }
+        self.d1.cross(self.d2).length() / (speed * speed * speed)
+    }
+}
+
+/// Why a set of points does not make a curve. The rig parser turns these into path-named errors.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CurveDefectKind {
+    DegreeOutOfRange,
+    TooFewPoints { needed: usize },
+    ZeroLength,
+    SingularInterpolation,
+}
+
+impl std::fmt::Display for CurveDefectKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::DegreeOutOfRange => write!(f, "degree must be 1..={MAX_DEGREE}"),
+            Self::TooFewPoints { needed } => write!(f, "needs at least {needed} points"),
+            Self::ZeroLength => write!(f, "all points coincide: the curve has zero length"),
+            Self::SingularInterpolation => {
+                write!(f, "points repeat consecutively: no curve passes through them")
+            }
+        }
+    }
+}
+
+impl BSpline {
+    /// Builds a curve on control points (DESIGN.md §2).
+    pub fn from_control_points(points: &[DVec3], degree: usize, closed: bool) -> Result<Self, CurveDefectKind> {
+        if degree == 0 || degree > MAX_DEGREE {
+            return Err(CurveDefectKind::DegreeOutOfRange);
+        }
+        // An open curve needs p + 1 control points; a closed one p + 1 distinct points so that the
+        // periodic extension is not a single repeated span.
+        let needed = degree + 1;
+        if points.len() < needed {
+            return Err(CurveDefectKind::TooFewPoints { needed });
+        }
+        let first = points[0];
+        if points.iter().all(|q| (*q - first).length() <= 1e-12 * (1.0 + first.length())) {
+            return Err(CurveDefectKind::ZeroLength);
+        }
+        Ok(if closed {
+            let m = points.len();
+            let mut control_points = points.to_vec();
+            control_points.extend_from_slice(&points[..degree]);
+            let knots = (0..control_points.len() + degree + 1).map(|j| (j as f64 - degree as f64) / m as f64).collect();
+            Self { degree, closed, control_points, knots }
+        } else {
+            let n = points.len();
+            let spans = n - degree;
+            let mut knots = vec![0.0; degree + 1];
+            knots.extend((1..spans).map(|i| i as f64 / spans as f64));
+            knots.extend(std::iter::repeat_n(1.0, degree + 1));
+            Self { degree, closed, control_points: points.to_vec(), knots }
+        })
+    }
+
+    /// Builds a curve passing through `points` (global interpolation). Open curves use chord-length
+    /// parameters and knots by averaging (Piegl & Tiller eq 9.8); closed curves keep the uniform
+    /// periodic knots of DESIGN.md §2 and pass through the points at the parameters
+    /// `(i + shift)/m` (shift ½ for even degrees, where the knot-sampled system is singular).
+    pub fn through_points(points: &[DVec3], degree: usize, closed: bool) -> Result<Self, CurveDefectKind> {
+        if degree == 0 || degree > MAX_DEGREE {
+            return Err(CurveDefectKind::DegreeOutOfRange);
+        }
+        let n = points.len();
+        if n < degree + 1 {
+            return Err(CurveDefectKind::TooFewPoints { needed: degree + 1 });
+        }
+        for w in points.windows(2) {
+            if (w[1] - w[0]).length() <= 1e-12 * (1.0 + w[0].length()) {
+                return Err(CurveDefectKind::SingularInterpolation);
+            }
+        }
+        if closed {
+            let m = n;
+            // Basis evaluated on a curve with dummy control points: only the knots matter.
+            let shape = Self::from_control_points(points, degree, true)?;
+            let shift = if degree.is_multiple_of(2) { 0.5 } else { 0.0 };
+            let mut a = vec![vec![0.0; m]; m];
+            for (i, row) in a.iter_mut().enumerate() {
+                let t = (i as f64 + shift) / m as f64;
+                let (span, basis) = shape.basis(t);
+                for (j, b) in basis.iter().enumerate().take(degree + 1) {
+                    let col = (span - degree + j) % m;
+                    row[col] += b;
+                }
+            }
+            let solved = solve_dense(a, points).ok_or(CurveDefectKind::SingularInterpolation)?;
+            Self::from_control_points(&solved, degree, true)
+        } else {
+            let mut params = vec![0.0; n];
+            let total: f64 = points.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+            for i in 1..n {
+                params[i] = params[i - 1] + (points[i] - points[i - 1]).length() / total;
+            }
+            params[n - 1] = 1.0;
+            let mut knots = vec![0.0; degree + 1];
+            for j in 1..n - degree {
+                let avg: f64 = params[j..j + degree].iter().sum::<f64>() / degree as f64;
+                knots.push(avg);
+            }
+            knots.extend(std::iter::repeat_n(1.0, degree + 1));
+            let mut shape = Self { degree, closed: false, control_points: points.to_vec(), knots };
+            let mut a = vec![vec![0.0; n]; n];
+            for (i, row) in a.iter_mut().enumerate() {
+                let (span, basis) = shape.basis(params[i]);
+                for j in 0..=degree {
+                    row[span - degree + j] = basis[j];
+                }
+            }
+            shape.control_points = solve_dense(a, points).ok_or(CurveDefectKind::SingularInterpolation)?;
+            Ok(shape)
+        }
+    }
+
+    /// Number of control points the basis runs over.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.control_points.len()
+    }
+
+    /// Whether there are no control points (never true for a constructed curve).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.control_points.is_empty()
+    }
+
+    /// Maps any t into the domain: clamped to [0, 1] when open, wrapped into [0, 1) when closed.
+    #[must_use]
+    pub fn normalize_t(&self, t: f64) -> f64 {
+        if self.closed {
+            let w = t - t.floor();
+            if w >= 1.0 { 0.0 } else { w }
+        } else {
+            t.clamp(0.0, 1.0)
+        }
+    }
+
+    /// The knot span index i with knots[i] ≤ t < knots[i+1], inside [p, n-1].
+    fn span(&self, t: f64) -> usize {
+        let p = self.degree;
+        let n = self.control_points.len();
+        if t >= self.knots[n] {
+            return n - 1;
+        }
+        if t <= self.knots[p] {
+            return p;
+        }
+        // Binary search over the knots of the domain.
+        let (mut lo, mut hi) = (p, n);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if t < self.knots[mid] { hi = mid } else { lo = mid }
+        }
+        lo
+    }
+
+    /// Non-zero basis functions at t (Piegl & Tiller A2.2): (span, N[span-p..=span]).
+    fn basis(&self, t: f64) -> (usize, [f64; MAX_DEGREE + 1]) {
+        let ders = self.basis_derivatives(t, 0);
+        (ders.0, ders.1[0])
+    }
+
+    /// Basis functions and derivatives up to `order` (≤ 2) at t (Piegl & Tiller A2.3).
+    fn basis_derivatives(&self, t: f64, order: usize) -> (usize, [[f64; MAX_DEGREE + 1]; 3]) {
+        let p = self.degree;
+        let span = self.span(t);
+        let u = &self.knots;
+        let mut ndu = [[0.0f64; MAX_DEGREE + 1]; MAX_DEGREE + 1];
+        let mut left = [0.0f64; MAX_DEGREE + 1];
+        let mut right = [0.0f64; MAX_DEGREE + 1];
+        ndu[0][0] = 1.0;
+        for j in 1..=p {
+            left[j] = t - u[span + 1 - j];
+            right[j] = u[span + j] - t;
+            let mut saved = 0.0;
+            for r in 0..j {
+                ndu[j][r] = right[r + 1] + left[j - r];
+                let temp = ndu[r][j - 1] / ndu[j][r];
+                ndu[r][j] = saved + right[r + 1] * temp;
+                saved = left[j - r] * temp;
+            }
+            ndu[j][j] = saved;
+        }
+        let mut ders = [[0.0f64; MAX_DEGREE + 1]; 3];
+        for j in 0..=p {
+            ders[0][j] = ndu[j][p];
+        }
+        let order = order.min(p);
+        let mut a = [[0.0f64; MAX_DEGREE + 1]; 2];
+        for r in 0..=p {
+            let (mut s1, mut s2) = (0usize, 1usize);
+            a[0][0] = 1.0;
+            for k in 1..=order {
+                let mut d = 0.0;
+                let rk = r as isize - k as isize;
+                let pk = p - k;
+                if r >= k {
+                    a[s2][0] = a[s1][0] / ndu[pk + 1][rk as usize];
+                    d = a[s2][0] * ndu[rk as usize][pk];
+                }
+                let j1 = if rk >= -1 { 1 } else { (-rk) as usize };
+                let j2 = if (r as isize) - 1 <= pk as isize { k - 1 } else { p - r };
+                for j in j1..=j2 {
+                    let idx = (rk + j as isize) as usize;
+                    a[s2][j] = (a[s1][j] - a[s1][j - 1]) / ndu[pk + 1][idx];
+                    d += a[s2][j] * ndu[idx][pk];
+                }
+                if r <= pk {
+                    a[s2][k] = -a[s1][k - 1] / ndu[pk + 1][r];
+                    d += a[s2][k] * ndu[r][pk];
+                }
+                ders[k][r] = d;
+                std::mem::swap(&mut s1, &mut s2);
+            }
+        }
+        let mut factor = p as f64;
+        for k in 1..=order {
+            for j in 0..=p {
+                ders[k][j] *= factor;
+            }
+            factor *= (p - k) as f64;
+        }
+        (span, ders)
+    }
+
+    /// Position, first and second derivative at t (t is normalized first).
+    #[must_use]
+    pub fn evaluate(&self, t: f64) -> CurvePoint {
+        let t = self.normalize_t(t);
+        let p = self.degree;
+        let (span, ders) = self.basis_derivatives(t, 2);
+        let mut out = [DVec3::ZERO; 3];
+        for (k, o) in out.iter_mut().enumerate() {
+            for j in 0..=p {
+                *o += self.control_points[span - p + j] * ders[k][j];
+            }
+        }
+        CurvePoint { position: out[0], d1: out[1], d2: out[2] }
+    }
+
+    /// Position only.
+    #[must_use]
+    pub fn position(&self, t: f64) -> DVec3 {
+        self.evaluate(t).position
+    }
+
+    /// The same curve with every control point mapped through `f` (used for rigid hierarchy motion:
+    /// B-splines are affine invariant).
+    #[must_use]
+    pub fn map_points(&self, f: impl Fn(DVec3) -> DVec3) -> Self {
+        Self { control_points: self.control_points.iter().map(|&q| f(q)).collect(), ..self.clone() }
+    }
+}
+
+/// Solves A·X = B for 3-vector right-hand sides by Gaussian elimination with partial pivoting.
+fn solve_dense(mut a: Vec<Vec<f64>>, b: &[DVec3]) -> Option<Vec<DVec3>> {
+    let n = b.len();
+    let mut x = b.to_vec();
+    for col in 0..n {
+        let pivot = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[pivot][col].abs() < 1e-12 {
+            return None;
+        }
+        a.swap(col, pivot);
+        x.swap(col, pivot);
+        for row in col + 1..n {
+            let f = a[row][col] / a[col][col];
+            if f != 0.0 {
+                for k in col..n {
+                    a[row][k] -= f * a[col][k];
+                }
+                x[row] = x[row] - x[col] * f;
+            }
+        }
+    }
+    for col in (0..n).rev() {
+        let mut acc = x[col];
+        for k in col + 1..n {
+            acc -= x[k] * a[col][k];
+        }
+        x[col] = acc / a[col][col];
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pts(v: &[[f64; 3]]) -> Vec<DVec3> {
+        v.iter().map(|p| DVec3::from_array(*p)).collect()
+    }
+
+    #[test]
+    fn clamped_cubic_bezier_matches_bernstein_form() {
+        let q = pts(&[[0., 0., 0.], [1., 2., 0.], [3., 2., 1.], [4., 0., 0.]]);
+        let c = BSpline::from_control_points(&q, 3, false).unwrap();
+        for i in 0..=10 {
+            let t = i as f64 / 10.0;
+            let s = 1.0 - t;
+            let want = q[0] * s * s * s + q[1] * 3.0 * t * s * s + q[2] * 3.0 * t * t * s + q[3] * t * t * t;
+            let d1 = (q[1] - q[0]) * 3.0 * s * s + (q[2] - q[1]) * 6.0 * t * s + (q[3] - q[2]) * 3.0 * t * t;
+            let d2 = (q[2] - q[1] * 2.0 + q[0]) * 6.0 * s + (q[3] - q[2] * 2.0 + q[1]) * 6.0 * t;
+            let got = c.evaluate(t);
+            assert!((got.position - want).length() < 1e-12, "t={t}");
+            assert!((got.d1 - d1).length() < 1e-11, "d1 t={t}");
+            assert!((got.d2 - d2).length() < 1e-10, "d2 t={t}");
+        }
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences_for_every_degree() {
+        let q =
+            pts(&[[0., 0., 0.], [1., 2., 0.], [3., 2., 1.], [4., 0., 0.], [5., 1., 2.], [6., 3., 1.], [7., 0., 0.]]);
+        for closed in [false, true] {
+            for p in 1..=5 {
+                let c = BSpline::from_control_points(&q, p, closed).unwrap();
+                for i in 1..40 {
+                    let t = i as f64 / 40.0 + 0.003;
+                    let h = 1e-6;
+                    let (a, b, m) = (c.evaluate(t - h), c.evaluate(t + h), c.evaluate(t));
+                    let fd1 = (b.position - a.position) / (2.0 * h);
+                    assert!((fd1 - m.d1).length() < 1e-5 * (1.0 + m.d1.length()), "p={p} closed={closed} t={t}");
+                    if p >= 3 {
+                        let fd2 = (b.d1 - a.d1) / (2.0 * h);
+                        assert!((fd2 - m.d2).length() < 1e-4 * (1.0 + m.d2.length()), "d2 p={p} t={t}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn open_curve_meets_end_points_and_closed_cubic_starts_at_blend() {
+        let q = pts(&[[0., 0., 0.], [1., 2., 0.], [3., 2., 1.], [4., 0., 0.], [5., 1., 2.]]);
+        let open = BSpline::from_control_points(&q, 3, false).unwrap();
+        assert!((open.position(0.0) - q[0]).length() < 1e-14);
+        assert!((open.position(1.0) - q[4]).length() < 1e-14);
+        let closed = BSpline::from_control_points(&q, 3, true).unwrap();
+        let want = (q[0] + q[1] * 4.0 + q[2]) / 6.0;
+        assert!((closed.position(0.0) - want).length() < 1e-14);
+    }
+
+    #[test]
+    fn closed_curve_is_c2_across_the_seam() {
+        let q = pts(&[[1., 0., 0.], [0., 1., 0.], [-1., 0., 0.5], [0., -1., 0.]]);
+        let c = BSpline::from_control_points(&q, 3, true).unwrap();
+        let (a, b) = (c.evaluate(1.0 - 1e-12), c.evaluate(0.0));
+        assert!((a.position - b.position).length() < 1e-9);
+        assert!((a.d1 - b.d1).length() < 1e-8);
+        assert!((a.d2 - b.d2).length() < 1e-6);
+        assert!((c.position(1.25) - c.position(0.25)).length() < 1e-14, "t wraps");
+    }
+
+    #[test]
+    fn interpolation_passes_through_points() {
+        let q = pts(&[[0., 0., 0.], [1., 2., 0.], [3., 2., 1.], [4., 0., 0.], [5., 1., 2.], [7., 1., 1.]]);
+        for p in 1..=5 {
+            let c = BSpline::through_points(&q, p, false).unwrap();
+            // Parameters are chord length: recompute them and check each point is hit.
+            let total: f64 = q.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+            let mut t = 0.0;
+            for i in 0..q.len() {
+                if i > 0 {
+                    t += (q[i] - q[i - 1]).length() / total;
+                }
+                let t = if i == q.len() - 1 { 1.0 } else { t };
+                assert!((c.position(t) - q[i]).length() < 1e-9, "open p={p} i={i}");
+            }
+            let cc = BSpline::through_points(&q, p, true).unwrap();
+            let shift = if p.is_multiple_of(2) { 0.5 } else { 0.0 };
+            for (i, qi) in q.iter().enumerate() {
+                let t = (i as f64 + shift) / q.len() as f64;
+                assert!((cc.position(t) - *qi).length() < 1e-9, "closed p={p} i={i}");
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_bad_definitions() {
+        let q = pts(&[[0., 0., 0.], [1., 0., 0.], [2., 0., 0.]]);
+        assert_eq!(BSpline::from_control_points(&q, 0, false), Err(CurveDefectKind::DegreeOutOfRange));
+        assert_eq!(BSpline::from_control_points(&q, 6, false), Err(CurveDefectKind::DegreeOutOfRange));
+        assert_eq!(BSpline::from_control_points(&q, 3, false), Err(CurveDefectKind::TooFewPoints { needed: 4 }));
+        let same = pts(&[[1., 1., 1.]; 4]);
+        assert_eq!(BSpline::from_control_points(&same, 3, false), Err(CurveDefectKind::ZeroLength));
+        let rep = pts(&[[0., 0., 0.], [1., 0., 0.], [1., 0., 0.], [2., 0., 0.]]);
+        assert_eq!(BSpline::through_points(&rep, 3, false), Err(CurveDefectKind::SingularInterpolation));
+    }
+}

@@ -1,0 +1,5 @@
+//! Stage 3, deform: rebuild every vertex from its axial coordinates on the posed LCFs.
+
+pub mod cpu;
+
+pub use cpu::{deform, deform_vertex};

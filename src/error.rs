@@ -1,0 +1,49 @@
+//! The crate's one error type. Every variant that comes from user input names the file and the
+//! place inside it, so the CLI can print it as one line and exit 2.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in axdeform.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A rig file is malformed; `place` is a JSON path (`curves[1].twist.keys[2].t`) or
+    /// `line L column C` for syntax errors.
+    #[error("{}: {place}: {message}", file.display())]
+    Rig { file: PathBuf, place: String, message: String },
+    /// A mesh file is malformed; `place` is `line N` or a description of the element.
+    #[error("{}: {place}: {message}", file.display())]
+    Mesh { file: PathBuf, place: String, message: String },
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", file.display())]
+    Io { file: PathBuf, source: std::io::Error },
+    /// A command-line argument is unusable (named in `place`).
+    #[error("{place}: {message}")]
+    Usage { place: String, message: String },
+    /// `--backend gpu` was asked for and no adapter exists.
+    #[error("no GPU adapter: {0}")]
+    NoAdapter(String),
+    /// The GPU failed during a run (validation, device lost, out of memory).
+    #[error("GPU error: {0}")]
+    Gpu(String),
+}
+
+impl Error {
+    /// The process exit code the CLI uses for this error (DESIGN.md §4).
+    #[must_use]
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Self::Rig { .. } | Self::Mesh { .. } | Self::Usage { .. } => 2,
+            Self::Io { .. } => 2,
+            Self::NoAdapter(_) => 3,
+            Self::Gpu(_) => 1,
+        }
+    }
+
+    pub(crate) fn io(file: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io { file: file.into(), source }
+    }
+}
+
+/// Shorthand for results in this crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,10 @@
+//! Stage 2, frames: the posed curves' local coordinate frames (thesis §3.3–3.6).
+
+pub mod keys;
+pub mod methods;
+pub mod table;
+
+pub use keys::{Interpolation, KeyCurve, Keys};
+pub use methods::{Frame, FrameMethod, FrameSettings};
+pub use table::{FrameTable, Lcf};
+pub mod hierarchy;

@@ -1,0 +1,411 @@
+//! The LCF table of one curve and the LCF at any t: the CPU twin of `wgsl/frames.wgsl` (per-sample
+//! evaluation, [`sample_curve`]), `wgsl/frames_scan.wgsl` (the serial walk along each curve,
+//! [`scan_curve`]) and `lcf_at` in `wgsl/shared/lcf.wgsl` ([`FrameTable::lcf_at`]).
+//!
+//! The table holds `K = samples_per_curve` samples at t_k = k/(K−1) (on closed curves the last one
+//! repeats t = 0 one period on). Between samples the LCF at t is rebuilt the same way on both
+//! backends: position and arc length by cubic Hermite interpolation from the samples' values and
+//! derivatives (error O(h⁴), ~1e-12 of the curve size at K = 1024), the tangent from the Hermite
+//! derivative, then the frame: normal projection exactly at t; Frenet and rotation-minimizing frames
+//! by one more double-reflection step from the sample below t (DESIGN.md §2). Twist and scale are
+//! evaluated exactly at the arc length L(t) from the keys. Binding uses this same evaluator for the
+//! rest curve, so the rest pose reproduces every vertex to rounding.
+
+use glam::DVec3;
+
+use super::keys::{KeyCurve, Keys};
+use super::methods::{Frame, FrameMethod, FrameSettings, double_reflection, frenet, normal_projection};
+use crate::curve::BSpline;
+
+/// One table sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    pub t: f64,
+    pub position: DVec3,
+    /// dc/dt.
+    pub d1: DVec3,
+    /// Arc length from t = 0.
+    pub arc_length: f64,
+    /// Frame before twist (lz = unit tangent).
+    pub frame: Frame,
+    /// Curvature κ.
+    pub curvature: f64,
+    /// Principal normal N (zero where κ = 0).
+    pub normal: DVec3,
+}
+
+/// What [`sample_curve`] computes per sample, before the serial walk.
+#[derive(Clone, Copy, Debug)]
+pub struct RawSample {
+    pub t: f64,
+    pub position: DVec3,
+    pub d1: DVec3,
+    pub d2: DVec3,
+    pub tangent: DVec3,
+    /// Arc length of [t_k, t_{k+1}] (0 on the last sample).
+    pub segment_length: f64,
+    pub curvature: f64,
+    pub normal: DVec3,
+}
+
+/// The LCF at one parameter: everything the deform and detect passes need.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lcf {
+    /// c(t).
+    pub origin: DVec3,
+    /// The frame with twist applied.
+    pub frame: Frame,
+    /// Twist angle θ(t) in radians (including the RMF closing correction).
+    pub theta: f64,
+    /// Scale s(t) of the radial offset.
+    pub scale: f64,
+    pub arc_length: f64,
+    pub curvature: f64,
+    pub normal: DVec3,
+}
+
+/// The sampled LCFs of one (rest or posed) curve.
+#[derive(Clone, Debug)]
+pub struct FrameTable {
+    pub closed: bool,
+    pub settings: FrameSettings,
+    pub samples: Vec<Sample>,
+    /// Total arc length.
+    pub length: f64,
+    /// Twist in radians over arc length.
+    pub twist: KeyCurve,
+    /// Scale over arc length.
+    pub scale: KeyCurve,
+    /// RMF closing angle φ on closed curves (radians), spread as −φ·L(t)/L; 0 otherwise.
+    pub closing: f64,
+}
+
+/// 5-point Gauss–Legendre nodes and weights on [−1, 1], for segment arc lengths.
+const GAUSS5: [(f64, f64); 5] = [
+    (0.0, 0.568_888_888_888_888_9),
+    (-0.538_469_310_105_683_1, 0.478_628_670_499_366_47),
+    (0.538_469_310_105_683_1, 0.478_628_670_499_366_47),
+    (-0.906_179_845_938_664, 0.236_926_885_056_189_08),
+    (0.906_179_845_938_664, 0.236_926_885_056_189_08),
+];
+
+/// Per-sample evaluation (twin of `wgsl/frames.wgsl`): every sample is independent.
+#[must_use]
+pub fn sample_curve(curve: &BSpline, count: usize) -> Vec<RawSample> {
+    let step = 1.0 / (count - 1) as f64;
+    let mut raw: Vec<RawSample> = (0..count)
+        .map(|k| {
+            let t = k as f64 * step;
+            // On closed curves the last sample is t = 1 ≡ 0: evaluate at 0 so it repeats exactly.
+            let eval_t = if curve.closed && k == count - 1 { 0.0 } else { t };
+            let cp = curve.evaluate(eval_t);
+            let segment_length = if k + 1 < count {
+                let (mid, half) = (t + 0.5 * step, 0.5 * step);
+                GAUSS5.iter().map(|&(x, w)| w * half * curve.evaluate(mid + x * half).d1.length()).sum()
+            } else {
+                0.0
+            };
+            let speed = cp.d1.length();
+            let b = cp.d1.cross(cp.d2);
+            let normal = if b.length() > 1e-12 * speed * speed.max(cp.d2.length()) && speed > 0.0 {
+                b.normalize().cross(cp.d1 / speed)
+            } else {
+                DVec3::ZERO
+            };
+            RawSample {
+                t,
+                position: cp.position,
+                d1: cp.d1,
+                d2: cp.d2,
+                tangent: if speed > 0.0 { cp.d1 / speed } else { DVec3::ZERO },
+                segment_length,
+                curvature: cp.curvature(),
+                normal,
+            }
+        })
+        .collect();
+    // A vanishing derivative (coincident control points) leaves no tangent: take the chord to the
+    // neighbouring sample, which is the limit direction of the curve there.
+    for k in 0..count {
+        if raw[k].tangent == DVec3::ZERO {
+            let chord = if k + 1 < count {
+                raw[k + 1].position - raw[k].position
+            } else {
+                raw[k].position - raw[k - 1].position
+            };
+            raw[k].tangent = chord.normalize_or(DVec3::Z);
+        }
+    }
+    raw
+}
+
+/// The serial walk along one curve (twin of `wgsl/frames_scan.wgsl`): arc-length prefix sums,
+/// frames that depend on their predecessor, the closing angle, and the keys placed by arc length.
+#[must_use]
+pub fn scan_curve(
+    raw: &[RawSample],
+    closed: bool,
+    settings: FrameSettings,
+    twist_radians: &Keys,
+    scale: &Keys,
+) -> FrameTable {
+    let n = raw.len();
+    let mut arc = vec![0.0; n];
+    for k in 1..n {
+        arc[k] = arc[k - 1] + raw[k - 1].segment_length;
+    }
+    let carry =
+        |from: usize, to: usize, f: &Frame| double_reflection(raw[from].position, f, raw[to].position, raw[to].tangent);
+    let start = normal_projection(raw[0].tangent, settings.up, settings.fallback).0;
+    let mut frames = vec![start; n];
+    match settings.method {
+        FrameMethod::NormalProjection => {
+            for k in 0..n {
+                frames[k] = normal_projection(raw[k].tangent, settings.up, settings.fallback).0;
+            }
+        }
+        FrameMethod::RotationMinimizing => {
+            for k in 1..n {
+                frames[k] = carry(k - 1, k, &frames[k - 1]);
+            }
+        }
+        FrameMethod::Frenet => {
+            let defined: Vec<Option<Frame>> = raw.iter().map(|r| frenet(r.d1, r.d2)).collect();
+            match defined.iter().position(Option::is_some) {
+                None => {
+                    for k in 1..n {
+                        frames[k] = carry(k - 1, k, &frames[k - 1]);
+                    }
+                }
+                Some(first) => {
+                    frames[first] = defined[first].unwrap_or(start);
+                    for k in (0..first).rev() {
+                        frames[k] = carry(k + 1, k, &frames[k + 1]);
+                    }
+                    for k in first + 1..n {
+                        frames[k] = defined[k].unwrap_or_else(|| carry(k - 1, k, &frames[k - 1]));
+                    }
+                }
+            }
+        }
+    }
+    let closing = if closed && settings.method == FrameMethod::RotationMinimizing {
+        let (end, first) = (frames[n - 1].x, frames[0]);
+        end.dot(first.y).atan2(end.dot(first.x))
+    } else {
+        0.0
+    };
+    let samples: Vec<Sample> = (0..n)
+        .map(|k| Sample {
+            t: raw[k].t,
+            position: raw[k].position,
+            d1: raw[k].d1,
+            arc_length: arc[k],
+            frame: frames[k],
+            curvature: raw[k].curvature,
+            normal: raw[k].normal,
+        })
+        .collect();
+    let length = arc[n - 1];
+    let mut table = FrameTable {
+        closed,
+        settings,
+        samples,
+        length,
+        twist: KeyCurve::resolve(&Keys::none(), Vec::new(), length, closed, 0.0),
+        scale: KeyCurve::resolve(&Keys::none(), Vec::new(), length, closed, 1.0),
+        closing,
+    };
+    let place = |keys: &Keys| keys.keys.iter().map(|k| table.arc_length_at(k.0)).collect();
+    let (twist_s, scale_s) = (place(twist_radians), place(scale));
+    table.twist = KeyCurve::resolve(twist_radians, twist_s, length, closed, 0.0);
+    table.scale = KeyCurve::resolve(scale, scale_s, length, closed, 1.0);
+    table
+}
+
+/// Hermite basis at s ∈ [0, 1]: (h00, h10, h01, h11) and their derivatives.
+fn hermite(s: f64) -> ([f64; 4], [f64; 4]) {
+    let (s2, s3) = (s * s, s * s * s);
+    (
+        [2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2],
+        [6.0 * s2 - 6.0 * s, 3.0 * s2 - 4.0 * s + 1.0, -6.0 * s2 + 6.0 * s, 3.0 * s2 - 2.0 * s],
+    )
+}
+
+impl FrameTable {
+    /// Samples the curve and walks it: the whole frames stage for one curve.
+    #[must_use]
+    pub fn build(curve: &BSpline, count: usize, settings: FrameSettings, twist_radians: &Keys, scale: &Keys) -> Self {
+        scan_curve(&sample_curve(curve, count), curve.closed, settings, twist_radians, scale)
+    }
+
+    /// The rest table: frames only, no twist or scale.
+    #[must_use]
+    pub fn rest(curve: &BSpline, count: usize, settings: FrameSettings) -> Self {
+        Self::build(curve, count, settings, &Keys::none(), &Keys::none())
+    }
+
+    /// Clamps (open) or wraps (closed) t, then finds the sample interval k and the local s ∈ [0,1].
+    #[must_use]
+    pub fn interval(&self, t: f64) -> (f64, usize, f64) {
+        let t = if self.closed { t - t.floor() } else { t.clamp(0.0, 1.0) };
+        let x = t * (self.samples.len() - 1) as f64;
+        let k = (x.floor() as usize).min(self.samples.len() - 2);
+        (t, k, x - k as f64)
+    }
+
+    /// Arc length L(t) (cubic Hermite between samples, from the speeds there).
+    #[must_use]
+    pub fn arc_length_at(&self, t: f64) -> f64 {
+        let (_, k, s) = self.interval(t);
+        let (a, b) = (&self.samples[k], &self.samples[k + 1]);
+        let h = 1.0 / (self.samples.len() - 1) as f64;
+        let (w, _) = hermite(s);
+        w[0] * a.arc_length + w[1] * h * a.d1.length() + w[2] * b.arc_length + w[3] * h * b.d1.length()
+    }
+
+    /// The LCF at t (twin of `lcf_at` in `wgsl/shared/lcf.wgsl`).
+    #[must_use]
+    pub fn lcf_at(&self, t: f64) -> Lcf {
+        let (_, k, s) = self.interval(t);
+        let (a, b) = (&self.samples[k], &self.samples[k + 1]);
+        let h = 1.0 / (self.samples.len() - 1) as f64;
+        let (w, dw) = hermite(s);
+        let origin = a.position * w[0] + a.d1 * (h * w[1]) + b.position * w[2] + b.d1 * (h * w[3]);
+        let dcds = a.position * dw[0] + a.d1 * (h * dw[1]) + b.position * dw[2] + b.d1 * (h * dw[3]);
+        let z = dcds.normalize_or(a.frame.z);
+        let arc_length =
+            w[0] * a.arc_length + w[1] * h * a.d1.length() + w[2] * b.arc_length + w[3] * h * b.d1.length();
+        let base = match self.settings.method {
+            FrameMethod::NormalProjection => normal_projection(z, self.settings.up, self.settings.fallback).0,
+            FrameMethod::Frenet | FrameMethod::RotationMinimizing => double_reflection(a.position, &a.frame, origin, z),
+        };
+        let closing = if self.length > 0.0 { -self.closing * arc_length / self.length } else { 0.0 };
+        let theta = self.twist.value(arc_length) + closing;
+        let normal = (a.normal * (1.0 - s) + b.normal * s).normalize_or_zero();
+        Lcf {
+            origin,
+            frame: base.twisted(theta),
+            theta,
+            scale: self.scale.value(arc_length),
+            arc_length,
+            curvature: a.curvature * (1.0 - s) + b.curvature * s,
+            normal,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frames::keys::Interpolation;
+    use std::f64::consts::PI;
+
+    fn circle(radius: f64, degree: usize) -> BSpline {
+        // Interpolate many points on a circle: the curve is a circle to ~1e-10.
+        let n = 64;
+        let pts: Vec<DVec3> = (0..n)
+            .map(|i| {
+                let a = 2.0 * PI * i as f64 / n as f64;
+                DVec3::new(radius * a.cos(), 0.0, radius * a.sin())
+            })
+            .collect();
+        BSpline::through_points(&pts, degree, true).unwrap()
+    }
+
+    fn helix() -> BSpline {
+        let pts: Vec<DVec3> = (0..40)
+            .map(|i| {
+                let a = i as f64 * 0.3;
+                DVec3::new(a.cos(), a * 0.2, a.sin())
+            })
+            .collect();
+        BSpline::through_points(&pts, 3, false).unwrap()
+    }
+
+    #[test]
+    fn arc_length_of_a_circle_is_its_circumference() {
+        let t = FrameTable::rest(&circle(2.0, 3), 1024, FrameSettings::default());
+        // The interpolant is a circle to ~1e-7 of its radius.
+        assert!((t.length - 4.0 * PI).abs() < 1e-5, "{}", t.length);
+        // A straight line with uneven speed: arc length is exactly the distance travelled.
+        let pts: Vec<DVec3> = [0.0, 0.1, 0.5, 2.0, 2.2].iter().map(|&x| DVec3::new(x, 2.0 * x, 0.0)).collect();
+        let line =
+            FrameTable::rest(&BSpline::from_control_points(&pts, 3, false).unwrap(), 256, FrameSettings::default());
+        assert!((line.length - 2.2 * 5f64.sqrt()).abs() < 1e-12);
+        for i in 0..=20 {
+            let t = i as f64 / 20.0;
+            let want = line.lcf_at(t).origin.length();
+            assert!((line.arc_length_at(t) - want).abs() < 1e-9, "t={t}");
+        }
+        // Hermite arc length between samples agrees with Gauss–Legendre on the exact curve.
+        assert!((t.arc_length_at(0.5) - t.length / 2.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn every_frame_method_gives_orthonormal_right_handed_frames_with_lz_the_tangent() {
+        let curve = helix();
+        for method in [FrameMethod::NormalProjection, FrameMethod::Frenet, FrameMethod::RotationMinimizing] {
+            let settings = FrameSettings { method, ..FrameSettings::default() };
+            let twist = Keys { interpolation: Interpolation::Cubic, keys: vec![(0.0, 0.0), (0.5, 3.0), (1.0, -1.0)] };
+            let table = FrameTable::build(&curve, 1024, settings, &twist, &Keys::none());
+            for i in 0..=97 {
+                let t = i as f64 / 97.0;
+                let l = table.lcf_at(t);
+                let f = l.frame;
+                assert!((f.x.cross(f.y) - f.z).length() < 1e-9, "{method:?} t={t}");
+                assert!(f.x.dot(f.z).abs() < 1e-9 && (f.x.length() - 1.0).abs() < 1e-9);
+                let tangent = curve.evaluate(t).d1.normalize();
+                // Hermite tangents are O(h^2) where a sample interval straddles a knot (c''' jumps).
+                assert!((f.z - tangent).length() < 2e-6, "{method:?} t={t}: {}", (f.z - tangent).length());
+                assert!((l.origin - curve.position(t)).length() < 1e-7);
+            }
+        }
+    }
+
+    #[test]
+    fn frenet_table_matches_eq_6_where_defined() {
+        let curve = helix();
+        let settings = FrameSettings { method: FrameMethod::Frenet, ..FrameSettings::default() };
+        let table = FrameTable::rest(&curve, 512, settings);
+        for s in &table.samples[10..500] {
+            let cp = curve.evaluate(s.t);
+            let f = frenet(cp.d1, cp.d2).unwrap();
+            assert!((s.frame.x - f.x).length() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn rmf_closing_angle_is_spread_so_closed_frames_meet_at_the_seam() {
+        // A closed curve with torsion: its RMF does not close by itself.
+        // A trefoil knot.
+        let pts: Vec<DVec3> = (0..48)
+            .map(|i| {
+                let a = 2.0 * PI * i as f64 / 48.0;
+                DVec3::new(a.sin() + 2.0 * (2.0 * a).sin(), a.cos() - 2.0 * (2.0 * a).cos(), -(3.0 * a).sin())
+            })
+            .collect();
+        let curve = BSpline::through_points(&pts, 3, true).unwrap();
+        let settings = FrameSettings { method: FrameMethod::RotationMinimizing, ..FrameSettings::default() };
+        let table = FrameTable::rest(&curve, 1024, settings);
+        assert!(table.closing.abs() > 1e-3, "this curve has a non-trivial closing angle");
+        let (a, b) = (table.lcf_at(0.0), table.lcf_at(1.0 - 1e-11));
+        assert!((a.frame.x - b.frame.x).length() < 1e-6);
+        assert!((a.origin - b.origin).length() < 1e-8);
+    }
+
+    #[test]
+    fn closed_curves_are_continuous_across_the_seam_with_twist() {
+        for method in [FrameMethod::NormalProjection, FrameMethod::Frenet, FrameMethod::RotationMinimizing] {
+            let settings = FrameSettings { method, ..FrameSettings::default() };
+            let twist = Keys { interpolation: Interpolation::Cubic, keys: vec![(0.1, 0.0), (0.6, 2.0), (0.9, -1.0)] };
+            let scale = Keys { interpolation: Interpolation::Cosine, keys: vec![(0.2, 1.0), (0.7, 2.0)] };
+            let table = FrameTable::build(&circle(1.5, 3), 512, settings, &twist, &scale);
+            let (a, b) = (table.lcf_at(1e-10), table.lcf_at(1.0 - 1e-10));
+            assert!((a.origin - b.origin).length() < 1e-8, "{method:?}");
+            assert!((a.frame.x - b.frame.x).length() < 1e-6, "{method:?}");
+            assert!((a.theta - b.theta).abs() < 1e-6 || method == FrameMethod::RotationMinimizing);
+            assert!((a.scale - b.scale).abs() < 1e-8);
+        }
+    }
+}

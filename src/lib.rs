@@ -1,0 +1,28 @@
+//! # axdeform
+//!
+//! Axial deformation of triangle meshes along B-spline curves whose local coordinate frames (LCFs)
+//! the user controls directly, after the MPhil thesis in `shared/thesis.txt` (equation numbers in
+//! the docs are the thesis's). The pipeline, one module per stage:
+//!
+//! 1. [`bind`] — once per rest state, on the CPU: every vertex to axial coordinates (curve, t, u, v, w).
+//! 2. [`frames`] — per pose: each posed curve's LCF table (position, frame, arc length, curvature),
+//!    twist and scale keys, hierarchies.
+//! 3. [`deform`] — per pose: every vertex rebuilt from its axial coordinates.
+//!
+//! Each stage has a CPU reference in f64 (the modules above) and a WGSL twin under `wgsl/` run by
+//! [`gpu`]; the CPU path is the judge of the GPU path.
+
+pub mod bind;
+pub mod commands;
+pub mod curve;
+pub mod deform;
+pub mod error;
+pub mod frames;
+pub mod gpu;
+pub mod mesh;
+pub mod rig;
+pub mod scene;
+pub mod shapes;
+
+pub use error::{Error, Result};
+pub use scene::BoundScene;

@@ -1,0 +1,55 @@
+//! The `axdeform` command line (DESIGN.md §4).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use axdeform::commands::{self, Backend};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "axdeform", version, about = "Axial deformation with controllable local coordinate frames")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Deform a mesh with a rig and write the posed mesh.
+    Deform {
+        /// Rest mesh (.obj or .ply).
+        #[arg(long)]
+        mesh: PathBuf,
+        /// Rig file (JSON, version 1).
+        #[arg(long)]
+        rig: PathBuf,
+        /// Output mesh (.obj or .ply).
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Write a JSON report here.
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Deform { mesh, rig, out, backend, report } => {
+            commands::deform::run(&commands::deform::DeformArgs { mesh, rig, out, backend, report }).map(|o| {
+                for n in &o.report.notes {
+                    eprintln!("axdeform: {n}");
+                }
+            })
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("axdeform: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

@@ -1,0 +1,110 @@
+//! Triangle meshes: reading, writing (atomically) and vertex normals.
+
+pub mod obj;
+pub mod ply;
+
+use std::io::Write;
+use std::path::Path;
+
+use glam::DVec3;
+
+use crate::error::Error;
+
+/// A triangle mesh in f64.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    pub positions: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl Mesh {
+    /// Length of the bounding-box diagonal (0 for an empty mesh).
+    #[must_use]
+    pub fn bbox_diagonal(&self) -> f64 {
+        bbox_diagonal(&self.positions)
+    }
+
+    /// Area-weighted vertex normals (unit length; zero for vertices on no face of non-zero area).
+    #[must_use]
+    pub fn vertex_normals(&self) -> Vec<DVec3> {
+        let mut n = vec![DVec3::ZERO; self.positions.len()];
+        for t in &self.triangles {
+            let (a, b, c) =
+                (self.positions[t[0] as usize], self.positions[t[1] as usize], self.positions[t[2] as usize]);
+            let face = (b - a).cross(c - a);
+            for &i in t {
+                n[i as usize] += face;
+            }
+        }
+        n.iter().map(|v| v.normalize_or_zero()).collect()
+    }
+}
+
+/// Bounding-box diagonal of a point set.
+#[must_use]
+pub fn bbox_diagonal(points: &[DVec3]) -> f64 {
+    let (lo, hi) = points
+        .iter()
+        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    if points.is_empty() { 0.0 } else { (hi - lo).length() }
+}
+
+/// Reads an OBJ or PLY mesh, by extension.
+pub fn read_mesh(path: &Path) -> Result<Mesh, Error> {
+    match extension(path).as_str() {
+        "obj" => obj::read_obj(path),
+        "ply" => ply::read_ply(path),
+        other => Err(Error::Usage {
+            place: path.display().to_string(),
+            message: format!("unknown mesh format `.{other}` (use .obj or .ply)"),
+        }),
+    }
+}
+
+fn extension(path: &Path) -> String {
+    path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
+}
+
+/// Checks that `path` names a mesh format axdeform can write, before any work is done.
+pub fn check_output_path(path: &Path) -> Result<(), Error> {
+    match extension(path).as_str() {
+        "obj" | "ply" => Ok(()),
+        other => Err(Error::Usage {
+            place: path.display().to_string(),
+            message: format!("unknown output format `.{other}` (use .obj or .ply)"),
+        }),
+    }
+}
+
+/// Writes a mesh as OBJ or PLY (by extension) with normals and optional colours. The file is
+/// written beside its destination and renamed into place, so a failed run leaves nothing behind.
+pub fn write_mesh(path: &Path, mesh: &Mesh, colors: Option<&[[f32; 3]]>) -> Result<(), Error> {
+    check_output_path(path)?;
+    let normals = mesh.vertex_normals();
+    let ext = extension(path);
+    write_atomically(path, |w| {
+        if ext == "obj" { obj::write_obj(w, mesh, &normals, colors) } else { ply::write_ply(w, mesh, &normals, colors) }
+    })
+}
+
+/// Writes through a temporary file in the destination folder, then renames it over `path`.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), Error> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let file = std::fs::File::create(&tmp)?;
+        let mut w = std::io::BufWriter::new(file);
+        write(&mut w)?;
+        w.flush()?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}

@@ -1,0 +1,228 @@
+//! The rig file, version 1 (DESIGN.md §3, a contract): curves, their poses, frames, keys,
+//! influence zones, hierarchy, detection settings and animation keyframes.
+
+pub mod json;
+mod parse;
+
+use glam::DVec3;
+
+use crate::curve::BSpline;
+use crate::frames::{FrameSettings, Keys};
+
+pub use parse::{load_rig, parse_rig};
+
+/// Default number of LCF samples per curve.
+pub const DEFAULT_SAMPLES: usize = 1024;
+
+/// How the user gave a curve's points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointKind {
+    /// The B-spline's control points.
+    Control,
+    /// Points the curve passes through (global interpolation).
+    Through,
+}
+
+/// A curve's geometry as given: the points and how to read them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurvePoints {
+    pub kind: PointKind,
+    pub points: Vec<DVec3>,
+}
+
+/// The Lazarus influence zone of a curve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Influence {
+    pub r_min: f64,
+    pub r_max: f64,
+}
+
+impl Influence {
+    /// Weight at rest distance d: 1 inside r_min, 0 beyond r_max, smoothstep between.
+    #[must_use]
+    pub fn weight(&self, d: f64) -> f64 {
+        if d <= self.r_min {
+            1.0
+        } else if d >= self.r_max {
+            0.0
+        } else {
+            let x = (d - self.r_min) / (self.r_max - self.r_min);
+            1.0 - x * x * (3.0 - 2.0 * x)
+        }
+    }
+}
+
+/// Where a child curve hangs on its parent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParentLink {
+    /// Index of the parent in `Rig::curves`.
+    pub curve: usize,
+    /// Attachment parameter on the parent (resolved at load: default is the parent point closest
+    /// to the child's first rest point).
+    pub t: f64,
+}
+
+/// One axial curve of the rig.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurveRig {
+    pub name: String,
+    pub degree: usize,
+    pub closed: bool,
+    pub rest_points: CurvePoints,
+    /// Pose points (the rest points when the rig gives no pose).
+    pub pose_points: CurvePoints,
+    pub rest: BSpline,
+    pub pose: BSpline,
+    pub frames: FrameSettings,
+    /// Twist keys, values in radians.
+    pub twist: Keys,
+    pub scale: Keys,
+    pub influence: Option<Influence>,
+    pub parent: Option<ParentLink>,
+}
+
+/// Which local fold criterion to use (DESIGN.md §2 "Local self-intersection").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LocalCriterion {
+    /// κ·(o·N) ≥ 1: exact for the axial map.
+    PrincipalNormal,
+    /// κ·|o| ≥ 1: the thesis's conservative form (eq 31–32).
+    Conservative,
+}
+
+/// Detection settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DetectSettings {
+    pub local: bool,
+    pub global: bool,
+    pub local_criterion: LocalCriterion,
+}
+
+impl Default for DetectSettings {
+    fn default() -> Self {
+        Self { local: true, global: true, local_criterion: LocalCriterion::PrincipalNormal }
+    }
+}
+
+/// What one keyframe sets for one curve.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct CurveKey {
+    pub pose: Option<CurvePoints>,
+    pub twist: Option<Keys>,
+    pub scale: Option<Keys>,
+}
+
+/// One animation keyframe.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Keyframe {
+    pub time: f64,
+    /// (curve index, what it sets).
+    pub curves: Vec<(usize, CurveKey)>,
+}
+
+/// The rig's animation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Animation {
+    pub fps: f64,
+    pub keyframes: Vec<Keyframe>,
+}
+
+/// A whole rig.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rig {
+    pub samples_per_curve: usize,
+    pub curves: Vec<CurveRig>,
+    pub detect: DetectSettings,
+    pub animation: Option<Animation>,
+}
+
+impl CurvePoints {
+    /// Builds the B-spline these points describe.
+    pub fn spline(&self, degree: usize, closed: bool) -> Result<BSpline, crate::curve::CurveDefectKind> {
+        match self.kind {
+            PointKind::Control => BSpline::from_control_points(&self.points, degree, closed),
+            PointKind::Through => BSpline::through_points(&self.points, degree, closed),
+        }
+    }
+}
+
+impl Rig {
+    /// Curve indices ordered so every parent comes before its children (cycles are refused at load).
+    #[must_use]
+    pub fn topological_order(&self) -> Vec<usize> {
+        let mut order = Vec::with_capacity(self.curves.len());
+        let mut placed = vec![false; self.curves.len()];
+        while order.len() < self.curves.len() {
+            for (i, c) in self.curves.iter().enumerate() {
+                if !placed[i] && c.parent.is_none_or(|p| placed[p.curve]) {
+                    placed[i] = true;
+                    order.push(i);
+                }
+            }
+        }
+        order
+    }
+
+    /// A copy of the rig posed as its animation stands at `time` (seconds): keyframe values
+    /// interpolated linearly in time, held before the first and after the last keyframe.
+    #[must_use]
+    pub fn at_time(&self, time: f64) -> Rig {
+        let mut out = self.clone();
+        let Some(anim) = &self.animation else { return out };
+        if anim.keyframes.is_empty() {
+            return out;
+        }
+        let frames = &anim.keyframes;
+        let b = frames.partition_point(|k| k.time <= time);
+        let (ka, kb, x) = if b == 0 {
+            (&frames[0], &frames[0], 0.0)
+        } else if b == frames.len() {
+            (&frames[b - 1], &frames[b - 1], 0.0)
+        } else {
+            let (a, bb) = (&frames[b - 1], &frames[b]);
+            (a, bb, (time - a.time) / (bb.time - a.time))
+        };
+        for (ci, curve) in out.curves.iter_mut().enumerate() {
+            let get = |k: &'_ Keyframe| k.curves.iter().find(|(i, _)| *i == ci).map(|(_, c)| c.clone());
+            let (a, bk) = (get(ka).unwrap_or_default(), get(kb).unwrap_or_default());
+            let base = self.curves[ci].clone();
+            let pa = a.pose.unwrap_or_else(|| base.pose_points.clone());
+            let pb = bk.pose.unwrap_or_else(|| base.pose_points.clone());
+            if pa.kind == pb.kind && pa.points.len() == pb.points.len() {
+                let pts = pa.points.iter().zip(&pb.points).map(|(p, q)| p.lerp(*q, x)).collect();
+                let posed = CurvePoints { kind: pa.kind, points: pts };
+                if let Ok(s) = posed.spline(curve.degree, curve.closed) {
+                    curve.pose = s;
+                    curve.pose_points = posed;
+                }
+            }
+            curve.twist =
+                lerp_keys(a.twist.as_ref().unwrap_or(&base.twist), bk.twist.as_ref().unwrap_or(&base.twist), x);
+            curve.scale =
+                lerp_keys(a.scale.as_ref().unwrap_or(&base.scale), bk.scale.as_ref().unwrap_or(&base.scale), x);
+        }
+        out
+    }
+
+    /// Duration of the animation in seconds (0 without one).
+    #[must_use]
+    pub fn duration(&self) -> f64 {
+        self.animation.as_ref().and_then(|a| a.keyframes.last()).map_or(0.0, |k| k.time)
+    }
+}
+
+/// Blends two key sets with the same key parameters value by value; otherwise holds `a` until
+/// x reaches 1 (keyframes with different key layouts cut over).
+fn lerp_keys(a: &Keys, b: &Keys, x: f64) -> Keys {
+    let same = a.keys.len() == b.keys.len() && a.keys.iter().zip(&b.keys).all(|(p, q)| p.0 == q.0);
+    if same {
+        Keys {
+            interpolation: a.interpolation,
+            keys: a.keys.iter().zip(&b.keys).map(|(p, q)| (p.0, p.1 + (q.1 - p.1) * x)).collect(),
+        }
+    } else if x < 1.0 {
+        a.clone()
+    } else {
+        b.clone()
+    }
+}

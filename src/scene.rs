@@ -1,0 +1,44 @@
+//! A rig bound to a rest mesh: what stays fixed while poses change.
+
+use glam::DVec3;
+
+use crate::bind::{BindStats, Binder, Binding};
+use crate::curve::BSpline;
+use crate::frames::FrameTable;
+use crate::frames::hierarchy::{self, PosedCurve};
+use crate::rig::Rig;
+
+/// The rest state: rig, rest LCF tables and every vertex's axial coordinates.
+pub struct BoundScene {
+    pub rig: Rig,
+    pub rest_tables: Vec<FrameTable>,
+    pub bindings: Vec<Binding>,
+    pub rest_positions: Vec<DVec3>,
+    pub bind_stats: BindStats,
+}
+
+impl BoundScene {
+    /// Binds `rest_positions` to the rig's rest curves (stage 1).
+    #[must_use]
+    pub fn bind(rig: Rig, rest_positions: Vec<DVec3>) -> Self {
+        let rest_tables = hierarchy::rest_tables(&rig);
+        let splines: Vec<BSpline> = rig.curves.iter().map(|c| c.rest.clone()).collect();
+        let influence = rig.curves.iter().map(|c| c.influence).collect();
+        let binder = Binder::new(&splines, &rest_tables, influence);
+        let (bindings, bind_stats) = binder.bind_all(&rest_positions);
+        Self { rig, rest_tables, bindings, rest_positions, bind_stats }
+    }
+
+    /// Resolves a pose of this rig (the rig itself, or one at an animation time): effective
+    /// posed curves and their LCF tables (stage 2, CPU).
+    #[must_use]
+    pub fn pose(&self, posed_rig: &Rig) -> (Vec<PosedCurve>, Vec<FrameTable>) {
+        hierarchy::pose(posed_rig, &self.rest_tables)
+    }
+
+    /// Deformed positions on posed tables (stage 3, CPU).
+    #[must_use]
+    pub fn deform_cpu(&self, tables: &[FrameTable]) -> Vec<DVec3> {
+        crate::deform::deform(&self.bindings, &self.rest_positions, tables)
+    }
+}

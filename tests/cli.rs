@@ -1,0 +1,94 @@
+//! The command line as users run it: exit codes, one-line errors, no partial output.
+
+use std::path::Path;
+use std::process::Command;
+
+use axdeform::mesh;
+use axdeform::shapes;
+
+use crate::common::scratch;
+
+pub fn axdeform() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_axdeform"));
+    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    c
+}
+
+/// Runs and returns (exit code, stderr).
+pub fn run(args: &[&str]) -> (i32, String) {
+    let out = axdeform().args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+const ROD_RIG: &str = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],
+  "pose":{"control_points":[[0,0,0],[1,0.5,0],[2,0.5,0],[3,0,0]]},
+  "twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":90}]}}]}"#;
+
+fn setup(name: &str) -> std::path::PathBuf {
+    let dir = scratch(name);
+    mesh::write_mesh(&dir.join("rod.obj"), &shapes::tube(0.0, 3.0, 0.2, 20, 8), None).unwrap();
+    std::fs::write(dir.join("rod.json"), ROD_RIG).unwrap();
+    dir
+}
+
+fn p(dir: &Path, name: &str) -> String {
+    dir.join(name).display().to_string()
+}
+
+#[test]
+fn deform_writes_mesh_and_report() {
+    let dir = setup("cli_deform");
+    let (code, err) = run(&[
+        "deform",
+        "--mesh",
+        &p(&dir, "rod.obj"),
+        "--rig",
+        &p(&dir, "rod.json"),
+        "--out",
+        &p(&dir, "out.ply"),
+        "--backend",
+        "cpu",
+        "--report",
+        &p(&dir, "r.json"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let out = mesh::read_mesh(&dir.join("out.ply")).unwrap();
+    assert_eq!(out.positions.len(), 20 * 8 + 2);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("r.json")).unwrap()).unwrap();
+    assert_eq!(report["backend"], "cpu");
+    assert_eq!(report["vertices"], 162);
+    assert!(report["timings_ms"]["bind"].is_number());
+}
+
+#[test]
+fn bad_inputs_exit_2_with_one_line_and_no_output() {
+    let dir = setup("cli_bad");
+    std::fs::write(dir.join("bad.json"), r#"{"version":1,"curves":[{"name":"rod","degree":9,"control_points":[]}]}"#)
+        .unwrap();
+    std::fs::write(dir.join("bad.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec![p(&dir, "rod.obj"), p(&dir, "bad.json"), p(&dir, "out.obj")],
+            "bad.json: curves[0].degree: 9 is out of range",
+        ),
+        (vec![p(&dir, "bad.obj"), p(&dir, "rod.json"), p(&dir, "out.obj")], "bad.obj: line 2: face refers to vertex 2"),
+        (vec![p(&dir, "missing.obj"), p(&dir, "rod.json"), p(&dir, "out.obj")], "missing.obj: no such file"),
+        (vec![p(&dir, "rod.obj"), p(&dir, "rod.json"), p(&dir, "out.stl")], "out.stl: unknown output format `.stl`"),
+        (vec![p(&dir, "rod.obj"), p(&dir, "rod.json"), p(&dir, "no/such/dir/out.obj")], "out.obj"),
+    ];
+    for (files, want) in cases {
+        let (code, err) =
+            run(&["deform", "--mesh", &files[0], "--rig", &files[1], "--out", &files[2], "--backend", "cpu"]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(want), "got `{err}`, want `{want}`");
+        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+        assert!(!Path::new(&files[2]).exists(), "no partial output");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+}

@@ -1,0 +1,95 @@
+//! Helpers shared by the integration tests.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use axdeform::rig::{Rig, parse_rig};
+use glam::DVec3;
+
+/// Parses a rig from JSON text (errors name `test.json`).
+pub fn rig(json: &str) -> Rig {
+    parse_rig(Path::new("test.json"), json).unwrap_or_else(|e| panic!("rig does not parse: {e}"))
+}
+
+/// A fresh empty folder under the target dir for one test's files.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Largest distance between corresponding points.
+pub fn max_distance(a: &[DVec3], b: &[DVec3]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| (*p - *q).length()).fold(0.0, f64::max)
+}
+
+/// A deterministic generator (SplitMix64) for property tests with a fixed seed.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    pub fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
+        &items[(self.next_u64() % items.len() as u64) as usize]
+    }
+}
+
+/// JSON for a list of points.
+pub fn points_json(p: &[DVec3]) -> String {
+    let items: Vec<String> = p.iter().map(|v| format!("[{},{},{}]", v.x, v.y, v.z)).collect();
+    format!("[{}]", items.join(","))
+}
+
+/// A random rig over a tube along +X from 0 to `length`: one open or closed curve with random
+/// pose, frames, twist, scale and (optionally) influence, and a child curve sometimes.
+pub fn random_rig(rng: &mut Rng, length: f64) -> String {
+    let methods = ["normal_projection", "frenet", "rotation_minimizing"];
+    let interps = ["linear", "cosine", "cubic"];
+    let degree = 1 + (rng.next_u64() % 5) as usize;
+    let n = degree + 2 + (rng.next_u64() % 4) as usize;
+    let rest: Vec<DVec3> = (0..n).map(|i| DVec3::new(length * i as f64 / (n - 1) as f64, 0.0, 0.0)).collect();
+    let pose: Vec<DVec3> = rest
+        .iter()
+        .map(|p| *p + DVec3::new(rng.range(-0.2, 0.2), rng.range(-0.8, 0.8), rng.range(-0.8, 0.8)))
+        .collect();
+    let mut keys = Vec::new();
+    let count = 1 + rng.next_u64() % 4;
+    let mut t = 0.0;
+    for _ in 0..count {
+        t += rng.range(0.05, 0.3);
+        if t > 1.0 {
+            break;
+        }
+        keys.push(format!("{{\"t\":{t},\"degrees\":{}}}", rng.range(-400.0, 400.0)));
+    }
+    let influence = if rng.unit() < 0.3 { ",\"influence\":{\"r_min\":0.2,\"r_max\":0.6}" } else { "" };
+    format!(
+        r#"{{"version":1,"samples_per_curve":512,"curves":[{{"name":"spine","degree":{degree},
+        "control_points":{},"pose":{{"control_points":{}}},
+        "frames":{{"method":"{}"}},
+        "twist":{{"interpolation":"{}","keys":[{}]}},
+        "scale":{{"interpolation":"{}","keys":[{{"t":0.2,"value":{}}},{{"t":0.9,"value":{}}}]}}{influence}}}]}}"#,
+        points_json(&rest),
+        points_json(&pose),
+        rng.pick(&methods),
+        rng.pick(&interps),
+        keys.join(","),
+        rng.pick(&interps),
+        rng.range(0.5, 1.5),
+        rng.range(0.5, 1.5),
+    )
+}

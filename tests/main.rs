@@ -1,0 +1,8 @@
+//! Integration tests, one binary (STYLE.md §10).
+
+mod common;
+
+mod cli;
+mod core_analytic;
+mod mesh_io;
+mod rig_errors;
