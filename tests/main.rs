@@ -4,5 +4,7 @@ mod common;
 
 mod cli;
 mod core_analytic;
+mod gpu;
+mod gpu_layout;
 mod mesh_io;
 mod rig_errors;

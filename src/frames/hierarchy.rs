@@ -29,7 +29,21 @@ pub fn rest_tables(rig: &Rig) -> Vec<FrameTable> {
 /// tables (parents' tables are needed to place children, so both come out together).
 #[must_use]
 pub fn pose(rig: &Rig, rest: &[FrameTable]) -> (Vec<PosedCurve>, Vec<FrameTable>) {
+    let (posed, tables) = walk(rig, rest, true);
+    (posed, tables.into_iter().map(|t| t.expect("every curve tabled")).collect())
+}
+
+/// The effective posed curves only: what the GPU frames pass is given. Tables are built on the
+/// CPU just for curves that have children (O(K) each), to place those children.
+#[must_use]
+pub fn resolve(rig: &Rig, rest: &[FrameTable]) -> Vec<PosedCurve> {
+    walk(rig, rest, false).0
+}
+
+fn walk(rig: &Rig, rest: &[FrameTable], all_tables: bool) -> (Vec<PosedCurve>, Vec<Option<FrameTable>>) {
     let n = rig.curves.len();
+    let is_parent: Vec<bool> =
+        (0..n).map(|i| rig.curves.iter().any(|c| c.parent.is_some_and(|p| p.curve == i))).collect();
     let mut posed: Vec<Option<PosedCurve>> = vec![None; n];
     let mut tables: Vec<Option<FrameTable>> = vec![None; n];
     for i in rig.topological_order() {
@@ -37,7 +51,7 @@ pub fn pose(rig: &Rig, rest: &[FrameTable]) -> (Vec<PosedCurve>, Vec<FrameTable>
         let pc = match c.parent {
             None => PosedCurve { spline: c.pose.clone(), settings: c.frames },
             Some(link) => {
-                let parent_pose = tables[link.curve].as_ref().expect("parents come first");
+                let parent_pose = tables[link.curve].as_ref().expect("parents come first and are tabled");
                 let lp = parent_pose.lcf_at(link.t);
                 let lr = rest[link.curve].lcf_at(link.t);
                 let r = lp.frame.matrix() * lr.frame.matrix().transpose();
@@ -46,11 +60,10 @@ pub fn pose(rig: &Rig, rest: &[FrameTable]) -> (Vec<PosedCurve>, Vec<FrameTable>
                 PosedCurve { spline, settings }
             }
         };
-        tables[i] = Some(FrameTable::build(&pc.spline, rig.samples_per_curve, pc.settings, &c.twist, &c.scale));
+        if all_tables || is_parent[i] {
+            tables[i] = Some(FrameTable::build(&pc.spline, rig.samples_per_curve, pc.settings, &c.twist, &c.scale));
+        }
         posed[i] = Some(pc);
     }
-    (
-        posed.into_iter().map(|p| p.expect("every curve posed")).collect(),
-        tables.into_iter().map(|t| t.expect("every curve posed")).collect(),
-    )
+    (posed.into_iter().map(|p| p.expect("every curve posed")).collect(), tables)
 }

@@ -4,8 +4,14 @@
 use glam::DVec3;
 use serde::Serialize;
 
-/// Below this relative size a projection or a curvature counts as vanished (DESIGN.md §2).
+/// Below this relative size a projection counts as vanished (DESIGN.md §2).
 pub const VANISH: f64 = 1e-9;
+
+/// Below this relative size |c' × c''| / (|c'|·max(|c'|, |c''|)) a curve counts as straight for
+/// the Frenet frame and the principal normal. Looser than [`VANISH`] because the GPU computes the
+/// same cross product in f32, whose rounding on a straight part is ~1e-7: both backends must
+/// agree on where the Frenet frame is defined.
+pub const STRAIGHT: f64 = 1e-5;
 
 /// Which frame construction a curve uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -96,7 +102,7 @@ pub fn normal_projection(tangent: DVec3, up: DVec3, fallback: DVec3) -> (Frame, 
 pub fn frenet(d1: DVec3, d2: DVec3) -> Option<Frame> {
     let speed = d1.length();
     let b = d1.cross(d2);
-    if speed == 0.0 || b.length() <= VANISH * speed * speed.max(d2.length()) {
+    if speed == 0.0 || b.length() <= STRAIGHT * speed * speed.max(d2.length()) {
         return None;
     }
     let z = d1 / speed;
@@ -104,19 +110,25 @@ pub fn frenet(d1: DVec3, d2: DVec3) -> Option<Frame> {
     Some(Frame { x: y.cross(z), y, z })
 }
 
-/// One double-reflection step: the frame at (p0, f0) carried to a point p1 with unit tangent t1.
+/// One double-reflection step: the frame `f0` carried along the chord `v1` = p1 − p0 to a point
+/// with unit tangent t1. The chord is passed in, not the two points, so callers can form it
+/// without cancellation (from the table's integrated chords): in f32 a difference of two nearby
+/// positions has a direction error of ε·|p|/|v1|, which the reflections turn into a frame error
+/// of the same size.
 #[must_use]
-pub fn double_reflection(p0: DVec3, f0: &Frame, p1: DVec3, t1: DVec3) -> Frame {
-    let v1 = p1 - p0;
+pub fn double_reflection(v1: DVec3, f0: &Frame, t1: DVec3) -> Frame {
     let c1 = v1.dot(v1);
-    let (r_l, t_l) = if c1 > 1e-300 {
-        (f0.x - v1 * (2.0 / c1 * v1.dot(f0.x)), f0.z - v1 * (2.0 / c1 * v1.dot(f0.z)))
-    } else {
-        (f0.x, f0.z)
-    };
+    if c1 == 0.0 {
+        // No step: the first reflection is undefined and the second would reflect across the
+        // ill-conditioned difference of two almost equal tangents. Projecting is the limit.
+        return Frame::from_zx(t1, f0.x);
+    }
+    let r_l = f0.x - v1 * (2.0 / c1 * v1.dot(f0.x));
+    let t_l = f0.z - v1 * (2.0 / c1 * v1.dot(f0.z));
+    // For any real step t_L ≈ −t0, so v2 ≈ 2·t1 is well conditioned.
     let v2 = t1 - t_l;
     let c2 = v2.dot(v2);
-    let r1 = if c2 > 1e-300 { r_l - v2 * (2.0 / c2 * v2.dot(r_l)) } else { r_l };
+    let r1 = if c2 > 0.0 { r_l - v2 * (2.0 / c2 * v2.dot(r_l)) } else { r_l };
     Frame::from_zx(t1, r1)
 }
 
@@ -173,7 +185,7 @@ mod tests {
     #[test]
     fn double_reflection_keeps_frames_orthonormal_and_is_identity_on_lines() {
         let f0 = Frame::from_zx(DVec3::Z, DVec3::X);
-        let f1 = double_reflection(DVec3::ZERO, &f0, DVec3::Z, DVec3::Z);
+        let f1 = double_reflection(DVec3::Z, &f0, DVec3::Z);
         assert!((f1.x - f0.x).length() < 1e-14);
         // Along a circle in the XY plane the RMF has no rotation about the binormal axis: x stays
         // along the binormal (0,0,1) when it starts there.
@@ -184,7 +196,7 @@ mod tests {
             let a = i as f64 / n as f64 * std::f64::consts::PI;
             let p1 = DVec3::new(a.cos(), a.sin(), 0.0);
             let t1 = DVec3::new(-a.sin(), a.cos(), 0.0);
-            f = double_reflection(p0, &f, p1, t1);
+            f = double_reflection(p1 - p0, &f, t1);
             p0 = p1;
             assert_orthonormal(&f);
         }

@@ -14,7 +14,7 @@
 use glam::DVec3;
 
 use super::keys::{KeyCurve, Keys};
-use super::methods::{Frame, FrameMethod, FrameSettings, double_reflection, frenet, normal_projection};
+use super::methods::{Frame, FrameMethod, FrameSettings, STRAIGHT, double_reflection, frenet, normal_projection};
 use crate::curve::BSpline;
 
 /// One table sample.
@@ -24,6 +24,8 @@ pub struct Sample {
     pub position: DVec3,
     /// dc/dt.
     pub d1: DVec3,
+    /// c(t_k+1) − c(t_k), integrated from c' (zero on the last sample).
+    pub chord: DVec3,
     /// Arc length from t = 0.
     pub arc_length: f64,
     /// Frame before twist (lz = unit tangent).
@@ -44,6 +46,11 @@ pub struct RawSample {
     pub tangent: DVec3,
     /// Arc length of [t_k, t_{k+1}] (0 on the last sample).
     pub segment_length: f64,
+    /// ∫ c' over [t_k, t_{k+1}] = c(t_k+1) − c(t_k), without cancellation (0 on the last sample).
+    pub chord: DVec3,
+    /// The frame this curve's method starts from here: normal projection for normal projection
+    /// and rotation-minimizing frames, the Frenet frame (None where undefined) for Frenet.
+    pub initial: Option<Frame>,
     pub curvature: f64,
     pub normal: DVec3,
 }
@@ -76,7 +83,8 @@ pub struct FrameTable {
     pub twist: KeyCurve,
     /// Scale over arc length.
     pub scale: KeyCurve,
-    /// RMF closing angle φ on closed curves (radians), spread as −φ·L(t)/L; 0 otherwise.
+    /// Closing angle φ of carried frames on closed curves (radians), spread as −φ·L(t)/L; 0 for
+    /// normal projection and open curves.
     pub closing: f64,
 }
 
@@ -91,7 +99,7 @@ const GAUSS5: [(f64, f64); 5] = [
 
 /// Per-sample evaluation (twin of `wgsl/frames.wgsl`): every sample is independent.
 #[must_use]
-pub fn sample_curve(curve: &BSpline, count: usize) -> Vec<RawSample> {
+pub fn sample_curve(curve: &BSpline, count: usize, settings: FrameSettings) -> Vec<RawSample> {
     let step = 1.0 / (count - 1) as f64;
     let mut raw: Vec<RawSample> = (0..count)
         .map(|k| {
@@ -99,15 +107,18 @@ pub fn sample_curve(curve: &BSpline, count: usize) -> Vec<RawSample> {
             // On closed curves the last sample is t = 1 ≡ 0: evaluate at 0 so it repeats exactly.
             let eval_t = if curve.closed && k == count - 1 { 0.0 } else { t };
             let cp = curve.evaluate(eval_t);
-            let segment_length = if k + 1 < count {
+            let (mut segment_length, mut chord) = (0.0, DVec3::ZERO);
+            if k + 1 < count {
                 let (mid, half) = (t + 0.5 * step, 0.5 * step);
-                GAUSS5.iter().map(|&(x, w)| w * half * curve.evaluate(mid + x * half).d1.length()).sum()
-            } else {
-                0.0
-            };
+                for &(x, w) in &GAUSS5 {
+                    let d = curve.evaluate(mid + x * half).d1;
+                    segment_length += w * half * d.length();
+                    chord += d * (w * half);
+                }
+            }
             let speed = cp.d1.length();
             let b = cp.d1.cross(cp.d2);
-            let normal = if b.length() > 1e-12 * speed * speed.max(cp.d2.length()) && speed > 0.0 {
+            let normal = if speed > 0.0 && b.length() > STRAIGHT * speed * speed.max(cp.d2.length()) {
                 b.normalize().cross(cp.d1 / speed)
             } else {
                 DVec3::ZERO
@@ -119,14 +130,16 @@ pub fn sample_curve(curve: &BSpline, count: usize) -> Vec<RawSample> {
                 d2: cp.d2,
                 tangent: if speed > 0.0 { cp.d1 / speed } else { DVec3::ZERO },
                 segment_length,
+                chord,
                 curvature: cp.curvature(),
                 normal,
+                initial: None,
             }
         })
         .collect();
-    // A vanishing derivative (coincident control points) leaves no tangent: take the chord to the
-    // neighbouring sample, which is the limit direction of the curve there.
     for k in 0..count {
+        // A vanishing derivative (coincident control points) leaves no tangent: take the chord to
+        // the neighbouring sample, which is the limit direction of the curve there.
         if raw[k].tangent == DVec3::ZERO {
             let chord = if k + 1 < count {
                 raw[k + 1].position - raw[k].position
@@ -135,6 +148,10 @@ pub fn sample_curve(curve: &BSpline, count: usize) -> Vec<RawSample> {
             };
             raw[k].tangent = chord.normalize_or(DVec3::Z);
         }
+        raw[k].initial = match settings.method {
+            FrameMethod::Frenet => frenet(raw[k].d1, raw[k].d2),
+            _ => Some(normal_projection(raw[k].tangent, settings.up, settings.fallback).0),
+        };
     }
     raw
 }
@@ -154,42 +171,43 @@ pub fn scan_curve(
     for k in 1..n {
         arc[k] = arc[k - 1] + raw[k - 1].segment_length;
     }
-    let carry =
-        |from: usize, to: usize, f: &Frame| double_reflection(raw[from].position, f, raw[to].position, raw[to].tangent);
+    // Carry a frame to the next sample (forwards) or the previous one (backwards) along the
+    // integrated chord.
+    let forward = |from: usize, f: &Frame| double_reflection(raw[from].chord, f, raw[from + 1].tangent);
+    let backward = |from: usize, f: &Frame| double_reflection(-raw[from - 1].chord, f, raw[from - 1].tangent);
     let start = normal_projection(raw[0].tangent, settings.up, settings.fallback).0;
     let mut frames = vec![start; n];
     match settings.method {
         FrameMethod::NormalProjection => {
             for k in 0..n {
-                frames[k] = normal_projection(raw[k].tangent, settings.up, settings.fallback).0;
+                frames[k] = raw[k].initial.unwrap_or(start);
             }
         }
         FrameMethod::RotationMinimizing => {
             for k in 1..n {
-                frames[k] = carry(k - 1, k, &frames[k - 1]);
+                frames[k] = forward(k - 1, &frames[k - 1]);
             }
         }
-        FrameMethod::Frenet => {
-            let defined: Vec<Option<Frame>> = raw.iter().map(|r| frenet(r.d1, r.d2)).collect();
-            match defined.iter().position(Option::is_some) {
-                None => {
-                    for k in 1..n {
-                        frames[k] = carry(k - 1, k, &frames[k - 1]);
-                    }
-                }
-                Some(first) => {
-                    frames[first] = defined[first].unwrap_or(start);
-                    for k in (0..first).rev() {
-                        frames[k] = carry(k + 1, k, &frames[k + 1]);
-                    }
-                    for k in first + 1..n {
-                        frames[k] = defined[k].unwrap_or_else(|| carry(k - 1, k, &frames[k - 1]));
-                    }
+        FrameMethod::Frenet => match raw.iter().position(|r| r.initial.is_some()) {
+            None => {
+                for k in 1..n {
+                    frames[k] = forward(k - 1, &frames[k - 1]);
                 }
             }
-        }
+            Some(first) => {
+                frames[first] = raw[first].initial.unwrap_or(start);
+                for k in (0..first).rev() {
+                    frames[k] = backward(k + 1, &frames[k + 1]);
+                }
+                for k in first + 1..n {
+                    frames[k] = raw[k].initial.unwrap_or_else(|| forward(k - 1, &frames[k - 1]));
+                }
+            }
+        },
     }
-    let closing = if closed && settings.method == FrameMethod::RotationMinimizing {
+    // Carried frames (RMF everywhere, Frenet across straight parts) need not meet themselves at
+    // a closed curve's seam: the mismatch is spread by arc length so the frame is continuous.
+    let closing = if closed && settings.method != FrameMethod::NormalProjection {
         let (end, first) = (frames[n - 1].x, frames[0]);
         end.dot(first.y).atan2(end.dot(first.x))
     } else {
@@ -200,6 +218,7 @@ pub fn scan_curve(
             t: raw[k].t,
             position: raw[k].position,
             d1: raw[k].d1,
+            chord: raw[k].chord,
             arc_length: arc[k],
             frame: frames[k],
             curvature: raw[k].curvature,
@@ -236,7 +255,7 @@ impl FrameTable {
     /// Samples the curve and walks it: the whole frames stage for one curve.
     #[must_use]
     pub fn build(curve: &BSpline, count: usize, settings: FrameSettings, twist_radians: &Keys, scale: &Keys) -> Self {
-        scan_curve(&sample_curve(curve, count), curve.closed, settings, twist_radians, scale)
+        scan_curve(&sample_curve(curve, count, settings), curve.closed, settings, twist_radians, scale)
     }
 
     /// The rest table: frames only, no twist or scale.
@@ -272,13 +291,19 @@ impl FrameTable {
         let h = 1.0 / (self.samples.len() - 1) as f64;
         let (w, dw) = hermite(s);
         let origin = a.position * w[0] + a.d1 * (h * w[1]) + b.position * w[2] + b.d1 * (h * w[3]);
-        let dcds = a.position * dw[0] + a.d1 * (h * dw[1]) + b.position * dw[2] + b.d1 * (h * dw[3]);
+        // The derivative's weights on the two positions cancel (dh00 = −dh01): written with the
+        // integrated chord instead of b − a, so f32 keeps the tangent to ε instead of ε·|c|/|chord|.
+        let dcds = a.chord * dw[2] + (a.d1 * dw[1] + b.d1 * dw[3]) * h;
         let z = dcds.normalize_or(a.frame.z);
         let arc_length =
             w[0] * a.arc_length + w[1] * h * a.d1.length() + w[2] * b.arc_length + w[3] * h * b.d1.length();
         let base = match self.settings.method {
             FrameMethod::NormalProjection => normal_projection(z, self.settings.up, self.settings.fallback).0,
-            FrameMethod::Frenet | FrameMethod::RotationMinimizing => double_reflection(a.position, &a.frame, origin, z),
+            FrameMethod::Frenet | FrameMethod::RotationMinimizing => {
+                // origin − a.position without cancellation: the Hermite weights sum to one.
+                let v1 = a.chord * w[2] + (a.d1 * w[1] + b.d1 * w[3]) * h;
+                double_reflection(v1, &a.frame, z)
+            }
         };
         let closing = if self.length > 0.0 { -self.closing * arc_length / self.length } else { 0.0 };
         let theta = self.twist.value(arc_length) + closing;

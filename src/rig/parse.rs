@@ -358,11 +358,12 @@ fn parse_animation(node: Node<'_>, curves: &[CurveRig]) -> Result<Animation, Err
                 return Err(tc.node().error("time must not be negative"));
             }
             if let Some(prev) = keyframes.last()
-                && time <= prev.time {
-                    return Err(tc
-                        .node()
-                        .error(format!("keyframes must have increasing times ({time} follows {})", prev.time)));
-                }
+                && time <= prev.time
+            {
+                return Err(tc
+                    .node()
+                    .error(format!("keyframes must have increasing times ({time} follows {})", prev.time)));
+            }
             let mut entries = Vec::new();
             if let Some(c) = ko.get("curves") {
                 let cn = c.node();

@@ -93,3 +93,53 @@ pub fn random_rig(rng: &mut Rng, length: f64) -> String {
         rng.range(0.5, 1.5),
     )
 }
+
+/// The shared GPU context for tests, or `None` (with a loud message) when there is no adapter.
+/// With `AXDEFORM_REQUIRE_GPU=1` a missing adapter fails the test instead (CI).
+pub fn gpu(test: &str) -> Option<&'static axdeform::gpu::GpuContext> {
+    static CTX: std::sync::OnceLock<Result<axdeform::gpu::GpuContext, String>> = std::sync::OnceLock::new();
+    let ctx = CTX.get_or_init(|| {
+        let r = axdeform::gpu::GpuContext::new().map_err(|e| e.to_string());
+        if let Ok(c) = &r {
+            eprintln!("GPU tests run on {}", c.adapter_name());
+        }
+        r
+    });
+    match ctx {
+        Ok(c) => Some(c),
+        Err(e) => {
+            if std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("{test}: AXDEFORM_REQUIRE_GPU=1 but no GPU adapter: {e}");
+            }
+            eprintln!("skipping {test}: no GPU adapter ({e})");
+            None
+        }
+    }
+}
+
+/// Element-wise comparison with a named tolerance (STYLE.md §9): panics with the count, the
+/// largest error and the first ten mismatches.
+pub fn assert_close(what: &str, cpu: &[DVec3], gpu: &[[f32; 3]], tolerance: f64) {
+    assert_eq!(cpu.len(), gpu.len(), "{what}: lengths differ");
+    let mut bad = Vec::new();
+    let mut worst: f64 = 0.0;
+    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        let g = DVec3::new(g[0] as f64, g[1] as f64, g[2] as f64);
+        let d = (*c - g).length();
+        worst = worst.max(if d.is_nan() { f64::INFINITY } else { d });
+        if d.is_nan() || d > tolerance {
+            bad.push((i, *c, g, d));
+        }
+    }
+    if !bad.is_empty() {
+        let mut msg = format!(
+            "{what}: {} of {} elements differ by more than {tolerance:e} (max {worst:e})\nindex | cpu | gpu | Δabs | Δrel\n",
+            bad.len(),
+            cpu.len()
+        );
+        for (i, c, g, d) in bad.iter().take(10) {
+            msg += &format!("{i} | {c:?} | {g:?} | {d:e} | {:e}\n", d / c.length().max(1e-30));
+        }
+        panic!("{msg}");
+    }
+}

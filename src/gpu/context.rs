@@ -1,0 +1,127 @@
+//! Device setup, apart from the work (STYLE.md §7): one [`GpuContext`] picks the adapter
+//! (honouring `WGPU_ADAPTER_NAME`), opens a device with the adapter's own limits, and holds the
+//! compiled pipelines.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+use std::time::Duration;
+
+use crate::error::Error;
+
+use super::pipelines::Pipelines;
+
+/// How long any single wait on the GPU may take before the run fails rather than hangs.
+pub const GPU_WAIT: Duration = Duration::from_secs(120);
+
+/// An open device and what it was opened on.
+pub struct GpuContext {
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+    lost: Arc<AtomicBool>,
+    pipelines: OnceLock<Pipelines>,
+}
+
+fn instance() -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+/// Every adapter wgpu can see, with its limits (for `axdeform info`).
+#[must_use]
+pub fn list_adapters() -> Vec<(wgpu::AdapterInfo, wgpu::Limits)> {
+    let adapters = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
+    adapters.iter().map(|a| (a.get_info(), a.limits())).collect()
+}
+
+/// One line naming an adapter: `name (backend, device type)`.
+#[must_use]
+pub fn describe(info: &wgpu::AdapterInfo) -> String {
+    format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type)
+}
+
+fn rank(t: wgpu::DeviceType) -> u8 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    }
+}
+
+impl GpuContext {
+    /// Opens the adapter named by `WGPU_ADAPTER_NAME` (a case-insensitive substring), else the
+    /// best one: discrete, integrated, virtual, then software (lavapipe).
+    pub fn new() -> Result<Self, Error> {
+        let adapters = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
+        let wanted = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty());
+        let adapter = match &wanted {
+            Some(name) => {
+                let name = name.to_lowercase();
+                adapters
+                    .into_iter()
+                    .find(|a| a.get_info().name.to_lowercase().contains(&name))
+                    .ok_or_else(|| Error::NoAdapter(format!("no adapter's name contains WGPU_ADAPTER_NAME={name:?}")))?
+            }
+            None => adapters.into_iter().min_by_key(|a| rank(a.get_info().device_type)).ok_or_else(|| {
+                Error::NoAdapter("wgpu found no adapter (on Linux: apt-get install mesa-vulkan-drivers)".into())
+            })?,
+        };
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("axdeform"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::NoAdapter(format!("{}: {e}", describe(&info))))?;
+        let lost = Arc::new(AtomicBool::new(false));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |_, _| flag.store(true, Ordering::SeqCst));
+        Ok(Self { adapter, device, queue, info, limits, lost, pipelines: OnceLock::new() })
+    }
+
+    /// `name (backend, device type)`.
+    #[must_use]
+    pub fn adapter_name(&self) -> String {
+        describe(&self.info)
+    }
+
+    /// The compute pipelines, compiled on first use.
+    pub fn pipelines(&self) -> &Pipelines {
+        self.pipelines.get_or_init(|| Pipelines::new(&self.device))
+    }
+
+    /// Waits for submitted work, failing (not hanging) on a lost device or a stuck queue.
+    pub fn wait(&self) -> Result<(), Error> {
+        if self.lost.load(Ordering::SeqCst) {
+            return Err(Error::Gpu(format!("device lost on {}", self.adapter_name())));
+        }
+        self.device
+            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(GPU_WAIT) })
+            .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.adapter_name())))?;
+        if self.lost.load(Ordering::SeqCst) {
+            return Err(Error::Gpu(format!("device lost on {}", self.adapter_name())));
+        }
+        Ok(())
+    }
+
+    /// Runs `work` inside validation and out-of-memory error scopes: any wgpu error becomes an
+    /// [`Error::Gpu`] even where nothing else would notice it.
+    pub fn checked<T>(&self, what: &str, work: impl FnOnce() -> Result<T, Error>) -> Result<T, Error> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let result = work();
+        let v = pollster::block_on(validation.pop());
+        let o = pollster::block_on(oom.pop());
+        if let Some(e) = v {
+            return Err(Error::Gpu(format!("{what}: validation error: {e}")));
+        }
+        if let Some(e) = o {
+            return Err(Error::Gpu(format!("{what}: out of GPU memory: {e}")));
+        }
+        result
+    }
+}

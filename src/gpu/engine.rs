@@ -1,0 +1,296 @@
+//! [`GpuEngine`]: buffers resident across frames. Binding is uploaded once per rest state; a new
+//! pose costs one small upload (control points, knots, headers, keys: bytes per curve, none per
+//! vertex) and three dispatches — frames, frames scan, deform — then an optional readback.
+//!
+//! Meshes larger than the adapter's storage-binding limit (lavapipe: 128 MiB, 5.5 M vertices at
+//! 24 bytes each) are split into chunks with their own buffers and bind groups; each chunk is
+//! dispatched in two dimensions past 65,535 workgroups.
+
+use glam::DVec3;
+use wgpu::util::DeviceExt;
+
+use super::context::GpuContext;
+use super::types::*;
+use crate::bind::Binding;
+use crate::error::Error;
+use crate::frames::Keys;
+use crate::frames::hierarchy::PosedCurve;
+use crate::rig::Rig;
+
+/// Workgroup size of every stage (`WG_SIZE` in the WGSL files).
+pub const WG_SIZE: u32 = 64;
+/// Most keys per twist or scale set (`MAX_KEYS` in `wgsl/frames_scan.wgsl`).
+pub const MAX_KEYS: usize = 64;
+
+struct Chunk {
+    start: usize,
+    len: usize,
+    deformed: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    // Kept alive for the bind group.
+    _buffers: [wgpu::Buffer; 3],
+}
+
+/// The resident GPU state of one bound scene.
+pub struct GpuEngine<'c> {
+    ctx: &'c GpuContext,
+    curve_count: usize,
+    samples_per_curve: usize,
+    vertex_count: usize,
+    headers: wgpu::Buffer,
+    ctrl: wgpu::Buffer,
+    knots: wgpu::Buffer,
+    samples: wgpu::Buffer,
+    keys: wgpu::Buffer,
+    states: wgpu::Buffer,
+    frames_bg: wgpu::BindGroup,
+    scan_bg: wgpu::BindGroup,
+    chunks: Vec<Chunk>,
+    _frames_params: wgpu::Buffer,
+}
+
+fn storage(ctx: &GpuContext, label: &str, contents: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC | extra,
+    })
+}
+
+fn zeroed(ctx: &GpuContext, label: &str, size: u64) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(16),
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    })
+}
+
+/// The largest chunk (in vertices) the adapter's limits allow: the biggest per-vertex buffer is
+/// the 24-byte binding array.
+#[must_use]
+pub fn max_chunk_vertices(limits: &wgpu::Limits) -> usize {
+    let binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    let by_size = (binding / size_of::<GpuBinding>() as u64) as usize;
+    let by_dispatch = limits.max_compute_workgroups_per_dimension as usize
+        * limits.max_compute_workgroups_per_dimension as usize
+        * WG_SIZE as usize;
+    (by_size.min(by_dispatch) / WG_SIZE as usize) * WG_SIZE as usize
+}
+
+impl<'c> GpuEngine<'c> {
+    /// Uploads a bound scene (bindings, and rest positions where influence zones need them).
+    pub fn new(ctx: &'c GpuContext, rig: &Rig, bindings: &[Binding], rest: &[DVec3]) -> Result<Self, Error> {
+        Self::with_chunk_limit(ctx, rig, bindings, rest, max_chunk_vertices(&ctx.limits))
+    }
+
+    /// As [`GpuEngine::new`], with chunks of at most `max_chunk` vertices.
+    pub fn with_chunk_limit(
+        ctx: &'c GpuContext,
+        rig: &Rig,
+        bindings: &[Binding],
+        rest: &[DVec3],
+        max_chunk: usize,
+    ) -> Result<Self, Error> {
+        if bindings.len() > u32::MAX as usize {
+            return Err(Error::Gpu(format!("{} vertices exceed the u32 index range", bindings.len())));
+        }
+        let max_chunk = max_chunk.max(WG_SIZE as usize);
+        ctx.checked("uploading the scene", || {
+            let p = ctx.pipelines();
+            let curve_count = rig.curves.len();
+            let k = rig.samples_per_curve;
+            let n_ctrl: usize = rig.curves.iter().map(|c| c.rest.len()).sum();
+            let n_knots: usize = rig.curves.iter().map(|c| c.rest.knots.len()).sum();
+            let frames_params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("axdeform.frames_params"),
+                contents: bytemuck::bytes_of(&GpuFramesParams {
+                    curve_count: curve_count as u32,
+                    samples_per_curve: k as u32,
+                    _pad0: 0,
+                    _pad1: 0,
+                }),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let headers = zeroed(ctx, "axdeform.curves", (curve_count * size_of::<GpuCurve>()) as u64);
+            let ctrl = zeroed(ctx, "axdeform.ctrl", (n_ctrl * 16) as u64);
+            let knots = zeroed(ctx, "axdeform.knots", (n_knots * 4) as u64);
+            let samples = zeroed(ctx, "axdeform.samples", (curve_count * k * size_of::<GpuSample>()) as u64);
+            let keys = zeroed(ctx, "axdeform.keys", (curve_count * 2 * MAX_KEYS * size_of::<GpuKey>()) as u64);
+            let states = zeroed(ctx, "axdeform.states", (curve_count * size_of::<GpuCurveState>()) as u64);
+            let frames_bg = p.frames.bind(&ctx.device, &[&frames_params, &headers, &ctrl, &knots, &samples]);
+            let scan_bg = p.frames_scan.bind(&ctx.device, &[&frames_params, &headers, &samples, &keys, &states]);
+            let mut chunks = Vec::new();
+            let mut start = 0;
+            while start < bindings.len() {
+                let len = max_chunk.min(bindings.len() - start);
+                let part = &bindings[start..start + len];
+                let gpu: Vec<GpuBinding> = part.iter().map(GpuBinding::from).collect();
+                let params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("axdeform.deform_params"),
+                    contents: bytemuck::bytes_of(&GpuDeformParams {
+                        vertex_count: len as u32,
+                        _pad0: 0,
+                        _pad1: 0,
+                        _pad2: 0,
+                    }),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let bind_buf =
+                    storage(ctx, "axdeform.bindings", bytemuck::cast_slice(&gpu), wgpu::BufferUsages::empty());
+                // Rest positions are read only where an influence weight is below 1.
+                let rest_buf = if part.iter().any(|b| b.weight < 1.0) {
+                    let flat: Vec<f32> =
+                        rest[start..start + len].iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
+                    storage(ctx, "axdeform.rest", bytemuck::cast_slice(&flat), wgpu::BufferUsages::empty())
+                } else {
+                    zeroed(ctx, "axdeform.rest (unused)", 16)
+                };
+                let deformed = zeroed(ctx, "axdeform.deformed", (len * 12) as u64);
+                let bind_group = p
+                    .deform
+                    .bind(&ctx.device, &[&params, &headers, &samples, &keys, &states, &bind_buf, &rest_buf, &deformed]);
+                chunks.push(Chunk { start, len, deformed, bind_group, _buffers: [params, bind_buf, rest_buf] });
+                start += len;
+            }
+            Ok(Self {
+                ctx,
+                curve_count,
+                samples_per_curve: k,
+                vertex_count: bindings.len(),
+                headers,
+                ctrl,
+                knots,
+                samples,
+                keys,
+                states,
+                frames_bg,
+                scan_bg,
+                chunks,
+                _frames_params: frames_params,
+            })
+        })
+    }
+
+    /// Number of vertex chunks.
+    #[must_use]
+    pub fn chunk_count(&self) -> usize {
+        self.chunks.len()
+    }
+
+    /// Writes a pose: the posed curves (after hierarchy) with the rig's twist and scale keys.
+    pub fn upload_pose(&self, posed: &[PosedCurve], rig: &Rig) -> Result<(), Error> {
+        let twist: Vec<&Keys> = rig.curves.iter().map(|c| &c.twist).collect();
+        let scale: Vec<&Keys> = rig.curves.iter().map(|c| &c.scale).collect();
+        for (c, (t, s)) in rig.curves.iter().zip(twist.iter().zip(&scale)) {
+            if t.keys.len() > MAX_KEYS || s.keys.len() > MAX_KEYS {
+                return Err(Error::Gpu(format!("curve `{}` has more than {MAX_KEYS} keys", c.name)));
+            }
+        }
+        let up = CurveUpload::new(posed, &twist, &scale, self.samples_per_curve);
+        let q = &self.ctx.queue;
+        q.write_buffer(&self.headers, 0, bytemuck::cast_slice(&up.headers));
+        q.write_buffer(&self.ctrl, 0, bytemuck::cast_slice(&up.ctrl));
+        q.write_buffer(&self.knots, 0, bytemuck::cast_slice(&up.knots));
+        q.write_buffer(&self.keys, 0, bytemuck::cast_slice(&up.keys));
+        Ok(())
+    }
+
+    /// Records the frames pass and the scan.
+    pub fn encode_frames(&self, encoder: &mut wgpu::CommandEncoder) {
+        let p = self.ctx.pipelines();
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("axdeform.frames"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&p.frames.pipeline);
+        pass.set_bind_group(0, &self.frames_bg, &[]);
+        pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
+        pass.set_pipeline(&p.frames_scan.pipeline);
+        pass.set_bind_group(0, &self.scan_bg, &[]);
+        pass.dispatch_workgroups((self.curve_count as u32).div_ceil(WG_SIZE), 1, 1);
+    }
+
+    /// Records the deform pass over every chunk.
+    pub fn encode_deform(&self, encoder: &mut wgpu::CommandEncoder) {
+        let p = self.ctx.pipelines();
+        let max = self.ctx.limits.max_compute_workgroups_per_dimension;
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("axdeform.deform"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&p.deform.pipeline);
+        for chunk in &self.chunks {
+            let groups = (chunk.len as u32).div_ceil(WG_SIZE);
+            let x = groups.min(max);
+            pass.set_bind_group(0, &chunk.bind_group, &[]);
+            pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+        }
+    }
+
+    /// Uploads a pose and runs frames and deform, waiting for the GPU.
+    pub fn pose(&self, posed: &[PosedCurve], rig: &Rig) -> Result<(), Error> {
+        self.ctx.checked("posing", || {
+            self.upload_pose(posed, rig)?;
+            self.run(|e| {
+                self.encode_frames(e);
+                self.encode_deform(e);
+            })
+        })
+    }
+
+    /// Records with `f`, submits, and waits.
+    pub fn run(&self, f: impl FnOnce(&mut wgpu::CommandEncoder)) -> Result<(), Error> {
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("axdeform") });
+        f(&mut encoder);
+        self.ctx.queue.submit([encoder.finish()]);
+        self.ctx.wait()
+    }
+
+    fn read_buffer(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, Error> {
+        self.ctx.checked("reading back", || {
+            let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("axdeform.readback"),
+                size,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.run(|e| e.copy_buffer_to_buffer(buffer, 0, &staging, 0, size))?;
+            let (tx, rx) = std::sync::mpsc::channel();
+            staging.map_async(wgpu::MapMode::Read, .., move |r| {
+                let _ = tx.send(r);
+            });
+            self.ctx.wait()?;
+            rx.recv()
+                .map_err(|_| Error::Gpu("readback never completed".into()))?
+                .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
+            let bytes = staging.get_mapped_range(..).map_err(|e| Error::Gpu(format!("mapping: {e}")))?.to_vec();
+            staging.unmap();
+            Ok(bytes)
+        })
+    }
+
+    /// The deformed positions of every vertex, in mesh order.
+    pub fn read_positions(&self) -> Result<Vec<[f32; 3]>, Error> {
+        let mut out = vec![[0.0f32; 3]; self.vertex_count];
+        for chunk in &self.chunks {
+            let bytes = self.read_buffer(&chunk.deformed, (chunk.len * 12) as u64)?;
+            out[chunk.start..chunk.start + chunk.len].copy_from_slice(bytemuck::cast_slice(&bytes));
+        }
+        Ok(out)
+    }
+
+    /// The posed LCF tables, `samples_per_curve` samples per curve.
+    pub fn read_samples(&self) -> Result<Vec<GpuSample>, Error> {
+        let bytes = self
+            .read_buffer(&self.samples, (self.curve_count * self.samples_per_curve * size_of::<GpuSample>()) as u64)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    /// Per-curve arc length and RMF closing angle.
+    pub fn read_states(&self) -> Result<Vec<GpuCurveState>, Error> {
+        let bytes = self.read_buffer(&self.states, (self.curve_count * size_of::<GpuCurveState>()) as u64)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+}

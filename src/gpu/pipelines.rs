@@ -1,0 +1,115 @@
+//! Compute pipelines built from declared binding lists (STYLE.md §6): each stage names its
+//! bindings in order, the bind-group layout is generated from that list, index = position.
+
+use super::shaders;
+
+/// What one binding of a stage is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slot {
+    Uniform,
+    ReadOnly,
+    ReadWrite,
+}
+
+/// One compute stage: its pipeline and the layout of its bind group 0.
+pub struct Stage {
+    pub pipeline: wgpu::ComputePipeline,
+    pub layout: wgpu::BindGroupLayout,
+    pub label: &'static str,
+}
+
+/// The three per-pose stages.
+pub struct Pipelines {
+    pub frames: Stage,
+    pub frames_scan: Stage,
+    pub deform: Stage,
+}
+
+/// Bindings of `wgsl/frames.wgsl`: params, curves, ctrl, knots, samples.
+pub const FRAMES_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
+/// Bindings of `wgsl/frames_scan.wgsl`: params, curves, samples, keys, states.
+pub const SCAN_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadWrite, Slot::ReadWrite, Slot::ReadWrite];
+/// Bindings of `wgsl/deform.wgsl`: params, curves, samples, keys, states, bindings, rest, deformed.
+pub const DEFORM_SLOTS: &[Slot] = &[
+    Slot::Uniform,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadWrite,
+];
+
+impl Pipelines {
+    /// Compiles every stage.
+    #[must_use]
+    pub fn new(device: &wgpu::Device) -> Self {
+        Self {
+            frames: Stage::new(device, "axdeform.frames", shaders::FRAMES, FRAMES_SLOTS),
+            frames_scan: Stage::new(device, "axdeform.frames_scan", shaders::FRAMES_SCAN, SCAN_SLOTS),
+            deform: Stage::new(device, "axdeform.deform", shaders::DEFORM, DEFORM_SLOTS),
+        }
+    }
+}
+
+impl Stage {
+    fn new(device: &wgpu::Device, label: &'static str, source: &str, slots: &[Slot]) -> Self {
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = slots
+            .iter()
+            .enumerate()
+            .map(|(i, slot)| wgpu::BindGroupLayoutEntry {
+                binding: i as u32,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: match slot {
+                    Slot::Uniform => wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    Slot::ReadOnly | Slot::ReadWrite => wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: *slot == Slot::ReadOnly },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                },
+                count: None,
+            })
+            .collect();
+        let layout =
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(label),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(label),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        Self { pipeline, layout, label }
+    }
+
+    /// A bind group over `buffers`, in slot order.
+    #[must_use]
+    pub fn bind(&self, device: &wgpu::Device, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .collect();
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(self.label),
+            layout: &self.layout,
+            entries: &entries,
+        })
+    }
+}

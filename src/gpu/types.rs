@@ -1,0 +1,179 @@
+//! Plain mirrors of the WGSL structs in `wgsl/shared/types.wgsl` (kept in sync with it; the test
+//! `gpu_layouts_match_wgsl` compares sizes and member offsets through naga). No glam types inside:
+//! conversion happens at one boundary, [`GpuCurve::new`] and friends.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::bind::Binding;
+use crate::frames::hierarchy::PosedCurve;
+use crate::frames::{Interpolation, Keys};
+
+/// Mirrors `Curve`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuCurve {
+    pub degree: u32,
+    pub n_ctrl: u32,
+    pub ctrl_offset: u32,
+    pub knot_offset: u32,
+    pub sample_offset: u32,
+    pub sample_count: u32,
+    pub method: u32,
+    pub closed: u32,
+    pub twist_offset: u32,
+    pub twist_count: u32,
+    pub twist_interp: u32,
+    pub scale_offset: u32,
+    pub scale_count: u32,
+    pub scale_interp: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub up: [f32; 4],
+    pub fallback: [f32; 4],
+}
+
+/// Mirrors `Sample`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuSample {
+    pub position: [f32; 3],
+    pub arc_length: f32,
+    pub d1: [f32; 3],
+    pub curvature: f32,
+    pub frame_x: [f32; 3],
+    pub segment: f32,
+    pub frame_z: [f32; 3],
+    pub theta: f32,
+    pub normal: [f32; 3],
+    pub scale: f32,
+    pub chord: [f32; 3],
+    pub _pad: f32,
+}
+
+/// Mirrors `Key`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuKey {
+    pub t: f32,
+    pub value: f32,
+    pub s: f32,
+    pub m: f32,
+}
+
+/// Mirrors `CurveState`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuCurveState {
+    pub length: f32,
+    pub closing: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+}
+
+/// Mirrors `Binding`: 24 bytes per vertex.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuBinding {
+    pub curve: u32,
+    pub t: f32,
+    pub u: f32,
+    pub v: f32,
+    pub w: f32,
+    pub weight: f32,
+}
+
+/// Mirrors `FramesParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuFramesParams {
+    pub curve_count: u32,
+    pub samples_per_curve: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// Mirrors `DeformParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuDeformParams {
+    pub vertex_count: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+const _: () = assert!(size_of::<GpuCurve>() == 96);
+const _: () = assert!(size_of::<GpuSample>() == 96);
+const _: () = assert!(size_of::<GpuKey>() == 16);
+const _: () = assert!(size_of::<GpuCurveState>() == 16);
+const _: () = assert!(size_of::<GpuBinding>() == 24);
+const _: () = assert!(size_of::<GpuFramesParams>() == 16);
+const _: () = assert!(size_of::<GpuDeformParams>() == 16);
+
+impl From<&Binding> for GpuBinding {
+    fn from(b: &Binding) -> Self {
+        Self { curve: b.curve, t: b.t as f32, u: b.u as f32, v: b.v as f32, w: b.w as f32, weight: b.weight as f32 }
+    }
+}
+
+fn v4(v: glam::DVec3) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, 0.0]
+}
+
+/// Everything the frames passes need about the posed curves, flattened into GPU arrays.
+#[derive(Clone, Debug, Default)]
+pub struct CurveUpload {
+    pub headers: Vec<GpuCurve>,
+    pub ctrl: Vec<[f32; 4]>,
+    pub knots: Vec<f32>,
+    pub keys: Vec<GpuKey>,
+}
+
+impl CurveUpload {
+    /// Flattens posed curves with their twist (radians) and scale keys.
+    #[must_use]
+    pub fn new(posed: &[PosedCurve], twist: &[&Keys], scale: &[&Keys], samples_per_curve: usize) -> Self {
+        let mut up = Self::default();
+        for (i, pc) in posed.iter().enumerate() {
+            let s = &pc.spline;
+            let push_keys = |keys: &mut Vec<GpuKey>, k: &Keys| -> (u32, u32, u32) {
+                let off = keys.len() as u32;
+                keys.extend(k.keys.iter().map(|&(t, v)| GpuKey { t: t as f32, value: v as f32, s: 0.0, m: 0.0 }));
+                (off, k.keys.len() as u32, interp_id(k.interpolation))
+            };
+            let (twist_offset, twist_count, twist_interp) = push_keys(&mut up.keys, twist[i]);
+            let (scale_offset, scale_count, scale_interp) = push_keys(&mut up.keys, scale[i]);
+            up.headers.push(GpuCurve {
+                degree: s.degree as u32,
+                n_ctrl: s.len() as u32,
+                ctrl_offset: up.ctrl.len() as u32,
+                knot_offset: up.knots.len() as u32,
+                sample_offset: (i * samples_per_curve) as u32,
+                sample_count: samples_per_curve as u32,
+                method: pc.settings.method.gpu_id(),
+                closed: u32::from(s.closed),
+                twist_offset,
+                twist_count,
+                twist_interp,
+                scale_offset,
+                scale_count,
+                scale_interp,
+                _pad0: 0,
+                _pad1: 0,
+                up: v4(pc.settings.up),
+                fallback: v4(pc.settings.fallback),
+            });
+            up.ctrl.extend(s.control_points.iter().map(|&q| v4(q)));
+            up.knots.extend(s.knots.iter().map(|&k| k as f32));
+        }
+        // Storage bindings may not be empty.
+        if up.keys.is_empty() {
+            up.keys.push(GpuKey::zeroed());
+        }
+        up
+    }
+}
+
+fn interp_id(i: Interpolation) -> u32 {
+    i.gpu_id()
+}

@@ -1,0 +1,181 @@
+//! The GPU path against the CPU reference, element-wise, on lavapipe in CI.
+
+use axdeform::BoundScene;
+use axdeform::bind::Binding;
+use axdeform::frames::hierarchy;
+use axdeform::gpu::GpuEngine;
+use axdeform::mesh::bbox_diagonal;
+use axdeform::shapes;
+use glam::DVec3;
+
+use crate::common::{Rng, assert_close, gpu, points_json, random_rig, rig};
+
+/// GPU positions must match the f64 CPU reference within this fraction of the posed bounding-box
+/// diagonal (issue: GPU engine). f32 rounding of t, offsets and the table, plus the f32 walk of
+/// the RMF propagation over 512–1024 samples, stays around 1e-6 of the diagonal.
+const POSITION_TOLERANCE: f64 = 1e-5;
+
+fn check_scene(what: &str, ctx: &axdeform::gpu::GpuContext, scene: &BoundScene, max_chunk: Option<usize>) {
+    let rig = &scene.rig;
+    let (_, tables) = scene.pose(rig);
+    let cpu = scene.deform_cpu(&tables);
+    let engine = match max_chunk {
+        Some(m) => GpuEngine::with_chunk_limit(ctx, rig, &scene.bindings, &scene.rest_positions, m),
+        None => GpuEngine::new(ctx, rig, &scene.bindings, &scene.rest_positions),
+    }
+    .unwrap();
+    let posed = hierarchy::resolve(rig, &scene.rest_tables);
+    engine.pose(&posed, rig).unwrap_or_else(|e| panic!("{what}: {e}"));
+    let gpu_out = engine.read_positions().unwrap();
+    assert_close(what, &cpu, &gpu_out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
+}
+
+#[test]
+fn gpu_matches_cpu_on_random_rigs() {
+    let Some(ctx) = gpu("gpu_matches_cpu_on_random_rigs") else { return };
+    let mut rng = Rng(31337);
+    let mesh = shapes::tube(-0.2, 4.2, 0.3, 48, 12);
+    for case in 0..36 {
+        let mut json = random_rig(&mut rng, 4.0);
+        if case % 3 == 2 {
+            json = json.replace("\"degree\":", "\"closed\":true,\"degree\":");
+        }
+        let r = rig(&json);
+        let scene = BoundScene::bind(r, mesh.positions.clone());
+        check_scene(&format!("case {case}: {json}"), ctx, &scene, None);
+    }
+}
+
+#[test]
+fn gpu_matches_cpu_on_hierarchies_and_influence() {
+    let Some(ctx) = gpu("gpu_matches_cpu_on_hierarchies_and_influence") else { return };
+    let mut rng = Rng(99);
+    for case in 0..8 {
+        let body: Vec<DVec3> = (0..6).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
+        let body_pose: Vec<DVec3> =
+            body.iter().map(|p| *p + DVec3::new(0.0, rng.range(-0.6, 0.6), rng.range(-0.6, 0.6))).collect();
+        let arm: Vec<DVec3> = (0..4).map(|i| DVec3::new(2.5, 0.5 + 0.6 * i as f64, 0.0)).collect();
+        let arm_pose: Vec<DVec3> =
+            arm.iter().map(|p| *p + DVec3::new(rng.range(-0.3, 0.3), 0.0, rng.range(-0.3, 0.3))).collect();
+        let finger: Vec<DVec3> = (0..4).map(|i| DVec3::new(2.5 + 0.3 * i as f64, 2.6, 0.0)).collect();
+        let method = ["normal_projection", "frenet", "rotation_minimizing"][case % 3];
+        let json = format!(
+            r#"{{"version":1,"samples_per_curve":1024,"curves":[
+            {{"name":"body","control_points":{},"pose":{{"control_points":{}}},"frames":{{"method":"{method}"}},
+              "twist":{{"interpolation":"cubic","keys":[{{"t":0,"degrees":0}},{{"t":0.5,"degrees":{}}},{{"t":1,"degrees":30}}]}}}},
+            {{"name":"arm","control_points":{},"pose":{{"control_points":{}}},"parent":{{"curve":"body"}},"frames":{{"up":[0,0,1]}},
+              "influence":{{"r_min":0.15,"r_max":0.35}},"scale":{{"keys":[{{"t":0,"value":1}},{{"t":1,"value":0.5}}]}}}},
+            {{"name":"finger","control_points":{},"parent":{{"curve":"arm","t":1}},"twist":{{"interpolation":"linear","keys":[{{"t":0,"degrees":0}},{{"t":1,"degrees":90}}]}}}}]}}"#,
+            points_json(&body),
+            points_json(&body_pose),
+            rng.range(-180.0, 180.0),
+            points_json(&arm),
+            points_json(&arm_pose),
+            points_json(&finger)
+        );
+        // The arm runs along +Y, so its `up` is +Z: normal projection is ill-conditioned where the
+        // tangent nears `up` (eq 9's singularity), and f32 cannot follow it there.
+        let r = rig(&json);
+        let mut pts = shapes::tube(0.0, 5.0, 0.3, 60, 12).positions;
+        pts.extend(shapes::tube(0.5, 2.3, 0.25, 20, 10).positions.iter().map(|p| DVec3::new(2.5 + p.z, p.x, p.y)));
+        pts.extend(shapes::tube(0.0, 1.0, 0.1, 10, 8).positions.iter().map(|p| DVec3::new(2.5 + p.x, 2.6 + p.y, p.z)));
+        let scene = BoundScene::bind(r, pts);
+        check_scene(&format!("hierarchy case {case}"), ctx, &scene, None);
+    }
+}
+
+#[test]
+fn gpu_frames_table_matches_cpu_table() {
+    let Some(ctx) = gpu("gpu_frames_table_matches_cpu_table") else { return };
+    let mut rng = Rng(5);
+    for case in 0..12 {
+        let mut json = random_rig(&mut rng, 4.0);
+        if case % 2 == 1 {
+            json = json.replace("\"degree\":", "\"closed\":true,\"degree\":");
+        }
+        let r = rig(&json);
+        let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
+        let (_, tables) = scene.pose(&r);
+        let engine = GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+        engine.pose(&hierarchy::resolve(&r, &scene.rest_tables), &r).unwrap();
+        let samples = engine.read_samples().unwrap();
+        let states = engine.read_states().unwrap();
+        let table = &tables[0];
+        assert!((states[0].length as f64 - table.length).abs() < 1e-5 * table.length, "case {case}: length");
+        assert!(
+            (states[0].closing as f64 - table.closing).abs() < 1e-3,
+            "case {case}: closing {} vs {}",
+            states[0].closing,
+            table.closing
+        );
+        let scale = table.length;
+        for (k, (g, c)) in samples.iter().zip(&table.samples).enumerate() {
+            let gp = DVec3::from_array(g.position.map(f64::from));
+            assert!((gp - c.position).length() < 1e-5 * scale, "case {case} sample {k}: position");
+            assert!((g.arc_length as f64 - c.arc_length).abs() < 1e-5 * scale, "case {case} sample {k}: arc length");
+            let gx = DVec3::from_array(g.frame_x.map(f64::from));
+            assert!(
+                (gx - c.frame.x).length() < 1e-3,
+                "case {case} sample {k}: frame x {gx:?} vs {:?}\n{json}",
+                c.frame.x
+            );
+            let cl = table.lcf_at(c.t);
+            assert!(
+                (g.theta as f64 - cl.theta).abs() < 1e-4 * (1.0 + cl.theta.abs()),
+                "case {case} sample {k}: θ {} vs {}",
+                g.theta,
+                cl.theta
+            );
+            assert!((g.scale as f64 - cl.scale).abs() < 1e-4, "case {case} sample {k}: scale");
+        }
+    }
+}
+
+#[test]
+fn chunked_dispatch_matches_cpu() {
+    let Some(ctx) = gpu("chunked_dispatch_matches_cpu") else { return };
+    let json = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+        "pose":{"control_points":[[0,0,0],[1,0.8,0],[2,0,0.8],[3,-0.8,0],[4,0,0]]},
+        "twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":300}]}}]}"#;
+    let scene = BoundScene::bind(rig(json), shapes::tube(0.0, 4.0, 0.3, 400, 64).positions);
+    let engine = GpuEngine::with_chunk_limit(ctx, &scene.rig, &scene.bindings, &scene.rest_positions, 1000).unwrap();
+    assert_eq!(engine.chunk_count(), scene.bindings.len().div_ceil(1024), "chunks round down to whole workgroups");
+    check_scene("chunks of 1000", ctx, &scene, Some(1000));
+}
+
+/// Ten million vertices: beyond lavapipe's 128 MiB storage binding (5.6 M vertices of 24 bytes),
+/// so the engine must split. Bindings are generated directly (binding 10 M vertices is the CPU
+/// binder's job, measured in benches).
+#[test]
+fn ten_million_vertices_in_chunks_match_cpu() {
+    let Some(ctx) = gpu("ten_million_vertices_in_chunks_match_cpu") else { return };
+    let json = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+        "pose":{"control_points":[[0,0,0],[1,1,0],[2,0,1],[3,-1,0],[4,0,0]]},
+        "frames":{"method":"rotation_minimizing"},
+        "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":200},{"t":1,"degrees":90}]}}]}"#;
+    let r = rig(json);
+    let scene = BoundScene::bind(r.clone(), Vec::new());
+    let n = 10_000_000;
+    let mut rng = Rng(10);
+    let bindings: Vec<Binding> = (0..n)
+        .map(|_| {
+            let a = rng.range(0.0, std::f64::consts::TAU);
+            let rad = rng.range(0.0, 0.3);
+            Binding { curve: 0, t: rng.unit(), u: rad * a.cos(), v: rad * a.sin(), w: 0.0, weight: 1.0 }
+        })
+        .collect();
+    let engine = GpuEngine::new(ctx, &r, &bindings, &[]).unwrap();
+    assert!(engine.chunk_count() >= 2, "10 M vertices must not fit one binding on this adapter");
+    engine.pose(&hierarchy::resolve(&r, &scene.rest_tables), &r).unwrap();
+    let gpu_out = engine.read_positions().unwrap();
+    let (_, tables) = scene.pose(&r);
+    // The CPU reference on the f32-rounded bindings the GPU was given: the comparison is of the
+    // deformation, not of the upload's rounding.
+    let rest = vec![DVec3::ZERO; n];
+    let rounded: Vec<Binding> = bindings
+        .iter()
+        .map(|b| Binding { t: b.t as f32 as f64, u: b.u as f32 as f64, v: b.v as f32 as f64, ..*b })
+        .collect();
+    let cpu = axdeform::deform::deform(&rounded, &rest, &tables);
+    assert_close("10M vertices", &cpu, &gpu_out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
+}

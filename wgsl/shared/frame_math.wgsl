@@ -1,0 +1,78 @@
+// Frame constructions, twin of `src/frames/methods.rs`. Pure functions of their arguments.
+
+struct Frame {
+    x: vec3<f32>,
+    y: vec3<f32>,
+    z: vec3<f32>,
+}
+
+fn any_orthonormal(v: vec3<f32>) -> vec3<f32> {
+    // glam's any_orthonormal_vector: a branch-free choice from the sign of z.
+    let s = select(-1.0, 1.0, v.z >= 0.0);
+    let a = -1.0 / (s + v.z);
+    let b = v.x * v.y * a;
+    return vec3<f32>(1.0 + s * v.x * v.x * a, s * b, -s * v.x);
+}
+
+fn normalize_or(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
+    let l = length(v);
+    if l > 0.0 {
+        return v / l;
+    }
+    return fallback;
+}
+
+// Eq 9 with the fallback where the projection vanishes.
+fn normal_projection(z: vec3<f32>, up: vec3<f32>, fallback: vec3<f32>) -> Frame {
+    var dir = up - z * dot(up, z);
+    if length(dir) <= VANISH * length(up) {
+        dir = fallback - z * dot(fallback, z);
+    }
+    let y = normalize_or(dir, any_orthonormal(z));
+    return Frame(cross(y, z), y, z);
+}
+
+// Frame from z and an approximate x (re-orthogonalized).
+fn frame_from_zx(z: vec3<f32>, x: vec3<f32>) -> Frame {
+    let xo = normalize_or(x - z * dot(x, z), any_orthonormal(z));
+    return Frame(xo, cross(z, xo), z);
+}
+
+// One double-reflection step (Wang et al. 2008): frame f0 carried along the chord v1 to a point
+// with tangent t1. The chord comes in formed without cancellation (see `src/frames/methods.rs`).
+fn double_reflection(v1: vec3<f32>, f0: Frame, t1: vec3<f32>) -> Frame {
+    let c1 = dot(v1, v1);
+    if c1 == 0.0 {
+        // No step: project instead (see `double_reflection` in `src/frames/methods.rs`).
+        return frame_from_zx(t1, f0.x);
+    }
+    let r_l = f0.x - v1 * (2.0 / c1 * dot(v1, f0.x));
+    let t_l = f0.z - v1 * (2.0 / c1 * dot(v1, f0.z));
+    let v2 = t1 - t_l;
+    let c2 = dot(v2, v2);
+    var r1 = r_l;
+    if c2 > 0.0 {
+        r1 = r_l - v2 * (2.0 / c2 * dot(v2, r_l));
+    }
+    return frame_from_zx(t1, r1);
+}
+
+// x' = cosθ·x + sinθ·y, y' = −sinθ·x + cosθ·y.
+fn twisted(f: Frame, theta: f32) -> Frame {
+    let s = sin(theta);
+    let c = cos(theta);
+    return Frame(f.x * c + f.y * s, f.y * c - f.x * s, f.z);
+}
+
+// Cubic Hermite basis (h00, h10, h01, h11) at s.
+fn hermite(s: f32) -> vec4<f32> {
+    let s2 = s * s;
+    let s3 = s2 * s;
+    return vec4<f32>(2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
+}
+
+// Its derivative with respect to s.
+fn hermite_ds(s: f32) -> vec4<f32> {
+    let s2 = s * s;
+    return vec4<f32>(6.0 * s2 - 6.0 * s, 3.0 * s2 - 4.0 * s + 1.0, -6.0 * s2 + 6.0 * s, 3.0 * s2 - 2.0 * s);
+}

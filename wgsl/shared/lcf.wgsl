@@ -1,0 +1,136 @@
+// The LCF at any t from a curve's table, and twist/scale keys over arc length: twin of
+// `FrameTable::lcf_at` in `src/frames/table.rs` and `KeyCurve::value` in `src/frames/keys.rs`.
+// Expects the including stage to bind `curves`, `samples`, `keys` and `states`.
+
+struct Lcf {
+    origin: vec3<f32>,
+    frame: Frame,
+    theta: f32,
+    scale: f32,
+    arc_length: f32,
+    curvature: f32,
+    normal: vec3<f32>,
+}
+
+// First key index whose arc length exceeds x.
+fn upper_key(off: u32, n: u32, x: f32) -> u32 {
+    var lo = 0u;
+    var hi = n;
+    loop {
+        if lo >= hi {
+            break;
+        }
+        let mid = (lo + hi) / 2u;
+        if keys[off + mid].s <= x {
+            lo = mid + 1u;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+fn key_value(off: u32, n: u32, interp: u32, closed: bool, length: f32, default_value: f32, arc: f32) -> f32 {
+    if n == 0u {
+        return default_value;
+    }
+    if n == 1u {
+        return keys[off].value;
+    }
+    var x = arc;
+    var a = 0u;
+    var b = 0u;
+    var s_b = 0.0;
+    if closed {
+        if x < keys[off].s {
+            x += length;
+        }
+        a = max(upper_key(off, n, x), 1u) - 1u;
+        b = (a + 1u) % n;
+        s_b = select(keys[off + b].s, keys[off].s + length, b == 0u);
+    } else {
+        if arc <= keys[off].s {
+            return keys[off].value;
+        }
+        if arc >= keys[off + n - 1u].s {
+            return keys[off + n - 1u].value;
+        }
+        a = upper_key(off, n, arc) - 1u;
+        b = a + 1u;
+        s_b = keys[off + b].s;
+    }
+    let s_a = keys[off + a].s;
+    let h = s_b - s_a;
+    let va = keys[off + a].value;
+    if h <= 0.0 {
+        return va;
+    }
+    let vb = keys[off + b].value;
+    let sigma = clamp((x - s_a) / h, 0.0, 1.0);
+    if interp == INTERP_LINEAR {
+        return (1.0 - sigma) * va + sigma * vb;
+    }
+    if interp == INTERP_COSINE {
+        let s2 = (1.0 - cos(sigma * PI)) * 0.5;
+        return (1.0 - s2) * va + s2 * vb;
+    }
+    let ca = 1.0 - sigma;
+    let cb = sigma;
+    return ca * va + cb * vb + ((ca * ca * ca - ca) * keys[off + a].m + (cb * cb * cb - cb) * keys[off + b].m) * h * h / 6.0;
+}
+
+// Sample interval k and local s ∈ [0, 1] of t on a table of `count` samples.
+fn table_interval(c: Curve, t_in: f32) -> vec2<f32> {
+    var t = clamp(t_in, 0.0, 1.0);
+    if c.closed == 1u {
+        t = t_in - floor(t_in);
+    }
+    let x = t * f32(c.sample_count - 1u);
+    let k = min(u32(floor(x)), c.sample_count - 2u);
+    return vec2<f32>(f32(k), x - f32(k));
+}
+
+// Arc length at t: cubic Hermite from the samples' arc lengths and speeds.
+fn arc_length_at(c: Curve, t: f32) -> f32 {
+    let ks = table_interval(c, t);
+    let a = samples[c.sample_offset + u32(ks.x)];
+    let b = samples[c.sample_offset + u32(ks.x) + 1u];
+    let h = 1.0 / f32(c.sample_count - 1u);
+    let w = hermite(ks.y);
+    return w.x * a.arc_length + w.y * h * length(a.d1) + w.z * b.arc_length + w.w * h * length(b.d1);
+}
+
+fn lcf_at(ci: u32, t: f32) -> Lcf {
+    let c = curves[ci];
+    let ks = table_interval(c, t);
+    let a = samples[c.sample_offset + u32(ks.x)];
+    let b = samples[c.sample_offset + u32(ks.x) + 1u];
+    let h = 1.0 / f32(c.sample_count - 1u);
+    let s = ks.y;
+    let w = hermite(s);
+    let dw = hermite_ds(s);
+    let origin = a.position * w.x + a.d1 * (h * w.y) + b.position * w.z + b.d1 * (h * w.w);
+    // With the integrated chord, not b − a: no cancellation (see `FrameTable::lcf_at`).
+    let dcds = a.chord * dw.z + (a.d1 * dw.y + b.d1 * dw.w) * h;
+    let z = normalize_or(dcds, a.frame_z);
+    let arc = w.x * a.arc_length + w.y * h * length(a.d1) + w.z * b.arc_length + w.w * h * length(b.d1);
+    var base: Frame;
+    if c.method == METHOD_NORMAL_PROJECTION {
+        base = normal_projection(z, c.up.xyz, c.fallback.xyz);
+    } else {
+        let fa = Frame(a.frame_x, cross(a.frame_z, a.frame_x), a.frame_z);
+        // origin − a.position without cancellation: the Hermite weights sum to one.
+        let v1 = a.chord * w.z + (a.d1 * w.y + b.d1 * w.w) * h;
+        base = double_reflection(v1, fa, z);
+    }
+    let st = states[ci];
+    var closing = 0.0;
+    if st.length > 0.0 {
+        closing = -st.closing * arc / st.length;
+    }
+    let closed = c.closed == 1u;
+    let theta = key_value(c.twist_offset, c.twist_count, c.twist_interp, closed, st.length, 0.0, arc) + closing;
+    let scale = key_value(c.scale_offset, c.scale_count, c.scale_interp, closed, st.length, 1.0, arc);
+    let normal = normalize_or(a.normal * (1.0 - s) + b.normal * s, vec3<f32>(0.0));
+    return Lcf(origin, twisted(base, theta), theta, scale, arc, a.curvature * (1.0 - s) + b.curvature * s, normal);
+}

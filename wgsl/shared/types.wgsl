@@ -1,0 +1,100 @@
+// GPU data layouts shared by every stage. Kept in sync with `src/gpu/types.rs`: the test
+// `gpu_layouts_match_wgsl` reads these structs through naga and compares sizes and offsets.
+
+// One curve's header: where its data lives in the shared arrays and how to build its frames.
+struct Curve {
+    degree: u32,
+    n_ctrl: u32,
+    ctrl_offset: u32,
+    knot_offset: u32,
+    sample_offset: u32,
+    sample_count: u32,
+    method: u32,
+    closed: u32,
+    twist_offset: u32,
+    twist_count: u32,
+    twist_interp: u32,
+    scale_offset: u32,
+    scale_count: u32,
+    scale_interp: u32,
+    _pad0: u32,
+    _pad1: u32,
+    up: vec4<f32>,
+    fallback: vec4<f32>,
+}
+
+// One LCF table sample (`src/frames/table.rs`, `Sample`).
+struct Sample {
+    position: vec3<f32>,
+    arc_length: f32,
+    d1: vec3<f32>,
+    curvature: f32,
+    // Frame lx before twist. In the frames pass: the frame's start value (zero where a Frenet
+    // frame is undefined); after the scan: the final untwisted lx.
+    frame_x: vec3<f32>,
+    // Arc length of [t_k, t_k+1] (frames pass output, scan input).
+    segment: f32,
+    frame_z: vec3<f32>,
+    theta: f32,
+    normal: vec3<f32>,
+    scale: f32,
+    // c(t_k+1) − c(t_k), integrated from c' so it carries no cancellation (zero on the last).
+    chord: vec3<f32>,
+    _pad: f32,
+}
+
+// A twist or scale key: t and value from the rig; s (arc length) and m (cubic spline second
+// derivative) written by the scan pass.
+struct Key {
+    t: f32,
+    value: f32,
+    s: f32,
+    m: f32,
+}
+
+// Per-curve results of the scan pass.
+struct CurveState {
+    length: f32,
+    closing: f32,
+    _pad0: f32,
+    _pad1: f32,
+}
+
+// Axial coordinates of one vertex (`src/bind/mod.rs`, `Binding`).
+struct Binding {
+    curve: u32,
+    t: f32,
+    u: f32,
+    v: f32,
+    w: f32,
+    weight: f32,
+}
+
+struct FramesParams {
+    curve_count: u32,
+    samples_per_curve: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+struct DeformParams {
+    vertex_count: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+const METHOD_NORMAL_PROJECTION: u32 = 0u;
+const METHOD_FRENET: u32 = 1u;
+const METHOD_ROTATION_MINIMIZING: u32 = 2u;
+
+const INTERP_LINEAR: u32 = 0u;
+const INTERP_COSINE: u32 = 1u;
+const INTERP_CUBIC: u32 = 2u;
+
+const PI: f32 = 3.14159265358979;
+// Relative size below which a projection or a curvature counts as vanished (DESIGN.md §2).
+const VANISH: f32 = 1e-9;
+// Relative |c' × c''| below which a curve counts as straight (Frenet, principal normal): chosen
+// above f32 rounding so both backends agree (`STRAIGHT` in `src/frames/methods.rs`).
+const STRAIGHT: f32 = 1e-5;
