@@ -1,1 +1,97 @@
-fn main() {}
+//! Per-stage throughput, CPU and GPU apart (STYLE.md §14). Inputs are built before the timed
+//! loops. Run: `cargo bench --bench stages`. GPU groups name their adapter, or skip with a message.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use axdeform::BoundScene;
+use axdeform::bind::Binder;
+use axdeform::curve::BSpline;
+use axdeform::frames::hierarchy;
+use axdeform::gpu::{GpuContext, GpuEngine};
+use axdeform::rig::parse_rig;
+use axdeform::shapes;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+
+const VERTICES: usize = 1_000_000;
+
+/// A bent, twisted rod rig with 1024 samples, and a dense tube of about `VERTICES` vertices.
+fn scene() -> (axdeform::rig::Rig, Vec<glam::DVec3>) {
+    let rig = parse_rig(
+        std::path::Path::new("bench.json"),
+        r#"{"version":1,"samples_per_curve":1024,"curves":[{"name":"rod",
+        "control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0],[5,0,0]],
+        "pose":{"control_points":[[0,0,0],[1,1,0],[2,0,1],[3,-1,0],[4,0,-1],[5,0,0]]},
+        "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180},{"t":1,"degrees":90}]}}]}"#,
+    )
+    .expect("bench rig parses");
+    let segments = 64;
+    let rings = VERTICES / segments;
+    (rig, shapes::tube(0.0, 5.0, 0.3, rings, segments).positions)
+}
+
+fn cpu(c: &mut Criterion) {
+    let (rig, positions) = scene();
+    let mut g = c.benchmark_group("cpu");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    g.throughput(Throughput::Elements(positions.len() as u64));
+    let rest_tables = hierarchy::rest_tables(&rig);
+    let splines: Vec<BSpline> = rig.curves.iter().map(|c| c.rest.clone()).collect();
+    g.bench_function("bind_1m_vertices_1024_samples", |b| {
+        b.iter(|| {
+            let binder = Binder::new(&splines, &rest_tables, vec![None]);
+            black_box(binder.bind_all(black_box(&positions)))
+        })
+    });
+    let scene = BoundScene::bind(rig.clone(), positions.clone());
+    g.throughput(Throughput::Elements(rig.samples_per_curve as u64));
+    g.bench_function("frames_1024_samples", |b| b.iter(|| black_box(scene.pose(black_box(&rig)))));
+    let (_, tables) = scene.pose(&rig);
+    g.throughput(Throughput::Elements(positions.len() as u64));
+    g.bench_function("deform_1m_vertices", |b| b.iter(|| black_box(scene.deform_cpu(black_box(&tables)))));
+    // The straightforward per-vertex implementation of the same math, one thread: the baseline the
+    // reference path's parallel loop is measured against.
+    g.bench_function("deform_1m_vertices_single_thread", |b| {
+        b.iter(|| {
+            let out: Vec<_> = scene
+                .bindings
+                .iter()
+                .zip(&scene.rest_positions)
+                .map(|(bi, &p)| axdeform::deform::deform_vertex(bi, p, &tables))
+                .collect();
+            black_box(out)
+        })
+    });
+    g.finish();
+}
+
+fn gpu(c: &mut Criterion) {
+    let ctx = match GpuContext::new() {
+        Ok(ctx) => ctx,
+        Err(e) => {
+            eprintln!("skipping GPU benches: {e}");
+            return;
+        }
+    };
+    let (rig, positions) = scene();
+    let scene = BoundScene::bind(rig.clone(), positions);
+    let engine = GpuEngine::new(&ctx, &rig, &scene.bindings, &scene.rest_positions).expect("engine");
+    let posed = hierarchy::resolve(&rig, &scene.rest_tables);
+    engine.pose(&posed, &rig).expect("warm-up pose compiles the pipelines");
+    let mut g = c.benchmark_group(format!("gpu [{}]", ctx.adapter_name()));
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    g.throughput(Throughput::Elements(scene.bindings.len() as u64));
+    g.bench_function("frames", |b| {
+        b.iter(|| {
+            engine.upload_pose(&posed, &rig).unwrap();
+            engine.run(|e| engine.encode_frames(e)).unwrap()
+        })
+    });
+    g.bench_function("deform_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_deform(e)).unwrap()));
+    g.bench_function("pose_1m_vertices", |b| b.iter(|| engine.pose(&posed, &rig).unwrap()));
+    g.bench_function("readback_1m_vertices", |b| b.iter(|| black_box(engine.read_positions().unwrap())));
+    g.finish();
+}
+
+criterion_group!(benches, cpu, gpu);
+criterion_main!(benches);

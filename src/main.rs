@@ -32,6 +32,16 @@ enum Command {
         #[arg(long)]
         report: Option<PathBuf>,
     },
+    /// Run the embedded demo scenes (the thesis's experiments) and write meshes and reports.
+    Demo {
+        /// Output folder.
+        #[arg(long, default_value = "axdeform-demo")]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+    },
+    /// List GPU adapters and their limits.
+    Info,
 }
 
 fn main() -> ExitCode {
@@ -43,6 +53,14 @@ fn main() -> ExitCode {
                     eprintln!("axdeform: {n}");
                 }
             })
+        }
+        Command::Demo { out, backend } => commands::demo::run(&out, backend).map(|rows| {
+            print!("{}", commands::demo::table(&rows));
+            println!("meshes and reports written to {}", out.display());
+        }),
+        Command::Info => {
+            print!("{}", commands::info::report());
+            Ok(())
         }
     };
     match result {

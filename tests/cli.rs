@@ -92,3 +92,101 @@ fn bad_inputs_exit_2_with_one_line_and_no_output() {
         .collect();
     assert!(leftovers.is_empty());
 }
+
+#[test]
+fn gpu_and_cpu_backends_write_the_same_mesh() {
+    if crate::common::gpu("gpu_and_cpu_backends_write_the_same_mesh").is_none() {
+        return;
+    }
+    let dir = setup("cli_backends");
+    let mut outs = Vec::new();
+    for backend in ["cpu", "gpu", "auto"] {
+        let out = p(&dir, &format!("{backend}.ply"));
+        let report = p(&dir, &format!("{backend}.json"));
+        let (code, err) = run(&[
+            "deform",
+            "--mesh",
+            &p(&dir, "rod.obj"),
+            "--rig",
+            &p(&dir, "rod.json"),
+            "--out",
+            &out,
+            "--backend",
+            backend,
+            "--report",
+            &report,
+        ]);
+        assert_eq!(code, 0, "{backend}: {err}");
+        let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+        if backend == "auto" {
+            assert!(err.contains("backend auto: using GPU adapter"), "auto says what it picked: {err}");
+            assert_eq!(r["backend"], "gpu");
+        }
+        if backend != "cpu" {
+            assert!(r["adapter"].as_str().is_some_and(|a| !a.is_empty()));
+        }
+        outs.push(mesh::read_mesh(Path::new(&out)).unwrap());
+    }
+    let diag = outs[0].bbox_diagonal();
+    for o in &outs[1..] {
+        assert_eq!(o.triangles, outs[0].triangles);
+        let worst = crate::common::max_distance(&o.positions, &outs[0].positions);
+        assert!(worst <= 1e-5 * diag, "backends differ by {worst}");
+    }
+}
+
+#[test]
+fn gpu_backend_without_an_adapter_exits_3() {
+    let dir = setup("cli_no_adapter");
+    let out = p(&dir, "out.obj");
+    let o = axdeform()
+        .env("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")
+        .args([
+            "deform",
+            "--mesh",
+            &p(&dir, "rod.obj"),
+            "--rig",
+            &p(&dir, "rod.json"),
+            "--out",
+            &out,
+            "--backend",
+            "gpu",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("no GPU adapter"), "{err}");
+    assert!(!Path::new(&out).exists());
+    // auto falls back to the CPU path and says so.
+    let o = axdeform()
+        .env("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")
+        .args([
+            "deform",
+            "--mesh",
+            &p(&dir, "rod.obj"),
+            "--rig",
+            &p(&dir, "rod.json"),
+            "--out",
+            &out,
+            "--backend",
+            "auto",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("using the CPU reference path"), "{err}");
+    assert!(Path::new(&out).exists());
+}
+
+#[test]
+fn info_lists_adapters() {
+    let o = axdeform().arg("info").output().unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("selected: "), "{text}");
+    if crate::common::gpu("info_lists_adapters").is_some() {
+        assert!(text.contains("adapter: ") && text.contains("max_storage_buffer_binding_size"), "{text}");
+    }
+}

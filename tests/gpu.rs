@@ -179,3 +179,23 @@ fn ten_million_vertices_in_chunks_match_cpu() {
     let cpu = axdeform::deform::deform(&rounded, &rest, &tables);
     assert_close("10M vertices", &cpu, &gpu_out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
 }
+
+/// Any wgpu validation error inside a checked scope becomes an error, even with no assertion
+/// watching: a buffer mapped at creation must have a size that is a multiple of 4.
+#[test]
+fn validation_errors_are_caught_by_error_scopes() {
+    let Some(ctx) = gpu("validation_errors_are_caught_by_error_scopes") else { return };
+    let r = ctx.checked("a bad buffer", || {
+        let _ = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("bad"),
+            size: 3,
+            usage: wgpu::BufferUsages::MAP_WRITE,
+            mapped_at_creation: true,
+        });
+        Ok(())
+    });
+    let e = r.unwrap_err().to_string();
+    assert!(e.contains("a bad buffer: validation error"), "{e}");
+    // And the device still works afterwards.
+    assert!(ctx.checked("nothing", || Ok(())).is_ok());
+}

@@ -53,13 +53,13 @@ pub struct Closest {
 /// step does not decrease D, it falls back to halving toward the bracket.
 #[must_use]
 pub fn newton_closest(curve: &BSpline, p: DVec3, t0: f64, lo: f64, hi: f64) -> Closest {
-    let dist = |t: f64| (curve.position(t) - p).length_squared();
+    // One curve evaluation per step: it gives D, D' and D'' at once, and checks the previous step.
     let mut t = t0;
-    let mut d = dist(t);
+    let mut cp = curve.evaluate(t);
+    let mut r = cp.position - p;
+    let mut d = r.length_squared();
     let mut iterations = 0;
     while iterations < NEWTON_MAX_STEPS {
-        let cp = curve.evaluate(t);
-        let r = cp.position - p;
         let g = 2.0 * r.dot(cp.d1);
         let h = 2.0 * (cp.d1.dot(cp.d1) + r.dot(cp.d2));
         if g == 0.0 {
@@ -68,28 +68,30 @@ pub fn newton_closest(curve: &BSpline, p: DVec3, t0: f64, lo: f64, hi: f64) -> C
         iterations += 1;
         let newton = h > 0.0;
         let mut step = if newton { -g / h } else { -g.signum() * (hi - lo) * 0.25 };
-        let mut next = (t + step).clamp(lo, hi);
-        if newton && (next - t).abs() < NEWTON_FINAL_STEP {
-            // Inside the quadratic basin D is flat to rounding: take the step without the guard.
-            t = next;
-            d = dist(t);
-            break;
-        }
-        // Guard: a step must not increase the distance beyond rounding, else it is halved.
+        let final_step = newton && step.abs() < NEWTON_FINAL_STEP;
+        // Guard: a step may not increase the distance beyond rounding, else it is halved.
         let slack = d * 1e-12;
-        let mut dn = dist(next);
         let mut halvings = 0;
-        while dn > d + slack && halvings < 40 {
+        let (next, next_cp, next_r, next_d) = loop {
+            let next = (t + step).clamp(lo, hi);
+            let ncp = curve.evaluate(next);
+            let nr = ncp.position - p;
+            let nd = nr.length_squared();
+            if final_step || nd <= d + slack || halvings == 40 {
+                break (next, ncp, nr, nd);
+            }
             step *= 0.5;
-            next = (t + step).clamp(lo, hi);
-            dn = dist(next);
             halvings += 1;
-        }
-        if dn > d + slack || next == t {
+        };
+        if !final_step && next_d > d + slack {
             break;
         }
-        t = next;
-        d = dn;
+        let moved = next != t;
+        (t, cp, r, d) = (next, next_cp, next_r, next_d);
+        // Inside the quadratic basin the last full Newton step leaves an error of ~1e-20.
+        if final_step || !moved {
+            break;
+        }
     }
     Closest { t: curve.normalize_t(t), distance2: d, iterations }
 }
@@ -117,15 +119,22 @@ fn bracket(closed: bool, t: f64, step: f64) -> (f64, f64) {
     if closed { (t - step, t + step) } else { ((t - step).max(0.0), (t + step).min(1.0)) }
 }
 
+/// Every how many samples the seed index keeps one (see [`Binder::closest`]).
+const SEED_STRIDE: usize = 16;
+
 /// Everything binding needs about the rest curves, built once.
 pub struct Binder<'a> {
     curves: &'a [BSpline],
     tables: &'a [FrameTable],
     influence: Vec<Option<Influence>>,
-    tree: KdTree,
-    /// Half the largest distance between consecutive samples of any curve.
-    half_spacing: f64,
+    /// A k-d tree over every `SEED_STRIDE`-th sample of every curve (and each open curve's last).
+    seeds: KdTree,
+    /// The largest distance between consecutive samples of any curve.
+    spacing: f64,
     samples: usize,
+    /// Sample positions per curve, packed (the tables' samples are 200 bytes each; the window
+    /// scans read only positions).
+    positions: Vec<Vec<DVec3>>,
 }
 
 /// Binding statistics, for tests and the report.
@@ -140,37 +149,101 @@ impl<'a> Binder<'a> {
     #[must_use]
     pub fn new(curves: &'a [BSpline], tables: &'a [FrameTable], influence: Vec<Option<Influence>>) -> Self {
         let samples = tables[0].samples.len();
-        let mut points = Vec::with_capacity(curves.len() * samples);
-        let mut ids = Vec::with_capacity(points.capacity());
+        let mut points = Vec::new();
+        let mut ids = Vec::new();
         let mut spacing: f64 = 0.0;
         for (ci, table) in tables.iter().enumerate() {
-            for (k, s) in table.samples.iter().enumerate() {
-                // The repeated seam sample of a closed curve adds nothing.
-                if table.closed && k + 1 == table.samples.len() {
-                    continue;
-                }
-                points.push(s.position);
+            // The repeated seam sample of a closed curve adds nothing.
+            let last = if table.closed { samples - 2 } else { samples - 1 };
+            for k in (0..=last).step_by(SEED_STRIDE).chain(std::iter::once(last)) {
+                points.push(table.samples[k].position);
                 ids.push((ci * samples + k) as u32);
             }
             for w in table.samples.windows(2) {
                 spacing = spacing.max((w[1].position - w[0].position).length());
             }
         }
-        Self { curves, tables, influence, tree: KdTree::new(&points, &ids), half_spacing: 0.5 * spacing, samples }
+        let positions = tables.iter().map(|t| t.samples.iter().map(|s| s.position).collect()).collect();
+        Self { curves, tables, influence, seeds: KdTree::new(&points, &ids), spacing, samples, positions }
+    }
+
+    /// The nearest sample of each curve that could hold the closest point: (curve, sample, d²).
+    ///
+    /// A k-d tree over every sample is slow exactly where binding lives: a vertex at distance r
+    /// from a curve sampled every h has ~2r/h samples inside its nearest-neighbour ball, and the
+    /// tree visits them all. So the tree holds every 16th sample; every fine sample lies within
+    /// `window` (8 samples' arc) of one of them, so the fine sample nearest to p sits in the window
+    /// of a seed no farther than d₀ + window (d₀ the nearest seed's distance). Seeds are scanned
+    /// in order of distance and a window is skipped once its seed is farther than
+    /// best + window: the result is the exact nearest fine sample of every curve within reach.
+    fn nearest_samples(&self, p: DVec3, out: &mut Vec<(usize, usize, f64)>) {
+        let window = (SEED_STRIDE / 2 + 1) as f64 * self.spacing;
+        let (_, d0) = self.seeds.nearest(p);
+        // Seeds in reach: a handful on ordinary meshes, kept on the stack.
+        let mut stack = [(0u32, 0.0f64); 32];
+        let mut count = 0;
+        let mut spill: Vec<(u32, f64)> = Vec::new();
+        self.seeds.within(p, d0.sqrt() + window, &mut |id, d2| {
+            if count < stack.len() {
+                stack[count] = (id, d2);
+                count += 1;
+            } else {
+                spill.push((id, d2));
+            }
+        });
+        let near: &mut [(u32, f64)] = if spill.is_empty() {
+            &mut stack[..count]
+        } else {
+            spill.extend_from_slice(&stack[..count]);
+            &mut spill
+        };
+        near.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        let mut best = f64::INFINITY;
+        let half = SEED_STRIDE / 2 + 1;
+        for &(id, d2) in near.iter() {
+            if d2.sqrt() - window > best + self.spacing {
+                break;
+            }
+            let (ci, k) = (id as usize / self.samples, id as usize % self.samples);
+            let closed = self.tables[ci].closed;
+            let positions = &self.positions[ci];
+            let period = if closed { self.samples - 1 } else { self.samples };
+            // Best sample of this window, ties to the lower index.
+            let (mut wk, mut wd) = (usize::MAX, f64::INFINITY);
+            let (from, to) = (k as isize - half as isize, k as isize + half as isize);
+            for raw in from..=to {
+                let kk = if closed {
+                    raw.rem_euclid(period as isize) as usize
+                } else if raw < 0 || raw >= period as isize {
+                    continue;
+                } else {
+                    raw as usize
+                };
+                let dd = (positions[kk] - p).length_squared();
+                if dd < wd || (dd == wd && kk < wk) {
+                    (wk, wd) = (kk, dd);
+                }
+            }
+            best = best.min(wd.sqrt());
+            match out.iter_mut().find(|s| s.0 == ci) {
+                Some(s) if wd < s.2 || (wd == s.2 && wk < s.1) => *s = (ci, wk, wd),
+                Some(_) => {}
+                None => out.push((ci, wk, wd)),
+            }
+        }
+        // Only curves whose nearest sample is within half a spacing of the best can hold the
+        // closest point.
+        out.retain(|s| s.2.sqrt() <= best + 0.5 * self.spacing * 1.0001 + 1e-12);
     }
 
     /// Closest point of `p` over all curves: (curve, closest).
     #[must_use]
     pub fn closest(&self, p: DVec3) -> (u32, Closest) {
-        let (_, d0) = self.tree.nearest(p);
-        let radius = d0.sqrt() + self.half_spacing * 1.0001 + 1e-12;
-        // Each curve's nearest sample inside the radius.
-        let mut seeds: smallvec_lite::Seeds = smallvec_lite::Seeds::default();
-        self.tree
-            .within(p, radius, &mut |id, d2| seeds.offer(id as usize / self.samples, id as usize % self.samples, d2));
+        let mut seeds = Vec::with_capacity(2);
+        self.nearest_samples(p, &mut seeds);
         let step = 1.0 / (self.samples - 1) as f64;
         let mut best: Option<(u32, Closest)> = None;
-        for &(ci, k, _) in seeds.iter() {
+        for &(ci, k, _) in &seeds {
             let curve = &self.curves[ci];
             let t0 = k as f64 * step;
             let (lo, hi) = bracket(curve.closed, t0, step);
@@ -186,7 +259,7 @@ impl<'a> Binder<'a> {
                 best = Some((ci as u32, c));
             }
         }
-        best.expect("the nearest sample is always within the radius")
+        best.expect("the nearest seed's window always yields a sample")
     }
 
     /// Binds one vertex.
@@ -209,31 +282,6 @@ impl<'a> Binder<'a> {
         let max_iterations = out.iter().map(|b| b.1).max().unwrap_or(0);
         let mean_iterations = out.iter().map(|b| b.1 as f64).sum::<f64>() / out.len().max(1) as f64;
         (out.into_iter().map(|b| b.0).collect(), BindStats { max_iterations, mean_iterations })
-    }
-}
-
-/// A tiny fixed-capacity list of per-curve seeds (most vertices see one or two curves).
-mod smallvec_lite {
-    #[derive(Default)]
-    pub struct Seeds {
-        items: Vec<(usize, usize, f64)>,
-    }
-
-    impl Seeds {
-        /// Keeps, per curve, the sample with the smallest distance (ties: lower sample index).
-        pub fn offer(&mut self, curve: usize, k: usize, d2: f64) {
-            if let Some(s) = self.items.iter_mut().find(|s| s.0 == curve) {
-                if d2 < s.2 || (d2 == s.2 && k < s.1) {
-                    *s = (curve, k, d2);
-                }
-            } else {
-                self.items.push((curve, k, d2));
-            }
-        }
-
-        pub fn iter(&self) -> impl Iterator<Item = &(usize, usize, f64)> {
-            self.items.iter()
-        }
     }
 }
 
@@ -336,5 +384,47 @@ mod tests {
         assert_eq!(binder.bind_point(DVec3::new(1.3, 1.7, 0.0)).0.curve, 1);
         // Exactly between: the lower curve index, every time.
         assert_eq!(binder.bind_point(DVec3::new(1.3, 1.0, 0.0)).0.curve, 0);
+    }
+}
+
+#[cfg(test)]
+mod seed_tests {
+    use super::*;
+    use crate::frames::FrameSettings;
+
+    /// The two-level seed finds the same nearest sample as a linear scan, on a curve that
+    /// folds back near itself (where a wrong seed would land in the wrong basin).
+    #[test]
+    fn seeds_find_the_exact_nearest_sample() {
+        let pts: Vec<DVec3> = [[0., 0., 0.], [3., 0., 0.], [3., 0.5, 0.], [0., 0.5, 0.], [0., 1.0, 0.2], [3., 1.0, 0.]]
+            .iter()
+            .map(|p| DVec3::from_array(*p))
+            .collect();
+        for closed in [false, true] {
+            let curve = BSpline::through_points(&pts, 3, closed).unwrap();
+            let curves = vec![curve];
+            let tables = vec![FrameTable::rest(&curves[0], 512, FrameSettings::default())];
+            let binder = Binder::new(&curves, &tables, vec![None]);
+            let mut state = 7u64;
+            let mut rnd = || {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (state >> 11) as f64 / (1u64 << 53) as f64
+            };
+            for _ in 0..2000 {
+                let p = DVec3::new(rnd() * 4.0 - 0.5, rnd() * 2.0 - 0.5, rnd() - 0.5);
+                let mut got = Vec::new();
+                binder.nearest_samples(p, &mut got);
+                let last = if closed { 510 } else { 511 };
+                let want = (0..=last)
+                    .min_by(|&a, &b| {
+                        let da = (tables[0].samples[a].position - p).length_squared();
+                        let db = (tables[0].samples[b].position - p).length_squared();
+                        da.total_cmp(&db).then(a.cmp(&b))
+                    })
+                    .unwrap();
+                assert_eq!(got.len(), 1);
+                assert_eq!(got[0].1, want, "p = {p:?}");
+            }
+        }
     }
 }

@@ -8,6 +8,8 @@ use glam::DVec3;
 use super::report::Report;
 use super::{Backend, require_file};
 use crate::error::Error;
+use crate::frames::hierarchy;
+use crate::gpu::{GpuContext, GpuEngine};
 use crate::mesh::{self, Mesh};
 use crate::rig::load_rig;
 use crate::scene::BoundScene;
@@ -45,21 +47,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     timings.insert("bind".to_owned(), ms(clock));
 
     let mut notes = Vec::new();
-    let (backend_name, adapter, positions) = match args.backend {
-        Backend::Cpu | Backend::Auto => {
-            if args.backend == Backend::Auto {
-                notes.push("backend auto: using the CPU reference path".to_owned());
-            }
-            let clock = Instant::now();
-            let (_, tables) = scene.pose(&scene.rig);
-            timings.insert("frames".to_owned(), ms(clock));
-            let clock = Instant::now();
-            let p = scene.deform_cpu(&tables);
-            timings.insert("deform".to_owned(), ms(clock));
-            ("cpu".to_owned(), None, p)
-        }
-        Backend::Gpu => return Err(Error::NoAdapter("this build has no GPU path yet".into())),
-    };
+    let (backend_name, adapter, positions) = pose_on(args.backend, &scene, &mut timings, &mut notes)?;
     let out_mesh = Mesh { positions, triangles: rest.triangles.clone() };
     check_finite(&out_mesh.positions)?;
     let report = Report {
@@ -79,6 +67,74 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
         report.write(path)?;
     }
     Ok(DeformOutcome { mesh: out_mesh, report })
+}
+
+/// Runs the per-pose stages on the chosen backend: (backend, adapter, positions). `auto` takes
+/// the GPU when an adapter opens and falls back to the CPU path, saying so, when none does or
+/// the GPU fails mid-run.
+pub fn pose_on(
+    backend: Backend,
+    scene: &BoundScene,
+    timings: &mut std::collections::BTreeMap<String, f64>,
+    notes: &mut Vec<String>,
+) -> Result<(String, Option<String>, Vec<DVec3>), Error> {
+    let gpu_attempt = match backend {
+        Backend::Cpu => None,
+        Backend::Gpu => Some(GpuContext::new()?),
+        Backend::Auto => match GpuContext::new() {
+            Ok(ctx) => Some(ctx),
+            Err(e) => {
+                notes.push(format!("backend auto: {e}; using the CPU reference path"));
+                None
+            }
+        },
+    };
+    if let Some(ctx) = gpu_attempt {
+        let name = ctx.adapter_name();
+        match pose_gpu(&ctx, scene, timings) {
+            Ok(p) => {
+                if backend == Backend::Auto {
+                    notes.push(format!("backend auto: using GPU adapter {name}"));
+                }
+                return Ok(("gpu".to_owned(), Some(name), p));
+            }
+            Err(e) if backend == Backend::Auto => {
+                notes.push(format!("backend auto: GPU failed ({e}); using the CPU reference path"));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let clock = Instant::now();
+    let (_, tables) = scene.pose(&scene.rig);
+    timings.insert("frames".to_owned(), ms(clock));
+    let clock = Instant::now();
+    let p = scene.deform_cpu(&tables);
+    timings.insert("deform".to_owned(), ms(clock));
+    Ok(("cpu".to_owned(), None, p))
+}
+
+fn pose_gpu(
+    ctx: &GpuContext,
+    scene: &BoundScene,
+    timings: &mut std::collections::BTreeMap<String, f64>,
+) -> Result<Vec<DVec3>, Error> {
+    let clock = Instant::now();
+    let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    timings.insert("upload".to_owned(), ms(clock));
+    let clock = Instant::now();
+    let posed = hierarchy::resolve(&scene.rig, &scene.rest_tables);
+    ctx.checked("frames", || {
+        engine.upload_pose(&posed, &scene.rig)?;
+        engine.run(|e| engine.encode_frames(e))
+    })?;
+    timings.insert("frames".to_owned(), ms(clock));
+    let clock = Instant::now();
+    ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
+    timings.insert("deform".to_owned(), ms(clock));
+    let clock = Instant::now();
+    let out = engine.read_positions()?;
+    timings.insert("readback".to_owned(), ms(clock));
+    Ok(out.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect())
 }
 
 fn ms(since: Instant) -> f64 {

@@ -2,6 +2,8 @@
 //! exit codes; everything else lives here so tests can drive it.
 
 pub mod deform;
+pub mod demo;
+pub mod info;
 pub mod report;
 
 use std::path::Path;

@@ -22,6 +22,10 @@ pub struct BSpline {
     /// The knot vector, `control_points.len() + degree + 1` values; the domain is
     /// `[knots[degree], knots[n]]` = [0, 1].
     pub knots: Vec<f64>,
+    /// Per knot span i (index i − degree), the curve as a polynomial in (t − knots[i]): its
+    /// Taylor coefficients c⁽ᵏ⁾/k!. Derived from the fields above by every constructor, so that
+    /// evaluation is a Horner step instead of a de Boor recursion (binding evaluates millions).
+    taylor: Vec<[DVec3; MAX_DEGREE + 1]>,
 }
 
 /// Position and first two derivatives of a curve at one parameter.
@@ -87,14 +91,14 @@ impl BSpline {
             let mut control_points = points.to_vec();
             control_points.extend_from_slice(&points[..degree]);
             let knots = (0..control_points.len() + degree + 1).map(|j| (j as f64 - degree as f64) / m as f64).collect();
-            Self { degree, closed, control_points, knots }
+            Self { degree, closed, control_points, knots, taylor: Vec::new() }.with_taylor()
         } else {
             let n = points.len();
             let spans = n - degree;
             let mut knots = vec![0.0; degree + 1];
             knots.extend((1..spans).map(|i| i as f64 / spans as f64));
             knots.extend(std::iter::repeat_n(1.0, degree + 1));
-            Self { degree, closed, control_points: points.to_vec(), knots }
+            Self { degree, closed, control_points: points.to_vec(), knots, taylor: Vec::new() }.with_taylor()
         })
     }
 
@@ -144,7 +148,7 @@ impl BSpline {
                 knots.push(avg);
             }
             knots.extend(std::iter::repeat_n(1.0, degree + 1));
-            let mut shape = Self { degree, closed: false, control_points: points.to_vec(), knots };
+            let mut shape = Self { degree, closed: false, control_points: points.to_vec(), knots, taylor: Vec::new() };
             let mut a = vec![vec![0.0; n]; n];
             for (i, row) in a.iter_mut().enumerate() {
                 let (span, basis) = shape.basis(params[i]);
@@ -153,7 +157,7 @@ impl BSpline {
                 }
             }
             shape.control_points = solve_dense(a, points).ok_or(CurveDefectKind::SingularInterpolation)?;
-            Ok(shape)
+            Ok(shape.with_taylor())
         }
     }
 
@@ -206,9 +210,14 @@ impl BSpline {
     }
 
     /// Basis functions and derivatives up to `order` (≤ 2) at t (Piegl & Tiller A2.3).
-    fn basis_derivatives(&self, t: f64, order: usize) -> (usize, [[f64; MAX_DEGREE + 1]; 3]) {
-        let p = self.degree;
+    fn basis_derivatives(&self, t: f64, order: usize) -> (usize, [[f64; MAX_DEGREE + 1]; MAX_DEGREE + 1]) {
         let span = self.span(t);
+        (span, self.basis_derivatives_in(span, t, order))
+    }
+
+    /// Basis functions and derivatives up to `order` (≤ degree) at t inside knot span `span`.
+    fn basis_derivatives_in(&self, span: usize, t: f64, order: usize) -> [[f64; MAX_DEGREE + 1]; MAX_DEGREE + 1] {
+        let p = self.degree;
         let u = &self.knots;
         let mut ndu = [[0.0f64; MAX_DEGREE + 1]; MAX_DEGREE + 1];
         let mut left = [0.0f64; MAX_DEGREE + 1];
@@ -226,7 +235,7 @@ impl BSpline {
             }
             ndu[j][j] = saved;
         }
-        let mut ders = [[0.0f64; MAX_DEGREE + 1]; 3];
+        let mut ders = [[0.0f64; MAX_DEGREE + 1]; MAX_DEGREE + 1];
         for j in 0..=p {
             ders[0][j] = ndu[j][p];
         }
@@ -265,12 +274,60 @@ impl BSpline {
             }
             factor *= (p - k) as f64;
         }
-        (span, ders)
+        ders
+    }
+
+    /// Computes the per-span Taylor coefficients (every constructor ends here).
+    fn with_taylor(mut self) -> Self {
+        let p = self.degree;
+        let n = self.control_points.len();
+        self.taylor = (p..n)
+            .map(|span| {
+                let u = self.knots[span];
+                let mut coeffs = [DVec3::ZERO; MAX_DEGREE + 1];
+                if self.knots[span + 1] > u {
+                    let ders = self.basis_derivatives_in(span, u, p);
+                    let mut factorial = 1.0;
+                    for (k, c) in coeffs.iter_mut().enumerate().take(p + 1) {
+                        if k > 0 {
+                            factorial *= k as f64;
+                        }
+                        for j in 0..=p {
+                            *c += self.control_points[span - p + j] * (ders[k][j] / factorial);
+                        }
+                    }
+                }
+                coeffs
+            })
+            .collect();
+        self
     }
 
     /// Position, first and second derivative at t (t is normalized first).
     #[must_use]
     pub fn evaluate(&self, t: f64) -> CurvePoint {
+        let t = self.normalize_t(t);
+        let span = self.span(t);
+        let x = t - self.knots[span];
+        let a = &self.taylor[span - self.degree];
+        let (mut c, mut d1, mut d2) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+        for k in (0..=self.degree).rev() {
+            c = c * x + a[k];
+            if k >= 1 {
+                d1 = d1 * x + a[k] * k as f64;
+            }
+            if k >= 2 {
+                d2 = d2 * x + a[k] * (k * (k - 1)) as f64;
+            }
+        }
+        CurvePoint { position: c, d1, d2 }
+    }
+
+    /// The same, by the de Boor recursion (Piegl & Tiller A2.3) instead of the Taylor cache:
+    /// the reference the cache is tested against, and the twin of `evaluate_curve` in
+    /// `wgsl/shared/bspline.wgsl`.
+    #[must_use]
+    pub fn evaluate_de_boor(&self, t: f64) -> CurvePoint {
         let t = self.normalize_t(t);
         let p = self.degree;
         let (span, ders) = self.basis_derivatives(t, 2);
@@ -293,7 +350,7 @@ impl BSpline {
     /// B-splines are affine invariant).
     #[must_use]
     pub fn map_points(&self, f: impl Fn(DVec3) -> DVec3) -> Self {
-        Self { control_points: self.control_points.iter().map(|&q| f(q)).collect(), ..self.clone() }
+        Self { control_points: self.control_points.iter().map(|&q| f(q)).collect(), ..self.clone() }.with_taylor()
     }
 }
 
@@ -370,6 +427,24 @@ mod tests {
                         let fd2 = (b.d1 - a.d1) / (2.0 * h);
                         assert!((fd2 - m.d2).length() < 1e-4 * (1.0 + m.d2.length()), "d2 p={p} t={t}");
                     }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn taylor_cache_agrees_with_de_boor() {
+        let q =
+            pts(&[[0., 0., 0.], [1., 2., 0.], [3., 2., 1.], [4., 0., 0.], [5., 1., 2.], [6., 3., 1.], [7., 0., 0.]]);
+        for closed in [false, true] {
+            for p in 1..=5 {
+                let c = BSpline::from_control_points(&q, p, closed).unwrap();
+                for i in 0..=200 {
+                    let t = i as f64 / 200.0;
+                    let (a, b) = (c.evaluate(t), c.evaluate_de_boor(t));
+                    assert!((a.position - b.position).length() < 1e-11, "p={p} t={t}");
+                    assert!((a.d1 - b.d1).length() < 1e-9 * (1.0 + b.d1.length()));
+                    assert!((a.d2 - b.d2).length() < 1e-8 * (1.0 + b.d2.length()));
                 }
             }
         }

@@ -1,0 +1,181 @@
+//! `axdeform demo`: the thesis's deformation experiments (§3.7) as embedded scenes, each bound,
+//! posed on the chosen backend and written as a mesh and a report, with a summary table.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::Backend;
+use super::deform::pose_on;
+use super::report::Report;
+use crate::error::Error;
+use crate::mesh::{self, Mesh};
+use crate::rig::parse_rig;
+use crate::scene::BoundScene;
+use crate::shapes;
+
+/// One embedded scene: a rest mesh and a rig.
+pub struct DemoScene {
+    pub name: &'static str,
+    pub figure: &'static str,
+    pub mesh: Mesh,
+    pub rig_json: &'static str,
+}
+
+/// A row of the closing table.
+#[derive(Clone, Debug)]
+pub struct DemoRow {
+    pub name: &'static str,
+    pub figure: &'static str,
+    pub vertices: usize,
+    pub backend: String,
+    pub ms: f64,
+}
+
+/// The embedded scenes.
+#[must_use]
+pub fn scenes() -> Vec<DemoScene> {
+    let mut leaf = shapes::ribbon(0.0, 4.0, 1.0, 120, 13);
+    for p in &mut leaf.positions {
+        // A leaf outline: width grows from the stem and closes at the tip.
+        let s = p.x / 4.0;
+        p.y *= (std::f64::consts::PI * s).sin().powf(0.7) * 1.2;
+    }
+    let fish =
+        shapes::tube_with(0.0, 4.0, 80, 24, |s| 0.05 + 0.55 * (std::f64::consts::PI * s.powf(0.7)).sin().powf(0.8));
+    let mut octopus = shapes::tube_with(0.0, 1.6, 30, 24, |s| 0.05 + 0.6 * (std::f64::consts::PI * s).sin().sqrt());
+    for (i, angle) in [0.0f64, 90.0, 180.0, 270.0].iter().enumerate() {
+        let arm = shapes::tube_with(0.0, 2.4, 50, 12, |s| 0.18 * (1.0 - s) + 0.03);
+        let a = angle.to_radians();
+        let base = octopus.positions.len() as u32;
+        // Arms hang from the head's lower end along −X, splayed outwards.
+        octopus.positions.extend(arm.positions.iter().map(|p| {
+            let dir = DVec3::new(0.0, a.cos(), a.sin());
+            DVec3::new(0.1 - p.x * 0.2, 0.0, 0.0) + dir * (0.35 + p.x * 0.95) + DVec3::new(0.0, p.y, p.z)
+        }));
+        octopus.triangles.extend(arm.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+        let _ = i;
+    }
+    vec![
+        DemoScene {
+            name: "s_ribbon",
+            figure: "Fig 7",
+            mesh: shapes::ribbon(0.0, 4.0, 0.6, 160, 9),
+            rig_json: S_RIBBON,
+        },
+        DemoScene {
+            name: "butterfly_ribbon",
+            figure: "Fig 8",
+            mesh: shapes::ribbon(0.0, 4.0, 0.6, 200, 9),
+            rig_json: BUTTERFLY,
+        },
+        DemoScene {
+            name: "twisted_ribbon",
+            figure: "Fig 9",
+            mesh: shapes::ribbon(0.0, 4.0, 0.6, 160, 9),
+            rig_json: TWISTED,
+        },
+        DemoScene { name: "leaf", figure: "Fig 10", mesh: leaf, rig_json: LEAF },
+        DemoScene { name: "fish", figure: "Fig 11", mesh: fish, rig_json: FISH },
+        DemoScene { name: "octopus", figure: "Fig 12", mesh: octopus, rig_json: OCTOPUS },
+        DemoScene { name: "twisted_ring", figure: "§3.6.2", mesh: shapes::torus(2.0, 0.35, 192, 16), rig_json: RING },
+    ]
+}
+
+const S_RIBBON: &str = r#"{"version":1,"curves":[{"name":"axis",
+  "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+  "pose":{"through_points":[[0,0,0],[0.9,0,0.9],[2,0,0],[3.1,0,-0.9],[4,0,0]]}}]}"#;
+
+const BUTTERFLY: &str = r#"{"version":1,"curves":[{"name":"axis",
+  "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+  "pose":{"through_points":[[0,0,0],[0.8,0.9,0.4],[2,0,0],[3.2,-0.9,0.4],[4,0,0]]},
+  "frames":{"method":"rotation_minimizing"},
+  "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.25,"degrees":90},{"t":0.5,"degrees":0},{"t":0.75,"degrees":-90},{"t":1,"degrees":0}]}}]}"#;
+
+const TWISTED: &str = r#"{"version":1,"curves":[{"name":"axis",
+  "control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+  "twist":{"interpolation":"cosine","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180},{"t":1,"degrees":0}]}}]}"#;
+
+const LEAF: &str = r#"{"version":1,"curves":[{"name":"stem",
+  "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+  "pose":{"through_points":[[0,0,0],[1,0,0.6],[2,0,0],[3,0,-0.6],[3.8,0,0.2]]},
+  "twist":{"interpolation":"cosine","keys":[{"t":0.2,"degrees":0},{"t":1,"degrees":120}]},
+  "scale":{"interpolation":"cosine","keys":[{"t":0,"value":1},{"t":1,"value":0.7}]}}]}"#;
+
+const FISH: &str = r#"{"version":1,"curves":[{"name":"spine",
+  "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+  "pose":{"through_points":[[0,0,0],[1,0,0],[2,0.1,0],[2.9,0.5,0],[3.6,1.2,0]]},
+  "twist":{"interpolation":"cosine","keys":[{"t":0.5,"degrees":0},{"t":1,"degrees":45}]}}],
+  "animation":{"fps":24,"keyframes":[
+    {"time":0,"curves":{"spine":{"pose":{"through_points":[[0,0,0],[1,0,0],[2,0,0.2],[3,0,0.5],[3.9,0,0.9]]}}}},
+    {"time":0.5,"curves":{"spine":{"pose":{"through_points":[[0,0,0],[1,0,0],[2,0,-0.2],[3,0,-0.5],[3.9,0,-0.9]]}}}},
+    {"time":1,"curves":{"spine":{"pose":{"through_points":[[0,0,0],[1,0,0],[2,0,0.2],[3,0,0.5],[3.9,0,0.9]]}}}}]}}"#;
+
+const OCTOPUS: &str = r#"{"version":1,"curves":[
+  {"name":"body","through_points":[[-0.3,0,0],[0.5,0,0],[1.2,0,0],[1.8,0,0]],
+   "pose":{"through_points":[[-0.3,0,0],[0.5,0.05,0],[1.2,0.2,0],[1.7,0.45,0]]}},
+  {"name":"arm0","through_points":[[0.1,0.35,0],[-0.1,1.3,0],[-0.3,2.3,0],[-0.38,2.63,0]],
+   "pose":{"through_points":[[0.1,0.35,0],[-0.4,1.1,0],[-1.2,1.4,0],[-1.6,0.9,0]]},"parent":{"curve":"body"},"frames":{"up":[1,0,0]}},
+  {"name":"arm1","through_points":[[0.1,0,0.35],[-0.1,0,1.3],[-0.3,0,2.3],[-0.38,0,2.63]],
+   "pose":{"through_points":[[0.1,0,0.35],[-0.5,0,1.2],[-1.3,0,1.5],[-1.9,0,1.1]]},"parent":{"curve":"body"},"frames":{"up":[1,0,0]}},
+  {"name":"arm2","through_points":[[0.1,-0.35,0],[-0.1,-1.3,0],[-0.3,-2.3,0],[-0.38,-2.63,0]],
+   "pose":{"through_points":[[0.1,-0.35,0],[-0.3,-1.3,0],[-0.8,-2.1,0.4],[-1.1,-2.4,1.0]]},"parent":{"curve":"body"},"frames":{"up":[1,0,0]},
+   "twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":90}]}},
+  {"name":"arm3","through_points":[[0.1,0,-0.35],[-0.1,0,-1.3],[-0.3,0,-2.3],[-0.38,0,-2.63]],
+   "parent":{"curve":"body"},"frames":{"up":[1,0,0]}}]}"#;
+
+const RING: &str = r#"{"version":1,"curves":[{"name":"ring","closed":true,
+  "through_points":[[2,0,0],[1.414,0,1.414],[0,0,2],[-1.414,0,1.414],[-2,0,0],[-1.414,0,-1.414],[0,0,-2],[1.414,0,-1.414]],
+  "pose":{"through_points":[[2.2,0,0],[1.414,0.5,1.414],[0,0,1.8],[-1.414,-0.5,1.414],[-2.2,0,0],[-1.414,0.5,-1.414],[0,0,-1.8],[1.414,-0.5,-1.414]]},
+  "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180}]}}]}"#;
+
+/// Runs every scene, writing `DIR/<scene>.ply` and `DIR/<scene>.json`.
+pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let mut rows = Vec::new();
+    for s in scenes() {
+        let clock = Instant::now();
+        let rig = parse_rig(Path::new(&format!("<embedded scene {}>", s.name)), s.rig_json)?;
+        let scene = BoundScene::bind(rig, s.mesh.positions.clone());
+        let mut timings = std::collections::BTreeMap::new();
+        let mut notes = Vec::new();
+        let (backend_name, adapter, positions) = pose_on(backend, &scene, &mut timings, &mut notes)?;
+        let posed = Mesh { positions, triangles: s.mesh.triangles.clone() };
+        let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
+        mesh::write_mesh(&mesh_path, &posed, None)?;
+        let ms = clock.elapsed().as_secs_f64() * 1e3;
+        timings.insert("total".to_owned(), ms);
+        let report = Report {
+            backend: backend_name.clone(),
+            adapter,
+            vertices: posed.positions.len(),
+            faces: posed.triangles.len(),
+            curves: scene.rig.curves.len(),
+            bind_newton_steps_max: scene.bind_stats.max_iterations,
+            bind_newton_steps_mean: scene.bind_stats.mean_iterations,
+            detection: None,
+            timings_ms: timings,
+            notes,
+        };
+        report.write(&out.join(format!("{}.json", s.name)))?;
+        rows.push(DemoRow {
+            name: s.name,
+            figure: s.figure,
+            vertices: posed.positions.len(),
+            backend: backend_name,
+            ms,
+        });
+    }
+    Ok(rows)
+}
+
+/// The closing table.
+#[must_use]
+pub fn table(rows: &[DemoRow]) -> String {
+    let mut t = format!("{:<18} {:<7} {:>9} {:>8} {:>10}\n", "scene", "thesis", "vertices", "backend", "time (ms)");
+    for r in rows {
+        t += &format!("{:<18} {:<7} {:>9} {:>8} {:>10.1}\n", r.name, r.figure, r.vertices, r.backend, r.ms);
+    }
+    t
+}
