@@ -4,6 +4,7 @@ mod common;
 
 mod cli;
 mod core_analytic;
+mod demo;
 mod gpu;
 mod gpu_layout;
 mod mesh_io;

@@ -139,6 +139,9 @@ fn curve_errors_name_the_json_path() {
         let e = err(&json);
         assert!(e.contains(want), "got `{e}`\nwant `{want}`\nrig {json}");
     }
+    let many: Vec<String> = (0..65).map(|i| format!(r#"{{"t":{},"degrees":0}}"#, i as f64 / 100.0)).collect();
+    let e = err(&with_curve(&format!(r#""twist":{{"keys":[{}]}}"#, many.join(","))));
+    assert!(e.contains("curves[0].twist.keys[64]: at most 64 keys"), "{e}");
 }
 
 #[test]

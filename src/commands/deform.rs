@@ -47,7 +47,8 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     timings.insert("bind".to_owned(), ms(clock));
 
     let mut notes = Vec::new();
-    let (backend_name, adapter, positions) = pose_on(args.backend, &scene, &mut timings, &mut notes)?;
+    let ctx = open_backend(args.backend, &mut notes)?;
+    let (backend_name, adapter, positions) = pose_on(args.backend, ctx.as_ref(), &scene, &mut timings, &mut notes)?;
     let out_mesh = Mesh { positions, triangles: rest.triangles.clone() };
     check_finite(&out_mesh.positions)?;
     let report = Report {
@@ -69,35 +70,37 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     Ok(DeformOutcome { mesh: out_mesh, report })
 }
 
-/// Runs the per-pose stages on the chosen backend: (backend, adapter, positions). `auto` takes
-/// the GPU when an adapter opens and falls back to the CPU path, saying so, when none does or
-/// the GPU fails mid-run.
+/// Opens the GPU a backend asks for: `gpu` must have one (exit 3 otherwise), `auto` takes one if
+/// it opens and notes the fallback if not, `cpu` never opens one.
+pub fn open_backend(backend: Backend, notes: &mut Vec<String>) -> Result<Option<GpuContext>, Error> {
+    match backend {
+        Backend::Cpu => Ok(None),
+        Backend::Gpu => Ok(Some(GpuContext::new()?)),
+        Backend::Auto => match GpuContext::new() {
+            Ok(ctx) => {
+                notes.push(format!("backend auto: using GPU adapter {}", ctx.adapter_name()));
+                Ok(Some(ctx))
+            }
+            Err(e) => {
+                notes.push(format!("backend auto: {e}; using the CPU reference path"));
+                Ok(None)
+            }
+        },
+    }
+}
+
+/// Runs the per-pose stages: on `ctx` when given, else on the CPU. Returns (backend, adapter,
+/// positions). Under `auto`, a GPU failure mid-run falls back to the CPU path and says so.
 pub fn pose_on(
     backend: Backend,
+    ctx: Option<&GpuContext>,
     scene: &BoundScene,
     timings: &mut std::collections::BTreeMap<String, f64>,
     notes: &mut Vec<String>,
 ) -> Result<(String, Option<String>, Vec<DVec3>), Error> {
-    let gpu_attempt = match backend {
-        Backend::Cpu => None,
-        Backend::Gpu => Some(GpuContext::new()?),
-        Backend::Auto => match GpuContext::new() {
-            Ok(ctx) => Some(ctx),
-            Err(e) => {
-                notes.push(format!("backend auto: {e}; using the CPU reference path"));
-                None
-            }
-        },
-    };
-    if let Some(ctx) = gpu_attempt {
-        let name = ctx.adapter_name();
-        match pose_gpu(&ctx, scene, timings) {
-            Ok(p) => {
-                if backend == Backend::Auto {
-                    notes.push(format!("backend auto: using GPU adapter {name}"));
-                }
-                return Ok(("gpu".to_owned(), Some(name), p));
-            }
+    if let Some(ctx) = ctx {
+        match pose_gpu(ctx, scene, timings) {
+            Ok(p) => return Ok(("gpu".to_owned(), Some(ctx.adapter_name()), p)),
             Err(e) if backend == Backend::Auto => {
                 notes.push(format!("backend auto: GPU failed ({e}); using the CPU reference path"));
             }

@@ -7,7 +7,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::Backend;
-use super::deform::pose_on;
+use super::deform::{open_backend, pose_on};
 use super::report::Report;
 use crate::error::Error;
 use crate::mesh::{self, Mesh};
@@ -45,17 +45,19 @@ pub fn scenes() -> Vec<DemoScene> {
     let fish =
         shapes::tube_with(0.0, 4.0, 80, 24, |s| 0.05 + 0.55 * (std::f64::consts::PI * s.powf(0.7)).sin().powf(0.8));
     let mut octopus = shapes::tube_with(0.0, 1.6, 30, 24, |s| 0.05 + 0.6 * (std::f64::consts::PI * s).sin().sqrt());
-    for (i, angle) in [0.0f64, 90.0, 180.0, 270.0].iter().enumerate() {
+    for angle in [0.0f64, 90.0, 180.0, 270.0] {
         let arm = shapes::tube_with(0.0, 2.4, 50, 12, |s| 0.18 * (1.0 - s) + 0.03);
         let a = angle.to_radians();
         let base = octopus.positions.len() as u32;
-        // Arms hang from the head's lower end along −X, splayed outwards.
-        octopus.positions.extend(arm.positions.iter().map(|p| {
-            let dir = DVec3::new(0.0, a.cos(), a.sin());
-            DVec3::new(0.1 - p.x * 0.2, 0.0, 0.0) + dir * (0.35 + p.x * 0.95) + DVec3::new(0.0, p.y, p.z)
-        }));
+        // Arms hang from the head's lower end, splayed outwards and back along −X; each ring of
+        // the arm tube is laid in the plane perpendicular to the arm's axis.
+        let start = DVec3::new(0.1, 0.35 * a.cos(), 0.35 * a.sin());
+        let dir = DVec3::new(-0.2, 0.95 * a.cos(), 0.95 * a.sin());
+        let along = dir.normalize();
+        let e1 = (DVec3::X - along * along.x).normalize();
+        let e2 = along.cross(e1);
+        octopus.positions.extend(arm.positions.iter().map(|p| start + dir * p.x + e1 * p.y + e2 * p.z));
         octopus.triangles.extend(arm.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
-        let _ = i;
     }
     vec![
         DemoScene {
@@ -133,14 +135,19 @@ const RING: &str = r#"{"version":1,"curves":[{"name":"ring","closed":true,
 /// Runs every scene, writing `DIR/<scene>.ply` and `DIR/<scene>.json`.
 pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let mut opening = Vec::new();
+    let ctx = open_backend(backend, &mut opening)?;
+    for n in &opening {
+        eprintln!("axdeform: {n}");
+    }
     let mut rows = Vec::new();
     for s in scenes() {
         let clock = Instant::now();
         let rig = parse_rig(Path::new(&format!("<embedded scene {}>", s.name)), s.rig_json)?;
         let scene = BoundScene::bind(rig, s.mesh.positions.clone());
         let mut timings = std::collections::BTreeMap::new();
-        let mut notes = Vec::new();
-        let (backend_name, adapter, positions) = pose_on(backend, &scene, &mut timings, &mut notes)?;
+        let mut notes = opening.clone();
+        let (backend_name, adapter, positions) = pose_on(backend, ctx.as_ref(), &scene, &mut timings, &mut notes)?;
         let posed = Mesh { positions, triangles: s.mesh.triangles.clone() };
         let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
         mesh::write_mesh(&mesh_path, &posed, None)?;

@@ -8,6 +8,7 @@ use super::json::{Child, Node, Object, parse_document};
 use super::*;
 use crate::error::Error;
 use crate::frames::{FrameMethod, Interpolation};
+use crate::gpu::engine::MAX_KEYS;
 
 /// Reads and checks a rig file.
 pub fn load_rig(path: &Path) -> Result<Rig, Error> {
@@ -288,8 +289,11 @@ fn parse_keys(
     };
     let mut keys: Vec<(f64, f64)> = Vec::new();
     if let Some(k) = o.get("keys") {
-        for item in k.node().array()? {
+        for (index, item) in k.node().array()?.iter().enumerate() {
             let n = item.node();
+            if index == MAX_KEYS {
+                return Err(n.error(format!("at most {MAX_KEYS} keys in a set (the GPU scan solves them in place)")));
+            }
             let ko = n.object(&["t", value_key])?;
             let t_child = ko.require("t")?;
             let t = unit_interval(t_child.node())?;
