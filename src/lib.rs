@@ -25,4 +25,6 @@ pub mod scene;
 pub mod shapes;
 
 pub use error::{Error, Result};
+/// The vector types the API speaks (positions are `glam::DVec3`).
+pub use glam;
 pub use scene::BoundScene;

@@ -40,6 +40,18 @@ enum Command {
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
     },
+    /// Time every stage on a generated dense rod, beside the measured bandwidth ceiling.
+    Bench {
+        #[arg(long, default_value_t = 1_000_000)]
+        vertices: usize,
+        #[arg(long, default_value_t = 20)]
+        frames: usize,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Print one JSON object instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
     /// List GPU adapters and their limits.
     Info,
 }
@@ -58,6 +70,15 @@ fn main() -> ExitCode {
             print!("{}", commands::demo::table(&rows));
             println!("meshes and reports written to {}", out.display());
         }),
+        Command::Bench { vertices, frames, backend, json } => {
+            commands::bench::run(vertices, frames, backend).map(|r| {
+                if json {
+                    println!("{}", serde_json::to_string(&r).expect("report serializes"));
+                } else {
+                    print!("{}", commands::bench::table(&r));
+                }
+            })
+        }
         Command::Info => {
             print!("{}", commands::info::report());
             Ok(())

@@ -190,3 +190,74 @@ fn info_lists_adapters() {
         assert!(text.contains("adapter: ") && text.contains("max_storage_buffer_binding_size"), "{text}");
     }
 }
+
+#[test]
+fn auto_falls_back_to_cpu_when_the_gpu_fails_mid_run() {
+    if crate::common::gpu("auto_falls_back_to_cpu_when_the_gpu_fails_mid_run").is_none() {
+        return;
+    }
+    let dir = setup("cli_lost_device");
+    let out = p(&dir, "out.obj");
+    let args = ["deform", "--mesh", &p(&dir, "rod.obj"), "--rig", &p(&dir, "rod.json"), "--out", &out];
+    let o = axdeform().env("AXDEFORM_TEST_LOSE_DEVICE", "1").args(args).args(["--backend", "auto"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("GPU failed") && err.contains("using the CPU reference path"), "{err}");
+    assert!(Path::new(&out).exists());
+    std::fs::remove_file(&out).unwrap();
+    // With --backend gpu the failure is the answer: exit 1, one line, no output.
+    let o = axdeform().env("AXDEFORM_TEST_LOSE_DEVICE", "1").args(args).args(["--backend", "gpu"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("axdeform: GPU error"), "{err}");
+    assert!(!Path::new(&out).exists());
+}
+
+#[test]
+fn meshes_too_large_for_memory_are_refused() {
+    let dir = setup("cli_memory");
+    let out = p(&dir, "out.obj");
+    // A cap of 10 kB holds 40 vertices; the rod has 162.
+    let o = axdeform()
+        .env("AXDEFORM_MEMORY_LIMIT", "10000")
+        .args([
+            "deform",
+            "--mesh",
+            &p(&dir, "rod.obj"),
+            "--rig",
+            &p(&dir, "rod.json"),
+            "--out",
+            &out,
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("rod.obj: line 41: mesh too large for memory: 40 vertices"), "{err}");
+    assert!(!Path::new(&out).exists());
+}
+
+#[test]
+fn bench_json_has_the_contract_fields() {
+    let o = axdeform()
+        .args(["bench", "--vertices", "20000", "--frames", "3", "--backend", "cpu", "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["backend"], "cpu");
+    assert_eq!(r["frames"], 3);
+    assert!(r["vertices"].as_u64().unwrap() >= 19_000);
+    for stage in ["bind", "frames", "deform"] {
+        assert!(r["stages"][stage]["ms"].as_f64().unwrap() > 0.0, "{stage}");
+        assert!(r["stages"][stage]["vertices_per_s"].as_f64().unwrap() > 0.0, "{stage}");
+    }
+    for key in ["pose_ms", "bandwidth_gbs", "ceiling_vertices_per_s"] {
+        assert!(r[key].as_f64().unwrap() > 0.0, "{key}");
+    }
+    assert_eq!(r["bytes_per_vertex"], 36);
+    let bad = run(&["bench", "--vertices", "3"]);
+    assert_eq!(bad.0, 2, "{}", bad.1);
+}

@@ -199,3 +199,26 @@ fn validation_errors_are_caught_by_error_scopes() {
     // And the device still works afterwards.
     assert!(ctx.checked("nothing", || Ok(())).is_ok());
 }
+
+/// A device lost mid-run is a clear error, not a hang or a panic.
+#[test]
+fn lost_device_is_an_error_not_a_hang() {
+    if gpu("lost_device_is_an_error_not_a_hang").is_none() {
+        return;
+    }
+    // Its own context: the shared one must survive for the other tests.
+    let ctx = axdeform::gpu::GpuContext::new().unwrap();
+    let scene = BoundScene::bind(
+        rig(r#"{"version":1,"curves":[{"name":"c","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#),
+        shapes::tube(0.0, 3.0, 0.2, 10, 8).positions,
+    );
+    let engine = GpuEngine::new(&ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    ctx.device.destroy();
+    let clock = std::time::Instant::now();
+    let r = engine
+        .pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig)
+        .and_then(|_| engine.read_positions());
+    let e = r.expect_err("a destroyed device cannot pose").to_string();
+    assert!(e.starts_with("GPU error"), "{e}");
+    assert!(clock.elapsed().as_secs() < 60, "no hang");
+}

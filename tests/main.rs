@@ -4,7 +4,9 @@ mod common;
 
 mod cli;
 mod core_analytic;
+mod degenerate;
 mod demo;
+mod fuzz_parsers;
 mod gpu;
 mod gpu_layout;
 mod mesh_io;

@@ -123,6 +123,10 @@ fn pose_gpu(
 ) -> Result<Vec<DVec3>, Error> {
     let clock = Instant::now();
     let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    // Fault injection for the test suite: lose the device mid-run, as a driver reset would.
+    if std::env::var_os("AXDEFORM_TEST_LOSE_DEVICE").is_some() {
+        ctx.device.destroy();
+    }
     timings.insert("upload".to_owned(), ms(clock));
     let clock = Instant::now();
     let posed = hierarchy::resolve(&scene.rig, &scene.rest_tables);

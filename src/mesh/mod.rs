@@ -40,6 +40,39 @@ impl Mesh {
     }
 }
 
+/// Bytes one vertex costs through a whole run (rest and posed positions in f64, binding,
+/// normals, GPU staging), a deliberate over-estimate.
+pub const BYTES_PER_VERTEX: u64 = 256;
+
+/// How many vertices fit the memory this process may use: `AXDEFORM_MEMORY_LIMIT` (bytes) if
+/// set, else the MemAvailable of /proc/meminfo (unbounded where that cannot be read).
+#[must_use]
+pub fn vertex_capacity() -> usize {
+    memory_limit().map_or(usize::MAX, |b| (b / BYTES_PER_VERTEX) as usize)
+}
+
+fn memory_limit() -> Option<u64> {
+    if let Some(v) = std::env::var("AXDEFORM_MEMORY_LIMIT").ok().and_then(|v| v.trim().parse().ok()) {
+        return Some(v);
+    }
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// The message for a mesh that would not fit in memory.
+#[must_use]
+pub fn too_large(vertices: usize) -> String {
+    let need = vertices as u64 * BYTES_PER_VERTEX;
+    let have = memory_limit().unwrap_or(u64::MAX);
+    format!(
+        "mesh too large for memory: {vertices} vertices need about {:.1} GiB, {:.1} GiB available (AXDEFORM_MEMORY_LIMIT sets the cap)",
+        need as f64 / (1u64 << 30) as f64,
+        have as f64 / (1u64 << 30) as f64
+    )
+}
+
 /// Bounding-box diagonal of a point set.
 #[must_use]
 pub fn bbox_diagonal(points: &[DVec3]) -> f64 {

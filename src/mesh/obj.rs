@@ -32,6 +32,7 @@ pub fn read_obj_from(path: &Path, reader: impl BufRead) -> Result<Mesh, Error> {
     // each face's first triangle for errors.
     let mut pending: Vec<(usize, [i64; 3])> = Vec::new();
     let mut corners: Vec<i64> = Vec::new();
+    let cap = super::vertex_capacity();
     for (i, line) in reader.split(b'\n').enumerate() {
         let lineno = i + 1;
         let raw = line.map_err(|e| Error::io(path, e))?;
@@ -55,6 +56,9 @@ pub fn read_obj_from(path: &Path, reader: impl BufRead) -> Result<Mesh, Error> {
                 }
                 if positions.len() >= MAX_ELEMENTS {
                     return Err(err(lineno, format!("more than {MAX_ELEMENTS} vertices")));
+                }
+                if positions.len() >= cap {
+                    return Err(err(lineno, super::too_large(positions.len() + 1)));
                 }
                 positions.push(DVec3::from_array(c));
             }

@@ -134,7 +134,10 @@ pub fn read_ply(path: &Path) -> Result<Mesh, Error> {
             ["format", other, ..] => return Err(bad(&place, format!("unsupported PLY format `{other}`"))),
             ["comment", ..] | ["obj_info", ..] => {}
             ["element", name, count] => {
-                let count = count.parse().map_err(|_| bad(&place, format!("bad element count `{count}`")))?;
+                let count: usize = count.parse().map_err(|_| bad(&place, format!("bad element count `{count}`")))?;
+                if *name == "vertex" && count > super::vertex_capacity().min(u32::MAX as usize) {
+                    return Err(bad(&place, super::too_large(count)));
+                }
                 elements.push(Element { name: (*name).to_owned(), count, props: Vec::new() });
             }
             ["property", "list", ct, it, name] => {

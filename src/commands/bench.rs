@@ -1,0 +1,229 @@
+//! `axdeform bench`: per-stage throughput on a generated dense rod, beside the memory-bandwidth
+//! ceiling measured in the same run (DESIGN.md §4, §7).
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::Backend;
+use super::deform::open_backend;
+use crate::error::Error;
+use crate::frames::hierarchy;
+use crate::gpu::{GpuContext, GpuEngine};
+use crate::rig::{Rig, parse_rig};
+use crate::scene::BoundScene;
+use crate::shapes;
+
+/// Bytes the deform stage must move per vertex: the 24-byte binding read and the 12-byte
+/// position written (tightly packed, no vec3 padding). Rest positions (12 more) are read only
+/// where an influence zone blends, which the bench rod has not.
+pub const DEFORM_BYTES_PER_VERTEX: u64 = 24 + 12;
+
+/// One stage's median time and throughput.
+#[derive(Clone, Debug, Serialize)]
+pub struct StageTime {
+    pub ms: f64,
+    pub vertices_per_s: f64,
+}
+
+/// What `bench --json` prints.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    pub backend: String,
+    pub adapter: Option<String>,
+    pub vertices: usize,
+    pub frames: usize,
+    pub stages: BTreeMap<String, StageTime>,
+    /// Median of frames + deform per new pose (detection is not in the pipeline yet).
+    pub pose_ms: f64,
+    pub bytes_per_vertex: u64,
+    /// Copy bandwidth measured in this run (read + write bytes per second / 1e9).
+    pub bandwidth_gbs: f64,
+    pub ceiling_vertices_per_s: f64,
+    pub notes: Vec<String>,
+}
+
+/// The bench rig: a rod bent and twisted, its pose animated per frame.
+fn rig(frame: usize) -> Rig {
+    let phase = frame as f64 * 0.1;
+    let json = format!(
+        r#"{{"version":1,"samples_per_curve":1024,"curves":[{{"name":"rod",
+        "control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0],[5,0,0]],
+        "pose":{{"control_points":[[0,0,0],[1,{a},0],[2,0,{a}],[3,{b},0],[4,0,{b}],[5,0,0]]}},
+        "twist":{{"interpolation":"cubic","keys":[{{"t":0,"degrees":0}},{{"t":0.5,"degrees":{c}}},{{"t":1,"degrees":90}}]}}}}]}}"#,
+        a = phase.sin(),
+        b = -phase.cos(),
+        c = 180.0 + 30.0 * phase.sin()
+    );
+    parse_rig(std::path::Path::new("<bench rig>"), &json).expect("the bench rig parses")
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() { 0.0 } else { v[v.len() / 2] }
+}
+
+fn stage(ms: f64, vertices: usize) -> StageTime {
+    StageTime { ms, vertices_per_s: if ms > 0.0 { vertices as f64 / (ms * 1e-3) } else { 0.0 } }
+}
+
+/// Host memory copy bandwidth: the best of a few 256 MiB copies, counting bytes read + written.
+fn host_bandwidth_gbs() -> f64 {
+    let n = 32 << 20; // 32 Mi f64 = 256 MiB
+    let src = vec![1.0f64; n];
+    let mut dst = vec![0.0f64; n];
+    let mut best = f64::INFINITY;
+    for _ in 0..4 {
+        let clock = Instant::now();
+        dst.copy_from_slice(&src);
+        best = best.min(clock.elapsed().as_secs_f64());
+        std::hint::black_box(&dst);
+    }
+    (2 * n * 8) as f64 / best / 1e9
+}
+
+/// Device copy bandwidth: the best of a few 128 MiB buffer-to-buffer copies.
+fn device_bandwidth_gbs(ctx: &GpuContext) -> Result<f64, Error> {
+    let size = 128u64 << 20;
+    let make = |usage| {
+        ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("axdeform.bandwidth"),
+            size,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let a = make(wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::STORAGE);
+    let b = make(wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::STORAGE);
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let clock = Instant::now();
+        let mut e = ctx.device.create_command_encoder(&Default::default());
+        e.copy_buffer_to_buffer(&a, 0, &b, 0, size);
+        ctx.queue.submit([e.finish()]);
+        ctx.wait()?;
+        best = best.min(clock.elapsed().as_secs_f64());
+    }
+    Ok((2 * size) as f64 / best / 1e9)
+}
+
+/// Runs the benchmark.
+pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchReport, Error> {
+    if vertices < 64 || frames == 0 {
+        return Err(Error::Usage {
+            place: "--vertices/--frames".into(),
+            message: "need at least 64 vertices and 1 frame".into(),
+        });
+    }
+    let mut notes = Vec::new();
+    let ctx = open_backend(backend, &mut notes)?;
+    let segments = 64;
+    let mesh = shapes::tube(0.0, 5.0, 0.3, (vertices / segments).max(2), segments);
+    let n = mesh.positions.len();
+    let clock = Instant::now();
+    let scene = BoundScene::bind(rig(0), mesh.positions);
+    let bind_ms = clock.elapsed().as_secs_f64() * 1e3;
+    let mut stages = BTreeMap::new();
+    stages.insert("bind".to_owned(), stage(bind_ms, n));
+    let (mut t_frames, mut t_deform, mut t_pose, mut t_readback) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (backend_name, adapter, bandwidth) = match &ctx {
+        Some(ctx) => {
+            // Shader compilation is start-up, not upload.
+            ctx.pipelines();
+            let clock = Instant::now();
+            let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+            stages.insert("upload".to_owned(), stage(clock.elapsed().as_secs_f64() * 1e3, n));
+            // Warm-up: the first dispatch compiles the pipelines.
+            engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig)?;
+            for f in 0..frames {
+                let posed_rig = rig(f + 1);
+                let clock = Instant::now();
+                let posed = hierarchy::resolve(&posed_rig, &scene.rest_tables);
+                ctx.checked("frames", || {
+                    engine.upload_pose(&posed, &posed_rig)?;
+                    engine.run(|e| engine.encode_frames(e))
+                })?;
+                let a = clock.elapsed().as_secs_f64() * 1e3;
+                let clock = Instant::now();
+                ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
+                let b = clock.elapsed().as_secs_f64() * 1e3;
+                let clock = Instant::now();
+                std::hint::black_box(engine.read_positions()?);
+                t_readback.push(clock.elapsed().as_secs_f64() * 1e3);
+                t_frames.push(a);
+                t_deform.push(b);
+                t_pose.push(a + b);
+            }
+            ("gpu".to_owned(), Some(ctx.adapter_name()), device_bandwidth_gbs(ctx)?)
+        }
+        None => {
+            for f in 0..frames {
+                let posed_rig = rig(f + 1);
+                let clock = Instant::now();
+                let (_, tables) = scene.pose(&posed_rig);
+                let a = clock.elapsed().as_secs_f64() * 1e3;
+                let clock = Instant::now();
+                let out: Vec<DVec3> = scene.deform_cpu(&tables);
+                std::hint::black_box(out);
+                let b = clock.elapsed().as_secs_f64() * 1e3;
+                t_frames.push(a);
+                t_deform.push(b);
+                t_pose.push(a + b);
+            }
+            ("cpu".to_owned(), None, host_bandwidth_gbs())
+        }
+    };
+    stages.insert("frames".to_owned(), stage(median(t_frames), n));
+    stages.insert("deform".to_owned(), stage(median(t_deform), n));
+    if !t_readback.is_empty() {
+        stages.insert("readback".to_owned(), stage(median(t_readback), n));
+    }
+    notes.push("detect: not timed, self-intersection detection is not in the pipeline yet".to_owned());
+    let ceiling = bandwidth * 1e9 / DEFORM_BYTES_PER_VERTEX as f64;
+    Ok(BenchReport {
+        backend: backend_name,
+        adapter,
+        vertices: n,
+        frames,
+        stages,
+        pose_ms: median(t_pose),
+        bytes_per_vertex: DEFORM_BYTES_PER_VERTEX,
+        bandwidth_gbs: bandwidth,
+        ceiling_vertices_per_s: ceiling,
+        notes,
+    })
+}
+
+/// The human-readable table.
+#[must_use]
+pub fn table(r: &BenchReport) -> String {
+    let mut t = format!(
+        "backend {} ({}), {} vertices, {} frames\n{:<10} {:>10} {:>14} {:>12}\n",
+        r.backend,
+        r.adapter.as_deref().unwrap_or("CPU reference, f64"),
+        r.vertices,
+        r.frames,
+        "stage",
+        "ms",
+        "vertices/s",
+        "of ceiling"
+    );
+    for (name, s) in &r.stages {
+        let share = if name == "deform" {
+            format!("{:.1}%", 100.0 * s.vertices_per_s / r.ceiling_vertices_per_s)
+        } else {
+            String::new()
+        };
+        t += &format!("{name:<10} {:>10.2} {:>14.3e} {share:>12}\n", s.ms, s.vertices_per_s);
+    }
+    t += &format!(
+        "pose (frames + deform) {:.2} ms; bandwidth {:.1} GB/s; {} bytes/vertex → ceiling {:.3e} vertices/s\n",
+        r.pose_ms, r.bandwidth_gbs, r.bytes_per_vertex, r.ceiling_vertices_per_s
+    );
+    for n in &r.notes {
+        t += &format!("note: {n}\n");
+    }
+    t
+}
