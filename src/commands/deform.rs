@@ -51,18 +51,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let (backend_name, adapter, positions) = pose_on(args.backend, ctx.as_ref(), &scene, &mut timings, &mut notes)?;
     let out_mesh = Mesh { positions, triangles: rest.triangles.clone() };
     check_finite(&out_mesh.positions)?;
-    let report = Report {
-        backend: backend_name,
-        adapter,
-        vertices: out_mesh.positions.len(),
-        faces: out_mesh.triangles.len(),
-        curves: scene.rig.curves.len(),
-        bind_newton_steps_max: scene.bind_stats.max_iterations,
-        bind_newton_steps_mean: scene.bind_stats.mean_iterations,
-        detection: None,
-        timings_ms: timings,
-        notes,
-    };
+    let report = Report::of_scene(&scene, backend_name, adapter, out_mesh.triangles.len(), timings, notes);
     mesh::write_mesh(&args.out, &out_mesh, None)?;
     if let Some(path) = &args.report {
         report.write(path)?;

@@ -153,18 +153,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         mesh::write_mesh(&mesh_path, &posed, None)?;
         let ms = clock.elapsed().as_secs_f64() * 1e3;
         timings.insert("total".to_owned(), ms);
-        let report = Report {
-            backend: backend_name.clone(),
-            adapter,
-            vertices: posed.positions.len(),
-            faces: posed.triangles.len(),
-            curves: scene.rig.curves.len(),
-            bind_newton_steps_max: scene.bind_stats.max_iterations,
-            bind_newton_steps_mean: scene.bind_stats.mean_iterations,
-            detection: None,
-            timings_ms: timings,
-            notes,
-        };
+        let report = Report::of_scene(&scene, backend_name.clone(), adapter, posed.triangles.len(), timings, notes);
         report.write(&out.join(format!("{}.json", s.name)))?;
         rows.push(DemoRow {
             name: s.name,

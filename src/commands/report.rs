@@ -27,6 +27,30 @@ pub struct Report {
 }
 
 impl Report {
+    /// A report of one posed scene (`detection` is filled in by callers that detect).
+    #[must_use]
+    pub fn of_scene(
+        scene: &crate::scene::BoundScene,
+        backend: String,
+        adapter: Option<String>,
+        faces: usize,
+        timings_ms: BTreeMap<String, f64>,
+        notes: Vec<String>,
+    ) -> Self {
+        Self {
+            backend,
+            adapter,
+            vertices: scene.bindings.len(),
+            faces,
+            curves: scene.rig.curves.len(),
+            bind_newton_steps_max: scene.bind_stats.max_iterations,
+            bind_newton_steps_mean: scene.bind_stats.mean_iterations,
+            detection: None,
+            timings_ms,
+            notes,
+        }
+    }
+
     /// Writes the report atomically.
     pub fn write(&self, path: &Path) -> Result<(), Error> {
         let text = serde_json::to_string_pretty(self).expect("report serializes");

@@ -251,6 +251,11 @@ fn hermite(s: f64) -> ([f64; 4], [f64; 4]) {
     )
 }
 
+/// Arc length between samples a and b at Hermite weights `w` (their speeds are L′).
+fn hermite_arc(a: &Sample, b: &Sample, h: f64, w: &[f64; 4]) -> f64 {
+    w[0] * a.arc_length + w[1] * h * a.d1.length() + w[2] * b.arc_length + w[3] * h * b.d1.length()
+}
+
 impl FrameTable {
     /// Samples the curve and walks it: the whole frames stage for one curve.
     #[must_use]
@@ -279,8 +284,7 @@ impl FrameTable {
         let (_, k, s) = self.interval(t);
         let (a, b) = (&self.samples[k], &self.samples[k + 1]);
         let h = 1.0 / (self.samples.len() - 1) as f64;
-        let (w, _) = hermite(s);
-        w[0] * a.arc_length + w[1] * h * a.d1.length() + w[2] * b.arc_length + w[3] * h * b.d1.length()
+        hermite_arc(a, b, h, &hermite(s).0)
     }
 
     /// The LCF at t (twin of `lcf_at` in `wgsl/shared/lcf.wgsl`).
@@ -295,8 +299,7 @@ impl FrameTable {
         // integrated chord instead of b − a, so f32 keeps the tangent to ε instead of ε·|c|/|chord|.
         let dcds = a.chord * dw[2] + (a.d1 * dw[1] + b.d1 * dw[3]) * h;
         let z = dcds.normalize_or(a.frame.z);
-        let arc_length =
-            w[0] * a.arc_length + w[1] * h * a.d1.length() + w[2] * b.arc_length + w[3] * h * b.d1.length();
+        let arc_length = hermite_arc(a, b, h, &w);
         let base = match self.settings.method {
             FrameMethod::NormalProjection => normal_projection(z, self.settings.up, self.settings.fallback).0,
             FrameMethod::Frenet | FrameMethod::RotationMinimizing => {

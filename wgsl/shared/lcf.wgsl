@@ -90,14 +90,17 @@ fn table_interval(c: Curve, t_in: f32) -> vec2<f32> {
     return vec2<f32>(f32(k), x - f32(k));
 }
 
+// Arc length between samples a and b at Hermite weights w (their speeds are L').
+fn hermite_arc(a: Sample, b: Sample, h: f32, w: vec4<f32>) -> f32 {
+    return w.x * a.arc_length + w.y * h * length(a.d1) + w.z * b.arc_length + w.w * h * length(b.d1);
+}
+
 // Arc length at t: cubic Hermite from the samples' arc lengths and speeds.
 fn arc_length_at(c: Curve, t: f32) -> f32 {
     let ks = table_interval(c, t);
     let a = samples[c.sample_offset + u32(ks.x)];
     let b = samples[c.sample_offset + u32(ks.x) + 1u];
-    let h = 1.0 / f32(c.sample_count - 1u);
-    let w = hermite(ks.y);
-    return w.x * a.arc_length + w.y * h * length(a.d1) + w.z * b.arc_length + w.w * h * length(b.d1);
+    return hermite_arc(a, b, 1.0 / f32(c.sample_count - 1u), hermite(ks.y));
 }
 
 fn lcf_at(ci: u32, t: f32) -> Lcf {
@@ -113,7 +116,7 @@ fn lcf_at(ci: u32, t: f32) -> Lcf {
     // With the integrated chord, not b − a: no cancellation (see `FrameTable::lcf_at`).
     let dcds = a.chord * dw.z + (a.d1 * dw.y + b.d1 * dw.w) * h;
     let z = normalize_or(dcds, a.frame_z);
-    let arc = w.x * a.arc_length + w.y * h * length(a.d1) + w.z * b.arc_length + w.w * h * length(b.d1);
+    let arc = hermite_arc(a, b, h, w);
     var base: Frame;
     if c.method == METHOD_NORMAL_PROJECTION {
         base = normal_projection(z, c.up.xyz, c.fallback.xyz);
