@@ -4,12 +4,14 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Each compute stage and the shared files it is built from, in order. Kept in sync with
+/// Each shader (the compute stages, then the picture's render shader) and the shared files it is
+/// built from, in order. Kept in sync with
 /// `src/gpu/shaders.rs`, which names the generated constants.
 const STAGES: &[(&str, &[&str])] = &[
     ("FRAMES", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/bspline.wgsl", "frames.wgsl"]),
     ("FRAMES_SCAN", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "frames_scan.wgsl"]),
     ("DEFORM", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "deform.wgsl"]),
+    ("RENDER", &["render.wgsl"]),
 ];
 
 fn main() {

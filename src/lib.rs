@@ -20,6 +20,7 @@ pub mod error;
 pub mod frames;
 pub mod gpu;
 pub mod mesh;
+pub mod render;
 pub mod rig;
 pub mod scene;
 pub mod shapes;

@@ -31,6 +31,9 @@ enum Command {
         /// Write a JSON report here.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Also render the posed mesh, its curves and a few LCF axes to this PNG.
+        #[arg(long)]
+        png: Option<PathBuf>,
     },
     /// Run the embedded demo scenes (the thesis's experiments) and write meshes and reports.
     Demo {
@@ -52,6 +55,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Render a mesh to a PNG headlessly (wgpu render pipeline; lavapipe works).
+    Render {
+        #[arg(long)]
+        mesh: PathBuf,
+        #[arg(long)]
+        png: PathBuf,
+    },
     /// List GPU adapters and their limits.
     Info,
 }
@@ -59,8 +69,8 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Deform { mesh, rig, out, backend, report } => {
-            commands::deform::run(&commands::deform::DeformArgs { mesh, rig, out, backend, report }).map(|o| {
+        Command::Deform { mesh, rig, out, backend, report, png } => {
+            commands::deform::run(&commands::deform::DeformArgs { mesh, rig, out, backend, report, png }).map(|o| {
                 for n in &o.report.notes {
                     eprintln!("axdeform: {n}");
                 }
@@ -79,6 +89,7 @@ fn main() -> ExitCode {
                 }
             })
         }
+        Command::Render { mesh, png } => commands::render::run(&mesh, &png),
         Command::Info => {
             print!("{}", commands::info::report());
             Ok(())

@@ -20,3 +20,65 @@ fn demo_writes_every_scene() {
         assert_eq!(report["vertices"], s.mesh.positions.len());
     }
 }
+
+/// Share of an RGBA picture's pixels that are not background.
+pub fn coverage(path: &std::path::Path) -> f64 {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (800, 600));
+    let px = &buf[..info.buffer_size()];
+    let bg = axdeform::render::BACKGROUND;
+    let covered = px.chunks(4).filter(|p| (0..3).any(|c| (p[c] as i32 - bg[c] as i32).abs() > 8)).count();
+    covered as f64 / (px.len() / 4) as f64
+}
+
+#[test]
+fn demo_pictures_show_the_mesh() {
+    if crate::common::gpu("demo_pictures_show_the_mesh").is_none() {
+        return;
+    }
+    let dir = scratch("demo_png");
+    let (code, err) = run(&["demo", "--out", &dir.display().to_string(), "--backend", "auto"]);
+    assert_eq!(code, 0, "{err}");
+    for s in axdeform::commands::demo::scenes() {
+        let share = coverage(&dir.join(format!("{}.png", s.name)));
+        // Framed: the mesh neither vanishes nor overflows the picture.
+        assert!((0.03..0.9).contains(&share), "{}: the mesh covers {:.1}% of the picture", s.name, share * 100.0);
+    }
+}
+
+#[test]
+fn render_and_deform_write_pictures() {
+    if crate::common::gpu("render_and_deform_write_pictures").is_none() {
+        return;
+    }
+    let dir = scratch("render_png");
+    let mesh = dir.join("tube.obj");
+    axdeform::mesh::write_mesh(&mesh, &axdeform::shapes::tube(0.0, 3.0, 0.3, 20, 12), None).unwrap();
+    let png = dir.join("tube.png");
+    let (code, err) = run(&["render", "--mesh", &mesh.display().to_string(), "--png", &png.display().to_string()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(coverage(&png) > 0.03);
+    let (code, err) =
+        run(&["render", "--mesh", &mesh.display().to_string(), "--png", &dir.join("x.jpg").display().to_string()]);
+    assert_eq!(code, 2, "{err}");
+    std::fs::write(dir.join("rig.json"), r#"{"version":1,"curves":[{"name":"c","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],"pose":{"control_points":[[0,0,0],[1,1,0],[2,1,0],[3,0,0]]}}]}"#).unwrap();
+    let posed_png = dir.join("posed.png");
+    let (code, err) = run(&[
+        "deform",
+        "--mesh",
+        &mesh.display().to_string(),
+        "--rig",
+        &dir.join("rig.json").display().to_string(),
+        "--out",
+        &dir.join("posed.obj").display().to_string(),
+        "--backend",
+        "cpu",
+        "--png",
+        &posed_png.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(coverage(&posed_png) > 0.03);
+}

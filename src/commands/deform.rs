@@ -22,6 +22,8 @@ pub struct DeformArgs {
     pub out: PathBuf,
     pub backend: Backend,
     pub report: Option<PathBuf>,
+    /// Render the posed mesh to this PNG too.
+    pub png: Option<PathBuf>,
 }
 
 /// What a deform run produced.
@@ -52,6 +54,19 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let out_mesh = Mesh { positions, triangles: rest.triangles.clone() };
     check_finite(&out_mesh.positions)?;
     let report = Report::of_scene(&scene, backend_name, adapter, out_mesh.triangles.len(), timings, notes);
+    if let Some(png) = &args.png {
+        // The picture needs the render pipeline: a GPU adapter (lavapipe counts) even when the
+        // per-pose stages ran on the CPU.
+        let owned;
+        let ctx = match &ctx {
+            Some(c) => c,
+            None => {
+                owned = GpuContext::new()?;
+                &owned
+            }
+        };
+        super::demo::render_scene(ctx, &scene, &out_mesh, png)?;
+    }
     mesh::write_mesh(&args.out, &out_mesh, None)?;
     if let Some(path) = &args.report {
         report.write(path)?;

@@ -132,11 +132,23 @@ const RING: &str = r#"{"version":1,"curves":[{"name":"ring","closed":true,
   "pose":{"through_points":[[2.2,0,0],[1.414,0.5,1.414],[0,0,1.8],[-1.414,-0.5,1.414],[-2.2,0,0],[-1.414,0.5,-1.414],[0,0,-1.8],[1.414,-0.5,-1.414]]},
   "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180}]}}]}"#;
 
-/// Runs every scene, writing `DIR/<scene>.ply` and `DIR/<scene>.json`.
+/// A picture of a posed scene with its posed axial curves and a few LCF axes.
+pub fn render_scene(ctx: &crate::gpu::GpuContext, scene: &BoundScene, posed: &Mesh, path: &Path) -> Result<(), Error> {
+    let (_, tables) = scene.pose(&scene.rig);
+    let axis = 0.08 * posed.bbox_diagonal();
+    let lines: Vec<_> = tables.iter().flat_map(|t| crate::render::curve_lines(t, 5, axis)).collect();
+    crate::render::render_png(ctx, posed, None, &lines, path)
+}
+
+/// Runs every scene, writing `DIR/<scene>.ply`, `DIR/<scene>.json` and, where a GPU adapter
+/// exists (lavapipe counts), `DIR/<scene>.png`.
 pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut opening = Vec::new();
     let ctx = open_backend(backend, &mut opening)?;
+    if ctx.is_none() {
+        opening.push("no GPU adapter: pictures (PNG) need wgpu's render pipeline and are skipped".to_owned());
+    }
     for n in &opening {
         eprintln!("axdeform: {n}");
     }
@@ -151,6 +163,11 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let posed = Mesh { positions, triangles: s.mesh.triangles.clone() };
         let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
         mesh::write_mesh(&mesh_path, &posed, None)?;
+        if let Some(ctx) = &ctx {
+            let clock = Instant::now();
+            render_scene(ctx, &scene, &posed, &out.join(format!("{}.png", s.name)))?;
+            timings.insert("render".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
+        }
         let ms = clock.elapsed().as_secs_f64() * 1e3;
         timings.insert("total".to_owned(), ms);
         let report = Report::of_scene(&scene, backend_name.clone(), adapter, posed.triangles.len(), timings, notes);

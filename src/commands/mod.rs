@@ -5,6 +5,7 @@ pub mod bench;
 pub mod deform;
 pub mod demo;
 pub mod info;
+pub mod render;
 pub mod report;
 
 use std::path::Path;

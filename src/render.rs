@@ -1,0 +1,310 @@
+//! Headless pictures through wgpu's render pipeline (works on lavapipe): a mesh shaded from a
+//! camera that frames its bounding box, optional per-vertex colours (flagged regions), and lines
+//! for the axial curves and a few LCF axes. Written as PNG.
+
+use std::path::Path;
+
+use glam::{DVec3, Vec3};
+use wgpu::util::DeviceExt;
+
+use crate::error::Error;
+use crate::frames::FrameTable;
+use crate::gpu::{GpuContext, shaders};
+use crate::mesh::Mesh;
+
+/// Colour of unflagged surface.
+pub const SURFACE: [f32; 3] = [0.72, 0.76, 0.82];
+/// Background.
+pub const BACKGROUND: [u8; 3] = [250, 250, 250];
+
+/// A line segment with a colour.
+#[derive(Clone, Copy, Debug)]
+pub struct Line {
+    pub a: DVec3,
+    pub b: DVec3,
+    pub color: [f32; 3],
+}
+
+/// The axial curve as a black polyline and lx (red), ly (green), lz (blue) at `axes` points.
+#[must_use]
+pub fn curve_lines(table: &FrameTable, axes: usize, axis_length: f64) -> Vec<Line> {
+    let n = 256;
+    let mut lines: Vec<Line> = (0..n)
+        .map(|i| Line {
+            a: table.lcf_at(i as f64 / n as f64).origin,
+            b: table.lcf_at((i + 1) as f64 / n as f64).origin,
+            color: [0.05, 0.05, 0.05],
+        })
+        .collect();
+    for i in 0..axes {
+        let t = (i as f64 + 0.5) / axes as f64;
+        let l = table.lcf_at(t);
+        for (dir, color) in [(l.frame.x, [0.85, 0.1, 0.1]), (l.frame.y, [0.1, 0.65, 0.1]), (l.frame.z, [0.1, 0.2, 0.9])]
+        {
+            lines.push(Line { a: l.origin, b: l.origin + dir * axis_length, color });
+        }
+    }
+    lines
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Vertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    color: [f32; 3],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Camera {
+    view_proj: [f32; 16],
+    light: [f32; 4],
+}
+
+fn v3(p: DVec3) -> [f32; 3] {
+    [p.x as f32, p.y as f32, p.z as f32]
+}
+
+/// Renders `mesh` (with `colors` per vertex, or the plain surface colour) and `lines` to RGBA8.
+pub fn render_rgba(
+    ctx: &GpuContext,
+    mesh: &Mesh,
+    colors: Option<&[[f32; 3]]>,
+    lines: &[Line],
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>, Error> {
+    ctx.checked("rendering", || {
+        let device = &ctx.device;
+        let normals = mesh.vertex_normals();
+        let vertices: Vec<Vertex> = mesh
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| Vertex { position: v3(*p), normal: v3(normals[i]), color: colors.map_or(SURFACE, |c| c[i]) })
+            .collect();
+        let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+        let line_vertices: Vec<Vertex> = lines
+            .iter()
+            .flat_map(|l| [l.a, l.b].map(|p| Vertex { position: v3(p), normal: [0.0, 0.0, 1.0], color: l.color }))
+            .collect();
+        // Camera: look at the bounding box's centre from above and to the side, far enough that
+        // its bounding sphere fits the narrower field of view.
+        let (lo, hi) = mesh
+            .positions
+            .iter()
+            .chain(lines.iter().flat_map(|l| [&l.a, &l.b]))
+            .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            });
+        let centre = ((lo + hi) * 0.5).as_vec3();
+        let radius = (((hi - lo).length() * 0.5) as f32).max(1e-6);
+        let fov = 40f32.to_radians();
+        let aspect = width as f32 / height as f32;
+        let fit = (fov * 0.5).tan().min((fov * 0.5).tan() * aspect);
+        let distance = radius / fit * 1.05;
+        let dir = Vec3::new(0.55, 0.45, 1.0).normalize();
+        let view = glam::camera::rh::view::look_at_mat4(centre + dir * distance, centre, Vec3::Y);
+        // WebGPU's clip space: z in [0, 1], y up.
+        let proj = glam::camera::rh::proj::directx::perspective(fov, aspect, distance * 0.05, distance * 4.0);
+        let camera = Camera {
+            view_proj: (proj * view).to_cols_array(),
+            light: Vec3::new(0.4, 0.8, 0.6).normalize().extend(0.0).to_array(),
+        };
+        let cam_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("axdeform.render.camera"),
+            contents: bytemuck::bytes_of(&camera),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let vbuf = |label, data: &[Vertex]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: if data.is_empty() { &[0u8; 36] } else { bytemuck::cast_slice(data) },
+                usage: wgpu::BufferUsages::VERTEX,
+            })
+        };
+        let mesh_vb = vbuf("axdeform.render.mesh", &vertices);
+        let line_vb = vbuf("axdeform.render.lines", &line_vertices);
+        let ibuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("axdeform.render.indices"),
+            contents: if indices.is_empty() { &[0u8; 12] } else { bytemuck::cast_slice(&indices) },
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("axdeform.render"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("axdeform.render"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: cam_buf.as_entire_binding() }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("axdeform.render"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("axdeform.render"),
+            source: wgpu::ShaderSource::Wgsl(shaders::RENDER.into()),
+        });
+        let color_format = wgpu::TextureFormat::Rgba8UnormSrgb;
+        let depth_format = wgpu::TextureFormat::Depth32Float;
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
+        // Lines are drawn over the surface (depth test off) so curves inside closed bodies show.
+        let pipeline = |topology, fragment: &str, depth_compare| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("axdeform.render"),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attributes,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState { topology, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: depth_format,
+                    depth_write_enabled: Some(depth_compare == wgpu::CompareFunction::LessEqual),
+                    depth_compare: Some(depth_compare),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fragment),
+                    compilation_options: Default::default(),
+                    targets: &[Some(color_format.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let surface = pipeline(wgpu::PrimitiveTopology::TriangleList, "fs_surface", wgpu::CompareFunction::LessEqual);
+        let line_pipe = pipeline(wgpu::PrimitiveTopology::LineList, "fs_line", wgpu::CompareFunction::Always);
+        let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let target = |format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("axdeform.render.target"),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = target(color_format, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+        let depth = target(depth_format, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let color_view = color.create_view(&Default::default());
+        let depth_view = depth.create_view(&Default::default());
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let bg = BACKGROUND.map(|c| (c as f64 / 255.0).powf(2.2));
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("axdeform.render"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0], g: bg[1], b: bg[2], a: 1.0 }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &bind_group, &[]);
+            if !indices.is_empty() {
+                pass.set_pipeline(&surface);
+                pass.set_vertex_buffer(0, mesh_vb.slice(..));
+                pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..indices.len() as u32, 0, 0..1);
+            }
+            if !line_vertices.is_empty() {
+                pass.set_pipeline(&line_pipe);
+                pass.set_vertex_buffer(0, line_vb.slice(..));
+                pass.draw(0..line_vertices.len() as u32, 0..1);
+            }
+        }
+        let row = (width * 4).div_ceil(256) * 256;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("axdeform.render.readback"),
+            size: (row * height) as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        encoder.copy_texture_to_buffer(
+            color.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: Some(height),
+                },
+            },
+            extent,
+        );
+        ctx.queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        ctx.wait()?;
+        rx.recv()
+            .map_err(|_| Error::Gpu("picture readback never completed".into()))?
+            .map_err(|e| Error::Gpu(format!("mapping the picture: {e}")))?;
+        let mapped = readback.get_mapped_range(..).map_err(|e| Error::Gpu(format!("mapping: {e}")))?;
+        let mut rgba = Vec::with_capacity((width * height * 4) as usize);
+        for y in 0..height as usize {
+            rgba.extend_from_slice(&mapped[y * row as usize..y * row as usize + width as usize * 4]);
+        }
+        drop(mapped);
+        readback.unmap();
+        Ok(rgba)
+    })
+}
+
+/// Renders and writes a PNG (atomically).
+pub fn render_png(
+    ctx: &GpuContext,
+    mesh: &Mesh,
+    colors: Option<&[[f32; 3]]>,
+    lines: &[Line],
+    path: &Path,
+) -> Result<(), Error> {
+    let (width, height) = (800, 600);
+    let rgba = render_rgba(ctx, mesh, colors, lines, width, height)?;
+    crate::mesh::write_atomically(path, |w| {
+        let mut enc = png::Encoder::new(w, width, height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(std::io::Error::other)?;
+        writer.write_image_data(&rgba).map_err(std::io::Error::other)?;
+        writer.finish().map_err(std::io::Error::other)
+    })
+}
