@@ -43,6 +43,20 @@ enum Command {
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
     },
+    /// Play the rig's animation keyframes at its fps: one posed mesh (and PNG) per frame.
+    Animate {
+        #[arg(long)]
+        mesh: PathBuf,
+        #[arg(long)]
+        rig: PathBuf,
+        #[arg(long)]
+        out_dir: PathBuf,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Also render each frame to frame_NNNN.png.
+        #[arg(long)]
+        png: bool,
+    },
     /// Time every stage on a generated dense rod, beside the measured bandwidth ceiling.
     Bench {
         #[arg(long, default_value_t = 1_000_000)]
@@ -88,6 +102,11 @@ fn main() -> ExitCode {
                     print!("{}", commands::bench::table(&r));
                 }
             })
+        }
+        Command::Animate { mesh, rig, out_dir, backend, png } => {
+            let args = commands::animate::AnimateArgs { mesh, rig, out_dir, backend, png, progress: true };
+            commands::animate::run(&args)
+                .map(|frames| println!("{} frames written to {}", frames.len(), args.out_dir.display()))
         }
         Command::Render { mesh, png } => commands::render::run(&mesh, &png),
         Command::Info => {

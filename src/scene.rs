@@ -29,6 +29,18 @@ impl BoundScene {
         Self { rig, rest_tables, bindings, rest_positions, bind_stats }
     }
 
+    /// The same rest state (rest tables, bindings, rest positions) for another pose of the rig.
+    #[must_use]
+    pub fn clone_rest(&self) -> Self {
+        Self {
+            rig: self.rig.clone(),
+            rest_tables: self.rest_tables.clone(),
+            bindings: self.bindings.clone(),
+            rest_positions: self.rest_positions.clone(),
+            bind_stats: self.bind_stats,
+        }
+    }
+
     /// Resolves a pose of this rig (the rig itself, or one at an animation time): effective
     /// posed curves and their LCF tables (stage 2, CPU).
     #[must_use]

@@ -82,3 +82,57 @@ fn render_and_deform_write_pictures() {
     assert_eq!(code, 0, "{err}");
     assert!(coverage(&posed_png) > 0.03);
 }
+
+#[test]
+fn examples_deform_and_the_fish_swims() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    let dir = scratch("examples");
+    let out = dir.join("rod.ply");
+    let (code, err) = run(&[
+        "deform",
+        "--mesh",
+        &root.join("rod/rod.obj").display().to_string(),
+        "--rig",
+        &root.join("rod/twist.json").display().to_string(),
+        "--out",
+        &out.display().to_string(),
+        "--backend",
+        "cpu",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let frames = dir.join("swim");
+    let (code, err) = run(&[
+        "animate",
+        "--mesh",
+        &root.join("fish/fish.obj").display().to_string(),
+        "--rig",
+        &root.join("fish/swim.json").display().to_string(),
+        "--out-dir",
+        &frames.display().to_string(),
+        "--backend",
+        "cpu",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // 1 s at 24 fps, both ends included.
+    assert_eq!(axdeform::commands::animate::frame_count(1.0, 24.0), 25);
+    let written: Vec<_> = std::fs::read_dir(&frames).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(written.len(), 25, "{written:?}");
+    let first = axdeform::mesh::read_mesh(&axdeform::commands::animate::frame_path(&frames, 0)).unwrap();
+    let middle = axdeform::mesh::read_mesh(&axdeform::commands::animate::frame_path(&frames, 12)).unwrap();
+    let last = axdeform::mesh::read_mesh(&axdeform::commands::animate::frame_path(&frames, 24)).unwrap();
+    // The tail swings to the other side at t = 0.5 s and back at 1 s.
+    assert!(crate::common::max_distance(&first.positions, &middle.positions) > 1.0);
+    assert!(crate::common::max_distance(&first.positions, &last.positions) < 1e-9);
+    // A rig without animation is refused, naming the place.
+    let (code, err) = run(&[
+        "animate",
+        "--mesh",
+        &root.join("rod/rod.obj").display().to_string(),
+        "--rig",
+        &root.join("rod/twist.json").display().to_string(),
+        "--out-dir",
+        &dir.join("none").display().to_string(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("twist.json: animation: the rig has no animation to play"), "{err}");
+}

@@ -1,6 +1,7 @@
 //! The command-line jobs (DESIGN.md §4, a contract). `main.rs` parses arguments and maps errors to
 //! exit codes; everything else lives here so tests can drive it.
 
+pub mod animate;
 pub mod bench;
 pub mod deform;
 pub mod demo;
