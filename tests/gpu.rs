@@ -222,3 +222,27 @@ fn lost_device_is_an_error_not_a_hang() {
     assert!(e.starts_with("GPU error"), "{e}");
     assert!(clock.elapsed().as_secs() < 60, "no hang");
 }
+
+/// Every frame method × every interpolation × open and closed, explicitly (the random rigs
+/// above sample the same space; this makes sure no combination is left out).
+#[test]
+fn gpu_matches_cpu_on_every_method_interpolation_and_closure() {
+    let Some(ctx) = gpu("gpu_matches_cpu_on_every_method_interpolation_and_closure") else { return };
+    let mesh = shapes::tube(-0.2, 4.2, 0.3, 40, 10);
+    for method in ["normal_projection", "frenet", "rotation_minimizing"] {
+        for interp in ["linear", "cosine", "cubic"] {
+            for closed in [false, true] {
+                let json = format!(
+                    r#"{{"version":1,"samples_per_curve":512,"curves":[{{"name":"c","closed":{closed},
+                    "control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0],[4,1,0]],
+                    "pose":{{"control_points":[[0,0,0],[1,0.7,0.2],[2,0,0.9],[3,-0.6,0.1],[4,0,-0.4],[4.2,1,0]]}},
+                    "frames":{{"method":"{method}"}},
+                    "twist":{{"interpolation":"{interp}","keys":[{{"t":0.1,"degrees":-30}},{{"t":0.45,"degrees":200}},{{"t":0.8,"degrees":60}}]}},
+                    "scale":{{"interpolation":"{interp}","keys":[{{"t":0.2,"value":1.2}},{{"t":0.7,"value":0.6}}]}}}}]}}"#
+                );
+                let scene = BoundScene::bind(rig(&json), mesh.positions.clone());
+                check_scene(&format!("{method} {interp} closed={closed}"), ctx, &scene, None);
+            }
+        }
+    }
+}
