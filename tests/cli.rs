@@ -35,6 +35,14 @@ fn p(dir: &Path, name: &str) -> String {
     dir.join(name).display().to_string()
 }
 
+/// `deform` of the set-up rod to `out` on `backend`.
+fn rod_deform(dir: &Path, out: &str, backend: &str) -> Vec<String> {
+    ["deform", "--mesh", &p(dir, "rod.obj"), "--rig", &p(dir, "rod.json"), "--out", out, "--backend", backend]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+}
+
 #[test]
 fn deform_writes_mesh_and_report() {
     let dir = setup("cli_deform");
@@ -141,17 +149,7 @@ fn gpu_backend_without_an_adapter_exits_3() {
     let out = p(&dir, "out.obj");
     let o = axdeform()
         .env("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")
-        .args([
-            "deform",
-            "--mesh",
-            &p(&dir, "rod.obj"),
-            "--rig",
-            &p(&dir, "rod.json"),
-            "--out",
-            &out,
-            "--backend",
-            "gpu",
-        ])
+        .args(rod_deform(&dir, &out, "gpu"))
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
@@ -161,17 +159,7 @@ fn gpu_backend_without_an_adapter_exits_3() {
     // auto falls back to the CPU path and says so.
     let o = axdeform()
         .env("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")
-        .args([
-            "deform",
-            "--mesh",
-            &p(&dir, "rod.obj"),
-            "--rig",
-            &p(&dir, "rod.json"),
-            "--out",
-            &out,
-            "--backend",
-            "auto",
-        ])
+        .args(rod_deform(&dir, &out, "auto"))
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
@@ -218,21 +206,7 @@ fn meshes_too_large_for_memory_are_refused() {
     let dir = setup("cli_memory");
     let out = p(&dir, "out.obj");
     // A cap of 10 kB holds 40 vertices; the rod has 162.
-    let o = axdeform()
-        .env("AXDEFORM_MEMORY_LIMIT", "10000")
-        .args([
-            "deform",
-            "--mesh",
-            &p(&dir, "rod.obj"),
-            "--rig",
-            &p(&dir, "rod.json"),
-            "--out",
-            &out,
-            "--backend",
-            "cpu",
-        ])
-        .output()
-        .unwrap();
+    let o = axdeform().env("AXDEFORM_MEMORY_LIMIT", "10000").args(rod_deform(&dir, &out, "cpu")).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("rod.obj: line 41: mesh too large for memory: 40 vertices"), "{err}");

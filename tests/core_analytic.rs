@@ -214,12 +214,7 @@ fn influence_zone_blends_with_the_rest_position() {
 #[test]
 fn closed_ring_mesh_is_continuous_across_the_seam() {
     let n = 16;
-    let ring: Vec<DVec3> = (0..n)
-        .map(|i| {
-            let a = std::f64::consts::TAU * i as f64 / n as f64;
-            DVec3::new(2.0 * a.cos(), 0.0, 2.0 * a.sin())
-        })
-        .collect();
+    let ring = crate::common::circle_points(n, 2.0);
     let posed: Vec<DVec3> = ring
         .iter()
         .enumerate()

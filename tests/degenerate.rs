@@ -49,13 +49,7 @@ fn vertices_on_the_axis_follow_the_curve() {
 /// same way every time, and to the lowest t among the ties the seed finds.
 #[test]
 fn equidistant_vertices_bind_deterministically() {
-    let n = 16;
-    let ring: Vec<DVec3> = (0..n)
-        .map(|i| {
-            let a = std::f64::consts::TAU * i as f64 / n as f64;
-            DVec3::new(a.cos(), 0.0, a.sin())
-        })
-        .collect();
+    let ring = crate::common::circle_points(16, 1.0);
     let json = format!(
         r#"{{"version":1,"curves":[{{"name":"ring","closed":true,"through_points":{}}}]}}"#,
         crate::common::points_json(&ring)

@@ -48,6 +48,16 @@ impl Rng {
     }
 }
 
+/// `n` points evenly around a circle of `radius` in the XZ plane, starting on +X.
+pub fn circle_points(n: usize, radius: f64) -> Vec<DVec3> {
+    (0..n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            DVec3::new(radius * a.cos(), 0.0, radius * a.sin())
+        })
+        .collect()
+}
+
 /// JSON for a list of points.
 pub fn points_json(p: &[DVec3]) -> String {
     let items: Vec<String> = p.iter().map(|v| format!("[{},{},{}]", v.x, v.y, v.z)).collect();
