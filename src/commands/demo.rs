@@ -146,9 +146,17 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut opening = Vec::new();
     let ctx = open_backend(backend, &mut opening)?;
-    if ctx.is_none() {
-        opening.push("no GPU adapter: pictures (PNG) need wgpu's render pipeline and are skipped".to_owned());
-    }
+    // Pictures need wgpu's render pipeline even when the stages run on the CPU.
+    let picture_ctx = match ctx {
+        Some(_) => None,
+        None => match crate::gpu::GpuContext::new() {
+            Ok(c) => Some(c),
+            Err(e) => {
+                opening.push(format!("{e}: pictures (PNG) need wgpu's render pipeline and are skipped"));
+                None
+            }
+        },
+    };
     for n in &opening {
         eprintln!("axdeform: {n}");
     }
@@ -163,7 +171,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let posed = Mesh { positions, triangles: s.mesh.triangles.clone() };
         let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
         mesh::write_mesh(&mesh_path, &posed, None)?;
-        if let Some(ctx) = &ctx {
+        if let Some(ctx) = ctx.as_ref().or(picture_ctx.as_ref()) {
             let clock = Instant::now();
             render_scene(ctx, &scene, &posed, &out.join(format!("{}.png", s.name)))?;
             timings.insert("render".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
