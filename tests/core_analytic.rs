@@ -270,3 +270,21 @@ fn random_rigs_give_orthonormal_frames_and_finite_output() {
         assert!(scene.deform_cpu(&tables).iter().all(|p| p.is_finite()), "case {case}");
     }
 }
+
+/// A normal-projection curve whose tangent passes near `up` gets a frame warning naming it.
+#[test]
+fn frames_near_up_are_warned_about() {
+    let json = r#"{"version":1,"curves":[
+        {"name":"flat","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]},
+        {"name":"riser","control_points":[[0,2,0],[0.001,3,0],[0,4,0],[0.5,5,0]]}]}"#;
+    let r = rig(json);
+    let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
+    let (posed, tables) = scene.pose(&r);
+    let w = axdeform::frames::hierarchy::frame_warnings(&r, &posed, &tables);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].starts_with("curve `riser`: the tangent comes within"), "{w:?}");
+    // With another up, no warning.
+    let fixed = rig(&json.replace(r#"[0.5,5,0]]}"#, r#"[0.5,5,0]],"frames":{"up":[0,0,1]}}"#));
+    let (posed, tables) = scene.pose(&fixed);
+    assert!(axdeform::frames::hierarchy::frame_warnings(&fixed, &posed, &tables).is_empty());
+}

@@ -49,6 +49,10 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     timings.insert("bind".to_owned(), ms(clock));
 
     let mut notes = Vec::new();
+    // Frame warnings read the posed tables on the CPU whichever backend runs the pose: O(K) per
+    // curve, a fraction of a millisecond, and the CPU path builds its own tables again (timed).
+    let (posed, tables) = scene.pose(&scene.rig);
+    notes.extend(hierarchy::frame_warnings(&scene.rig, &posed, &tables));
     let ctx = open_backend(args.backend, &mut notes)?;
     let (backend_name, adapter, positions) = pose_on(args.backend, ctx.as_ref(), &scene, &mut timings, &mut notes)?;
     let out_mesh = Mesh { positions, triangles: rest.triangles.clone() };

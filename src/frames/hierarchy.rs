@@ -67,3 +67,33 @@ fn walk(rig: &Rig, rest: &[FrameTable], all_tables: bool) -> (Vec<PosedCurve>, V
     }
     (posed.into_iter().map(|p| p.expect("every curve posed")).collect(), tables)
 }
+
+/// Below this sin(angle between tangent and `up`) a normal-projection frame is near eq 9's
+/// singularity: it turns fast there, and f32 cannot follow it (~1e-4 errors at 1e-3).
+pub const NEAR_UP: f64 = 0.02;
+
+/// Warnings about frames the user may not want: normal-projection curves whose posed tangent
+/// comes within ~1° of `up` (the frame spins or takes the fallback there). One line per curve.
+#[must_use]
+pub fn frame_warnings(rig: &Rig, posed: &[PosedCurve], tables: &[FrameTable]) -> Vec<String> {
+    let mut out = Vec::new();
+    for ((c, pc), table) in rig.curves.iter().zip(posed).zip(tables) {
+        if pc.settings.method != super::FrameMethod::NormalProjection {
+            continue;
+        }
+        let up = pc.settings.up.normalize();
+        let worst = table
+            .samples
+            .iter()
+            .map(|s| (s.t, (up - s.frame.z * up.dot(s.frame.z)).length()))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((t, sin)) = worst.filter(|w| w.1 < NEAR_UP) {
+            out.push(format!(
+                "curve `{}`: the tangent comes within {:.2}° of `up` near t = {t:.3}; normal-projection frames spin or take the fallback there (set frames.up, or use rotation_minimizing)",
+                c.name,
+                sin.asin().to_degrees()
+            ));
+        }
+    }
+    out
+}
