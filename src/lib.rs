@@ -16,6 +16,7 @@ pub mod bind;
 pub mod commands;
 pub mod curve;
 pub mod deform;
+pub mod detect;
 pub mod error;
 pub mod frames;
 pub mod gpu;

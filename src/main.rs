@@ -34,6 +34,9 @@ enum Command {
         /// Also render the posed mesh, its curves and a few LCF axes to this PNG.
         #[arg(long)]
         png: Option<PathBuf>,
+        /// Detect folds (local test, eq 31-32): fold vertices orange in the mesh and picture.
+        #[arg(long)]
+        detect: bool,
     },
     /// Run the embedded demo scenes (the thesis's experiments) and write meshes and reports.
     Demo {
@@ -83,13 +86,14 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Deform { mesh, rig, out, backend, report, png } => {
-            commands::deform::run(&commands::deform::DeformArgs { mesh, rig, out, backend, report, png }).map(|o| {
-                for n in &o.report.notes {
-                    eprintln!("axdeform: {n}");
-                }
-            })
-        }
+        Command::Deform { mesh, rig, out, backend, report, png, detect } => commands::deform::run(
+            &commands::deform::DeformArgs { mesh, rig, out, backend, report, png, detect },
+        )
+        .map(|o| {
+            for n in &o.report.notes {
+                eprintln!("axdeform: {n}");
+            }
+        }),
         Command::Demo { out, backend } => commands::demo::run(&out, backend).map(|rows| {
             print!("{}", commands::demo::table(&rows));
             println!("meshes and reports written to {}", out.display());

@@ -98,7 +98,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         mesh::write_mesh(&path, &posed, None)?;
         if args.png {
             let ctx = ctx.as_ref().expect("checked above");
-            super::demo::render_scene(ctx, &scene, &posed, &path.with_extension("png"))?;
+            super::demo::render_scene(ctx, &scene, &posed, None, &path.with_extension("png"))?;
         }
         written.push(path);
         bar.inc(1);

@@ -24,7 +24,12 @@ pub struct DeformArgs {
     pub report: Option<PathBuf>,
     /// Render the posed mesh to this PNG too.
     pub png: Option<PathBuf>,
+    /// Run detection: colour fold vertices orange and report them.
+    pub detect: bool,
 }
+
+/// Colour of vertices where the local fold condition holds (DESIGN.md §4).
+pub const FOLD: [f32; 3] = [1.0, 0.55, 0.0];
 
 /// What a deform run produced.
 pub struct DeformOutcome {
@@ -57,7 +62,40 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let (backend_name, adapter, positions) = pose_on(args.backend, ctx.as_ref(), &scene, &mut timings, &mut notes)?;
     let out_mesh = Mesh { positions, triangles: rest.triangles.clone() };
     check_finite(&out_mesh.positions)?;
-    let report = Report::of_scene(&scene, backend_name, adapter, out_mesh.triangles.len(), timings, notes);
+    let mut colors = None;
+    let mut detection = None;
+    if args.detect {
+        let clock = Instant::now();
+        let settings = scene.rig.detect;
+        let folds = if settings.local {
+            crate::detect::fold_vertices(&scene.bindings, &tables, settings.local_criterion)
+        } else {
+            Vec::new()
+        };
+        timings.insert("detect".to_owned(), ms(clock));
+        let mut c = vec![crate::render::SURFACE; out_mesh.positions.len()];
+        for &i in &folds {
+            c[i as usize] = FOLD;
+        }
+        colors = Some(c);
+        notes.push(
+            "detection: only the local fold test (eq 31-32) is built; global overlap detection (thesis §4.2) is not, so flagged_vertices is null"
+                .to_owned(),
+        );
+        detection = Some(serde_json::json!({
+            "local": folds.len(),
+            "fold_vertices": folds,
+            "local_criterion": match settings.local_criterion {
+                crate::rig::LocalCriterion::PrincipalNormal => "principal_normal",
+                crate::rig::LocalCriterion::Conservative => "conservative",
+            },
+            "global": null,
+            "flagged_vertices": null,
+            "density_warning": null,
+        }));
+    }
+    let mut report = Report::of_scene(&scene, backend_name, adapter, out_mesh.triangles.len(), timings, notes);
+    report.detection = detection;
     if let Some(png) = &args.png {
         // The picture needs the render pipeline: a GPU adapter (lavapipe counts) even when the
         // per-pose stages ran on the CPU.
@@ -69,9 +107,9 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
                 &owned
             }
         };
-        super::demo::render_scene(ctx, &scene, &out_mesh, png)?;
+        super::demo::render_scene(ctx, &scene, &out_mesh, colors.as_deref(), png)?;
     }
-    mesh::write_mesh(&args.out, &out_mesh, None)?;
+    mesh::write_mesh(&args.out, &out_mesh, colors.as_deref())?;
     if let Some(path) = &args.report {
         report.write(path)?;
     }

@@ -133,11 +133,17 @@ const RING: &str = r#"{"version":1,"curves":[{"name":"ring","closed":true,
   "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180}]}}]}"#;
 
 /// A picture of a posed scene with its posed axial curves and a few LCF axes.
-pub fn render_scene(ctx: &crate::gpu::GpuContext, scene: &BoundScene, posed: &Mesh, path: &Path) -> Result<(), Error> {
+pub fn render_scene(
+    ctx: &crate::gpu::GpuContext,
+    scene: &BoundScene,
+    posed: &Mesh,
+    colors: Option<&[[f32; 3]]>,
+    path: &Path,
+) -> Result<(), Error> {
     let (_, tables) = scene.pose(&scene.rig);
     let axis = 0.08 * posed.bbox_diagonal();
     let lines: Vec<_> = tables.iter().flat_map(|t| crate::render::curve_lines(t, 5, axis)).collect();
-    crate::render::render_png(ctx, posed, None, &lines, path)
+    crate::render::render_png(ctx, posed, colors, &lines, path)
 }
 
 /// Runs every scene, writing `DIR/<scene>.ply`, `DIR/<scene>.json` and, where a GPU adapter
@@ -173,7 +179,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         mesh::write_mesh(&mesh_path, &posed, None)?;
         if let Some(ctx) = ctx.as_ref().or(picture_ctx.as_ref()) {
             let clock = Instant::now();
-            render_scene(ctx, &scene, &posed, &out.join(format!("{}.png", s.name)))?;
+            render_scene(ctx, &scene, &posed, None, &out.join(format!("{}.png", s.name)))?;
             timings.insert("render".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
         }
         let ms = clock.elapsed().as_secs_f64() * 1e3;

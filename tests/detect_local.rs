@@ -1,0 +1,135 @@
+//! The local fold test (eq 31–32) against the analytic answer on a rod bent into a half circle.
+
+use axdeform::BoundScene;
+use axdeform::detect::{fold_measure, fold_vertices};
+use axdeform::rig::LocalCriterion;
+use axdeform::shapes;
+use glam::DVec3;
+
+use crate::common::{points_json, rig, scratch};
+
+/// Radius of the half circle the rod is bent into, and the rod's own radius (thicker: it folds).
+const BEND: f64 = 0.5;
+const ROD: f64 = 0.7;
+
+fn bent_rod() -> (BoundScene, Vec<DVec3>) {
+    let length = std::f64::consts::PI * BEND;
+    let n = 16;
+    let rest: Vec<DVec3> = (0..=n).map(|i| DVec3::new(length * i as f64 / n as f64, 0.0, 0.0)).collect();
+    // A half circle of radius BEND from the origin, heading +X, centre (0, BEND, 0).
+    let pose: Vec<DVec3> = (0..=n)
+        .map(|i| {
+            let a = std::f64::consts::PI * i as f64 / n as f64;
+            DVec3::new(BEND * a.sin(), BEND - BEND * a.cos(), 0.0)
+        })
+        .collect();
+    let json = format!(
+        r#"{{"version":1,"curves":[{{"name":"rod","through_points":{},"pose":{{"through_points":{}}}}}]}}"#,
+        points_json(&rest),
+        points_json(&pose)
+    );
+    let mesh = shapes::tube(0.2, length - 0.2, ROD, 30, 24);
+    (BoundScene::bind(rig(&json), mesh.positions.clone()), mesh.positions)
+}
+
+#[test]
+fn fold_flags_match_the_half_circle_analytically() {
+    let (scene, _) = bent_rod();
+    let (_, tables) = scene.pose(&scene.rig);
+    let deformed = scene.deform_cpu(&tables);
+    let centre = DVec3::new(0.0, BEND, 0.0);
+    for criterion in [LocalCriterion::PrincipalNormal, LocalCriterion::Conservative] {
+        let flags = fold_vertices(&scene.bindings, &tables, criterion);
+        let (mut agree, mut folded) = (0, 0);
+        for (i, b) in scene.bindings.iter().enumerate() {
+            let origin = tables[0].lcf_at(b.t).origin;
+            let o = deformed[i] - origin;
+            // Exact circle: κ = 1/BEND, N points from the curve point to the centre.
+            let n = (centre - origin).normalize();
+            let exact = match criterion {
+                LocalCriterion::PrincipalNormal => o.dot(n) / BEND,
+                LocalCriterion::Conservative => o.length() / BEND,
+            };
+            // The interpolated circle is a circle to ~1e-3: leave that band out.
+            if (exact - 1.0).abs() < 2e-2 {
+                continue;
+            }
+            let flagged = flags.binary_search(&(i as u32)).is_ok();
+            assert_eq!(flagged, exact >= 1.0, "{criterion:?} vertex {i}: exact measure {exact}");
+            agree += 1;
+            folded += usize::from(flagged);
+        }
+        assert!(agree > 500 && folded > 50, "{criterion:?}: {agree} checked, {folded} folded");
+    }
+    // The conservative form flags a superset.
+    let strict = fold_vertices(&scene.bindings, &tables, LocalCriterion::PrincipalNormal);
+    let loose = fold_vertices(&scene.bindings, &tables, LocalCriterion::Conservative);
+    assert!(strict.iter().all(|i| loose.binary_search(i).is_ok()) && loose.len() > strict.len());
+}
+
+#[test]
+fn a_gentle_bend_has_no_folds() {
+    let (scene, _) = bent_rod();
+    let thin = BoundScene::bind(scene.rig.clone(), shapes::tube(0.2, 1.3, 0.3, 20, 12).positions);
+    let (_, tables) = thin.pose(&thin.rig);
+    assert!(fold_vertices(&thin.bindings, &tables, LocalCriterion::PrincipalNormal).is_empty());
+    // The measure is the axial map's: a straight rest rod never folds.
+    let (_, rest_tables) =
+        thin.pose(&rig(r#"{"version":1,"curves":[{"name":"r","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#));
+    assert!(thin.bindings.iter().all(|b| fold_measure(b, &rest_tables, LocalCriterion::Conservative) == 0.0));
+}
+
+#[test]
+fn deform_detect_colours_folds_orange_and_reports_them() {
+    let (scene, rest) = bent_rod();
+    let dir = scratch("detect_cli");
+    let mesh = axdeform::mesh::Mesh { positions: rest, triangles: shapes::tube(0.2, 1.0, ROD, 30, 24).triangles };
+    axdeform::mesh::write_mesh(&dir.join("rod.obj"), &mesh, None).unwrap();
+    let length = std::f64::consts::PI * BEND;
+    let _ = length;
+    let rig_json = {
+        let r = &scene.rig.curves[0];
+        format!(
+            r#"{{"version":1,"curves":[{{"name":"rod","through_points":{},"pose":{{"through_points":{}}}}}]}}"#,
+            points_json(&r.rest_points.points),
+            points_json(&r.pose_points.points)
+        )
+    };
+    std::fs::write(dir.join("rig.json"), rig_json).unwrap();
+    let out = dir.join("out.obj");
+    let report = dir.join("r.json");
+    let (code, err) = crate::cli::run(&[
+        "deform",
+        "--mesh",
+        &dir.join("rod.obj").display().to_string(),
+        "--rig",
+        &dir.join("rig.json").display().to_string(),
+        "--out",
+        &out.display().to_string(),
+        "--backend",
+        "cpu",
+        "--detect",
+        "--report",
+        &report.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let folds: Vec<u64> =
+        r["detection"]["fold_vertices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert_eq!(r["detection"]["local"], folds.len());
+    assert!(!folds.is_empty() && folds.windows(2).all(|w| w[0] < w[1]), "sorted, non-empty");
+    assert!(r["detection"]["flagged_vertices"].is_null(), "overlap detection is not claimed");
+    // OBJ colours: fold vertices orange, the others not.
+    let text = std::fs::read_to_string(&out).unwrap();
+    let colours: Vec<[f32; 3]> = text
+        .lines()
+        .filter(|l| l.starts_with("v "))
+        .map(|l| {
+            let w: Vec<f32> = l.split_whitespace().skip(4).map(|x| x.parse().unwrap()).collect();
+            [w[0], w[1], w[2]]
+        })
+        .collect();
+    for (i, c) in colours.iter().enumerate() {
+        assert_eq!(*c == axdeform::commands::deform::FOLD, folds.contains(&(i as u64)), "vertex {i}");
+    }
+}
