@@ -11,6 +11,7 @@ const STAGES: &[(&str, &[&str])] = &[
     ("FRAMES", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/bspline.wgsl", "frames.wgsl"]),
     ("FRAMES_SCAN", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "frames_scan.wgsl"]),
     ("DEFORM", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "deform.wgsl"]),
+    ("DETECT", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "detect.wgsl"]),
     ("RENDER", &["render.wgsl"]),
 ];
 

@@ -133,3 +133,45 @@ fn deform_detect_colours_folds_orange_and_reports_them() {
         assert_eq!(*c == axdeform::commands::deform::FOLD, folds.contains(&(i as u64)), "vertex {i}");
     }
 }
+
+/// The WGSL detect pass flags the same vertices as the CPU, except within FOLD_MARGIN of the
+/// threshold, on the half circle and on random rigs, for both criteria.
+#[test]
+fn gpu_fold_flags_match_cpu() {
+    let Some(ctx) = crate::common::gpu("gpu_fold_flags_match_cpu") else { return };
+    let (bent, _) = bent_rod();
+    let mut scenes = vec![bent];
+    let mut rng = crate::common::Rng(77);
+    for _ in 0..6 {
+        let r = rig(&crate::common::random_rig(&mut rng, 4.0));
+        scenes.push(BoundScene::bind(r, shapes::tube(0.0, 4.0, 0.6, 30, 12).positions));
+    }
+    for (si, scene) in scenes.into_iter().enumerate() {
+        for criterion in [LocalCriterion::PrincipalNormal, LocalCriterion::Conservative] {
+            let mut r = scene.rig.clone();
+            r.detect.local_criterion = criterion;
+            let engine = axdeform::gpu::GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+            let posed = axdeform::frames::hierarchy::resolve(&r, &scene.rest_tables);
+            ctx.checked("detect", || {
+                engine.upload_pose(&posed, &r)?;
+                engine.run(|e| {
+                    engine.encode_frames(e);
+                    engine.encode_detect(e);
+                })
+            })
+            .unwrap();
+            let gpu_flags = engine.read_flags().unwrap();
+            let (_, tables) = scene.pose(&r);
+            let mut compared = 0;
+            for (i, b) in scene.bindings.iter().enumerate() {
+                let m = fold_measure(b, &tables, criterion);
+                if (m - 1.0).abs() < axdeform::detect::FOLD_MARGIN * m.abs().max(1.0) {
+                    continue;
+                }
+                assert_eq!(gpu_flags[i] & 1 == 1, m >= 1.0, "scene {si} {criterion:?} vertex {i}: measure {m}");
+                compared += 1;
+            }
+            assert!(compared > scene.bindings.len() * 9 / 10);
+        }
+    }
+}

@@ -27,8 +27,11 @@ struct Chunk {
     len: usize,
     deformed: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    // Kept alive for the bind group.
-    _buffers: [wgpu::Buffer; 3],
+    /// One u32 a vertex from the detect pass (bit 0: fold).
+    flags: wgpu::Buffer,
+    detect_group: wgpu::BindGroup,
+    // Kept alive for the bind groups.
+    _buffers: [wgpu::Buffer; 4],
 }
 
 /// The resident GPU state of one bound scene.
@@ -150,7 +153,33 @@ impl<'c> GpuEngine<'c> {
                 let bind_group = p
                     .deform
                     .bind(&ctx.device, &[&params, &headers, &samples, &keys, &states, &bind_buf, &rest_buf, &deformed]);
-                chunks.push(Chunk { start, len, deformed, bind_group, _buffers: [params, bind_buf, rest_buf] });
+                let criterion = match rig.detect.local_criterion {
+                    crate::rig::LocalCriterion::PrincipalNormal => 0,
+                    crate::rig::LocalCriterion::Conservative => 1,
+                };
+                let detect_params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("axdeform.detect_params"),
+                    contents: bytemuck::bytes_of(&GpuDetectParams {
+                        vertex_count: len as u32,
+                        criterion,
+                        _pad0: 0,
+                        _pad1: 0,
+                    }),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let flags = zeroed(ctx, "axdeform.flags", (len * 4) as u64);
+                let detect_group = p
+                    .detect
+                    .bind(&ctx.device, &[&detect_params, &headers, &samples, &keys, &states, &bind_buf, &flags]);
+                chunks.push(Chunk {
+                    start,
+                    len,
+                    deformed,
+                    bind_group,
+                    flags,
+                    detect_group,
+                    _buffers: [params, bind_buf, rest_buf, detect_params],
+                });
                 start += len;
             }
             Ok(Self {
@@ -226,6 +255,33 @@ impl<'c> GpuEngine<'c> {
             pass.set_bind_group(0, &chunk.bind_group, &[]);
             pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
         }
+    }
+
+    /// Records the detect pass over every chunk (after frames; independent of deform).
+    pub fn encode_detect(&self, encoder: &mut wgpu::CommandEncoder) {
+        let p = self.ctx.pipelines();
+        let max = self.ctx.limits.max_compute_workgroups_per_dimension;
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("axdeform.detect"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&p.detect.pipeline);
+        for chunk in &self.chunks {
+            let groups = (chunk.len as u32).div_ceil(WG_SIZE);
+            let x = groups.min(max);
+            pass.set_bind_group(0, &chunk.detect_group, &[]);
+            pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+        }
+    }
+
+    /// The detect pass's flags of every vertex, in mesh order (bit 0: fold).
+    pub fn read_flags(&self) -> Result<Vec<u32>, Error> {
+        let mut out = vec![0u32; self.vertex_count];
+        for chunk in &self.chunks {
+            let bytes = self.read_buffer(&chunk.flags, (chunk.len * 4) as u64)?;
+            out[chunk.start..chunk.start + chunk.len].copy_from_slice(bytemuck::cast_slice(&bytes));
+        }
+        Ok(out)
     }
 
     /// Uploads a pose and runs frames and deform, waiting for the GPU.

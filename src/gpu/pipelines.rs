@@ -18,11 +18,12 @@ pub struct Stage {
     pub label: &'static str,
 }
 
-/// The three per-pose stages.
+/// The per-pose stages.
 pub struct Pipelines {
     pub frames: Stage,
     pub frames_scan: Stage,
     pub deform: Stage,
+    pub detect: Stage,
 }
 
 /// Bindings of `wgsl/frames.wgsl`: params, curves, ctrl, knots, samples.
@@ -41,6 +42,10 @@ pub const DEFORM_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
 ];
 
+/// Bindings of `wgsl/detect.wgsl`: params, curves, samples, keys, states, bindings, flags.
+pub const DETECT_SLOTS: &[Slot] =
+    &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
+
 impl Pipelines {
     /// Compiles every stage.
     #[must_use]
@@ -49,6 +54,7 @@ impl Pipelines {
             frames: Stage::new(device, "axdeform.frames", shaders::FRAMES, FRAMES_SLOTS),
             frames_scan: Stage::new(device, "axdeform.frames_scan", shaders::FRAMES_SCAN, SCAN_SLOTS),
             deform: Stage::new(device, "axdeform.deform", shaders::DEFORM, DEFORM_SLOTS),
+            detect: Stage::new(device, "axdeform.detect", shaders::DETECT, DETECT_SLOTS),
         }
     }
 }

@@ -102,6 +102,18 @@ pub struct GpuDeformParams {
     pub _pad2: u32,
 }
 
+/// Mirrors `DetectParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuDetectParams {
+    pub vertex_count: u32,
+    /// 0 principal normal, 1 conservative (`CRITERION_*` in the WGSL).
+    pub criterion: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+const _: () = assert!(size_of::<GpuDetectParams>() == 16);
 const _: () = assert!(size_of::<GpuCurve>() == 96);
 const _: () = assert!(size_of::<GpuSample>() == 96);
 const _: () = assert!(size_of::<GpuKey>() == 16);

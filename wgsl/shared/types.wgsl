@@ -84,6 +84,16 @@ struct DeformParams {
     _pad2: u32,
 }
 
+struct DetectParams {
+    vertex_count: u32,
+    criterion: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+const CRITERION_PRINCIPAL_NORMAL: u32 = 0u;
+const CRITERION_CONSERVATIVE: u32 = 1u;
+
 const METHOD_NORMAL_PROJECTION: u32 = 0u;
 const METHOD_FRENET: u32 = 1u;
 const METHOD_ROTATION_MINIMIZING: u32 = 2u;
