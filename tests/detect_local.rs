@@ -132,6 +132,36 @@ fn deform_detect_colours_folds_orange_and_reports_them() {
     for (i, c) in colours.iter().enumerate() {
         assert_eq!(*c == axdeform::commands::deform::FOLD, folds.contains(&(i as u64)), "vertex {i}");
     }
+    // On the GPU backend the WGSL detect pass answers: the same folds outside the margin.
+    if crate::common::gpu("deform_detect_colours_folds_orange_and_reports_them (gpu)").is_none() {
+        return;
+    }
+    let (code, err) = crate::cli::run(&[
+        "deform",
+        "--mesh",
+        &dir.join("rod.obj").display().to_string(),
+        "--rig",
+        &dir.join("rig.json").display().to_string(),
+        "--out",
+        &dir.join("gpu.obj").display().to_string(),
+        "--backend",
+        "gpu",
+        "--detect",
+        "--report",
+        &dir.join("gpu.json").display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let g: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("gpu.json")).unwrap()).unwrap();
+    assert_eq!(g["backend"], "gpu");
+    let gpu_folds: Vec<u64> =
+        g["detection"]["fold_vertices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    let (_, tables) = scene.pose(&scene.rig);
+    for i in 0..scene.bindings.len() as u64 {
+        if folds.contains(&i) != gpu_folds.contains(&i) {
+            let m = fold_measure(&scene.bindings[i as usize], &tables, LocalCriterion::PrincipalNormal);
+            assert!((m - 1.0).abs() < axdeform::detect::FOLD_MARGIN, "vertex {i}: backends disagree at measure {m}");
+        }
+    }
 }
 
 /// The WGSL detect pass flags the same vertices as the CPU, except within FOLD_MARGIN of the

@@ -59,20 +59,13 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let (posed, tables) = scene.pose(&scene.rig);
     notes.extend(hierarchy::frame_warnings(&scene.rig, &posed, &tables));
     let ctx = open_backend(args.backend, &mut notes)?;
-    let (backend_name, adapter, positions) = pose_on(args.backend, ctx.as_ref(), &scene, &mut timings, &mut notes)?;
-    let out_mesh = Mesh { positions, triangles: rest.triangles.clone() };
+    let done = pose_on(args.backend, ctx.as_ref(), &scene, args.detect, &mut timings, &mut notes)?;
+    let out_mesh = Mesh { positions: done.positions, triangles: rest.triangles.clone() };
     check_finite(&out_mesh.positions)?;
     let mut colors = None;
     let mut detection = None;
     if args.detect {
-        let clock = Instant::now();
-        let settings = scene.rig.detect;
-        let folds = if settings.local {
-            crate::detect::fold_vertices(&scene.bindings, &tables, settings.local_criterion)
-        } else {
-            Vec::new()
-        };
-        timings.insert("detect".to_owned(), ms(clock));
+        let folds = done.folds.unwrap_or_default();
         let mut c = vec![crate::render::SURFACE; out_mesh.positions.len()];
         for &i in &folds {
             c[i as usize] = FOLD;
@@ -85,7 +78,8 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
         detection = Some(serde_json::json!({
             "local": folds.len(),
             "fold_vertices": folds,
-            "local_criterion": match settings.local_criterion {
+            "local_enabled": scene.rig.detect.local,
+            "local_criterion": match scene.rig.detect.local_criterion {
                 crate::rig::LocalCriterion::PrincipalNormal => "principal_normal",
                 crate::rig::LocalCriterion::Conservative => "conservative",
             },
@@ -94,7 +88,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
             "density_warning": null,
         }));
     }
-    let mut report = Report::of_scene(&scene, backend_name, adapter, out_mesh.triangles.len(), timings, notes);
+    let mut report = Report::of_scene(&scene, done.backend, done.adapter, out_mesh.triangles.len(), timings, notes);
     report.detection = detection;
     if let Some(png) = &args.png {
         // The picture needs the render pipeline: a GPU adapter (lavapipe counts) even when the
@@ -135,18 +129,31 @@ pub fn open_backend(backend: Backend, notes: &mut Vec<String>) -> Result<Option<
     }
 }
 
-/// Runs the per-pose stages: on `ctx` when given, else on the CPU. Returns (backend, adapter,
-/// positions). Under `auto`, a GPU failure mid-run falls back to the CPU path and says so.
+/// What the per-pose stages produced.
+pub struct Posed {
+    pub backend: String,
+    pub adapter: Option<String>,
+    pub positions: Vec<DVec3>,
+    /// Sorted fold vertices when detection was asked for (and the rig's `detect.local` is on).
+    pub folds: Option<Vec<u32>>,
+}
+
+/// Runs the per-pose stages (and the local fold test when `detect`): on `ctx` when given, else
+/// on the CPU. Under `auto`, a GPU failure mid-run falls back to the CPU path and says so.
 pub fn pose_on(
     backend: Backend,
     ctx: Option<&GpuContext>,
     scene: &BoundScene,
+    detect: bool,
     timings: &mut std::collections::BTreeMap<String, f64>,
     notes: &mut Vec<String>,
-) -> Result<(String, Option<String>, Vec<DVec3>), Error> {
+) -> Result<Posed, Error> {
+    let detect = detect && scene.rig.detect.local;
     if let Some(ctx) = ctx {
-        match pose_gpu(ctx, scene, timings) {
-            Ok(p) => return Ok(("gpu".to_owned(), Some(ctx.adapter_name()), p)),
+        match pose_gpu(ctx, scene, detect, timings) {
+            Ok((positions, folds)) => {
+                return Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, folds });
+            }
             Err(e) if backend == Backend::Auto => {
                 notes.push(format!("backend auto: GPU failed ({e}); using the CPU reference path"));
             }
@@ -157,16 +164,23 @@ pub fn pose_on(
     let (_, tables) = scene.pose(&scene.rig);
     timings.insert("frames".to_owned(), ms(clock));
     let clock = Instant::now();
-    let p = scene.deform_cpu(&tables);
+    let positions = scene.deform_cpu(&tables);
     timings.insert("deform".to_owned(), ms(clock));
-    Ok(("cpu".to_owned(), None, p))
+    let folds = detect.then(|| {
+        let clock = Instant::now();
+        let f = crate::detect::fold_vertices(&scene.bindings, &tables, scene.rig.detect.local_criterion);
+        timings.insert("detect".to_owned(), ms(clock));
+        f
+    });
+    Ok(Posed { backend: "cpu".to_owned(), adapter: None, positions, folds })
 }
 
 fn pose_gpu(
     ctx: &GpuContext,
     scene: &BoundScene,
+    detect: bool,
     timings: &mut std::collections::BTreeMap<String, f64>,
-) -> Result<Vec<DVec3>, Error> {
+) -> Result<(Vec<DVec3>, Option<Vec<u32>>), Error> {
     let clock = Instant::now();
     let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
     // Fault injection for the test suite: lose the device mid-run, as a driver reset would.
@@ -184,10 +198,19 @@ fn pose_gpu(
     let clock = Instant::now();
     ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
     timings.insert("deform".to_owned(), ms(clock));
+    let folds = if detect {
+        let clock = Instant::now();
+        ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
+        let flags = engine.read_flags()?;
+        timings.insert("detect".to_owned(), ms(clock));
+        Some((0..flags.len() as u32).filter(|&i| flags[i as usize] & 1 == 1).collect())
+    } else {
+        None
+    };
     let clock = Instant::now();
     let out = engine.read_positions()?;
     timings.insert("readback".to_owned(), ms(clock));
-    Ok(out.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect())
+    Ok((out.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect(), folds))
 }
 
 fn ms(since: Instant) -> f64 {

@@ -173,8 +173,9 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let scene = BoundScene::bind(rig, s.mesh.positions.clone());
         let mut timings = std::collections::BTreeMap::new();
         let mut notes = opening.clone();
-        let (backend_name, adapter, positions) = pose_on(backend, ctx.as_ref(), &scene, &mut timings, &mut notes)?;
-        let posed = Mesh { positions, triangles: s.mesh.triangles.clone() };
+        let done = pose_on(backend, ctx.as_ref(), &scene, false, &mut timings, &mut notes)?;
+        let (backend_name, adapter) = (done.backend, done.adapter);
+        let posed = Mesh { positions: done.positions, triangles: s.mesh.triangles.clone() };
         let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
         mesh::write_mesh(&mesh_path, &posed, None)?;
         if let Some(ctx) = ctx.as_ref().or(picture_ctx.as_ref()) {
