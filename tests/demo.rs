@@ -136,3 +136,17 @@ fn examples_deform_and_the_fish_swims() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("twist.json: animation: the rig has no animation to play"), "{err}");
 }
+
+#[test]
+fn the_s_rod_folds_and_the_thesis_deformations_do_not() {
+    let dir = scratch("demo_folds");
+    let rows = axdeform::commands::demo::run(&dir, axdeform::commands::Backend::Cpu).unwrap();
+    for r in &rows {
+        if r.name == "s_rod_fold" {
+            assert!(r.folds > 50, "the S-rod's inner sides fold: {}", r.folds);
+        } else {
+            assert_eq!(r.folds, 0, "{} should not fold", r.name);
+        }
+    }
+    assert!(axdeform::commands::demo::table(&rows).contains("s_rod_fold"));
+}

@@ -29,6 +29,8 @@ pub struct DemoRow {
     pub name: &'static str,
     pub figure: &'static str,
     pub vertices: usize,
+    /// Vertices where the local fold test holds.
+    pub folds: usize,
     pub backend: String,
     pub ms: f64,
 }
@@ -82,8 +84,19 @@ pub fn scenes() -> Vec<DemoScene> {
         DemoScene { name: "fish", figure: "Fig 11", mesh: fish, rig_json: FISH },
         DemoScene { name: "octopus", figure: "Fig 12", mesh: octopus, rig_json: OCTOPUS },
         DemoScene { name: "twisted_ring", figure: "§3.6.2", mesh: shapes::torus(2.0, 0.35, 192, 16), rig_json: RING },
+        DemoScene {
+            name: "s_rod_fold",
+            figure: "Fig 29",
+            mesh: shapes::tube(0.0, 4.0, 0.45, 120, 24),
+            rig_json: S_ROD,
+        },
     ]
 }
+
+// A thick rod bent into an S whose bends are tighter than the rod: its inner sides fold.
+const S_ROD: &str = r#"{"version":1,"curves":[{"name":"axis",
+  "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+  "pose":{"through_points":[[0,0,0],[1.2,0,0],[1.55,0,0.5],[1.2,0,1.0],[2.4,0,1.1]]}}]}"#;
 
 const S_RIBBON: &str = r#"{"version":1,"curves":[{"name":"axis",
   "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
@@ -173,24 +186,40 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let scene = BoundScene::bind(rig, s.mesh.positions.clone());
         let mut timings = std::collections::BTreeMap::new();
         let mut notes = opening.clone();
-        let done = pose_on(backend, ctx.as_ref(), &scene, false, &mut timings, &mut notes)?;
+        let done = pose_on(backend, ctx.as_ref(), &scene, true, &mut timings, &mut notes)?;
+        let folds = done.folds.clone().unwrap_or_default();
+        let colors: Vec<[f32; 3]> = {
+            let mut c = vec![crate::render::SURFACE; done.positions.len()];
+            for &i in &folds {
+                c[i as usize] = super::deform::FOLD;
+            }
+            c
+        };
         let (backend_name, adapter) = (done.backend, done.adapter);
         let posed = Mesh { positions: done.positions, triangles: s.mesh.triangles.clone() };
         let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
-        mesh::write_mesh(&mesh_path, &posed, None)?;
+        mesh::write_mesh(&mesh_path, &posed, Some(&colors))?;
         if let Some(ctx) = ctx.as_ref().or(picture_ctx.as_ref()) {
             let clock = Instant::now();
-            render_scene(ctx, &scene, &posed, None, &out.join(format!("{}.png", s.name)))?;
+            render_scene(ctx, &scene, &posed, Some(&colors), &out.join(format!("{}.png", s.name)))?;
             timings.insert("render".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
         }
         let ms = clock.elapsed().as_secs_f64() * 1e3;
         timings.insert("total".to_owned(), ms);
-        let report = Report::of_scene(&scene, backend_name.clone(), adapter, posed.triangles.len(), timings, notes);
+        let mut report = Report::of_scene(&scene, backend_name.clone(), adapter, posed.triangles.len(), timings, notes);
+        report.detection = Some(serde_json::json!({
+            "local": folds.len(),
+            "fold_vertices": folds,
+            "global": null,
+            "flagged_vertices": null,
+            "density_warning": null,
+        }));
         report.write(&out.join(format!("{}.json", s.name)))?;
         rows.push(DemoRow {
             name: s.name,
             figure: s.figure,
             vertices: posed.positions.len(),
+            folds: report.detection.as_ref().and_then(|d| d["local"].as_u64()).unwrap_or(0) as usize,
             backend: backend_name,
             ms,
         });
@@ -201,9 +230,16 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
 /// The closing table.
 #[must_use]
 pub fn table(rows: &[DemoRow]) -> String {
-    let mut t = format!("{:<18} {:<7} {:>9} {:>8} {:>10}\n", "scene", "thesis", "vertices", "backend", "time (ms)");
+    let mut t = format!(
+        "{:<18} {:<7} {:>9} {:>7} {:>8} {:>10}\n",
+        "scene", "thesis", "vertices", "folds", "backend", "time (ms)"
+    );
     for r in rows {
-        t += &format!("{:<18} {:<7} {:>9} {:>8} {:>10.1}\n", r.name, r.figure, r.vertices, r.backend, r.ms);
+        t += &format!(
+            "{:<18} {:<7} {:>9} {:>7} {:>8} {:>10.1}\n",
+            r.name, r.figure, r.vertices, r.folds, r.backend, r.ms
+        );
     }
+    t += "folds: vertices where the local fold test holds (orange); overlap detection is not built yet\n";
     t
 }
