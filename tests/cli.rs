@@ -224,7 +224,7 @@ fn bench_json_has_the_contract_fields() {
     assert_eq!(r["backend"], "cpu");
     assert_eq!(r["frames"], 3);
     assert!(r["vertices"].as_u64().unwrap() >= 19_000);
-    for stage in ["bind", "frames", "deform"] {
+    for stage in ["bind", "frames", "deform", "detect"] {
         assert!(r["stages"][stage]["ms"].as_f64().unwrap() > 0.0, "{stage}");
         assert!(r["stages"][stage]["vertices_per_s"].as_f64().unwrap() > 0.0, "{stage}");
     }

@@ -36,7 +36,7 @@ pub struct BenchReport {
     pub vertices: usize,
     pub frames: usize,
     pub stages: BTreeMap<String, StageTime>,
-    /// Median of frames + deform per new pose (detection is not in the pipeline yet).
+    /// Median of frames + deform + detect (the local fold test) per new pose.
     pub pose_ms: f64,
     pub bytes_per_vertex: u64,
     /// Copy bandwidth measured in this run (read + write bytes per second / 1e9).
@@ -128,6 +128,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
     let mut stages = BTreeMap::new();
     stages.insert("bind".to_owned(), stage(bind_ms, n));
     let (mut t_frames, mut t_deform, mut t_pose, mut t_readback) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut t_detect = Vec::new();
     let (backend_name, adapter, bandwidth) = match &ctx {
         Some(ctx) => {
             // Shader compilation is start-up, not upload.
@@ -150,11 +151,15 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
                 ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
                 let b = clock.elapsed().as_secs_f64() * 1e3;
                 let clock = Instant::now();
+                ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
+                let d = clock.elapsed().as_secs_f64() * 1e3;
+                let clock = Instant::now();
                 std::hint::black_box(engine.read_positions()?);
                 t_readback.push(clock.elapsed().as_secs_f64() * 1e3);
                 t_frames.push(a);
                 t_deform.push(b);
-                t_pose.push(a + b);
+                t_detect.push(d);
+                t_pose.push(a + b + d);
             }
             ("gpu".to_owned(), Some(ctx.adapter_name()), device_bandwidth_gbs(ctx)?)
         }
@@ -168,19 +173,26 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
                 let out: Vec<DVec3> = scene.deform_cpu(&tables);
                 std::hint::black_box(out);
                 let b = clock.elapsed().as_secs_f64() * 1e3;
+                let clock = Instant::now();
+                let folds =
+                    crate::detect::fold_vertices(&scene.bindings, &tables, crate::rig::LocalCriterion::PrincipalNormal);
+                std::hint::black_box(folds);
+                let d = clock.elapsed().as_secs_f64() * 1e3;
                 t_frames.push(a);
                 t_deform.push(b);
-                t_pose.push(a + b);
+                t_detect.push(d);
+                t_pose.push(a + b + d);
             }
             ("cpu".to_owned(), None, host_bandwidth_gbs())
         }
     };
     stages.insert("frames".to_owned(), stage(median(t_frames), n));
     stages.insert("deform".to_owned(), stage(median(t_deform), n));
+    stages.insert("detect".to_owned(), stage(median(t_detect), n));
     if !t_readback.is_empty() {
         stages.insert("readback".to_owned(), stage(median(t_readback), n));
     }
-    notes.push("detect: not timed, self-intersection detection is not in the pipeline yet".to_owned());
+    notes.push("detect: the local fold test only; the global overlap test is not built yet".to_owned());
     let ceiling = bandwidth * 1e9 / DEFORM_BYTES_PER_VERTEX as f64;
     Ok(BenchReport {
         backend: backend_name,
@@ -219,7 +231,7 @@ pub fn table(r: &BenchReport) -> String {
         t += &format!("{name:<10} {:>10.2} {:>14.3e} {share:>12}\n", s.ms, s.vertices_per_s);
     }
     t += &format!(
-        "pose (frames + deform) {:.2} ms; bandwidth {:.1} GB/s; {} bytes/vertex → ceiling {:.3e} vertices/s\n",
+        "pose (frames + deform + detect) {:.2} ms; bandwidth {:.1} GB/s; {} bytes/vertex → ceiling {:.3e} vertices/s\n",
         r.pose_ms, r.bandwidth_gbs, r.bytes_per_vertex, r.ceiling_vertices_per_s
     );
     for n in &r.notes {
