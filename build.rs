@@ -10,8 +10,14 @@ use std::path::Path;
 const STAGES: &[(&str, &[&str])] = &[
     ("FRAMES", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/bspline.wgsl", "frames.wgsl"]),
     ("FRAMES_SCAN", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "frames_scan.wgsl"]),
-    ("DEFORM", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "deform.wgsl"]),
-    ("DETECT", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "detect.wgsl"]),
+    (
+        "DEFORM",
+        &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "shared/dispatch.wgsl", "deform.wgsl"],
+    ),
+    (
+        "DETECT",
+        &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "shared/dispatch.wgsl", "detect.wgsl"],
+    ),
     ("RENDER", &["render.wgsl"]),
 ];
 

@@ -19,8 +19,7 @@ fn main(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    // Two-dimensional dispatch past 65,535 workgroups.
-    let i = (wid.y * nwg.x + wid.x) * WG_SIZE + lid;
+    let i = per_vertex_index(wid, nwg, lid);
     if i >= params.vertex_count {
         return;
     }

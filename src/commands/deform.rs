@@ -66,27 +66,12 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let mut detection = None;
     if args.detect {
         let folds = done.folds.unwrap_or_default();
-        let mut c = vec![crate::render::SURFACE; out_mesh.positions.len()];
-        for &i in &folds {
-            c[i as usize] = FOLD;
-        }
-        colors = Some(c);
+        colors = Some(super::report::fold_colors(out_mesh.positions.len(), &folds));
         notes.push(
             "detection: only the local fold test (eq 31-32) is built; global overlap detection (thesis §4.2) is not, so flagged_vertices is null"
                 .to_owned(),
         );
-        detection = Some(serde_json::json!({
-            "local": folds.len(),
-            "fold_vertices": folds,
-            "local_enabled": scene.rig.detect.local,
-            "local_criterion": match scene.rig.detect.local_criterion {
-                crate::rig::LocalCriterion::PrincipalNormal => "principal_normal",
-                crate::rig::LocalCriterion::Conservative => "conservative",
-            },
-            "global": null,
-            "flagged_vertices": null,
-            "density_warning": null,
-        }));
+        detection = Some(super::report::detection_json(&folds, &scene.rig.detect));
     }
     let mut report = Report::of_scene(&scene, done.backend, done.adapter, out_mesh.triangles.len(), timings, notes);
     report.detection = detection;

@@ -188,13 +188,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let mut notes = opening.clone();
         let done = pose_on(backend, ctx.as_ref(), &scene, true, &mut timings, &mut notes)?;
         let folds = done.folds.clone().unwrap_or_default();
-        let colors: Vec<[f32; 3]> = {
-            let mut c = vec![crate::render::SURFACE; done.positions.len()];
-            for &i in &folds {
-                c[i as usize] = super::deform::FOLD;
-            }
-            c
-        };
+        let colors = super::report::fold_colors(done.positions.len(), &folds);
         let (backend_name, adapter) = (done.backend, done.adapter);
         let posed = Mesh { positions: done.positions, triangles: s.mesh.triangles.clone() };
         let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
@@ -207,13 +201,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let ms = clock.elapsed().as_secs_f64() * 1e3;
         timings.insert("total".to_owned(), ms);
         let mut report = Report::of_scene(&scene, backend_name.clone(), adapter, posed.triangles.len(), timings, notes);
-        report.detection = Some(serde_json::json!({
-            "local": folds.len(),
-            "fold_vertices": folds,
-            "global": null,
-            "flagged_vertices": null,
-            "density_warning": null,
-        }));
+        report.detection = Some(super::report::detection_json(&folds, &scene.rig.detect));
         report.write(&out.join(format!("{}.json", s.name)))?;
         rows.push(DemoRow {
             name: s.name,

@@ -26,6 +26,31 @@ pub struct Report {
     pub notes: Vec<String>,
 }
 
+/// Per-vertex colours with fold vertices orange (DESIGN.md §4), the rest the plain surface.
+#[must_use]
+pub fn fold_colors(vertices: usize, folds: &[u32]) -> Vec<[f32; 3]> {
+    let mut c = vec![crate::render::SURFACE; vertices];
+    for &i in folds {
+        c[i as usize] = super::deform::FOLD;
+    }
+    c
+}
+
+/// The report's `detection` object. Only the local fold test exists: the overlap fields are
+/// null, not empty, so nothing claims the surface is free of overlaps.
+#[must_use]
+pub fn detection_json(folds: &[u32], settings: &crate::rig::DetectSettings) -> serde_json::Value {
+    serde_json::json!({
+        "local": folds.len(),
+        "fold_vertices": folds,
+        "local_enabled": settings.local,
+        "local_criterion": settings.local_criterion.name(),
+        "global": null,
+        "flagged_vertices": null,
+        "density_warning": null,
+    })
+}
+
 impl Report {
     /// A report of one posed scene (`detection` is filled in by callers that detect).
     #[must_use]

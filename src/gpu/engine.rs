@@ -153,10 +153,7 @@ impl<'c> GpuEngine<'c> {
                 let bind_group = p
                     .deform
                     .bind(&ctx.device, &[&params, &headers, &samples, &keys, &states, &bind_buf, &rest_buf, &deformed]);
-                let criterion = match rig.detect.local_criterion {
-                    crate::rig::LocalCriterion::PrincipalNormal => 0,
-                    crate::rig::LocalCriterion::Conservative => 1,
-                };
+                let criterion = rig.detect.local_criterion.gpu_id();
                 let detect_params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("axdeform.detect_params"),
                     contents: bytemuck::bytes_of(&GpuDetectParams {
@@ -240,48 +237,52 @@ impl<'c> GpuEngine<'c> {
         pass.dispatch_workgroups((self.curve_count as u32).div_ceil(WG_SIZE), 1, 1);
     }
 
-    /// Records the deform pass over every chunk.
-    pub fn encode_deform(&self, encoder: &mut wgpu::CommandEncoder) {
-        let p = self.ctx.pipelines();
+    /// Records one per-vertex stage over every chunk, each chunk with the bind group `group`
+    /// picks, dispatched in two dimensions past the per-dimension workgroup limit.
+    fn encode_per_vertex(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        stage: &super::pipelines::Stage,
+        group: impl Fn(&Chunk) -> &wgpu::BindGroup,
+    ) {
         let max = self.ctx.limits.max_compute_workgroups_per_dimension;
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("axdeform.deform"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&p.deform.pipeline);
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(stage.label), timestamp_writes: None });
+        pass.set_pipeline(&stage.pipeline);
         for chunk in &self.chunks {
             let groups = (chunk.len as u32).div_ceil(WG_SIZE);
             let x = groups.min(max);
-            pass.set_bind_group(0, &chunk.bind_group, &[]);
+            pass.set_bind_group(0, group(chunk), &[]);
             pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
         }
+    }
+
+    /// Records the deform pass over every chunk.
+    pub fn encode_deform(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.encode_per_vertex(encoder, &self.ctx.pipelines().deform, |c| &c.bind_group);
     }
 
     /// Records the detect pass over every chunk (after frames; independent of deform).
     pub fn encode_detect(&self, encoder: &mut wgpu::CommandEncoder) {
-        let p = self.ctx.pipelines();
-        let max = self.ctx.limits.max_compute_workgroups_per_dimension;
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("axdeform.detect"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&p.detect.pipeline);
+        self.encode_per_vertex(encoder, &self.ctx.pipelines().detect, |c| &c.detect_group);
+    }
+
+    /// Reads one per-vertex buffer of every chunk back into mesh order.
+    fn read_per_vertex<T: bytemuck::Pod + Default>(
+        &self,
+        buffer: impl Fn(&Chunk) -> &wgpu::Buffer,
+    ) -> Result<Vec<T>, Error> {
+        let mut out = vec![T::default(); self.vertex_count];
         for chunk in &self.chunks {
-            let groups = (chunk.len as u32).div_ceil(WG_SIZE);
-            let x = groups.min(max);
-            pass.set_bind_group(0, &chunk.detect_group, &[]);
-            pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+            let bytes = self.read_buffer(buffer(chunk), (chunk.len * size_of::<T>()) as u64)?;
+            out[chunk.start..chunk.start + chunk.len].copy_from_slice(bytemuck::cast_slice(&bytes));
         }
+        Ok(out)
     }
 
     /// The detect pass's flags of every vertex, in mesh order (bit 0: fold).
     pub fn read_flags(&self) -> Result<Vec<u32>, Error> {
-        let mut out = vec![0u32; self.vertex_count];
-        for chunk in &self.chunks {
-            let bytes = self.read_buffer(&chunk.flags, (chunk.len * 4) as u64)?;
-            out[chunk.start..chunk.start + chunk.len].copy_from_slice(bytemuck::cast_slice(&bytes));
-        }
-        Ok(out)
+        self.read_per_vertex(|c| &c.flags)
     }
 
     /// Uploads a pose and runs frames and deform, waiting for the GPU.
@@ -329,12 +330,7 @@ impl<'c> GpuEngine<'c> {
 
     /// The deformed positions of every vertex, in mesh order.
     pub fn read_positions(&self) -> Result<Vec<[f32; 3]>, Error> {
-        let mut out = vec![[0.0f32; 3]; self.vertex_count];
-        for chunk in &self.chunks {
-            let bytes = self.read_buffer(&chunk.deformed, (chunk.len * 12) as u64)?;
-            out[chunk.start..chunk.start + chunk.len].copy_from_slice(bytemuck::cast_slice(&bytes));
-        }
-        Ok(out)
+        self.read_per_vertex(|c| &c.deformed)
     }
 
     /// The posed LCF tables, `samples_per_curve` samples per curve.

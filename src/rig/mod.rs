@@ -98,6 +98,26 @@ pub struct DetectSettings {
     pub local_criterion: LocalCriterion,
 }
 
+impl LocalCriterion {
+    /// The rig file's name for it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PrincipalNormal => "principal_normal",
+            Self::Conservative => "conservative",
+        }
+    }
+
+    /// The id the detect pass reads (`CRITERION_*` in `wgsl/shared/types.wgsl`).
+    #[must_use]
+    pub fn gpu_id(self) -> u32 {
+        match self {
+            Self::PrincipalNormal => 0,
+            Self::Conservative => 1,
+        }
+    }
+}
+
 impl Default for DetectSettings {
     fn default() -> Self {
         Self { local: true, global: true, local_criterion: LocalCriterion::PrincipalNormal }
