@@ -24,6 +24,7 @@ pub mod mesh;
 pub mod render;
 pub mod rig;
 pub mod scene;
+pub mod scenes;
 pub mod shapes;
 
 pub use error::{Error, Result};

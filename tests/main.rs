@@ -6,6 +6,7 @@ mod cli;
 mod core_analytic;
 mod degenerate;
 mod demo;
+mod detect_global;
 mod detect_local;
 mod fuzz_parsers;
 mod gpu;

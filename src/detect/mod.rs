@@ -1,42 +1,182 @@
 //! Stage 4, detect: where the deformed surface runs into itself (thesis chapter 4).
 //!
-//! Built so far: the **local fold** test (eq 31–32, DESIGN.md §2). A vertex at posed offset
-//! o = p − c(t) from its curve point folds when κ(t)·(o·N(t)) ≥ 1, N the principal normal: the
-//! axial map's Jacobian along N is 1 − κ·(o·N), so at 1 the cross-section's material crosses
-//! the curve's centre of curvature and turns inside out. The thesis's conservative form
-//! κ·|o| ≥ 1 flags every direction at that distance. Folds are reported apart from overlaps
-//! (DESIGN.md §4 `fold_vertices`); the global overlap test of §4.2 is not built yet.
+//! Per vertex, in parallel, on either backend (the CPU functions here are the reference twins of
+//! `wgsl/detect.wgsl`):
+//!
+//! 1. **Fold** ([`local`], eq 31–32): κ·(o·N) ≥ 1 — material turned inside out. Reported as
+//!    `fold_vertices`, orange.
+//! 2. **Overlap** ([`winding`], §4.2 made exact): the axial winding count — how many of the
+//!    thesis's normal planes pass through the vertex while it lies inside their cross-section,
+//!    signed by the sweep direction, own plane included; ≥ 2 is overlap. The broad phase
+//!    ([`broad`]) gives each vertex's curve segment the segments it must visit; the sections
+//!    ([`sections`]) say how far the surface reaches in each direction of the LCF.
+//!
+//! Then on the CPU, over faces ([`surface`]): overlap flags are dilated by one face ring, and the
+//! faces within two rings of any overlap or fold vertex are tested exactly against each other,
+//! the vertices of crossing faces added. The union is `flagged_vertices`, red. The mesh-density
+//! condition (eq 34) is a separate warning. The thesis's own plane-pair test is kept as the
+//! documented mode `global_criterion: "thesis"` ([`thesis`]).
+
+pub mod broad;
+pub mod faces;
+pub mod local;
+pub mod oracle;
+pub mod sections;
+pub mod surface;
+pub mod thesis;
+pub mod winding;
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+pub use local::{FOLD_MARGIN, fold_measure, fold_vertices};
 
 use crate::bind::Binding;
 use crate::frames::FrameTable;
-use crate::rig::LocalCriterion;
+use crate::rig::{DetectSettings, GlobalCriterion};
+use broad::BroadPhase;
+use sections::Sections;
+use surface::Adjacency;
+use winding::OverlapInput;
 
-/// |κ·(o·N) − 1| below this is too close to call: the f32 GPU and the f64 CPU may disagree there
-/// (a relative 1e-4 covers f32 rounding of κ, N and o, ~1e-6 each, with room to spare).
-pub const FOLD_MARGIN: f64 = 1e-4;
+/// Per-vertex flag bits written by the detect pass (`FLAG_*` in `wgsl/detect.wgsl`).
+pub const FLAG_FOLD: u32 = 1;
+pub const FLAG_OVERLAP: u32 = 2;
+/// CPU reference only: a decision in this vertex's test was within the documented margin.
+pub const FLAG_UNCERTAIN: u32 = 4;
 
-/// The fold measure of one vertex: κ·(o·N) (or κ·|o|); the vertex folds where it is ≥ 1.
-#[must_use]
-pub fn fold_measure(b: &Binding, tables: &[FrameTable], criterion: LocalCriterion) -> f64 {
-    let lcf = tables[b.curve as usize].lcf_at(b.t);
-    let f = lcf.frame;
-    // The offset of the deformed point from its curve point, before influence blending: the
-    // blend moves material towards its rest place, it does not change the axial map's fold.
-    let o = (f.x * b.u + f.y * b.v) * lcf.scale + f.z * b.w;
-    match criterion {
-        LocalCriterion::PrincipalNormal => lcf.curvature * o.dot(lcf.normal),
-        LocalCriterion::Conservative => lcf.curvature * o.length(),
-    }
+/// What stays fixed across poses: the sections and the mesh's face adjacency.
+pub struct Detector {
+    pub settings: DetectSettings,
+    pub sections: Sections,
+    pub triangles: Vec<[u32; 3]>,
+    adjacency: Adjacency,
 }
 
-/// Indices of folded vertices, sorted.
+/// The result of detection on one pose.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Detection {
+    /// Sorted vertices where the fold condition holds.
+    pub folds: Vec<u32>,
+    /// Sorted vertices whose winding count is ≥ 2 (thesis mode: that the thesis's test flags).
+    pub overlaps: Vec<u32>,
+    /// Sorted vertices in self-intersecting regions: overlaps dilated by one ring, plus the
+    /// vertices of crossing faces found by the exact pass.
+    pub flagged: Vec<u32>,
+    /// Crossing face pairs the exact pass found.
+    pub crossing_faces: usize,
+}
+
+/// Mean edge length of a mesh (0 without faces).
 #[must_use]
-pub fn fold_vertices(bindings: &[Binding], tables: &[FrameTable], criterion: LocalCriterion) -> Vec<u32> {
-    use rayon::prelude::*;
-    bindings
+pub fn mean_edge(positions: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
+    if triangles.is_empty() {
+        return 0.0;
+    }
+    let sum: f64 = triangles
         .par_iter()
-        .enumerate()
-        .filter(|(_, b)| fold_measure(b, tables, criterion) >= 1.0)
-        .map(|(i, _)| i as u32)
-        .collect()
+        .map(|f| (0..3).map(|e| (positions[f[e] as usize] - positions[f[(e + 1) % 3] as usize]).length()).sum::<f64>())
+        .sum();
+    sum / (3 * triangles.len()) as f64
+}
+
+impl Detector {
+    /// Prepares detection for a bound rest mesh.
+    #[must_use]
+    pub fn new(
+        settings: DetectSettings,
+        bindings: &[Binding],
+        rest_positions: &[DVec3],
+        rest_tables: &[FrameTable],
+        triangles: &[[u32; 3]],
+    ) -> Self {
+        let edge = mean_edge(rest_positions, triangles);
+        Self {
+            settings,
+            sections: Sections::build(bindings, rest_tables, edge),
+            triangles: triangles.to_vec(),
+            adjacency: Adjacency::new(rest_positions.len(), triangles),
+        }
+    }
+
+    /// The broad phase of one pose (from the posed CPU tables; shared by both backends).
+    #[must_use]
+    pub fn broad_phase(&self, tables: &[FrameTable]) -> BroadPhase {
+        BroadPhase::build(tables, &self.sections, self.settings.global_criterion == GlobalCriterion::Winding)
+    }
+
+    /// The per-vertex pass on the CPU: `FLAG_*` bits per vertex.
+    #[must_use]
+    pub fn per_vertex(
+        &self,
+        bindings: &[Binding],
+        tables: &[FrameTable],
+        positions: &[DVec3],
+        broad: &BroadPhase,
+    ) -> Vec<u32> {
+        let input = OverlapInput { bindings, positions, tables, sections: &self.sections, broad };
+        (0..bindings.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut bits = 0;
+                if self.settings.local {
+                    let m = fold_measure(&bindings[i], tables, self.settings.local_criterion);
+                    if m >= 1.0 {
+                        bits |= FLAG_FOLD;
+                    }
+                    if (m - 1.0).abs() < FOLD_MARGIN {
+                        bits |= FLAG_UNCERTAIN;
+                    }
+                }
+                if self.settings.global {
+                    match self.settings.global_criterion {
+                        GlobalCriterion::Winding => {
+                            let w = winding::winding(&input, i);
+                            if w.overlaps() {
+                                bits |= FLAG_OVERLAP;
+                            }
+                            if w.uncertain {
+                                bits |= FLAG_UNCERTAIN;
+                            }
+                        }
+                        GlobalCriterion::Thesis => {
+                            if thesis::thesis_flag(bindings, positions, tables, &self.sections, broad, i) {
+                                bits |= FLAG_OVERLAP;
+                            }
+                        }
+                    }
+                }
+                bits
+            })
+            .collect()
+    }
+
+    /// The face passes after the per-vertex pass (either backend's flags): dilation and the exact
+    /// pass (winding mode; the thesis mode reports its own flags as they are).
+    #[must_use]
+    pub fn finish(&self, flags: &[u32], positions: &[DVec3]) -> Detection {
+        let with = |bit: u32| (0..flags.len() as u32).filter(|&i| flags[i as usize] & bit != 0).collect::<Vec<_>>();
+        let (folds, overlaps) = (with(FLAG_FOLD), with(FLAG_OVERLAP));
+        if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {
+            return Detection { flagged: overlaps.clone(), folds, overlaps, crossing_faces: 0 };
+        }
+        let mut flagged = surface::dilate(&self.adjacency, &self.triangles, &overlaps);
+        let mut seeds = overlaps.clone();
+        seeds.extend_from_slice(&folds);
+        seeds.sort_unstable();
+        seeds.dedup();
+        let (crossing, crossing_faces) = surface::exact_pass(&self.adjacency, &self.triangles, positions, &seeds);
+        flagged.extend(crossing);
+        flagged.sort_unstable();
+        flagged.dedup();
+        Detection { folds, overlaps, flagged, crossing_faces }
+    }
+
+    /// The whole of detection on the CPU.
+    #[must_use]
+    pub fn detect_cpu(&self, bindings: &[Binding], tables: &[FrameTable], positions: &[DVec3]) -> Detection {
+        let broad = self.broad_phase(tables);
+        let flags = self.per_vertex(bindings, tables, positions, &broad);
+        self.finish(&flags, positions)
+    }
 }

@@ -96,6 +96,28 @@ pub struct DetectSettings {
     pub local: bool,
     pub global: bool,
     pub local_criterion: LocalCriterion,
+    pub global_criterion: GlobalCriterion,
+}
+
+/// Which global (overlap) test runs (`detect.global_criterion`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GlobalCriterion {
+    /// The axial winding count (`src/detect/winding.rs`), on both backends.
+    #[default]
+    Winding,
+    /// The thesis's plane-pair line-through-circles test (`src/detect/thesis.rs`), CPU only.
+    Thesis,
+}
+
+impl GlobalCriterion {
+    /// The rig file's name for it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Winding => "winding",
+            Self::Thesis => "thesis",
+        }
+    }
 }
 
 impl LocalCriterion {
@@ -120,7 +142,12 @@ impl LocalCriterion {
 
 impl Default for DetectSettings {
     fn default() -> Self {
-        Self { local: true, global: true, local_criterion: LocalCriterion::PrincipalNormal }
+        Self {
+            local: true,
+            global: true,
+            local_criterion: LocalCriterion::PrincipalNormal,
+            global_criterion: GlobalCriterion::Winding,
+        }
     }
 }
 

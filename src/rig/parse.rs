@@ -317,7 +317,7 @@ fn parse_keys(
 }
 
 fn parse_detect(node: Node<'_>) -> Result<DetectSettings, Error> {
-    let o = node.object(&["local", "global", "local_criterion"])?;
+    let o = node.object(&["local", "global", "local_criterion", "global_criterion"])?;
     let mut d = DetectSettings::default();
     if let Some(v) = o.get("local") {
         d.local = v.node().boolean()?;
@@ -333,6 +333,15 @@ fn parse_detect(node: Node<'_>) -> Result<DetectSettings, Error> {
                 return Err(v
                     .node()
                     .error(format!("unknown local_criterion `{other}` (principal_normal, conservative)")));
+            }
+        };
+    }
+    if let Some(v) = o.get("global_criterion") {
+        d.global_criterion = match v.node().string()? {
+            "winding" => GlobalCriterion::Winding,
+            "thesis" => GlobalCriterion::Thesis,
+            other => {
+                return Err(v.node().error(format!("unknown global_criterion `{other}` (winding, thesis)")));
             }
         };
     }

@@ -1,0 +1,40 @@
+//! The **local fold** test (eq 31–32, DESIGN.md §2). A vertex at posed offset o = p − c(t) from
+//! its curve point folds when κ(t)·(o·N(t)) ≥ 1, N the principal normal: the axial map's Jacobian
+//! along N is 1 − κ·(o·N), so at 1 the cross-section's material crosses the curve's centre of
+//! curvature and turns inside out. The thesis's conservative form κ·|o| ≥ 1 flags every
+//! direction at that distance. Folds are reported apart from overlaps (DESIGN.md §4
+//! `fold_vertices`). Twin of the fold half of `wgsl/detect.wgsl`.
+
+use crate::bind::Binding;
+use crate::frames::FrameTable;
+use crate::rig::LocalCriterion;
+
+/// |κ·(o·N) − 1| below this is too close to call: the f32 GPU and the f64 CPU may disagree there
+/// (a relative 1e-4 covers f32 rounding of κ, N and o, ~1e-6 each, with room to spare).
+pub const FOLD_MARGIN: f64 = 1e-4;
+
+/// The fold measure of one vertex: κ·(o·N) (or κ·|o|); the vertex folds where it is ≥ 1.
+#[must_use]
+pub fn fold_measure(b: &Binding, tables: &[FrameTable], criterion: LocalCriterion) -> f64 {
+    let lcf = tables[b.curve as usize].lcf_at(b.t);
+    let f = lcf.frame;
+    // The offset of the deformed point from its curve point, before influence blending: the
+    // blend moves material towards its rest place, it does not change the axial map's fold.
+    let o = (f.x * b.u + f.y * b.v) * lcf.scale + f.z * b.w;
+    match criterion {
+        LocalCriterion::PrincipalNormal => lcf.curvature * o.dot(lcf.normal),
+        LocalCriterion::Conservative => lcf.curvature * o.length(),
+    }
+}
+
+/// Indices of folded vertices, sorted.
+#[must_use]
+pub fn fold_vertices(bindings: &[Binding], tables: &[FrameTable], criterion: LocalCriterion) -> Vec<u32> {
+    use rayon::prelude::*;
+    bindings
+        .par_iter()
+        .enumerate()
+        .filter(|(_, b)| fold_measure(b, tables, criterion) >= 1.0)
+        .map(|(i, _)| i as u32)
+        .collect()
+}

@@ -1,0 +1,151 @@
+//! The thesis's self-intersection experiments (§4.6, DETECTION-NOTES.md) as embedded scenes:
+//! used by `axdeform demo` and scored against the exact oracle by the test suite.
+//!
+//! Every pose lies in the XZ plane, so the default normal projection (up +Y) is never singular.
+
+use glam::DVec3;
+
+use crate::mesh::Mesh;
+use crate::shapes;
+
+/// One scene: a rest mesh, a rig, and whether its pose truly intersects.
+pub struct Scene {
+    pub name: &'static str,
+    pub figure: &'static str,
+    pub mesh: Mesh,
+    pub rig_json: String,
+    /// True when the posed surface runs into itself (the oracle must agree).
+    pub intersecting: bool,
+}
+
+/// `n` points of the path `f` over arc length [0, length], as a JSON array.
+fn path(n: usize, length: f64, f: impl Fn(f64) -> DVec3) -> String {
+    let pts: Vec<String> = (0..n)
+        .map(|i| {
+            let p = f(length * i as f64 / (n - 1) as f64);
+            format!("[{:.6},{:.6},{:.6}]", p.x, p.y, p.z)
+        })
+        .collect();
+    format!("[{}]", pts.join(","))
+}
+
+/// A curve entry: straight rest axis from `from` along +X, posed through `pose`.
+fn curve(name: &str, from: DVec3, length: f64, n: usize, pose: impl Fn(f64) -> DVec3, extra: &str) -> String {
+    format!(
+        r#"{{"name":"{name}","through_points":{},"pose":{{"through_points":{}}}{extra}}}"#,
+        path(n, length, |s| from + DVec3::X * s),
+        path(n, length, pose),
+    )
+}
+
+fn rig(curves: &[String]) -> String {
+    format!(r#"{{"version":1,"curves":[{}]}}"#, curves.join(","))
+}
+
+/// A U in the XZ plane: a leg along +X, a half circle of `bend` radius, a leg back.
+fn u_path(length: f64, bend: f64) -> impl Fn(f64) -> DVec3 {
+    let leg = 0.5 * (length - std::f64::consts::PI * bend);
+    move |s| {
+        if s <= leg {
+            DVec3::new(s, 0.0, 0.0)
+        } else if s <= leg + std::f64::consts::PI * bend {
+            let a = (s - leg) / bend;
+            DVec3::new(leg + bend * a.sin(), 0.0, bend * (1.0 - a.cos()))
+        } else {
+            DVec3::new(leg - (s - leg - std::f64::consts::PI * bend), 0.0, 2.0 * bend)
+        }
+    }
+}
+
+/// The detection scenes.
+#[must_use]
+pub fn detection_scenes() -> Vec<Scene> {
+    let rod = |length: f64, radius: f64| shapes::tube(0.0, length, radius, (length * 30.0) as usize, 20);
+    // Ring: a rod 1.1 turns long wound on a slowly widening circle, so its ends overlap.
+    let (ring_radius, turns) = (1.0, 1.1);
+    let ring_length = std::f64::consts::TAU * ring_radius * turns;
+    let ring_pose = move |s: f64| {
+        let a = s / ring_radius;
+        let r = ring_radius + 0.12 * s / ring_length;
+        DVec3::new(r * a.sin(), 0.0, ring_radius - r * a.cos())
+    };
+    // Two fingers side by side; the second bends down so its tip enters the first.
+    let mut fingers = shapes::tube(0.0, 3.0, 0.3, 90, 20);
+    let second = shapes::tube(0.0, 3.0, 0.3, 90, 20);
+    let base = fingers.positions.len() as u32;
+    fingers.positions.extend(second.positions.iter().map(|p| *p + DVec3::new(0.0, 0.0, 1.0)));
+    fingers.triangles.extend(second.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+    let finger_bend = |s: f64| {
+        // Straight to x = 1.2, then curving down towards the first finger.
+        if s <= 1.2 {
+            DVec3::new(s, 0.0, 1.0)
+        } else {
+            let a = (s - 1.2) / 1.8;
+            DVec3::new(1.2 + 1.8 * (a * 0.9).sin() / 0.9, 0.0, 1.0 - 0.75 * a * a)
+        }
+    };
+    vec![
+        Scene {
+            name: "u_rod_tight",
+            figure: "Fig 28",
+            mesh: rod(6.0, 0.3),
+            rig_json: rig(&[curve("axis", DVec3::ZERO, 6.0, 25, u_path(6.0, 0.22), "")]),
+            intersecting: true,
+        },
+        Scene {
+            name: "u_rod_gentle",
+            figure: "Fig 28",
+            mesh: rod(6.0, 0.3),
+            rig_json: rig(&[curve("axis", DVec3::ZERO, 6.0, 25, u_path(6.0, 1.0), "")]),
+            intersecting: false,
+        },
+        Scene {
+            name: "s_rod_fold",
+            figure: "Fig 29",
+            mesh: shapes::tube(0.0, 4.0, 0.45, 120, 24),
+            rig_json: r#"{"version":1,"curves":[{"name":"axis",
+  "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+  "pose":{"through_points":[[0,0,0],[1.2,0,0],[1.55,0,0.5],[1.2,0,1.0],[2.4,0,1.1]]}}]}"#
+                .to_owned(),
+            intersecting: true,
+        },
+        Scene {
+            name: "ring_ends",
+            figure: "Fig 31",
+            mesh: rod(ring_length, 0.25),
+            rig_json: rig(&[curve("axis", DVec3::ZERO, ring_length, 40, ring_pose, "")]),
+            intersecting: true,
+        },
+        Scene {
+            name: "twisted_ribbon",
+            figure: "Fig 9",
+            mesh: shapes::ribbon(0.0, 4.0, 0.6, 160, 9),
+            rig_json: r#"{"version":1,"curves":[{"name":"axis",
+  "control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+  "twist":{"interpolation":"cosine","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180},{"t":1,"degrees":0}]}}]}"#
+                .to_owned(),
+            intersecting: false,
+        },
+        Scene {
+            name: "finger_rods",
+            figure: "Fig 30",
+            mesh: fingers,
+            rig_json: rig(&[
+                curve("finger0", DVec3::ZERO, 3.0, 7, |s| DVec3::new(s, 0.0, 0.0), ""),
+                curve("finger1", DVec3::new(0.0, 0.0, 1.0), 3.0, 13, finger_bend, ""),
+            ]),
+            intersecting: true,
+        },
+        Scene {
+            name: "clean_ring",
+            figure: "§3.6.2",
+            mesh: shapes::torus(2.0, 0.35, 192, 16),
+            rig_json: r#"{"version":1,"curves":[{"name":"ring","closed":true,
+  "through_points":[[2,0,0],[1.414,0,1.414],[0,0,2],[-1.414,0,1.414],[-2,0,0],[-1.414,0,-1.414],[0,0,-2],[1.414,0,-1.414]],
+  "pose":{"through_points":[[2.2,0,0],[1.414,0.5,1.414],[0,0,1.8],[-1.414,-0.5,1.414],[-2.2,0,0],[-1.414,0.5,-1.414],[0,0,-1.8],[1.414,-0.5,-1.414]]},
+  "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180}]}}]}"#
+                .to_owned(),
+            intersecting: false,
+        },
+    ]
+}
