@@ -84,6 +84,7 @@ pub fn detection_scenes() -> Vec<Scene> {
             DVec3::new(1.2 + 1.8 * (a * 0.9).sin() / 0.9, 0.0, 1.0 - 0.75 * a * a)
         }
     };
+    let (hand, hand_rig) = hand();
     vec![
         Scene {
             name: "u_rod_tight",
@@ -147,5 +148,36 @@ pub fn detection_scenes() -> Vec<Scene> {
                 .to_owned(),
             intersecting: false,
         },
+        Scene { name: "hand", figure: "Fig 30", mesh: hand, rig_json: hand_rig, intersecting: true },
     ]
+}
+
+/// A hand-like scene: a palm across Z with four fingers along +X, each finger a child curve of
+/// the palm; the third finger bends sideways into the fourth. The finger curves start a little
+/// past the finger meshes' roots so the palm's rim binds to the palm, not to a finger.
+fn hand() -> (Mesh, String) {
+    // The palm: a tube along X turned to lie along Z (a rotation, so faces stay outward).
+    let palm = shapes::tube(0.0, 1.6, 0.3, 48, 24);
+    let mut mesh = Mesh {
+        positions: palm.positions.iter().map(|p| DVec3::new(-p.z, p.y, p.x - 0.8)).collect(),
+        triangles: palm.triangles,
+    };
+    let mut curves = vec![format!(
+        r#"{{"name":"palm","through_points":{}}}"#,
+        path(5, 1.6, |s| DVec3::new(0.0, 0.0, s - 0.8))
+    )];
+    for i in 0..4 {
+        let z = -0.6 + 0.4 * i as f64;
+        let finger = shapes::tube(0.45, 2.0, 0.14, 62, 16);
+        let base = mesh.positions.len() as u32;
+        mesh.positions.extend(finger.positions.iter().map(|p| *p + DVec3::new(0.0, 0.0, z)));
+        mesh.triangles.extend(finger.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+        let bend = if i == 2 { 0.4 } else { 0.0 };
+        let pose = move |s: f64| {
+            let a = s / 1.4;
+            DVec3::new(0.6 + s - 0.1 * bend * a * a, 0.0, z + bend * a * a)
+        };
+        curves.push(curve(&format!("finger{i}"), DVec3::new(0.6, 0.0, z), 1.4, 6, pose, r#","parent":{"curve":"palm"}"#));
+    }
+    (mesh, rig(&curves))
 }

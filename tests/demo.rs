@@ -21,31 +21,59 @@ fn demo_writes_every_scene() {
     }
 }
 
-/// Share of an RGBA picture's pixels that are not background.
-pub fn coverage(path: &std::path::Path) -> f64 {
+/// The decoded RGBA pixels of an 800×600 picture.
+fn pixels(path: &std::path::Path) -> Vec<[u8; 4]> {
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size().unwrap()];
     let info = reader.next_frame(&mut buf).unwrap();
     assert_eq!((info.width, info.height), (800, 600));
-    let px = &buf[..info.buffer_size()];
+    buf[..info.buffer_size()].chunks(4).map(|p| [p[0], p[1], p[2], p[3]]).collect()
+}
+
+/// Share of an RGBA picture's pixels that are not background.
+pub fn coverage(path: &std::path::Path) -> f64 {
+    let px = pixels(path);
     let bg = axdeform::render::BACKGROUND;
-    let covered = px.chunks(4).filter(|p| (0..3).any(|c| (p[c] as i32 - bg[c] as i32).abs() > 8)).count();
-    covered as f64 / (px.len() / 4) as f64
+    let covered = px.iter().filter(|p| (0..3).any(|c| (p[c] as i32 - bg[c] as i32).abs() > 8)).count();
+    covered as f64 / px.len() as f64
+}
+
+/// Pixels that are the flagged red, however shaded (orange folds, the magenta lx axis and the
+/// grey surface are not).
+fn red_pixels(path: &std::path::Path) -> usize {
+    pixels(path)
+        .iter()
+        .filter(|p| {
+            let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
+            r > 90.0 && r > 2.5 * g && r > 2.5 * b
+        })
+        .count()
 }
 
 #[test]
-fn demo_pictures_show_the_mesh() {
-    if crate::common::gpu("demo_pictures_show_the_mesh").is_none() {
+fn demo_pictures_show_the_mesh_and_flagged_regions_red() {
+    if crate::common::gpu("demo_pictures_show_the_mesh_and_flagged_regions_red").is_none() {
         return;
     }
     let dir = scratch("demo_png");
     let (code, err) = run(&["demo", "--out", &dir.display().to_string(), "--backend", "auto"]);
     assert_eq!(code, 0, "{err}");
     for s in axdeform::commands::demo::scenes() {
-        let share = coverage(&dir.join(format!("{}.png", s.name)));
+        let png = dir.join(format!("{}.png", s.name));
+        let share = coverage(&png);
         // Framed: the mesh neither vanishes nor overflows the picture.
         assert!((0.03..0.9).contains(&share), "{}: the mesh covers {:.1}% of the picture", s.name, share * 100.0);
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(format!("{}.json", s.name))).unwrap()).unwrap();
+        let flagged = report["detection"]["flagged_vertices"].as_array().unwrap().len();
+        let red = red_pixels(&png);
+        if flagged > 0 {
+            // Red where detection flagged: at least a pixel per few flagged vertices is visible.
+            assert!(red * 20 > flagged, "{}: {flagged} flagged vertices but {red} red pixels", s.name);
+        } else {
+            assert_eq!(red, 0, "{}: nothing flagged but {red} red pixels", s.name);
+        }
     }
 }
 
@@ -138,15 +166,19 @@ fn examples_deform_and_the_fish_swims() {
 }
 
 #[test]
-fn the_s_rod_folds_and_the_thesis_deformations_do_not() {
-    let dir = scratch("demo_folds");
+fn demo_flags_the_intersecting_scenes_and_only_them() {
+    let dir = scratch("demo_flags");
     let rows = axdeform::commands::demo::run(&dir, axdeform::commands::Backend::Cpu).unwrap();
-    for r in &rows {
-        if r.name == "s_rod_fold" {
-            assert!(r.folds > 50, "the S-rod's inner sides fold: {}", r.folds);
+    let scenes = axdeform::commands::demo::scenes();
+    assert_eq!(rows.len(), scenes.len());
+    for (r, s) in rows.iter().zip(&scenes) {
+        if s.intersecting {
+            assert!(r.flagged > 50, "{} runs into itself: {} flagged", r.name, r.flagged);
         } else {
-            assert_eq!(r.folds, 0, "{} should not fold", r.name);
+            assert_eq!((r.flagged, r.folds), (0, 0), "{} should be clean", r.name);
         }
     }
+    let fold = rows.iter().find(|r| r.name == "s_rod_fold").unwrap();
+    assert!(fold.folds > 50, "the S-rod's inner sides fold: {}", fold.folds);
     assert!(axdeform::commands::demo::table(&rows).contains("s_rod_fold"));
 }

@@ -64,25 +64,62 @@ fn thesis_scenes_score_against_the_oracle() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+
+/// The WGSL detect pass gives the CPU reference's per-vertex flags on every scene, except
+/// vertices where a decision was within the documented margin; the finished flags agree.
 #[test]
-fn debug_fingers() {
-    use axdeform::detect::winding::{OverlapInput, winding};
-    let s = detection_scenes().into_iter().find(|s| s.name == "finger_rods").unwrap();
-    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
-    let (_, tables) = scene.pose(&scene.rig);
-    let positions = scene.deform_cpu(&tables);
-    let detector =
-        Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles);
-    let broad = detector.broad_phase(&tables);
-    println!("busy {}", broad.busy_segments());
-    let truth = oracle::truth(&positions, &s.mesh.triangles);
-    let input = OverlapInput { bindings: &scene.bindings, positions: &positions, tables: &tables, sections: &detector.sections, broad: &broad };
-    for &v in truth.vertices.iter().step_by(10) {
-        let b = scene.bindings[v as usize];
-        let k = tables[b.curve as usize].interval(b.t).1;
-        let g = b.curve as usize * broad.segments_per_curve + k;
-        println!("v {v} curve {} t {:.3} p {:?} w {:?} cands {}", b.curve, b.t, positions[v as usize], winding(&input, v as usize), broad.of(g).len());
+fn gpu_flags_match_cpu_on_every_scene() {
+    use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP, FLAG_UNCERTAIN};
+    use axdeform::frames::hierarchy;
+    use axdeform::gpu::GpuEngine;
+    let Some(ctx) = crate::common::gpu("gpu_flags_match_cpu_on_every_scene") else { return };
+    for s in detection_scenes() {
+        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig);
+        let cpu_positions = scene.deform_cpu(&tables);
+        let detector = Detector::new(
+            scene.rig.detect,
+            &scene.bindings,
+            &scene.rest_positions,
+            &scene.rest_tables,
+            &s.mesh.triangles,
+        );
+        let broad = detector.broad_phase(&tables);
+        let cpu = detector.per_vertex(&scene.bindings, &tables, &cpu_positions, &broad);
+        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        engine.upload_pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig).unwrap();
+        engine.upload_detection(&detector.sections, &broad).unwrap();
+        engine
+            .run(|e| {
+                engine.encode_frames(e);
+                engine.encode_deform(e);
+                engine.encode_detect(e);
+            })
+            .unwrap();
+        let gpu = engine.read_flags().unwrap();
+        let mut uncertain = 0;
+        for (i, (&c, &g)) in cpu.iter().zip(&gpu).enumerate() {
+            if c & FLAG_UNCERTAIN != 0 {
+                uncertain += 1;
+                continue;
+            }
+            assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP), g, "{}: vertex {i} (cpu {c:#b}, gpu {g:#b})", s.name);
+        }
+        assert!(uncertain * 20 < cpu.len(), "{}: {uncertain} uncertain vertices", s.name);
+        let positions: Vec<glam::DVec3> =
+            engine.read_positions().unwrap().iter().map(|p| glam::DVec3::new(p[0].into(), p[1].into(), p[2].into())).collect();
+        let (on_gpu, on_cpu) = (detector.finish(&gpu, &positions), detector.finish(&cpu, &cpu_positions));
+        let differ = on_gpu.flagged.iter().filter(|v| on_cpu.flagged.binary_search(v).is_err()).count()
+            + on_cpu.flagged.iter().filter(|v| on_gpu.flagged.binary_search(v).is_err()).count();
+        println!("{}: {uncertain} uncertain, {differ} finished flags differ", s.name);
+        assert!(differ <= 2 * uncertain + on_cpu.flagged.len() / 100, "{}: {differ} finished flags differ", s.name);
     }
-    println!("sections c0 k500 {:?}", &detector.sections.radii[500*16..501*16]);
-    println!("caps {:?}", detector.sections.caps);
+}
+
+#[test]
+fn octo() {
+    for s in axdeform::commands::demo::scenes().iter().filter(|s| s.name == "octopus" || s.name == "fish") {
+        let r = score_scene(s);
+        println!("{} truth {} inside {} pairs {} flagged {} P {} R {}", s.name, r.truth.vertices.len(), r.truth.inside, r.truth.crossing_pairs, r.detection.flagged.len(), r.precision, r.recall);
+    }
 }

@@ -118,8 +118,10 @@ fn deform_detect_colours_folds_orange_and_reports_them() {
         r["detection"]["fold_vertices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
     assert_eq!(r["detection"]["local"], folds.len());
     assert!(!folds.is_empty() && folds.windows(2).all(|w| w[0] < w[1]), "sorted, non-empty");
-    assert!(r["detection"]["flagged_vertices"].is_null(), "overlap detection is not claimed");
-    // OBJ colours: fold vertices orange, the others not.
+    let flagged: Vec<u64> =
+        r["detection"]["flagged_vertices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert_eq!(r["detection"]["global"], flagged.len());
+    // OBJ colours: flagged vertices red, fold-only vertices orange, the others neither.
     let text = std::fs::read_to_string(&out).unwrap();
     let colours: Vec<[f32; 3]> = text
         .lines()
@@ -130,7 +132,9 @@ fn deform_detect_colours_folds_orange_and_reports_them() {
         })
         .collect();
     for (i, c) in colours.iter().enumerate() {
-        assert_eq!(*c == axdeform::commands::deform::FOLD, folds.contains(&(i as u64)), "vertex {i}");
+        let (fold, flag) = (folds.contains(&(i as u64)), flagged.contains(&(i as u64)));
+        assert_eq!(*c == axdeform::commands::deform::FLAGGED, flag, "vertex {i}");
+        assert_eq!(*c == axdeform::commands::deform::FOLD, fold && !flag, "vertex {i}");
     }
     // On the GPU backend the WGSL detect pass answers: the same folds outside the margin.
     if crate::common::gpu("deform_detect_colours_folds_orange_and_reports_them (gpu)").is_none() {

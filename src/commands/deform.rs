@@ -11,7 +11,8 @@ use crate::error::Error;
 use crate::frames::hierarchy;
 use crate::gpu::{GpuContext, GpuEngine};
 use crate::mesh::{self, Mesh};
-use crate::rig::load_rig;
+use crate::detect::{Detection, Detector};
+use crate::rig::{GlobalCriterion, load_rig};
 use crate::scene::BoundScene;
 
 /// Arguments of `deform`.
@@ -24,12 +25,14 @@ pub struct DeformArgs {
     pub report: Option<PathBuf>,
     /// Render the posed mesh to this PNG too.
     pub png: Option<PathBuf>,
-    /// Run detection: colour fold vertices orange and report them.
+    /// Run detection: colour flagged vertices red, fold-only vertices orange, and report them.
     pub detect: bool,
 }
 
-/// Colour of vertices where the local fold condition holds (DESIGN.md §4).
+/// Colour of vertices where only the local fold condition holds (DESIGN.md §4).
 pub const FOLD: [f32; 3] = [1.0, 0.55, 0.0];
+/// Colour of vertices in self-intersecting regions (the thesis's figures).
+pub const FLAGGED: [f32; 3] = [0.9, 0.05, 0.05];
 
 /// What a deform run produced.
 pub struct DeformOutcome {
@@ -59,19 +62,28 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let (posed, tables) = scene.pose(&scene.rig);
     notes.extend(hierarchy::frame_warnings(&scene.rig, &posed, &tables));
     let ctx = open_backend(args.backend, &mut notes)?;
-    let done = pose_on(args.backend, ctx.as_ref(), &scene, args.detect, &mut timings, &mut notes)?;
+    let detector = args.detect.then(|| {
+        Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &rest.triangles)
+    });
+    let done = pose_on(args.backend, ctx.as_ref(), &scene, detector.as_ref(), &mut timings, &mut notes)?;
     let out_mesh = Mesh { positions: done.positions, triangles: rest.triangles.clone() };
     check_finite(&out_mesh.positions)?;
     let mut colors = None;
     let mut detection = None;
-    if args.detect {
-        let folds = done.folds.unwrap_or_default();
-        colors = Some(super::report::fold_colors(out_mesh.positions.len(), &folds));
-        notes.push(
-            "detection: only the local fold test (eq 31-32) is built; global overlap detection (thesis §4.2) is not, so flagged_vertices is null"
-                .to_owned(),
+    if let Some(found) = &done.detection {
+        colors = Some(super::report::detection_colors(out_mesh.positions.len(), found));
+        let density = crate::detect::surface::density_warning(
+            &scene.bindings,
+            &tables,
+            &out_mesh.positions,
+            &out_mesh.triangles,
         );
-        detection = Some(super::report::detection_json(&folds, &scene.rig.detect));
+        let names: Vec<String> = scene.rig.curves.iter().map(|c| c.name.clone()).collect();
+        let density = density.map(|w| w.message(&names));
+        if let Some(w) = &density {
+            notes.push(w.clone());
+        }
+        detection = Some(super::report::detection_json(found, &scene.rig.detect, density.as_deref()));
     }
     let mut report = Report::of_scene(&scene, done.backend, done.adapter, out_mesh.triangles.len(), timings, notes);
     report.detection = detection;
@@ -119,25 +131,24 @@ pub struct Posed {
     pub backend: String,
     pub adapter: Option<String>,
     pub positions: Vec<DVec3>,
-    /// Sorted fold vertices when detection was asked for (and the rig's `detect.local` is on).
-    pub folds: Option<Vec<u32>>,
+    /// Detection, when a detector was given.
+    pub detection: Option<Detection>,
 }
 
-/// Runs the per-pose stages (and the local fold test when `detect`): on `ctx` when given, else
+/// Runs the per-pose stages (and detection when `detector` is given): on `ctx` when given, else
 /// on the CPU. Under `auto`, a GPU failure mid-run falls back to the CPU path and says so.
 pub fn pose_on(
     backend: Backend,
     ctx: Option<&GpuContext>,
     scene: &BoundScene,
-    detect: bool,
+    detector: Option<&Detector>,
     timings: &mut std::collections::BTreeMap<String, f64>,
     notes: &mut Vec<String>,
 ) -> Result<Posed, Error> {
-    let detect = detect && scene.rig.detect.local;
     if let Some(ctx) = ctx {
-        match pose_gpu(ctx, scene, detect, timings) {
-            Ok((positions, folds)) => {
-                return Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, folds });
+        match pose_gpu(ctx, scene, detector, timings, notes) {
+            Ok((positions, detection)) => {
+                return Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, detection });
             }
             Err(e) if backend == Backend::Auto => {
                 notes.push(format!("backend auto: GPU failed ({e}); using the CPU reference path"));
@@ -151,23 +162,24 @@ pub fn pose_on(
     let clock = Instant::now();
     let positions = scene.deform_cpu(&tables);
     timings.insert("deform".to_owned(), ms(clock));
-    let folds = detect.then(|| {
+    let detection = detector.map(|d| {
         let clock = Instant::now();
-        let f = crate::detect::fold_vertices(&scene.bindings, &tables, scene.rig.detect.local_criterion);
+        let found = d.detect_cpu(&scene.bindings, &tables, &positions);
         timings.insert("detect".to_owned(), ms(clock));
-        f
+        found
     });
-    Ok(Posed { backend: "cpu".to_owned(), adapter: None, positions, folds })
+    Ok(Posed { backend: "cpu".to_owned(), adapter: None, positions, detection })
 }
 
 fn pose_gpu(
     ctx: &GpuContext,
     scene: &BoundScene,
-    detect: bool,
+    detector: Option<&Detector>,
     timings: &mut std::collections::BTreeMap<String, f64>,
-) -> Result<(Vec<DVec3>, Option<Vec<u32>>), Error> {
+    notes: &mut Vec<String>,
+) -> Result<(Vec<DVec3>, Option<Detection>), Error> {
     let clock = Instant::now();
-    let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
     // Fault injection for the test suite: lose the device mid-run, as a driver reset would.
     if std::env::var_os("AXDEFORM_TEST_LOSE_DEVICE").is_some() {
         ctx.device.destroy();
@@ -183,19 +195,41 @@ fn pose_gpu(
     let clock = Instant::now();
     ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
     timings.insert("deform".to_owned(), ms(clock));
-    let folds = if detect {
+    let mut flags = None;
+    let mut broad_tables = None;
+    if let Some(d) = detector {
         let clock = Instant::now();
+        // The broad phase reads the posed curves on the CPU (O(samples), the same lists the CPU
+        // path uses); the per-vertex pass runs on the GPU.
+        let (_, tables) = scene.pose(&scene.rig);
+        let broad = d.broad_phase(&tables);
+        engine.upload_detection(&d.sections, &broad)?;
         ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
-        let flags = engine.read_flags()?;
+        flags = Some(engine.read_flags()?);
         timings.insert("detect".to_owned(), ms(clock));
-        Some((0..flags.len() as u32).filter(|&i| flags[i as usize] & 1 == 1).collect())
-    } else {
-        None
-    };
+        broad_tables = Some((broad, tables));
+    }
     let clock = Instant::now();
     let out = engine.read_positions()?;
+    let positions: Vec<DVec3> = out.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect();
     timings.insert("readback".to_owned(), ms(clock));
-    Ok((out.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect(), folds))
+    let detection = match (detector, flags, broad_tables) {
+        (Some(d), Some(mut flags), Some((broad, tables))) => {
+            let clock = Instant::now();
+            if d.settings.global && d.settings.global_criterion == GlobalCriterion::Thesis {
+                notes.push("detection: the thesis's global test runs on the CPU".to_owned());
+                let cpu = d.per_vertex(&scene.bindings, &tables, &positions, &broad);
+                for (f, c) in flags.iter_mut().zip(&cpu) {
+                    *f |= c & crate::detect::FLAG_OVERLAP;
+                }
+            }
+            let found = d.finish(&flags, &positions);
+            *timings.entry("detect".to_owned()).or_default() += ms(clock);
+            Some(found)
+        }
+        _ => None,
+    };
+    Ok((positions, detection))
 }
 
 fn ms(since: Instant) -> f64 {

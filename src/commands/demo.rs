@@ -9,19 +9,13 @@ use glam::DVec3;
 use super::Backend;
 use super::deform::{open_backend, pose_on};
 use super::report::Report;
+use crate::detect::Detector;
 use crate::error::Error;
 use crate::mesh::{self, Mesh};
 use crate::rig::parse_rig;
 use crate::scene::BoundScene;
+use crate::scenes::{Scene, detection_scenes};
 use crate::shapes;
-
-/// One embedded scene: a rest mesh and a rig.
-pub struct DemoScene {
-    pub name: &'static str,
-    pub figure: &'static str,
-    pub mesh: Mesh,
-    pub rig_json: &'static str,
-}
 
 /// A row of the closing table.
 #[derive(Clone, Debug)]
@@ -31,13 +25,16 @@ pub struct DemoRow {
     pub vertices: usize,
     /// Vertices where the local fold test holds.
     pub folds: usize,
+    /// Vertices in self-intersecting regions.
+    pub flagged: usize,
     pub backend: String,
     pub ms: f64,
 }
 
-/// The embedded scenes.
+/// The embedded scenes: the thesis's deformations (§3.7), then its self-intersection
+/// experiments (§4.6) from [`crate::scenes`].
 #[must_use]
-pub fn scenes() -> Vec<DemoScene> {
+pub fn scenes() -> Vec<Scene> {
     let mut leaf = shapes::ribbon(0.0, 4.0, 1.0, 120, 13);
     for p in &mut leaf.positions {
         // A leaf outline: width grows from the stem and closes at the tip.
@@ -61,42 +58,31 @@ pub fn scenes() -> Vec<DemoScene> {
         octopus.positions.extend(arm.positions.iter().map(|p| start + dir * p.x + e1 * p.y + e2 * p.z));
         octopus.triangles.extend(arm.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
     }
-    vec![
-        DemoScene {
+    let mut list = vec![
+        Scene {
             name: "s_ribbon",
             figure: "Fig 7",
             mesh: shapes::ribbon(0.0, 4.0, 0.6, 160, 9),
-            rig_json: S_RIBBON,
-        },
-        DemoScene {
+            rig_json: S_RIBBON.to_owned(), intersecting: false },
+        Scene {
             name: "butterfly_ribbon",
             figure: "Fig 8",
             mesh: shapes::ribbon(0.0, 4.0, 0.6, 200, 9),
-            rig_json: BUTTERFLY,
-        },
-        DemoScene {
+            rig_json: BUTTERFLY.to_owned(), intersecting: false },
+        Scene {
             name: "twisted_ribbon",
             figure: "Fig 9",
             mesh: shapes::ribbon(0.0, 4.0, 0.6, 160, 9),
-            rig_json: TWISTED,
-        },
-        DemoScene { name: "leaf", figure: "Fig 10", mesh: leaf, rig_json: LEAF },
-        DemoScene { name: "fish", figure: "Fig 11", mesh: fish, rig_json: FISH },
-        DemoScene { name: "octopus", figure: "Fig 12", mesh: octopus, rig_json: OCTOPUS },
-        DemoScene { name: "twisted_ring", figure: "§3.6.2", mesh: shapes::torus(2.0, 0.35, 192, 16), rig_json: RING },
-        DemoScene {
-            name: "s_rod_fold",
-            figure: "Fig 29",
-            mesh: shapes::tube(0.0, 4.0, 0.45, 120, 24),
-            rig_json: S_ROD,
-        },
-    ]
+            rig_json: TWISTED.to_owned(), intersecting: false },
+        Scene { name: "leaf", figure: "Fig 10", mesh: leaf, rig_json: LEAF.to_owned(), intersecting: false },
+        Scene { name: "fish", figure: "Fig 11", mesh: fish, rig_json: FISH.to_owned(), intersecting: false },
+        Scene { name: "octopus", figure: "Fig 12", mesh: octopus, rig_json: OCTOPUS.to_owned(), intersecting: false },
+        Scene { name: "twisted_ring", figure: "§3.6.2", mesh: shapes::torus(2.0, 0.35, 192, 16), rig_json: RING.to_owned(), intersecting: false },
+    ];
+    let wanted = ["u_rod_tight", "s_rod_fold", "ring_ends", "hand"];
+    list.extend(detection_scenes().into_iter().filter(|s| wanted.contains(&s.name)));
+    list
 }
-
-// A thick rod bent into an S whose bends are tighter than the rod: its inner sides fold.
-const S_ROD: &str = r#"{"version":1,"curves":[{"name":"axis",
-  "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
-  "pose":{"through_points":[[0,0,0],[1.2,0,0],[1.55,0,0.5],[1.2,0,1.0],[2.4,0,1.1]]}}]}"#;
 
 const S_RIBBON: &str = r#"{"version":1,"curves":[{"name":"axis",
   "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
@@ -182,13 +168,20 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
     let mut rows = Vec::new();
     for s in scenes() {
         let clock = Instant::now();
-        let rig = parse_rig(Path::new(&format!("<embedded scene {}>", s.name)), s.rig_json)?;
+        let rig = parse_rig(Path::new(&format!("<embedded scene {}>", s.name)), &s.rig_json)?;
         let scene = BoundScene::bind(rig, s.mesh.positions.clone());
+        let detector = Detector::new(
+            scene.rig.detect,
+            &scene.bindings,
+            &scene.rest_positions,
+            &scene.rest_tables,
+            &s.mesh.triangles,
+        );
         let mut timings = std::collections::BTreeMap::new();
         let mut notes = opening.clone();
-        let done = pose_on(backend, ctx.as_ref(), &scene, true, &mut timings, &mut notes)?;
-        let folds = done.folds.clone().unwrap_or_default();
-        let colors = super::report::fold_colors(done.positions.len(), &folds);
+        let done = pose_on(backend, ctx.as_ref(), &scene, Some(&detector), &mut timings, &mut notes)?;
+        let found = done.detection.clone().unwrap_or_default();
+        let colors = super::report::detection_colors(done.positions.len(), &found);
         let (backend_name, adapter) = (done.backend, done.adapter);
         let posed = Mesh { positions: done.positions, triangles: s.mesh.triangles.clone() };
         let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
@@ -201,13 +194,18 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let ms = clock.elapsed().as_secs_f64() * 1e3;
         timings.insert("total".to_owned(), ms);
         let mut report = Report::of_scene(&scene, backend_name.clone(), adapter, posed.triangles.len(), timings, notes);
-        report.detection = Some(super::report::detection_json(&folds, &scene.rig.detect));
+        let (_, tables) = scene.pose(&scene.rig);
+        let names: Vec<String> = scene.rig.curves.iter().map(|c| c.name.clone()).collect();
+        let density = crate::detect::surface::density_warning(&scene.bindings, &tables, &posed.positions, &posed.triangles)
+            .map(|w| w.message(&names));
+        report.detection = Some(super::report::detection_json(&found, &scene.rig.detect, density.as_deref()));
         report.write(&out.join(format!("{}.json", s.name)))?;
         rows.push(DemoRow {
             name: s.name,
             figure: s.figure,
             vertices: posed.positions.len(),
-            folds: report.detection.as_ref().and_then(|d| d["local"].as_u64()).unwrap_or(0) as usize,
+            folds: found.folds.len(),
+            flagged: found.flagged.len(),
             backend: backend_name,
             ms,
         });
@@ -219,15 +217,15 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
 #[must_use]
 pub fn table(rows: &[DemoRow]) -> String {
     let mut t = format!(
-        "{:<18} {:<7} {:>9} {:>7} {:>8} {:>10}\n",
-        "scene", "thesis", "vertices", "folds", "backend", "time (ms)"
+        "{:<18} {:<7} {:>9} {:>8} {:>7} {:>8} {:>10}\n",
+        "scene", "thesis", "vertices", "flagged", "folds", "backend", "time (ms)"
     );
     for r in rows {
         t += &format!(
-            "{:<18} {:<7} {:>9} {:>7} {:>8} {:>10.1}\n",
-            r.name, r.figure, r.vertices, r.folds, r.backend, r.ms
+            "{:<18} {:<7} {:>9} {:>8} {:>7} {:>8} {:>10.1}\n",
+            r.name, r.figure, r.vertices, r.flagged, r.folds, r.backend, r.ms
         );
     }
-    t += "folds: vertices where the local fold test holds (orange); overlap detection is not built yet\n";
+    t += "flagged: vertices in self-intersecting regions (red); folds: where the local fold test holds (orange)\n";
     t
 }

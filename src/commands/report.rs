@@ -5,6 +5,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::detect::Detection;
 use crate::error::Error;
 
 /// What a run reports.
@@ -26,28 +27,39 @@ pub struct Report {
     pub notes: Vec<String>,
 }
 
-/// Per-vertex colours with fold vertices orange (DESIGN.md §4), the rest the plain surface.
+/// Per-vertex colours: vertices in self-intersecting regions red, fold-only vertices orange
+/// (DESIGN.md §4), the rest the plain surface.
 #[must_use]
-pub fn fold_colors(vertices: usize, folds: &[u32]) -> Vec<[f32; 3]> {
+pub fn detection_colors(vertices: usize, found: &Detection) -> Vec<[f32; 3]> {
     let mut c = vec![crate::render::SURFACE; vertices];
-    for &i in folds {
+    for &i in &found.folds {
         c[i as usize] = super::deform::FOLD;
+    }
+    for &i in &found.flagged {
+        c[i as usize] = super::deform::FLAGGED;
     }
     c
 }
 
-/// The report's `detection` object. Only the local fold test exists: the overlap fields are
-/// null, not empty, so nothing claims the surface is free of overlaps.
+/// The report's `detection` object (DESIGN.md §4).
 #[must_use]
-pub fn detection_json(folds: &[u32], settings: &crate::rig::DetectSettings) -> serde_json::Value {
+pub fn detection_json(
+    found: &Detection,
+    settings: &crate::rig::DetectSettings,
+    density_warning: Option<&str>,
+) -> serde_json::Value {
     serde_json::json!({
-        "local": folds.len(),
-        "fold_vertices": folds,
+        "local": found.folds.len(),
+        "global": found.flagged.len(),
+        "flagged_vertices": found.flagged,
+        "fold_vertices": found.folds,
+        "overlap_vertices": found.overlaps.len(),
+        "crossing_face_pairs": found.crossing_faces,
         "local_enabled": settings.local,
+        "global_enabled": settings.global,
         "local_criterion": settings.local_criterion.name(),
-        "global": null,
-        "flagged_vertices": null,
-        "density_warning": null,
+        "global_criterion": settings.global_criterion.name(),
+        "density_warning": density_warning,
     })
 }
 

@@ -15,7 +15,9 @@ use crate::bind::Binding;
 use crate::error::Error;
 use crate::frames::Keys;
 use crate::frames::hierarchy::PosedCurve;
-use crate::rig::Rig;
+use crate::detect::broad::BroadPhase;
+use crate::detect::sections::{KNOTS, Sections};
+use crate::rig::{GlobalCriterion, Rig};
 
 /// Workgroup size of every stage (`WG_SIZE` in the WGSL files).
 pub const WG_SIZE: u32 = 64;
@@ -27,11 +29,22 @@ struct Chunk {
     len: usize,
     deformed: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    /// One u32 a vertex from the detect pass (bit 0: fold).
+    /// One u32 a vertex from the detect pass (bit 0: fold, bit 1: overlap).
     flags: wgpu::Buffer,
+    detect_params: wgpu::Buffer,
     detect_group: wgpu::BindGroup,
+    bindings: wgpu::Buffer,
     // Kept alive for the bind groups.
-    _buffers: [wgpu::Buffer; 4],
+    _buffers: [wgpu::Buffer; 2],
+}
+
+/// Where the parts of the detect pass's data buffer start (u32 index), and its capacity.
+#[derive(Clone, Copy, Debug)]
+struct DetectLayout {
+    caps: usize,
+    offsets: usize,
+    candidates: usize,
+    capacity: usize,
 }
 
 /// The resident GPU state of one bound scene.
@@ -49,6 +62,9 @@ pub struct GpuEngine<'c> {
     frames_bg: wgpu::BindGroup,
     scan_bg: wgpu::BindGroup,
     chunks: Vec<Chunk>,
+    /// Sections, caps and the pose's broad phase (`wgsl/detect.wgsl`'s `detect_data`).
+    detect_data: wgpu::Buffer,
+    detect_layout: DetectLayout,
     _frames_params: wgpu::Buffer,
 }
 
@@ -123,6 +139,14 @@ impl<'c> GpuEngine<'c> {
             let states = zeroed(ctx, "axdeform.states", (curve_count * size_of::<GpuCurveState>()) as u64);
             let frames_bg = p.frames.bind(&ctx.device, &[&frames_params, &headers, &ctrl, &knots, &samples]);
             let scan_bg = p.frames_scan.bind(&ctx.device, &[&frames_params, &headers, &samples, &keys, &states]);
+            // Detect data: radii, caps, offsets, then room for ~64 candidates a segment (grown
+            // by `upload_detection` when a pose needs more).
+            let segments = curve_count * (k - 1);
+            let caps = curve_count * k * KNOTS;
+            let offsets = caps + 2 * curve_count;
+            let candidates = offsets + segments + 1;
+            let layout = DetectLayout { caps, offsets, candidates, capacity: candidates + 64 * segments };
+            let detect_data = zeroed(ctx, "axdeform.detect_data", (layout.capacity * 4) as u64);
             let mut chunks = Vec::new();
             let mut start = 0;
             while start < bindings.len() {
@@ -153,29 +177,37 @@ impl<'c> GpuEngine<'c> {
                 let bind_group = p
                     .deform
                     .bind(&ctx.device, &[&params, &headers, &samples, &keys, &states, &bind_buf, &rest_buf, &deformed]);
-                let criterion = rig.detect.local_criterion.gpu_id();
+                let detect = rig.detect;
                 let detect_params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("axdeform.detect_params"),
                     contents: bytemuck::bytes_of(&GpuDetectParams {
                         vertex_count: len as u32,
-                        criterion,
-                        _pad0: 0,
-                        _pad1: 0,
+                        criterion: detect.local_criterion.gpu_id(),
+                        local_enabled: u32::from(detect.local),
+                        // The thesis's test runs on the CPU (src/detect/thesis.rs).
+                        global_enabled: u32::from(detect.global && detect.global_criterion == GlobalCriterion::Winding),
+                        segments_per_curve: (k - 1) as u32,
+                        caps_offset: layout.caps as u32,
+                        offsets_offset: layout.offsets as u32,
+                        candidates_offset: layout.candidates as u32,
                     }),
                     usage: wgpu::BufferUsages::UNIFORM,
                 });
                 let flags = zeroed(ctx, "axdeform.flags", (len * 4) as u64);
-                let detect_group = p
-                    .detect
-                    .bind(&ctx.device, &[&detect_params, &headers, &samples, &keys, &states, &bind_buf, &flags]);
+                let detect_group = p.detect.bind(
+                    &ctx.device,
+                    &[&detect_params, &headers, &samples, &keys, &states, &bind_buf, &deformed, &detect_data, &flags],
+                );
                 chunks.push(Chunk {
                     start,
                     len,
                     deformed,
                     bind_group,
                     flags,
+                    detect_params,
                     detect_group,
-                    _buffers: [params, bind_buf, rest_buf, detect_params],
+                    bindings: bind_buf,
+                    _buffers: [params, rest_buf],
                 });
                 start += len;
             }
@@ -193,6 +225,8 @@ impl<'c> GpuEngine<'c> {
                 frames_bg,
                 scan_bg,
                 chunks,
+                detect_data,
+                detect_layout: layout,
                 _frames_params: frames_params,
             })
         })
@@ -220,6 +254,51 @@ impl<'c> GpuEngine<'c> {
         q.write_buffer(&self.knots, 0, bytemuck::cast_slice(&up.knots));
         q.write_buffer(&self.keys, 0, bytemuck::cast_slice(&up.keys));
         Ok(())
+    }
+
+    /// Writes the detect pass's data: the sections (fixed per scene, cheap enough to rewrite) and
+    /// this pose's broad phase. Grows the buffer, and rebuilds the detect bind groups, when the
+    /// candidate lists outgrow it.
+    pub fn upload_detection(&mut self, sections: &Sections, broad: &BroadPhase) -> Result<(), Error> {
+        let layout = self.detect_layout;
+        let needed = layout.candidates + broad.candidates.len();
+        self.ctx.checked("uploading detection data", || {
+            if needed > layout.capacity {
+                let capacity = needed + needed / 2;
+                self.detect_data = zeroed(self.ctx, "axdeform.detect_data", (capacity * 4) as u64);
+                self.detect_layout.capacity = capacity;
+                let p = self.ctx.pipelines();
+                for chunk in &mut self.chunks {
+                    chunk.detect_group = p.detect.bind(
+                        &self.ctx.device,
+                        &[
+                            &chunk.detect_params,
+                            &self.headers,
+                            &self.samples,
+                            &self.keys,
+                            &self.states,
+                            &chunk.bindings,
+                            &chunk.deformed,
+                            &self.detect_data,
+                            &chunk.flags,
+                        ],
+                    );
+                }
+            }
+            let mut head: Vec<f32> = sections.radii.iter().map(|&r| r as f32).collect();
+            head.extend(sections.caps.iter().flat_map(|c| [c[0] as f32, c[1] as f32]));
+            let q = &self.ctx.queue;
+            q.write_buffer(&self.detect_data, 0, bytemuck::cast_slice(&head));
+            q.write_buffer(&self.detect_data, (layout.offsets * 4) as u64, bytemuck::cast_slice(&broad.offsets));
+            if !broad.candidates.is_empty() {
+                q.write_buffer(
+                    &self.detect_data,
+                    (layout.candidates * 4) as u64,
+                    bytemuck::cast_slice(&broad.candidates),
+                );
+            }
+            Ok(())
+        })
     }
 
     /// Records the frames pass and the scan.
@@ -262,7 +341,8 @@ impl<'c> GpuEngine<'c> {
         self.encode_per_vertex(encoder, &self.ctx.pipelines().deform, |c| &c.bind_group);
     }
 
-    /// Records the detect pass over every chunk (after frames; independent of deform).
+    /// Records the detect pass over every chunk (after frames and deform: it reads the deformed
+    /// positions, and the broad phase from [`GpuEngine::upload_detection`]).
     pub fn encode_detect(&self, encoder: &mut wgpu::CommandEncoder) {
         self.encode_per_vertex(encoder, &self.ctx.pipelines().detect, |c| &c.detect_group);
     }
@@ -280,7 +360,7 @@ impl<'c> GpuEngine<'c> {
         Ok(out)
     }
 
-    /// The detect pass's flags of every vertex, in mesh order (bit 0: fold).
+    /// The detect pass's flags of every vertex, in mesh order (`FLAG_*` in `src/detect/mod.rs`).
     pub fn read_flags(&self) -> Result<Vec<u32>, Error> {
         self.read_per_vertex(|c| &c.flags)
     }

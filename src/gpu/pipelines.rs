@@ -42,9 +42,20 @@ pub const DEFORM_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
 ];
 
-/// Bindings of `wgsl/detect.wgsl`: params, curves, samples, keys, states, bindings, flags.
-pub const DETECT_SLOTS: &[Slot] =
-    &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
+/// Bindings of `wgsl/detect.wgsl`: params, curves, samples, keys, states, bindings, deformed,
+/// detect data (sections, caps, broad phase), flags — eight storage buffers, WebGPU's default
+/// per-stage limit.
+pub const DETECT_SLOTS: &[Slot] = &[
+    Slot::Uniform,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadWrite,
+];
 
 impl Pipelines {
     /// Compiles every stage.

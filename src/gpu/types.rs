@@ -109,11 +109,15 @@ pub struct GpuDetectParams {
     pub vertex_count: u32,
     /// 0 principal normal, 1 conservative (`CRITERION_*` in the WGSL).
     pub criterion: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
+    pub local_enabled: u32,
+    pub global_enabled: u32,
+    pub segments_per_curve: u32,
+    pub caps_offset: u32,
+    pub offsets_offset: u32,
+    pub candidates_offset: u32,
 }
 
-const _: () = assert!(size_of::<GpuDetectParams>() == 16);
+const _: () = assert!(size_of::<GpuDetectParams>() == 32);
 const _: () = assert!(size_of::<GpuCurve>() == 96);
 const _: () = assert!(size_of::<GpuSample>() == 96);
 const _: () = assert!(size_of::<GpuKey>() == 16);

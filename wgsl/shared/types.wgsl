@@ -87,8 +87,16 @@ struct DeformParams {
 struct DetectParams {
     vertex_count: u32,
     criterion: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // 1 where the fold test (local) and the overlap test (global) run.
+    local_enabled: u32,
+    global_enabled: u32,
+    // Segments per curve (samples − 1): segment g = curve·(K−1) + k.
+    segments_per_curve: u32,
+    // Where the parts of `detect_data` start (u32 index): caps (2 f32 per curve), the broad
+    // phase's offsets (one per segment, plus one) and its candidate list. Radii start at 0.
+    caps_offset: u32,
+    offsets_offset: u32,
+    candidates_offset: u32,
 }
 
 const CRITERION_PRINCIPAL_NORMAL: u32 = 0u;
