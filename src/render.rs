@@ -39,7 +39,8 @@ pub fn curve_lines(table: &FrameTable, axes: usize, axis_length: f64) -> Vec<Lin
     for i in 0..axes {
         let t = (i as f64 + 0.5) / axes as f64;
         let l = table.lcf_at(t);
-        for (dir, color) in [(l.frame.x, [0.75, 0.15, 0.8]), (l.frame.y, [0.1, 0.65, 0.1]), (l.frame.z, [0.1, 0.2, 0.9])]
+        for (dir, color) in
+            [(l.frame.x, [0.75, 0.15, 0.8]), (l.frame.y, [0.1, 0.65, 0.1]), (l.frame.z, [0.1, 0.2, 0.9])]
         {
             lines.push(Line { a: l.origin, b: l.origin + dir * axis_length, color });
         }

@@ -162,10 +162,8 @@ fn hand() -> (Mesh, String) {
         positions: palm.positions.iter().map(|p| DVec3::new(-p.z, p.y, p.x - 0.8)).collect(),
         triangles: palm.triangles,
     };
-    let mut curves = vec![format!(
-        r#"{{"name":"palm","through_points":{}}}"#,
-        path(5, 1.6, |s| DVec3::new(0.0, 0.0, s - 0.8))
-    )];
+    let mut curves =
+        vec![format!(r#"{{"name":"palm","through_points":{}}}"#, path(5, 1.6, |s| DVec3::new(0.0, 0.0, s - 0.8)))];
     for i in 0..4 {
         let z = -0.6 + 0.4 * i as f64;
         let finger = shapes::tube(0.45, 2.0, 0.14, 62, 16);
@@ -177,7 +175,14 @@ fn hand() -> (Mesh, String) {
             let a = s / 1.4;
             DVec3::new(0.6 + s - 0.1 * bend * a * a, 0.0, z + bend * a * a)
         };
-        curves.push(curve(&format!("finger{i}"), DVec3::new(0.6, 0.0, z), 1.4, 6, pose, r#","parent":{"curve":"palm"}"#));
+        curves.push(curve(
+            &format!("finger{i}"),
+            DVec3::new(0.6, 0.0, z),
+            1.4,
+            6,
+            pose,
+            r#","parent":{"curve":"palm"}"#,
+        ));
     }
     (mesh, rig(&curves))
 }

@@ -172,10 +172,12 @@ fn demo_flags_the_intersecting_scenes_and_only_them() {
     let scenes = axdeform::commands::demo::scenes();
     assert_eq!(rows.len(), scenes.len());
     for (r, s) in rows.iter().zip(&scenes) {
-        if s.intersecting {
-            assert!(r.flagged > 50, "{} runs into itself: {} flagged", r.name, r.flagged);
+        if r.name == "octopus" {
+            assert_eq!(r.flagged, None, "the octopus's rig turns the global test off");
+        } else if s.intersecting {
+            assert!(r.flagged.unwrap() > 50, "{} runs into itself: {:?} flagged", r.name, r.flagged);
         } else {
-            assert_eq!((r.flagged, r.folds), (0, 0), "{} should be clean", r.name);
+            assert_eq!((r.flagged, r.folds), (Some(0), 0), "{} should be clean", r.name);
         }
     }
     let fold = rows.iter().find(|r| r.name == "s_rod_fold").unwrap();

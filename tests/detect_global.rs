@@ -64,7 +64,6 @@ fn thesis_scenes_score_against_the_oracle() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-
 /// The WGSL detect pass gives the CPU reference's per-vertex flags on every scene, except
 /// vertices where a decision was within the documented margin; the finished flags agree.
 #[test]
@@ -106,20 +105,16 @@ fn gpu_flags_match_cpu_on_every_scene() {
             assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP), g, "{}: vertex {i} (cpu {c:#b}, gpu {g:#b})", s.name);
         }
         assert!(uncertain * 20 < cpu.len(), "{}: {uncertain} uncertain vertices", s.name);
-        let positions: Vec<glam::DVec3> =
-            engine.read_positions().unwrap().iter().map(|p| glam::DVec3::new(p[0].into(), p[1].into(), p[2].into())).collect();
+        let positions: Vec<glam::DVec3> = engine
+            .read_positions()
+            .unwrap()
+            .iter()
+            .map(|p| glam::DVec3::new(p[0].into(), p[1].into(), p[2].into()))
+            .collect();
         let (on_gpu, on_cpu) = (detector.finish(&gpu, &positions), detector.finish(&cpu, &cpu_positions));
         let differ = on_gpu.flagged.iter().filter(|v| on_cpu.flagged.binary_search(v).is_err()).count()
             + on_cpu.flagged.iter().filter(|v| on_gpu.flagged.binary_search(v).is_err()).count();
         println!("{}: {uncertain} uncertain, {differ} finished flags differ", s.name);
         assert!(differ <= 2 * uncertain + on_cpu.flagged.len() / 100, "{}: {differ} finished flags differ", s.name);
-    }
-}
-
-#[test]
-fn octo() {
-    for s in axdeform::commands::demo::scenes().iter().filter(|s| s.name == "octopus" || s.name == "fish") {
-        let r = score_scene(s);
-        println!("{} truth {} inside {} pairs {} flagged {} P {} R {}", s.name, r.truth.vertices.len(), r.truth.inside, r.truth.crossing_pairs, r.detection.flagged.len(), r.precision, r.recall);
     }
 }

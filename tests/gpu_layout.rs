@@ -73,7 +73,9 @@ fn gpu_layouts_match_wgsl() {
         ("Binding", rust_layout!(GpuBinding, curve, t, u, v, w, weight)),
         ("FramesParams", rust_layout!(GpuFramesParams, curve_count, samples_per_curve, _pad0, _pad1)),
         ("DeformParams", rust_layout!(GpuDeformParams, vertex_count, _pad0, _pad1, _pad2)),
-        ("DetectParams", rust_layout!(
+        (
+            "DetectParams",
+            rust_layout!(
                 GpuDetectParams,
                 vertex_count,
                 criterion,
@@ -83,7 +85,8 @@ fn gpu_layouts_match_wgsl() {
                 caps_offset,
                 offsets_offset,
                 candidates_offset
-            )),
+            ),
+        ),
     ];
     assert_eq!(
         wgsl.len(),

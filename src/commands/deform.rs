@@ -7,11 +7,11 @@ use glam::DVec3;
 
 use super::report::Report;
 use super::{Backend, require_file};
+use crate::detect::{Detection, Detector};
 use crate::error::Error;
 use crate::frames::hierarchy;
 use crate::gpu::{GpuContext, GpuEngine};
 use crate::mesh::{self, Mesh};
-use crate::detect::{Detection, Detector};
 use crate::rig::{GlobalCriterion, load_rig};
 use crate::scene::BoundScene;
 
@@ -72,12 +72,8 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let mut detection = None;
     if let Some(found) = &done.detection {
         colors = Some(super::report::detection_colors(out_mesh.positions.len(), found));
-        let density = crate::detect::surface::density_warning(
-            &scene.bindings,
-            &tables,
-            &out_mesh.positions,
-            &out_mesh.triangles,
-        );
+        let density =
+            crate::detect::surface::density_warning(&scene.bindings, &tables, &out_mesh.positions, &out_mesh.triangles);
         let names: Vec<String> = scene.rig.curves.iter().map(|c| c.name.clone()).collect();
         let density = density.map(|w| w.message(&names));
         if let Some(w) = &density {
@@ -148,7 +144,12 @@ pub fn pose_on(
     if let Some(ctx) = ctx {
         match pose_gpu(ctx, scene, detector, timings, notes) {
             Ok((positions, detection)) => {
-                return Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, detection });
+                return Ok(Posed {
+                    backend: "gpu".to_owned(),
+                    adapter: Some(ctx.adapter_name()),
+                    positions,
+                    detection,
+                });
             }
             Err(e) if backend == Backend::Auto => {
                 notes.push(format!("backend auto: GPU failed ({e}); using the CPU reference path"));

@@ -25,8 +25,8 @@ pub struct DemoRow {
     pub vertices: usize,
     /// Vertices where the local fold test holds.
     pub folds: usize,
-    /// Vertices in self-intersecting regions.
-    pub flagged: usize,
+    /// Vertices in self-intersecting regions (None where the rig turns the global test off).
+    pub flagged: Option<usize>,
     pub backend: String,
     pub ms: f64,
 }
@@ -63,21 +63,33 @@ pub fn scenes() -> Vec<Scene> {
             name: "s_ribbon",
             figure: "Fig 7",
             mesh: shapes::ribbon(0.0, 4.0, 0.6, 160, 9),
-            rig_json: S_RIBBON.to_owned(), intersecting: false },
+            rig_json: S_RIBBON.to_owned(),
+            intersecting: false,
+        },
         Scene {
             name: "butterfly_ribbon",
             figure: "Fig 8",
             mesh: shapes::ribbon(0.0, 4.0, 0.6, 200, 9),
-            rig_json: BUTTERFLY.to_owned(), intersecting: false },
+            rig_json: BUTTERFLY.to_owned(),
+            intersecting: false,
+        },
         Scene {
             name: "twisted_ribbon",
             figure: "Fig 9",
             mesh: shapes::ribbon(0.0, 4.0, 0.6, 160, 9),
-            rig_json: TWISTED.to_owned(), intersecting: false },
+            rig_json: TWISTED.to_owned(),
+            intersecting: false,
+        },
         Scene { name: "leaf", figure: "Fig 10", mesh: leaf, rig_json: LEAF.to_owned(), intersecting: false },
         Scene { name: "fish", figure: "Fig 11", mesh: fish, rig_json: FISH.to_owned(), intersecting: false },
         Scene { name: "octopus", figure: "Fig 12", mesh: octopus, rig_json: OCTOPUS.to_owned(), intersecting: false },
-        Scene { name: "twisted_ring", figure: "§3.6.2", mesh: shapes::torus(2.0, 0.35, 192, 16), rig_json: RING.to_owned(), intersecting: false },
+        Scene {
+            name: "twisted_ring",
+            figure: "§3.6.2",
+            mesh: shapes::torus(2.0, 0.35, 192, 16),
+            rig_json: RING.to_owned(),
+            intersecting: false,
+        },
     ];
     let wanted = ["u_rod_tight", "s_rod_fold", "ring_ends", "hand"];
     list.extend(detection_scenes().into_iter().filter(|s| wanted.contains(&s.name)));
@@ -113,7 +125,10 @@ const FISH: &str = r#"{"version":1,"curves":[{"name":"spine",
     {"time":0.5,"curves":{"spine":{"pose":{"through_points":[[0,0,0],[1,0,0],[2,0,-0.2],[3,0,-0.5],[3.9,0,-0.9]]}}}},
     {"time":1,"curves":{"spine":{"pose":{"through_points":[[0,0,0],[1,0,0],[2,0,0.2],[3,0,0.5],[3.9,0,0.9]]}}}}]}}"#;
 
-const OCTOPUS: &str = r#"{"version":1,"curves":[
+// The arms are separate tubes pushed into the head, so the surface intersects itself at every
+// joint by construction (the oracle agrees), and the head's rim near an arm binds to the arm.
+// The scene shows the hierarchy, not detection: its global test is off (README, "Detection").
+const OCTOPUS: &str = r#"{"version":1,"detect":{"global":false},"curves":[
   {"name":"body","through_points":[[-0.3,0,0],[0.5,0,0],[1.2,0,0],[1.8,0,0]],
    "pose":{"through_points":[[-0.3,0,0],[0.5,0.05,0],[1.2,0.2,0],[1.7,0.45,0]]}},
   {"name":"arm0","through_points":[[0.1,0.35,0],[-0.1,1.3,0],[-0.3,2.3,0],[-0.38,2.63,0]],
@@ -196,8 +211,9 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let mut report = Report::of_scene(&scene, backend_name.clone(), adapter, posed.triangles.len(), timings, notes);
         let (_, tables) = scene.pose(&scene.rig);
         let names: Vec<String> = scene.rig.curves.iter().map(|c| c.name.clone()).collect();
-        let density = crate::detect::surface::density_warning(&scene.bindings, &tables, &posed.positions, &posed.triangles)
-            .map(|w| w.message(&names));
+        let density =
+            crate::detect::surface::density_warning(&scene.bindings, &tables, &posed.positions, &posed.triangles)
+                .map(|w| w.message(&names));
         report.detection = Some(super::report::detection_json(&found, &scene.rig.detect, density.as_deref()));
         report.write(&out.join(format!("{}.json", s.name)))?;
         rows.push(DemoRow {
@@ -205,7 +221,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
             figure: s.figure,
             vertices: posed.positions.len(),
             folds: found.folds.len(),
-            flagged: found.flagged.len(),
+            flagged: scene.rig.detect.global.then_some(found.flagged.len()),
             backend: backend_name,
             ms,
         });
@@ -223,9 +239,16 @@ pub fn table(rows: &[DemoRow]) -> String {
     for r in rows {
         t += &format!(
             "{:<18} {:<7} {:>9} {:>8} {:>7} {:>8} {:>10.1}\n",
-            r.name, r.figure, r.vertices, r.flagged, r.folds, r.backend, r.ms
+            r.name,
+            r.figure,
+            r.vertices,
+            r.flagged.map_or("off".to_owned(), |n| n.to_string()),
+            r.folds,
+            r.backend,
+            r.ms
         );
     }
-    t += "flagged: vertices in self-intersecting regions (red); folds: where the local fold test holds (orange)\n";
+    t += "flagged: vertices in self-intersecting regions (red; off: the scene's rig turns the global test off);\n";
+    t += "folds: vertices where the local fold test holds (orange)\n";
     t
 }

@@ -28,8 +28,10 @@ pub struct Truth {
 /// Whether every edge of the mesh is shared by exactly two faces.
 #[must_use]
 pub fn is_closed(triangles: &[[u32; 3]]) -> bool {
-    let mut edges: Vec<(u32, u32)> =
-        triangles.iter().flat_map(|f| (0..3).map(move |e| (f[e].min(f[(e + 1) % 3]), f[e].max(f[(e + 1) % 3])))).collect();
+    let mut edges: Vec<(u32, u32)> = triangles
+        .iter()
+        .flat_map(|f| (0..3).map(move |e| (f[e].min(f[(e + 1) % 3]), f[e].max(f[(e + 1) % 3]))))
+        .collect();
     edges.sort_unstable();
     let mut i = 0;
     while i < edges.len() {

@@ -118,11 +118,8 @@ impl DensityWarning {
     /// One line for the report and the terminal, naming the curves by `names`.
     #[must_use]
     pub fn message(&self, names: &[String]) -> String {
-        let regions: Vec<String> = self
-            .regions
-            .iter()
-            .map(|&(c, a, b)| format!("`{}` t ∈ [{a:.3}, {b:.3}]", names[c as usize]))
-            .collect();
+        let regions: Vec<String> =
+            self.regions.iter().map(|&(c, a, b)| format!("`{}` t ∈ [{a:.3}, {b:.3}]", names[c as usize])).collect();
         format!(
             "mesh density (eq 34): {} edges are longer than the sum of their ends' radii (worst {:.2}×), so overlaps narrower than an edge may be missed; refine the mesh at {}",
             self.edges,
@@ -178,9 +175,7 @@ pub fn density_warning(
             .filter(|&v| bindings[v as usize].curve == c)
             .map(|v| bindings[v as usize].t)
             .collect();
-        if let (Some(lo), Some(hi)) =
-            (ts.iter().copied().reduce(f64::min), ts.iter().copied().reduce(f64::max))
-        {
+        if let (Some(lo), Some(hi)) = (ts.iter().copied().reduce(f64::min), ts.iter().copied().reduce(f64::max)) {
             regions.push((c, lo, hi));
         }
     }

@@ -12,11 +12,11 @@ use wgpu::util::DeviceExt;
 use super::context::GpuContext;
 use super::types::*;
 use crate::bind::Binding;
+use crate::detect::broad::BroadPhase;
+use crate::detect::sections::{KNOTS, Sections};
 use crate::error::Error;
 use crate::frames::Keys;
 use crate::frames::hierarchy::PosedCurve;
-use crate::detect::broad::BroadPhase;
-use crate::detect::sections::{KNOTS, Sections};
 use crate::rig::{GlobalCriterion, Rig};
 
 /// Workgroup size of every stage (`WG_SIZE` in the WGSL files).
