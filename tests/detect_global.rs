@@ -118,3 +118,162 @@ fn gpu_flags_match_cpu_on_every_scene() {
         assert!(differ <= 2 * uncertain + on_cpu.flagged.len() / 100, "{}: {differ} finished flags differ", s.name);
     }
 }
+
+/// Scores of one scene under the three detectors the README compares.
+fn variants(s: &Scene) -> [(f64, f64); 3] {
+    use axdeform::rig::GlobalCriterion;
+    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+    let (_, tables) = scene.pose(&scene.rig);
+    let positions = scene.deform_cpu(&tables);
+    let truth = oracle::truth(&positions, &s.mesh.triangles);
+    let mut out = [(0.0, 0.0); 3];
+    for (n, (criterion, exact)) in
+        [(GlobalCriterion::Winding, true), (GlobalCriterion::Winding, false), (GlobalCriterion::Thesis, false)]
+            .into_iter()
+            .enumerate()
+    {
+        let mut settings = scene.rig.detect;
+        settings.global_criterion = criterion;
+        let d = Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles);
+        let broad = d.broad_phase(&tables);
+        let flags = d.per_vertex(&scene.bindings, &tables, &positions, &broad);
+        out[n] = oracle::score(&d.finish_with(&flags, &positions, exact).flagged, &truth.vertices);
+    }
+    out
+}
+
+/// The README's table: the shipped detector, its per-vertex pass alone (winding count plus one
+/// ring, no exact face pass), and the thesis's own test. The per-vertex pass must carry the
+/// overlap scenes by itself; the exact pass is what the local fold needs.
+#[test]
+fn readme_table_of_detectors() {
+    println!("| scene | oracle | shipped P / R | per-vertex only P / R | thesis test P / R |");
+    for s in detection_scenes() {
+        let [full, per_vertex, thesis] = variants(&s);
+        println!(
+            "| {} | {} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} |",
+            s.name,
+            if s.intersecting { "intersects" } else { "clean" },
+            full.0,
+            full.1,
+            per_vertex.0,
+            per_vertex.1,
+            thesis.0,
+            thesis.1
+        );
+        if s.intersecting && s.name != "s_rod_fold" {
+            assert!(per_vertex.0 >= 0.8 && per_vertex.1 >= 0.8, "{}: per-vertex pass {per_vertex:?}", s.name);
+        }
+    }
+}
+
+/// Eq: winding count on the straight legs of the tight U is exactly 2 where a vertex is inside
+/// the other leg's tube (distance to its axis below R·(1 − margin)) and 1 elsewhere.
+#[test]
+fn winding_count_on_parallel_legs_is_the_analytic_inside_test() {
+    use axdeform::detect::winding::{INSIDE_MARGIN, OverlapInput, winding};
+    let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
+    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+    let (_, tables) = scene.pose(&scene.rig);
+    let positions = scene.deform_cpu(&tables);
+    let d =
+        Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles);
+    let broad = d.broad_phase(&tables);
+    let input = OverlapInput {
+        bindings: &scene.bindings,
+        positions: &positions,
+        tables: &tables,
+        sections: &d.sections,
+        broad: &broad,
+    };
+    // Legs along X at z = 0 and z = 0.44 (bend 0.22), tube radius 0.3; legs end at x ≈ 2.65.
+    let (radius, gap) = (0.3, 0.44);
+    let mut checked = 0;
+    for (i, p) in positions.iter().enumerate() {
+        if p.x < 0.3 || p.x > 2.0 {
+            continue;
+        }
+        let own_leg_lower = scene.bindings[i].t < 0.5;
+        let other_axis_z = if own_leg_lower { gap } else { 0.0 };
+        let dist = p.y.hypot(p.z - other_axis_z);
+        let limit = radius * (1.0 - INSIDE_MARGIN);
+        if (dist - limit).abs() < 2e-3 * radius {
+            continue;
+        }
+        let w = winding(&input, i);
+        assert_eq!(w.count, if dist < limit { 2 } else { 1 }, "vertex {i} at {p:?}: distance {dist}");
+        checked += 1;
+    }
+    assert!(checked > 1000, "{checked}");
+}
+
+/// §4.2.1.3: the thesis's test cannot see parallel planes, so it misses the straight legs of the
+/// tight U that the winding count catches.
+#[test]
+fn the_thesis_test_misses_parallel_legs_and_the_winding_count_does_not() {
+    use axdeform::rig::GlobalCriterion;
+    let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
+    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+    let (_, tables) = scene.pose(&scene.rig);
+    let positions = scene.deform_cpu(&tables);
+    let legs = |flagged: &[u32]| flagged.iter().filter(|&&v| positions[v as usize].x < 1.5).count();
+    let mut settings = scene.rig.detect;
+    let winding =
+        Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles)
+            .detect_cpu(&scene.bindings, &tables, &positions);
+    settings.global_criterion = GlobalCriterion::Thesis;
+    let thesis = Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles)
+        .detect_cpu(&scene.bindings, &tables, &positions);
+    let (w, t) = (legs(&winding.flagged), legs(&thesis.flagged));
+    assert!(w > 300 && t * 10 < w, "winding count {w}, thesis test {t} flagged vertices on the legs");
+    assert!(!thesis.flagged.is_empty(), "the thesis's test does fire at the bend");
+}
+
+/// The broad phase: on gentle poses every segment is clean (a vertex costs one lookup), and on
+/// the tight U a busy segment visits a small share of all segments.
+#[test]
+fn the_broad_phase_keeps_per_vertex_work_local() {
+    for (name, busy_share) in
+        [("u_rod_gentle", 0.0), ("clean_ring", 0.0), ("twisted_ribbon", 0.0), ("u_rod_tight", 1.0)]
+    {
+        let s = detection_scenes().into_iter().find(|s| s.name == name).unwrap();
+        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig);
+        let d = Detector::new(
+            scene.rig.detect,
+            &scene.bindings,
+            &scene.rest_positions,
+            &scene.rest_tables,
+            &s.mesh.triangles,
+        );
+        let broad = d.broad_phase(&tables);
+        let segments = broad.offsets.len() - 1;
+        let busy = broad.busy_segments();
+        assert!(busy as f64 <= busy_share * segments as f64, "{name}: {busy} of {segments} segments busy");
+        if busy > 0 {
+            let mean = broad.candidates.len() as f64 / busy as f64;
+            assert!(mean < 0.25 * segments as f64, "{name}: {mean} candidates per busy segment of {segments}");
+        }
+    }
+}
+
+/// Eq 34: a tube whose rings are farther apart than its diameter warns and names the curve; a
+/// dense one does not.
+#[test]
+fn coarse_meshes_get_the_density_warning() {
+    use axdeform::detect::surface::density_warning;
+    let json = r#"{"version":1,"curves":[{"name":"rod","through_points":[[0,0,0],[1,0,0],[3,0,0],[4,0,0]],
+        "pose":{"through_points":[[0,0,0],[1,0,0.6],[3,0,0.6],[4,0,0]]}}]}"#;
+    for (rings, warns) in [(5, true), (60, false)] {
+        let mesh = axdeform::shapes::tube(0.0, 4.0, 0.3, rings, 12);
+        let scene = BoundScene::bind(rig(json), mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig);
+        let positions = scene.deform_cpu(&tables);
+        let w = density_warning(&scene.bindings, &tables, &positions, &mesh.triangles);
+        assert_eq!(w.is_some(), warns, "{rings} rings");
+        if let Some(w) = w {
+            let msg = w.message(&["rod".to_owned()]);
+            assert!(msg.contains("`rod` t ∈ [0.000, 1.000]") && w.worst_ratio > 1.0, "{msg}");
+        }
+    }
+}

@@ -162,6 +162,10 @@ fn detect_and_animation_errors_name_the_path() {
     let cases = [
         (BASE.replace("]}]}", r#"]}],"detect":{"local_criterion":"loose"}}"#), "detect.local_criterion: unknown local_criterion `loose`"),
         (BASE.replace("]}]}", r#"]}],"detect":{"global":1}}"#), "detect.global: expected true or false"),
+        (
+            BASE.replace("]}]}", r#"]}],"detect":{"global_criterion":"circles"}}"#),
+            "detect.global_criterion: unknown global_criterion `circles` (winding, thesis)",
+        ),
         (BASE.replace("]}]}", r#"]}],"animation":{"fps":0}}"#), "animation.fps: fps must be in (0, 1000]"),
         (BASE.replace("]}]}", r#"]}],"animation":{"keyframes":[{"time":1},{"time":0.5}]}}"#), "animation.keyframes[1].time: keyframes must have increasing times"),
         (BASE.replace("]}]}", r#"]}],"animation":{"keyframes":[{"time":0,"curves":{"tail":{}}}]}}"#), "animation.keyframes[0].curves.tail: unknown curve `tail`"),

@@ -9,11 +9,12 @@
 //! segment's sphere, and any section it could be inside belongs to a segment whose sphere meets
 //! that one; so the candidates of a segment are the segments whose spheres overlap its sphere.
 //!
-//! A segment is **clean** — its list left empty, its vertices skipped — when every candidate is
-//! on its own curve and the curve cannot fold back over that window: with W the arc length from
-//! the segment to its farthest candidate, R its reach and κ_max the largest curvature there,
-//! κ_max·(R + W) < 1 makes T(t)·(p − c(t)) strictly decreasing over the window for every vertex
-//! of the segment, so the vertex's own plane is the only one through it (winding count 1).
+//! Each list then loses the segment's **monotone window**: the run of its own curve around it
+//! over which κ_max·(R + W) < 1, with R the segment's reach, W the arc length from the segment to
+//! the run's farther end and κ_max the largest curvature there. That makes T(t)·(p − c(t))
+//! strictly decreasing over the run for every vertex of the segment, so the vertex's own plane is
+//! the only one through it there. A segment whose list ends empty is **clean**: its vertices have
+//! winding count 1 without a look.
 
 use std::collections::HashMap;
 
@@ -41,7 +42,7 @@ struct Sphere {
 }
 
 impl BroadPhase {
-    /// Candidate lists for a pose; `allow_clean` empties the lists of clean segments (the
+    /// Candidate lists for a pose; `allow_clean` drops each segment's monotone window (the
     /// winding count; the thesis's test has no such shortcut).
     #[must_use]
     pub fn build(tables: &[FrameTable], sections: &Sections, allow_clean: bool) -> Self {
@@ -75,10 +76,10 @@ impl BroadPhase {
             }
         }
         let mut lists = overlapping(&spheres);
-        for (g, list) in lists.iter_mut().enumerate() {
-            let (c, k) = (g / per_curve, g % per_curve);
-            if allow_clean && is_clean(&tables[c], k, spheres[g].reach, list, c, per_curve) {
-                list.clear();
+        if allow_clean {
+            for (g, list) in lists.iter_mut().enumerate() {
+                let (c, k) = (g / per_curve, g % per_curve);
+                drop_monotone_window(&tables[c], k, spheres[g].reach, list, c, per_curve);
             }
         }
         let mut offsets = Vec::with_capacity(lists.len() + 1);
@@ -157,31 +158,58 @@ fn overlapping(spheres: &[Sphere]) -> Vec<Vec<usize>> {
     lists
 }
 
-/// The clean test of the module docs for segment k of curve `c`.
-fn is_clean(table: &FrameTable, k: usize, reach: f64, list: &[usize], c: usize, per_curve: usize) -> bool {
-    let mid = |m: usize| 0.5 * (table.samples[m].arc_length + table.samples[m + 1].arc_length);
-    let half = |m: usize| 0.5 * (table.samples[m + 1].arc_length - table.samples[m].arc_length);
-    let (own_mid, own_half) = (mid(k), half(k));
-    // The argument needs κ over the whole arc between the segment and its farthest candidate:
-    // only a contiguous run of segments (cyclic on closed curves) has no unseen part between.
-    if list.iter().any(|&g| g / per_curve != c) {
-        return false;
+/// Drops from segment k's list (curve `c`) the own-curve segments of its **monotone window**: the
+/// largest run of segments around k over which κ_max·(R + W) < 1, W the farthest arc length from
+/// segment k to the run's ends and R the segment's reach. For every vertex of segment k, |p − c(t)| ≤ R + W over the run, so
+/// f(t) = lz·(p − c(t)) strictly decreases there and its only zero is the vertex's own crossing,
+/// which the count adds without looking. What remains is what can cross; an empty list is clean.
+fn drop_monotone_window(table: &FrameTable, k: usize, reach: f64, list: &mut Vec<usize>, c: usize, per_curve: usize) {
+    let arc = |m: usize| table.samples[m].arc_length;
+    let kappa = |m: usize| table.samples[m].curvature.max(table.samples[m + 1].curvature);
+    let length_of = |lo: isize, hi: isize| {
+        // Arc length of segments lo..=hi (indices may run past the seam on closed curves).
+        let (n, total) = (per_curve as isize, table.length);
+        let wrap = |m: isize| m.rem_euclid(n) as usize;
+        let (a, b) = (wrap(lo), wrap(hi));
+        let turns = (hi.div_euclid(n) - lo.div_euclid(n)) as f64;
+        arc(b + 1) - arc(a) + turns * total
+    };
+    // The farthest a point of the run is from segment k along the curve (k's own length
+    // included: the vertex may sit at either end of it).
+    let reach_of = |lo: isize, hi: isize| length_of(k as isize, hi).max(length_of(lo, k as isize));
+    let (mut lo, mut hi) = (k as isize, k as isize);
+    let mut bend = kappa(k);
+    if bend * (reach + reach_of(lo, hi)) >= 1.0 {
+        return;
     }
-    let wrap = |m: usize| if table.closed { (m + 1) % per_curve } else { m + 1 };
-    let ends = list.iter().filter(|&&g| list.binary_search(&(c * per_curve + wrap(g % per_curve))).is_err()).count();
-    if ends > 1 {
-        return false;
-    }
-    let mut window = 0.0f64;
-    let mut kappa = 0.0f64;
-    for &g in list {
-        let m = g % per_curve;
-        let mut d = (mid(m) - own_mid).abs();
-        if table.closed {
-            d = d.min(table.length - d);
+    let n = per_curve as isize;
+    loop {
+        let mut grew = false;
+        for side in [-1isize, 1] {
+            let (nlo, nhi) = if side < 0 { (lo - 1, hi) } else { (lo, hi + 1) };
+            if !table.closed && (nlo < 0 || nhi >= n) {
+                continue;
+            }
+            if nhi - nlo + 1 >= n {
+                continue;
+            }
+            let m = if side < 0 { nlo } else { nhi }.rem_euclid(n) as usize;
+            let b = bend.max(kappa(m));
+            if b * (reach + reach_of(nlo, nhi)) < 1.0 {
+                (lo, hi, bend, grew) = (nlo, nhi, b, true);
+            }
         }
-        window = window.max(d + half(m) + own_half);
-        kappa = kappa.max(table.samples[m].curvature).max(table.samples[m + 1].curvature);
+        if !grew {
+            break;
+        }
     }
-    kappa * (reach + window) < 1.0
+    list.retain(|&g| {
+        if g / per_curve != c {
+            return true;
+        }
+        let m = (g % per_curve) as isize;
+        // m is in the window when some lift m + j·n lies in [lo, hi].
+        let shift = (lo - m).div_euclid(n) + isize::from((lo - m).rem_euclid(n) != 0);
+        m + shift * n > hi
+    });
 }

@@ -155,6 +155,12 @@ impl Detector {
     /// pass (winding mode; the thesis mode reports its own flags as they are).
     #[must_use]
     pub fn finish(&self, flags: &[u32], positions: &[DVec3]) -> Detection {
+        self.finish_with(flags, positions, true)
+    }
+
+    /// [`Detector::finish`], with the exact pass optional (to measure what it adds).
+    #[must_use]
+    pub fn finish_with(&self, flags: &[u32], positions: &[DVec3], exact_pass: bool) -> Detection {
         let with = |bit: u32| (0..flags.len() as u32).filter(|&i| flags[i as usize] & bit != 0).collect::<Vec<_>>();
         let (folds, overlaps) = (with(FLAG_FOLD), with(FLAG_OVERLAP));
         if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {
@@ -165,6 +171,9 @@ impl Detector {
         seeds.extend_from_slice(&folds);
         seeds.sort_unstable();
         seeds.dedup();
+        if !exact_pass {
+            seeds.clear();
+        }
         let (crossing, crossing_faces) = surface::exact_pass(&self.adjacency, &self.triangles, positions, &seeds);
         flagged.extend(crossing);
         flagged.sort_unstable();
