@@ -15,8 +15,26 @@ const STAGES: &[(&str, &[&str])] = &[
         &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "shared/dispatch.wgsl", "deform.wgsl"],
     ),
     (
-        "DETECT",
-        &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "shared/dispatch.wgsl", "detect.wgsl"],
+        "DETECT_FOLD",
+        &[
+            "shared/types.wgsl",
+            "shared/frame_math.wgsl",
+            "shared/lcf.wgsl",
+            "shared/dispatch.wgsl",
+            "shared/detect_bindings.wgsl",
+            "detect_fold.wgsl",
+        ],
+    ),
+    (
+        "DETECT_OVERLAP",
+        &[
+            "shared/types.wgsl",
+            "shared/frame_math.wgsl",
+            "shared/lcf.wgsl",
+            "shared/dispatch.wgsl",
+            "shared/detect_bindings.wgsl",
+            "detect_overlap.wgsl",
+        ],
     ),
     ("RENDER", &["render.wgsl"]),
 ];

@@ -83,8 +83,12 @@ fn gpu_layouts_match_wgsl() {
                 global_enabled,
                 segments_per_curve,
                 caps_offset,
+                spheres_offset,
                 offsets_offset,
-                candidates_offset
+                candidates_offset,
+                work_offset,
+                work_count,
+                _pad0
             ),
         ),
     ];

@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use super::Backend;
 use super::deform::open_backend;
+use crate::detect::Detector;
 use crate::error::Error;
 use crate::frames::hierarchy;
 use crate::gpu::{GpuContext, GpuEngine};
@@ -36,7 +37,7 @@ pub struct BenchReport {
     pub vertices: usize,
     pub frames: usize,
     pub stages: BTreeMap<String, StageTime>,
-    /// Median of frames + deform + detect (the local fold test) per new pose.
+    /// Median of frames + deform + detect per new pose.
     pub pose_ms: f64,
     pub bytes_per_vertex: u64,
     /// Copy bandwidth measured in this run (read + write bytes per second / 1e9).
@@ -125,6 +126,9 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
     let clock = Instant::now();
     let scene = BoundScene::bind(rig(0), mesh.positions);
     let bind_ms = clock.elapsed().as_secs_f64() * 1e3;
+    // Sections and face adjacency: once per rest state, like binding (not timed per pose).
+    let detector =
+        Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &mesh.triangles);
     let mut stages = BTreeMap::new();
     stages.insert("bind".to_owned(), stage(bind_ms, n));
     let (mut t_frames, mut t_deform, mut t_pose, mut t_readback) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -134,10 +138,22 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
             // Shader compilation is start-up, not upload.
             ctx.pipelines();
             let clock = Instant::now();
-            let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+            let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
             stages.insert("upload".to_owned(), stage(clock.elapsed().as_secs_f64() * 1e3, n));
-            // Warm-up: the first dispatch compiles the pipelines.
+            // Warm-up: the first dispatch of each pipeline compiles it (lavapipe JITs there).
             engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig)?;
+            {
+                let (_, tables) = scene.pose(&scene.rig);
+                let broad = detector.broad_phase(&tables);
+                let mut work = detector.work_list(&broad);
+                // One vertex is enough to compile the overlap pass.
+                work.truncate(1);
+                if work.is_empty() {
+                    work.push(0);
+                }
+                engine.upload_detection(&detector.sections, &broad, &work)?;
+                engine.run(|e| engine.encode_detect(e))?;
+            }
             for f in 0..frames {
                 let posed_rig = rig(f + 1);
                 let clock = Instant::now();
@@ -150,12 +166,25 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
                 let clock = Instant::now();
                 ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
                 let b = clock.elapsed().as_secs_f64() * 1e3;
+                // Detect: the broad phase from the posed curves (CPU, per curve sample), the
+                // per-vertex pass, the flags back, and the face passes on what was flagged.
                 let clock = Instant::now();
+                let (_, tables) = scene.pose(&posed_rig);
+                let broad = detector.broad_phase(&tables);
+                engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad))?;
                 ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
-                let d = clock.elapsed().as_secs_f64() * 1e3;
+                let flags = engine.read_flags()?;
+                let mut d = clock.elapsed().as_secs_f64() * 1e3;
                 let clock = Instant::now();
-                std::hint::black_box(engine.read_positions()?);
+                let positions = engine.read_positions()?;
                 t_readback.push(clock.elapsed().as_secs_f64() * 1e3);
+                let clock = Instant::now();
+                if flags.iter().any(|&f| f != 0) {
+                    let p: Vec<DVec3> =
+                        positions.iter().map(|q| DVec3::new(q[0].into(), q[1].into(), q[2].into())).collect();
+                    std::hint::black_box(detector.finish(&flags, &p));
+                }
+                d += clock.elapsed().as_secs_f64() * 1e3;
                 t_frames.push(a);
                 t_deform.push(b);
                 t_detect.push(d);
@@ -170,13 +199,10 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
                 let (_, tables) = scene.pose(&posed_rig);
                 let a = clock.elapsed().as_secs_f64() * 1e3;
                 let clock = Instant::now();
-                let out: Vec<DVec3> = scene.deform_cpu(&tables);
-                std::hint::black_box(out);
+                let out: Vec<DVec3> = std::hint::black_box(scene.deform_cpu(&tables));
                 let b = clock.elapsed().as_secs_f64() * 1e3;
                 let clock = Instant::now();
-                let folds =
-                    crate::detect::fold_vertices(&scene.bindings, &tables, crate::rig::LocalCriterion::PrincipalNormal);
-                std::hint::black_box(folds);
+                std::hint::black_box(detector.detect_cpu(&scene.bindings, &tables, &out));
                 let d = clock.elapsed().as_secs_f64() * 1e3;
                 t_frames.push(a);
                 t_deform.push(b);
@@ -192,7 +218,10 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
     if !t_readback.is_empty() {
         stages.insert("readback".to_owned(), stage(median(t_readback), n));
     }
-    notes.push("detect: the local fold test only; the global overlap test is not built yet".to_owned());
+    notes.push(
+        "detect: fold test + winding count per vertex, broad phase from the posed curves, face passes on flagged vertices"
+            .to_owned(),
+    );
     let ceiling = bandwidth * 1e9 / DEFORM_BYTES_PER_VERTEX as f64;
     Ok(BenchReport {
         backend: backend_name,

@@ -204,7 +204,7 @@ fn pose_gpu(
         // path uses); the per-vertex pass runs on the GPU.
         let (_, tables) = scene.pose(&scene.rig);
         let broad = d.broad_phase(&tables);
-        engine.upload_detection(&d.sections, &broad)?;
+        engine.upload_detection(&d.sections, &broad, &d.work_list(&broad))?;
         ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
         flags = Some(engine.read_flags()?);
         timings.insert("detect".to_owned(), ms(clock));

@@ -16,8 +16,6 @@
 //! the only one through it there. A segment whose list ends empty is **clean**: its vertices have
 //! winding count 1 without a look.
 
-use std::collections::HashMap;
-
 use glam::DVec3;
 
 use super::sections::Sections;
@@ -25,11 +23,15 @@ use crate::frames::FrameTable;
 
 /// Candidate lists of every segment, CSR: segment g = curve·(K−1) + k lists
 /// `candidates[offsets[g]..offsets[g+1]]` (global segment indices, sorted); empty = clean.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct BroadPhase {
     pub segments_per_curve: usize,
     pub offsets: Vec<u32>,
     pub candidates: Vec<u32>,
+    /// Bounding sphere of every segment (centre, radius): a vertex outside a candidate's sphere
+    /// can be neither crossed inside its sections nor be its own crossing, so the per-vertex
+    /// pass skips it after one distance.
+    pub spheres: Vec<(DVec3, f64)>,
 }
 
 /// Bounding sphere of one posed segment.
@@ -77,10 +79,12 @@ impl BroadPhase {
         }
         let mut lists = overlapping(&spheres);
         if allow_clean {
-            for (g, list) in lists.iter_mut().enumerate() {
+            use rayon::prelude::*;
+            lists.par_iter_mut().enumerate().for_each(|(g, list)| {
                 let (c, k) = (g / per_curve, g % per_curve);
                 drop_monotone_window(&tables[c], k, spheres[g].reach, list, c, per_curve);
-            }
+                drop_one_sided(tables, sections, &spheres[g], list, per_curve);
+            });
         }
         let mut offsets = Vec::with_capacity(lists.len() + 1);
         let mut candidates = Vec::new();
@@ -89,7 +93,8 @@ impl BroadPhase {
             candidates.extend(list.iter().map(|&g| g as u32));
             offsets.push(candidates.len() as u32);
         }
-        Self { segments_per_curve: per_curve, offsets, candidates }
+        let spheres = spheres.iter().map(|s| (s.centre, s.radius)).collect();
+        Self { segments_per_curve: per_curve, offsets, candidates, spheres }
     }
 
     /// Candidates of segment `g`.
@@ -119,43 +124,80 @@ fn scene_size(tables: &[FrameTable], sections: &Sections) -> f64 {
     if lo.x.is_finite() { (hi - lo).length() + 2.0 * reach } else { 1.0 }
 }
 
-/// For every sphere, the sorted indices of the spheres that overlap it (itself included): a
-/// uniform grid of cells twice the mean radius, each sphere entered in the cells its box covers.
+/// For every sphere, the sorted indices of the spheres that overlap it (itself included): sweep
+/// and prune along the axis the centres spread most on (curves are long and thin, so few
+/// spheres share an interval there with any one).
 fn overlapping(spheres: &[Sphere]) -> Vec<Vec<usize>> {
     let n = spheres.len();
-    let mean = spheres.iter().map(|s| s.radius).sum::<f64>() / n.max(1) as f64;
-    let cell = (2.0 * mean).max(1e-12);
-    let key = |p: DVec3| (p / cell).floor().as_ivec3();
-    let mut grid: HashMap<glam::IVec3, Vec<usize>> = HashMap::new();
-    for (i, s) in spheres.iter().enumerate() {
-        let (lo, hi) = (key(s.centre - s.radius), key(s.centre + s.radius));
-        for x in lo.x..=hi.x {
-            for y in lo.y..=hi.y {
-                for z in lo.z..=hi.z {
-                    grid.entry(glam::IVec3::new(x, y, z)).or_default().push(i);
-                }
-            }
-        }
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for s in spheres {
+        lo = lo.min(s.centre);
+        hi = hi.max(s.centre);
     }
+    let extent = hi - lo;
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_unstable_by(|&a, &b| {
+        (spheres[a].centre[axis] - spheres[a].radius).total_cmp(&(spheres[b].centre[axis] - spheres[b].radius))
+    });
     let mut lists: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for members in grid.values() {
-        for (a, &i) in members.iter().enumerate() {
-            for &j in &members[a..] {
-                let (si, sj) = (&spheres[i], &spheres[j]);
-                if (si.centre - sj.centre).length_squared() <= (si.radius + sj.radius).powi(2) {
-                    lists[i].push(j);
-                    if i != j {
-                        lists[j].push(i);
-                    }
-                }
+    for (a, &i) in order.iter().enumerate() {
+        let si = &spheres[i];
+        let end = si.centre[axis] + si.radius;
+        lists[i].push(i);
+        for &j in &order[a + 1..] {
+            let sj = &spheres[j];
+            if sj.centre[axis] - sj.radius > end {
+                break;
+            }
+            if (si.centre - sj.centre).length_squared() <= (si.radius + sj.radius).powi(2) {
+                lists[i].push(j);
+                lists[j].push(i);
             }
         }
     }
     for list in &mut lists {
         list.sort_unstable();
-        list.dedup();
     }
     lists
+}
+
+/// Drops the candidates whose two planes have the whole of `ball` (every vertex of the segment
+/// the list belongs to) strictly on one side: f = lz·(p − c) cannot change sign between their
+/// samples for any such vertex, so they hold no crossing. End segments with a cap stay while the
+/// ball reaches past their end plane. Exact, so both backends see the same lists and the same
+/// counts; on parallel legs it leaves the few segments whose planes cut the ball.
+fn drop_one_sided(tables: &[FrameTable], sections: &Sections, ball: &Sphere, list: &mut Vec<usize>, per_curve: usize) {
+    list.retain(|&g| {
+        let (c, k) = (g / per_curve, g % per_curve);
+        let table = &tables[c];
+        let side = |m: usize| {
+            let s = &table.samples[m];
+            let f = s.frame.z.dot(ball.centre - s.position);
+            if f - ball.radius > 0.0 {
+                1
+            } else if f + ball.radius < 0.0 {
+                -1
+            } else {
+                0
+            }
+        };
+        let (a, b) = (side(k), side(k + 1));
+        if a == 0 || b == 0 || a != b {
+            return true;
+        }
+        // A cap continues the curve past its end: keep the end segment while the ball reaches
+        // beyond the end plane (f > 0 past t = 1, f < 0 before t = 0).
+        !table.closed
+            && ((k == 0 && sections.caps[c][0] > 0.0 && a < 0)
+                || (k + 1 == per_curve && sections.caps[c][1] > 0.0 && b > 0))
+    });
 }
 
 /// Drops from segment k's list (curve `c`) the own-curve segments of its **monotone window**: the

@@ -1,7 +1,7 @@
 //! Stage 4, detect: where the deformed surface runs into itself (thesis chapter 4).
 //!
 //! Per vertex, in parallel, on either backend (the CPU functions here are the reference twins of
-//! `wgsl/detect.wgsl`):
+//! `wgsl/detect_fold.wgsl` and `wgsl/detect_overlap.wgsl`):
 //!
 //! 1. **Fold** ([`local`], eq 31–32): κ·(o·N) ≥ 1 — material turned inside out. Reported as
 //!    `fold_vertices`, orange.
@@ -39,7 +39,7 @@ use sections::Sections;
 use surface::Adjacency;
 use winding::OverlapInput;
 
-/// Per-vertex flag bits written by the detect pass (`FLAG_*` in `wgsl/detect.wgsl`).
+/// Per-vertex flag bits written by the detect pass (`FLAG_*` in `wgsl/shared/detect_bindings.wgsl`).
 pub const FLAG_FOLD: u32 = 1;
 pub const FLAG_OVERLAP: u32 = 2;
 /// CPU reference only: a decision in this vertex's test was within the documented margin.
@@ -51,6 +51,10 @@ pub struct Detector {
     pub sections: Sections,
     pub triangles: Vec<[u32; 3]>,
     adjacency: Adjacency,
+    /// Vertices (influence weight 1) by their curve segment, CSR: segment g holds
+    /// `segment_vertices[segment_offsets[g]..segment_offsets[g+1]]`, sorted.
+    segment_offsets: Vec<u32>,
+    segment_vertices: Vec<u32>,
 }
 
 /// The result of detection on one pose.
@@ -91,12 +95,50 @@ impl Detector {
         triangles: &[[u32; 3]],
     ) -> Self {
         let edge = mean_edge(rest_positions, triangles);
+        let per_curve = rest_tables.first().map_or(1, |t| t.samples.len() - 1);
+        let segment_of = |b: &Binding| b.curve as usize * per_curve + rest_tables[b.curve as usize].interval(b.t).1;
+        let mut segment_offsets = vec![0u32; rest_tables.len() * per_curve + 1];
+        for b in bindings.iter().filter(|b| b.weight >= 1.0) {
+            segment_offsets[segment_of(b) + 1] += 1;
+        }
+        for g in 1..segment_offsets.len() {
+            segment_offsets[g] += segment_offsets[g - 1];
+        }
+        let mut fill = segment_offsets.clone();
+        let mut segment_vertices = vec![0u32; *segment_offsets.last().unwrap() as usize];
+        for (i, b) in bindings.iter().enumerate().filter(|(_, b)| b.weight >= 1.0) {
+            let g = segment_of(b);
+            segment_vertices[fill[g] as usize] = i as u32;
+            fill[g] += 1;
+        }
         Self {
             settings,
             sections: Sections::build(bindings, rest_tables, edge),
             triangles: triangles.to_vec(),
             adjacency: Adjacency::new(rest_positions.len(), triangles),
+            segment_offsets,
+            segment_vertices,
         }
+    }
+
+    /// The vertices the overlap pass must visit on a pose: those of segments that are not clean
+    /// (sorted). Empty on ordinary poses, and always when the global test is off or not the
+    /// winding count.
+    #[must_use]
+    pub fn work_list(&self, broad: &BroadPhase) -> Vec<u32> {
+        if !self.settings.global || self.settings.global_criterion != GlobalCriterion::Winding {
+            return Vec::new();
+        }
+        let mut work: Vec<u32> = (0..broad.offsets.len() - 1)
+            .filter(|&g| broad.offsets[g + 1] > broad.offsets[g])
+            .flat_map(|g| {
+                self.segment_vertices[self.segment_offsets[g] as usize..self.segment_offsets[g + 1] as usize]
+                    .iter()
+                    .copied()
+            })
+            .collect();
+        work.sort_unstable();
+        work
     }
 
     /// The broad phase of one pose (from the posed CPU tables; shared by both backends).

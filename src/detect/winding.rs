@@ -1,5 +1,5 @@
 //! The per-vertex overlap test, the **axial winding count**: CPU twin of the overlap half of
-//! `wgsl/detect.wgsl`.
+//! `wgsl/detect_overlap.wgsl`.
 //!
 //! The axial map sends (t, u, v) to c(t) + s(t)·(u·lx + v·ly). A deformed point p is covered once
 //! for every t at which it lies in the normal plane Π(t) — f(t) = lz(t)·(p − c(t)) = 0, the
@@ -12,7 +12,7 @@
 //! - the vertex's own plane, at its own t: +1, or −1 where the fold condition holds (its
 //!   f′(t) = |c′|·(κ·(o·N) − 1) is positive); always counted, whatever the section's margin says;
 //! - every other sign change of f between samples k and k+1 of a candidate segment (the broad
-//!   phase's list): the crossing t* by linear interpolation of f, the LCF there, p's angle and
+//!   phase's list, skipping segments whose bounding sphere does not hold p): the crossing t* by linear interpolation of f, the LCF there, p's angle and
 //!   radius in it against the section at t*, shrunk by [`INSIDE_MARGIN`];
 //! - past an open end with a cap, +1 where p is beyond the end plane and inside the cap.
 //!
@@ -88,6 +88,10 @@ pub fn winding(input: &OverlapInput<'_>, i: usize) -> Winding {
     let mut own_crossing: Option<(f64, i32)> = None;
     let (mut count, mut sheets) = (0i32, 0i32);
     for &g in candidates {
+        let (centre, radius) = input.broad.spheres[g as usize];
+        if (p - centre).length_squared() > radius * radius {
+            continue;
+        }
         let (c, k) = (g as usize / per_curve, g as usize % per_curve);
         let table = &input.tables[c];
         let (a, bs) = (&table.samples[k], &table.samples[k + 1]);

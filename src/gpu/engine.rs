@@ -32,6 +32,8 @@ struct Chunk {
     /// One u32 a vertex from the detect pass (bit 0: fold, bit 1: overlap).
     flags: wgpu::Buffer,
     detect_params: wgpu::Buffer,
+    /// The detect parameters as uploaded (the work list part changes per pose).
+    detect_values: GpuDetectParams,
     detect_group: wgpu::BindGroup,
     bindings: wgpu::Buffer,
     // Kept alive for the bind groups.
@@ -42,6 +44,7 @@ struct Chunk {
 #[derive(Clone, Copy, Debug)]
 struct DetectLayout {
     caps: usize,
+    spheres: usize,
     offsets: usize,
     candidates: usize,
     capacity: usize,
@@ -62,9 +65,11 @@ pub struct GpuEngine<'c> {
     frames_bg: wgpu::BindGroup,
     scan_bg: wgpu::BindGroup,
     chunks: Vec<Chunk>,
-    /// Sections, caps and the pose's broad phase (`wgsl/detect.wgsl`'s `detect_data`).
+    /// Sections, caps and the pose's broad phase (`detect_data` in `wgsl/shared/detect_bindings.wgsl`).
     detect_data: wgpu::Buffer,
     detect_layout: DetectLayout,
+    /// Whether the overlap pass runs (the rig's global test, winding criterion).
+    overlap_enabled: bool,
     _frames_params: wgpu::Buffer,
 }
 
@@ -143,9 +148,10 @@ impl<'c> GpuEngine<'c> {
             // by `upload_detection` when a pose needs more).
             let segments = curve_count * (k - 1);
             let caps = curve_count * k * KNOTS;
-            let offsets = caps + 2 * curve_count;
+            let spheres = caps + 2 * curve_count;
+            let offsets = spheres + 4 * segments;
             let candidates = offsets + segments + 1;
-            let layout = DetectLayout { caps, offsets, candidates, capacity: candidates + 64 * segments };
+            let layout = DetectLayout { caps, spheres, offsets, candidates, capacity: candidates + 64 * segments };
             let detect_data = zeroed(ctx, "axdeform.detect_data", (layout.capacity * 4) as u64);
             let mut chunks = Vec::new();
             let mut start = 0;
@@ -178,23 +184,28 @@ impl<'c> GpuEngine<'c> {
                     .deform
                     .bind(&ctx.device, &[&params, &headers, &samples, &keys, &states, &bind_buf, &rest_buf, &deformed]);
                 let detect = rig.detect;
+                let detect_values = GpuDetectParams {
+                    vertex_count: len as u32,
+                    criterion: detect.local_criterion.gpu_id(),
+                    local_enabled: u32::from(detect.local),
+                    // The thesis's test runs on the CPU (src/detect/thesis.rs).
+                    global_enabled: u32::from(detect.global && detect.global_criterion == GlobalCriterion::Winding),
+                    segments_per_curve: (k - 1) as u32,
+                    caps_offset: layout.caps as u32,
+                    spheres_offset: layout.spheres as u32,
+                    offsets_offset: layout.offsets as u32,
+                    candidates_offset: layout.candidates as u32,
+                    work_offset: 0,
+                    work_count: 0,
+                    _pad0: 0,
+                };
                 let detect_params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("axdeform.detect_params"),
-                    contents: bytemuck::bytes_of(&GpuDetectParams {
-                        vertex_count: len as u32,
-                        criterion: detect.local_criterion.gpu_id(),
-                        local_enabled: u32::from(detect.local),
-                        // The thesis's test runs on the CPU (src/detect/thesis.rs).
-                        global_enabled: u32::from(detect.global && detect.global_criterion == GlobalCriterion::Winding),
-                        segments_per_curve: (k - 1) as u32,
-                        caps_offset: layout.caps as u32,
-                        offsets_offset: layout.offsets as u32,
-                        candidates_offset: layout.candidates as u32,
-                    }),
-                    usage: wgpu::BufferUsages::UNIFORM,
+                    contents: bytemuck::bytes_of(&detect_values),
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 });
                 let flags = zeroed(ctx, "axdeform.flags", (len * 4) as u64);
-                let detect_group = p.detect.bind(
+                let detect_group = p.detect_fold.bind(
                     &ctx.device,
                     &[&detect_params, &headers, &samples, &keys, &states, &bind_buf, &deformed, &detect_data, &flags],
                 );
@@ -205,6 +216,7 @@ impl<'c> GpuEngine<'c> {
                     bind_group,
                     flags,
                     detect_params,
+                    detect_values,
                     detect_group,
                     bindings: bind_buf,
                     _buffers: [params, rest_buf],
@@ -227,6 +239,7 @@ impl<'c> GpuEngine<'c> {
                 chunks,
                 detect_data,
                 detect_layout: layout,
+                overlap_enabled: rig.detect.global && rig.detect.global_criterion == GlobalCriterion::Winding,
                 _frames_params: frames_params,
             })
         })
@@ -259,9 +272,10 @@ impl<'c> GpuEngine<'c> {
     /// Writes the detect pass's data: the sections (fixed per scene, cheap enough to rewrite) and
     /// this pose's broad phase. Grows the buffer, and rebuilds the detect bind groups, when the
     /// candidate lists outgrow it.
-    pub fn upload_detection(&mut self, sections: &Sections, broad: &BroadPhase) -> Result<(), Error> {
+    pub fn upload_detection(&mut self, sections: &Sections, broad: &BroadPhase, work: &[u32]) -> Result<(), Error> {
         let layout = self.detect_layout;
-        let needed = layout.candidates + broad.candidates.len();
+        let work_offset = layout.candidates + broad.candidates.len();
+        let needed = work_offset + work.len();
         self.ctx.checked("uploading detection data", || {
             if needed > layout.capacity {
                 let capacity = needed + needed / 2;
@@ -269,7 +283,7 @@ impl<'c> GpuEngine<'c> {
                 self.detect_layout.capacity = capacity;
                 let p = self.ctx.pipelines();
                 for chunk in &mut self.chunks {
-                    chunk.detect_group = p.detect.bind(
+                    chunk.detect_group = p.detect_fold.bind(
                         &self.ctx.device,
                         &[
                             &chunk.detect_params,
@@ -287,6 +301,13 @@ impl<'c> GpuEngine<'c> {
             }
             let mut head: Vec<f32> = sections.radii.iter().map(|&r| r as f32).collect();
             head.extend(sections.caps.iter().flat_map(|c| [c[0] as f32, c[1] as f32]));
+            // Radii rounded up so f32 never shrinks a sphere below the CPU's.
+            head.extend(
+                broad
+                    .spheres
+                    .iter()
+                    .flat_map(|(c, r)| [c.x as f32, c.y as f32, c.z as f32, (*r * (1.0 + 1e-6)) as f32]),
+            );
             let q = &self.ctx.queue;
             q.write_buffer(&self.detect_data, 0, bytemuck::cast_slice(&head));
             q.write_buffer(&self.detect_data, (layout.offsets * 4) as u64, bytemuck::cast_slice(&broad.offsets));
@@ -296,6 +317,20 @@ impl<'c> GpuEngine<'c> {
                     (layout.candidates * 4) as u64,
                     bytemuck::cast_slice(&broad.candidates),
                 );
+            }
+            // Each chunk's part of the (sorted, global) work list, made chunk-local.
+            let mut at = work_offset;
+            for chunk in &mut self.chunks {
+                let lo = work.partition_point(|&v| (v as usize) < chunk.start);
+                let hi = work.partition_point(|&v| (v as usize) < chunk.start + chunk.len);
+                let local: Vec<u32> = work[lo..hi].iter().map(|&v| v - chunk.start as u32).collect();
+                if !local.is_empty() {
+                    q.write_buffer(&self.detect_data, (at * 4) as u64, bytemuck::cast_slice(&local));
+                }
+                chunk.detect_values.work_offset = at as u32;
+                chunk.detect_values.work_count = local.len() as u32;
+                q.write_buffer(&chunk.detect_params, 0, bytemuck::bytes_of(&chunk.detect_values));
+                at += local.len();
             }
             Ok(())
         })
@@ -344,7 +379,25 @@ impl<'c> GpuEngine<'c> {
     /// Records the detect pass over every chunk (after frames and deform: it reads the deformed
     /// positions, and the broad phase from [`GpuEngine::upload_detection`]).
     pub fn encode_detect(&self, encoder: &mut wgpu::CommandEncoder) {
-        self.encode_per_vertex(encoder, &self.ctx.pipelines().detect, |c| &c.detect_group);
+        let p = self.ctx.pipelines();
+        self.encode_per_vertex(encoder, &p.detect_fold, |c| &c.detect_group);
+        if !self.overlap_enabled || self.chunks.iter().all(|c| c.detect_values.work_count == 0) {
+            return;
+        }
+        // Its own compute pass, over each chunk's work list only: it reads and updates the flags
+        // the fold pass wrote.
+        let max = self.ctx.limits.max_compute_workgroups_per_dimension;
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(p.detect_overlap.label),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&p.detect_overlap.pipeline);
+        for chunk in self.chunks.iter().filter(|c| c.detect_values.work_count > 0) {
+            let groups = chunk.detect_values.work_count.div_ceil(WG_SIZE);
+            let x = groups.min(max);
+            pass.set_bind_group(0, &chunk.detect_group, &[]);
+            pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+        }
     }
 
     /// Reads one per-vertex buffer of every chunk back into mesh order.

@@ -23,7 +23,8 @@ pub struct Pipelines {
     pub frames: Stage,
     pub frames_scan: Stage,
     pub deform: Stage,
-    pub detect: Stage,
+    pub detect_fold: Stage,
+    pub detect_overlap: Stage,
 }
 
 /// Bindings of `wgsl/frames.wgsl`: params, curves, ctrl, knots, samples.
@@ -42,7 +43,7 @@ pub const DEFORM_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
 ];
 
-/// Bindings of `wgsl/detect.wgsl`: params, curves, samples, keys, states, bindings, deformed,
+/// Bindings of both detect passes (`wgsl/shared/detect_bindings.wgsl`): params, curves, samples, keys, states, bindings, deformed,
 /// detect data (sections, caps, broad phase), flags — eight storage buffers, WebGPU's default
 /// per-stage limit.
 pub const DETECT_SLOTS: &[Slot] = &[
@@ -65,7 +66,8 @@ impl Pipelines {
             frames: Stage::new(device, "axdeform.frames", shaders::FRAMES, FRAMES_SLOTS),
             frames_scan: Stage::new(device, "axdeform.frames_scan", shaders::FRAMES_SCAN, SCAN_SLOTS),
             deform: Stage::new(device, "axdeform.deform", shaders::DEFORM, DEFORM_SLOTS),
-            detect: Stage::new(device, "axdeform.detect", shaders::DETECT, DETECT_SLOTS),
+            detect_fold: Stage::new(device, "axdeform.detect_fold", shaders::DETECT_FOLD, DETECT_SLOTS),
+            detect_overlap: Stage::new(device, "axdeform.detect_overlap", shaders::DETECT_OVERLAP, DETECT_SLOTS),
         }
     }
 }

@@ -113,11 +113,15 @@ pub struct GpuDetectParams {
     pub global_enabled: u32,
     pub segments_per_curve: u32,
     pub caps_offset: u32,
+    pub spheres_offset: u32,
     pub offsets_offset: u32,
     pub candidates_offset: u32,
+    pub work_offset: u32,
+    pub work_count: u32,
+    pub _pad0: u32,
 }
 
-const _: () = assert!(size_of::<GpuDetectParams>() == 32);
+const _: () = assert!(size_of::<GpuDetectParams>() == 48);
 const _: () = assert!(size_of::<GpuCurve>() == 96);
 const _: () = assert!(size_of::<GpuSample>() == 96);
 const _: () = assert!(size_of::<GpuKey>() == 16);

@@ -93,10 +93,17 @@ struct DetectParams {
     // Segments per curve (samples − 1): segment g = curve·(K−1) + k.
     segments_per_curve: u32,
     // Where the parts of `detect_data` start (u32 index): caps (2 f32 per curve), the broad
-    // phase's offsets (one per segment, plus one) and its candidate list. Radii start at 0.
+    // phase's segment spheres (centre, radius: 4 f32 per segment), offsets (one per segment,
+    // plus one) and candidate list. Radii start at 0.
     caps_offset: u32,
+    spheres_offset: u32,
     offsets_offset: u32,
     candidates_offset: u32,
+    // The overlap pass's work list for this chunk: `work_count` chunk-local vertex indices at
+    // `work_offset`, the vertices of segments that are not clean (none: no dispatch).
+    work_offset: u32,
+    work_count: u32,
+    _pad0: u32,
 }
 
 const CRITERION_PRINCIPAL_NORMAL: u32 = 0u;

@@ -1,22 +1,11 @@
-// Detect pass, per vertex (src/detect/mod.rs): the local fold test (eq 31-32), twin of
-// `fold_measure` in `src/detect/local.rs`, and the axial winding count, twin of `winding` in
-// `src/detect/winding.rs` (read that file's docs for the criterion). Writes one u32 a vertex:
-// bit 0 = fold, bit 1 = overlap. Dilation and the exact face pass follow on the CPU.
-
-@group(0) @binding(0) var<uniform> params: DetectParams;
-@group(0) @binding(1) var<storage, read> curves: array<Curve>;
-@group(0) @binding(2) var<storage, read> samples: array<Sample>;
-@group(0) @binding(3) var<storage, read> keys: array<Key>;
-@group(0) @binding(4) var<storage, read> states: array<CurveState>;
-@group(0) @binding(5) var<storage, read> bindings: array<Binding>;
-@group(0) @binding(6) var<storage, read> deformed: array<f32>;
-// Sections (KNOTS radii per sample, f32 bits), caps, and the pose's broad phase (see params).
-@group(0) @binding(7) var<storage, read> detect_data: array<u32>;
-@group(0) @binding(8) var<storage, read_write> flags: array<u32>;
+// Detect pass 2, per vertex: the axial winding count, twin of `winding` in
+// `src/detect/winding.rs` (read that file's docs for the criterion). Runs after the fold pass
+// and the deform pass (it reads the deformed positions) and ORs bit 1 = overlap into the
+// vertex's flags. It runs only over the work list, the vertices of segments that are not clean:
+// on an ordinary pose that list is empty and the pass is not dispatched.
+// Dilation and the exact face pass follow on the CPU.
 
 const WG_SIZE: u32 = 64u;
-const FLAG_FOLD: u32 = 1u;
-const FLAG_OVERLAP: u32 = 2u;
 const KNOTS: u32 = 16u;
 // `INSIDE_MARGIN` in src/detect/winding.rs.
 const INSIDE_MARGIN: f32 = 0.015;
@@ -109,7 +98,16 @@ fn cyclic_distance(a: f32, b: f32, closed: bool) -> f32 {
     return d;
 }
 
-// `winding(...).overlaps()` for vertex i bound by b at posed position p; `folded` by the
+// Events the scan of the candidate list hands to the inside tests: the scan itself is a few
+// loads and two dot products per candidate; the tests (an LCF evaluation each) run only for
+// the few events found, in batches of MAX_EVENTS, so the hot loop stays small.
+const MAX_EVENTS: u32 = 8u;
+const EVENT_FORWARD: u32 = 0u;
+const EVENT_BACKWARD: u32 = 1u;
+const EVENT_CAP_START: u32 = 2u;
+const EVENT_CAP_END: u32 = 3u;
+
+// `winding(...).overlaps()` for a vertex bound by b at posed position p; `folded` by the
 // principal-normal fold measure.
 fn overlaps(b: Binding, p: vec3<f32>, folded: bool) -> bool {
     if b.weight < 1.0 {
@@ -136,41 +134,82 @@ fn overlaps(b: Binding, p: vec3<f32>, folded: bool) -> bool {
     var best_value = 0;
     var count = 0;
     var sheets = 0;
-    for (var n = first; n < last; n++) {
-        let g = detect_data[params.candidates_offset + n];
-        let ci = g / per_curve;
-        let k = g % per_curve;
-        let c = curves[ci];
-        let a = samples[c.sample_offset + k];
-        let bs = samples[c.sample_offset + k + 1u];
-        let fa = dot(a.frame_z, p - a.position);
-        let fb = dot(bs.frame_z, p - bs.position);
-        if (fa >= 0.0) != (fb >= 0.0) {
-            let s = fa / (fa - fb);
+    var event_g: array<u32, MAX_EVENTS>;
+    var event_s: array<f32, MAX_EVENTS>;
+    var event_kind: array<u32, MAX_EVENTS>;
+    var n = first;
+    loop {
+        // Scan: collect events until the batch is full or the list ends.
+        var events = 0u;
+        while n < last && events + 2u < MAX_EVENTS {
+            let g = detect_data[params.candidates_offset + n];
+            n++;
+            let sp = params.spheres_offset + 4u * g;
+            let d = p - vec3<f32>(
+                bitcast<f32>(detect_data[sp]),
+                bitcast<f32>(detect_data[sp + 1u]),
+                bitcast<f32>(detect_data[sp + 2u]),
+            );
+            let radius = bitcast<f32>(detect_data[sp + 3u]);
+            if dot(d, d) > radius * radius {
+                continue;
+            }
+            let ci = g / per_curve;
+            let k = g % per_curve;
+            // Single fields, not whole structs.
+            let base = curves[ci].sample_offset + k;
+            let fa = dot(samples[base].frame_z, p - samples[base].position);
+            let fb = dot(samples[base + 1u].frame_z, p - samples[base + 1u].position);
+            if (fa >= 0.0) != (fb >= 0.0) {
+                event_g[events] = g;
+                event_s[events] = fa / (fa - fb);
+                event_kind[events] = select(EVENT_BACKWARD, EVENT_FORWARD, fa > fb);
+                events++;
+            }
+            if curves[ci].closed == 0u {
+                for (var end = 0u; end < 2u; end++) {
+                    let at_end = select(k == 0u, k + 1u == per_curve, end == 1u);
+                    let is_own = ci == own && own_cap == end;
+                    if at_end && !is_own && cap_height(ci, end) > 0.0 {
+                        event_g[events] = g;
+                        event_s[events] = f32(end);
+                        event_kind[events] = EVENT_CAP_START + end;
+                        events++;
+                    }
+                }
+            }
+        }
+        // Test: one LCF evaluation per event.
+        for (var e = 0u; e < events; e++) {
+            let g = event_g[e];
+            let ci = g / per_curve;
+            let k = g % per_curve;
+            let kind = event_kind[e];
+            if kind >= EVENT_CAP_START {
+                if inside_cap(ci, kind - EVENT_CAP_START, p) {
+                    count += 1;
+                    sheets += 1;
+                }
+                continue;
+            }
+            let s = event_s[e];
             let t = (f32(k) + s) * h;
             var value = 0;
             if inside_section(ci, k, s, t, p) {
-                value = select(-1, 1, fa > fb);
+                value = select(-1, 1, kind == EVENT_FORWARD);
             }
             count += value;
             sheets += abs(value);
             if ci == own {
-                let d = cyclic_distance(t, t_own, c.closed == 1u);
+                let d = cyclic_distance(t, t_own, curves[ci].closed == 1u);
                 if d < 1.5 * h && d < best {
                     best = d;
                     best_value = value;
                 }
             }
         }
-        if c.closed == 0u {
-            for (var end = 0u; end < 2u; end++) {
-                let at_end = select(k == 0u, k + 1u == per_curve, end == 1u);
-                let is_own = ci == own && own_cap == end;
-                if at_end && !is_own && cap_height(ci, end) > 0.0 && inside_cap(ci, end, p) {
-                    count += 1;
-                    sheets += 1;
-                }
-            }
+        if n >= last {
+            break;
         }
     }
     if best < 2.0 {
@@ -188,27 +227,17 @@ fn main(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = per_vertex_index(wid, nwg, lid);
-    if i >= params.vertex_count {
+    let w = per_vertex_index(wid, nwg, lid);
+    if w >= params.work_count {
         return;
     }
+    let i = detect_data[params.work_offset + w];
     let b = bindings[i];
     let l = lcf_at(b.curve, b.t);
     let o = (l.frame.x * b.u + l.frame.y * b.v) * l.scale + l.frame.z * b.w;
-    let principal = l.curvature * dot(o, l.normal);
-    var measure = principal;
-    if params.criterion == CRITERION_CONSERVATIVE {
-        measure = l.curvature * length(o);
+    let folded = l.curvature * dot(o, l.normal) >= 1.0;
+    let p = vec3<f32>(deformed[3u * i], deformed[3u * i + 1u], deformed[3u * i + 2u]);
+    if overlaps(b, p, folded) {
+        flags[i] |= FLAG_OVERLAP;
     }
-    var bits = 0u;
-    if params.local_enabled == 1u && measure >= 1.0 {
-        bits |= FLAG_FOLD;
-    }
-    if params.global_enabled == 1u {
-        let p = vec3<f32>(deformed[3u * i], deformed[3u * i + 1u], deformed[3u * i + 2u]);
-        if overlaps(b, p, principal >= 1.0) {
-            bits |= FLAG_OVERLAP;
-        }
-    }
-    flags[i] = bits;
 }
