@@ -7,6 +7,7 @@ use std::time::Duration;
 use axdeform::BoundScene;
 use axdeform::bind::Binder;
 use axdeform::curve::BSpline;
+use axdeform::detect::Detector;
 use axdeform::frames::hierarchy;
 use axdeform::gpu::{GpuContext, GpuEngine};
 use axdeform::rig::parse_rig;
@@ -16,7 +17,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 const VERTICES: usize = 1_000_000;
 
 /// A bent, twisted rod rig with 1024 samples, and a dense tube of about `VERTICES` vertices.
-fn scene() -> (axdeform::rig::Rig, Vec<glam::DVec3>) {
+fn scene() -> (axdeform::rig::Rig, axdeform::mesh::Mesh) {
     let rig = parse_rig(
         std::path::Path::new("bench.json"),
         r#"{"version":1,"samples_per_curve":1024,"curves":[{"name":"rod",
@@ -27,11 +28,17 @@ fn scene() -> (axdeform::rig::Rig, Vec<glam::DVec3>) {
     .expect("bench rig parses");
     let segments = 64;
     let rings = VERTICES / segments;
-    (rig, shapes::tube(0.0, 5.0, 0.3, rings, segments).positions)
+    (rig, shapes::tube(0.0, 5.0, 0.3, rings, segments))
+}
+
+/// Detection prepared for a bound scene (sections, adjacency: once per rest state).
+fn detector(scene: &BoundScene, mesh: &axdeform::mesh::Mesh) -> Detector {
+    Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &mesh.triangles)
 }
 
 fn cpu(c: &mut Criterion) {
-    let (rig, positions) = scene();
+    let (rig, mesh) = scene();
+    let positions = mesh.positions.clone();
     let mut g = c.benchmark_group("cpu");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     g.throughput(Throughput::Elements(positions.len() as u64));
@@ -49,6 +56,12 @@ fn cpu(c: &mut Criterion) {
     let (_, tables) = scene.pose(&rig);
     g.throughput(Throughput::Elements(positions.len() as u64));
     g.bench_function("deform_1m_vertices", |b| b.iter(|| black_box(scene.deform_cpu(black_box(&tables)))));
+    // Detection per pose: broad phase, fold + winding count per vertex, face passes.
+    let det = detector(&scene, &mesh);
+    let posed_positions = scene.deform_cpu(&tables);
+    g.bench_function("detect_1m_vertices", |b| {
+        b.iter(|| black_box(det.detect_cpu(&scene.bindings, black_box(&tables), &posed_positions)))
+    });
     // The straightforward per-vertex implementation of the same math, one thread: the baseline the
     // reference path's parallel loop is measured against.
     g.bench_function("deform_1m_vertices_single_thread", |b| {
@@ -73,11 +86,16 @@ fn gpu(c: &mut Criterion) {
             return;
         }
     };
-    let (rig, positions) = scene();
-    let scene = BoundScene::bind(rig.clone(), positions);
-    let engine = GpuEngine::new(&ctx, &rig, &scene.bindings, &scene.rest_positions).expect("engine");
+    let (rig, mesh) = scene();
+    let scene = BoundScene::bind(rig.clone(), mesh.positions.clone());
+    let det = detector(&scene, &mesh);
+    let (_, tables) = scene.pose(&rig);
+    let mut engine = GpuEngine::new(&ctx, &rig, &scene.bindings, &scene.rest_positions).expect("engine");
     let posed = hierarchy::resolve(&rig, &scene.rest_tables);
     engine.pose(&posed, &rig).expect("warm-up pose compiles the pipelines");
+    let broad = det.broad_phase(&tables);
+    engine.upload_detection(&det.sections, &broad, &det.work_list(&broad)).expect("detection data");
+    engine.run(|e| engine.encode_detect(e)).expect("warm-up detect compiles its pipelines");
     let mut g = c.benchmark_group(format!("gpu [{}]", ctx.adapter_name()));
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     g.throughput(Throughput::Elements(scene.bindings.len() as u64));
@@ -89,6 +107,7 @@ fn gpu(c: &mut Criterion) {
     });
     g.bench_function("deform_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_deform(e)).unwrap()));
     g.bench_function("pose_1m_vertices", |b| b.iter(|| engine.pose(&posed, &rig).unwrap()));
+    g.bench_function("detect_pass_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_detect(e)).unwrap()));
     g.bench_function("readback_1m_vertices", |b| b.iter(|| black_box(engine.read_positions().unwrap())));
     g.finish();
 }
