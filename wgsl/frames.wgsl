@@ -70,5 +70,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             frame_x = cross(y, tangent);
         }
     }
-    samples[c.sample_offset + k] = Sample(cp.position, 0.0, cp.d1, curvature, frame_x, segment, tangent, 0.0, normal, 1.0, chord, 0.0);
+    samples[c.sample_offset + k] =
+        Sample(cp.position, 0.0, cp.d1, curvature, frame_x, segment, tangent, 0.0, normal, 1.0, chord, 0.0, 0.0, 0u, 0.0, 0.0);
 }

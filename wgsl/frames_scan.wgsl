@@ -191,13 +191,29 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if c.scale_interp == INTERP_CUBIC {
         solve_spline(c.scale_offset, c.scale_count, closed, length);
     }
+    // θ (closing angle spread in) and scale at every sample with their t-derivatives, and which
+    // intervals hold a key (`scan_curve`'s `keyed` in src/frames/table.rs).
+    var spread = 0.0;
+    if length > 0.0 {
+        spread = -closing / length;
+    }
     for (var k = 0u; k < n; k++) {
         let s = samples[base + k].arc_length;
-        var theta = key_value(c.twist_offset, c.twist_count, c.twist_interp, closed, length, 0.0, s);
-        if length > 0.0 {
-            theta -= closing * s / length;
+        let d1 = samples[base + k].d1;
+        // (`length` is the curve length here, so no `length()`.)
+        let speed = sqrt(dot(d1, d1));
+        let tw = key_value_slope(c.twist_offset, c.twist_count, c.twist_interp, closed, length, 0.0, s);
+        let sc = key_value_slope(c.scale_offset, c.scale_count, c.scale_interp, closed, length, 1.0, s);
+        samples[base + k].theta = tw.x + spread * s;
+        samples[base + k].dtheta = (tw.y + spread) * speed;
+        samples[base + k].scale = sc.x;
+        samples[base + k].dscale = sc.y * speed;
+        var next = s;
+        if k + 1u < n {
+            next = samples[base + k + 1u].arc_length;
         }
-        samples[base + k].theta = theta;
-        samples[base + k].scale = key_value(c.scale_offset, c.scale_count, c.scale_interp, closed, length, 1.0, s);
+        let keyed = key_within(c.twist_offset, c.twist_count, closed, length, s, next)
+            || key_within(c.scale_offset, c.scale_count, closed, length, s, next);
+        samples[base + k].exact = select(0u, 1u, keyed);
     }
 }

@@ -81,12 +81,19 @@ impl KeyCurve {
     /// Value at arc length `arc`.
     #[must_use]
     pub fn value(&self, arc: f64) -> f64 {
+        self.value_and_slope(arc).0
+    }
+
+    /// Value and derivative by arc length at `arc` (the derivative inside the key interval
+    /// holding `arc`; zero where the value is held constant).
+    #[must_use]
+    pub fn value_and_slope(&self, arc: f64) -> (f64, f64) {
         let n = self.s.len();
         if n == 0 {
-            return self.default;
+            return (self.default, 0.0);
         }
         if n == 1 {
-            return self.value[0];
+            return (self.value[0], 0.0);
         }
         // Find the interval [a, b] holding `arc`, and its local coordinate.
         let (a, b, s_a, s_b, x) = if self.closed {
@@ -101,31 +108,44 @@ impl KeyCurve {
             (a, b, self.s[a], s_b, x)
         } else {
             if arc <= self.s[0] {
-                return self.value[0];
+                return (self.value[0], 0.0);
             }
             if arc >= self.s[n - 1] {
-                return self.value[n - 1];
+                return (self.value[n - 1], 0.0);
             }
             let a = upper_index(&self.s, arc) - 1;
             (a, a + 1, self.s[a], self.s[a + 1], arc)
         };
         let h = s_b - s_a;
         if h <= 0.0 {
-            return self.value[a];
+            return (self.value[a], 0.0);
         }
         let sigma = ((x - s_a) / h).clamp(0.0, 1.0);
         let (va, vb) = (self.value[a], self.value[b]);
+        let pi = std::f64::consts::PI;
         match self.interpolation {
-            Interpolation::Linear => (1.0 - sigma) * va + sigma * vb,
+            Interpolation::Linear => ((1.0 - sigma) * va + sigma * vb, (vb - va) / h),
             Interpolation::Cosine => {
-                let s2 = (1.0 - (sigma * std::f64::consts::PI).cos()) * 0.5;
-                (1.0 - s2) * va + s2 * vb
+                let s2 = (1.0 - (sigma * pi).cos()) * 0.5;
+                ((1.0 - s2) * va + s2 * vb, (vb - va) * 0.5 * pi * (sigma * pi).sin() / h)
             }
             Interpolation::Cubic => {
                 let (ca, cb) = (1.0 - sigma, sigma);
-                ca * va + cb * vb + ((ca * ca * ca - ca) * self.m[a] + (cb * cb * cb - cb) * self.m[b]) * h * h / 6.0
+                let (ma, mb) = (self.m[a], self.m[b]);
+                let value = ca * va + cb * vb + ((ca * ca * ca - ca) * ma + (cb * cb * cb - cb) * mb) * h * h / 6.0;
+                let slope = (vb - va) / h + (-(3.0 * ca * ca - 1.0) * ma + (3.0 * cb * cb - 1.0) * mb) * h / 6.0;
+                (value, slope)
             }
         }
+    }
+
+    /// Whether a key sits in the closed arc-length interval [lo, hi] (where the value's
+    /// derivative may jump, so a smooth interpolant across the interval would be wrong).
+    #[must_use]
+    pub fn key_within(&self, lo: f64, hi: f64) -> bool {
+        // On closed curves a key also sits one period on (a key at t = 0 ends the last interval).
+        let within = |s: f64| (s >= lo && s <= hi) || (self.closed && s + self.length >= lo && s + self.length <= hi);
+        self.s.len() > 1 && self.s.iter().any(|&s| within(s))
     }
 }
 

@@ -8,7 +8,10 @@
 //! derivatives (error O(h⁴), ~1e-12 of the curve size at K = 1024), the tangent from the Hermite
 //! derivative, then the frame: normal projection exactly at t; Frenet and rotation-minimizing frames
 //! by one more double-reflection step from the sample below t (DESIGN.md §2). Twist and scale are
-//! evaluated exactly at the arc length L(t) from the keys. Binding uses this same evaluator for the
+//! evaluated from the keys at the arc length L(t) in the intervals that hold a key (where they may
+//! kink), and elsewhere by cubic Hermite in t from their values and t-derivatives at the samples
+//! (exact for linear keys, O(h⁴) for cosine and cubic ones): the same on both backends, and it
+//! spares the GPU a key search per vertex. Binding uses this same evaluator for the
 //! rest curve, so the rest pose reproduces every vertex to rounding.
 
 use glam::DVec3;
@@ -86,6 +89,20 @@ pub struct FrameTable {
     /// Closing angle φ of carried frames on closed curves (radians), spread as −φ·L(t)/L; 0 for
     /// normal projection and open curves.
     pub closing: f64,
+    /// θ and scale at every sample with their t-derivatives, for the Hermite shortcut of
+    /// [`FrameTable::lcf_at`].
+    pub keyed: Vec<KeyedSample>,
+}
+
+/// Twist (closing angle included) and scale at one sample, with d/dt; `exact` marks the interval
+/// from this sample to the next as holding a key, where they are evaluated from the keys.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct KeyedSample {
+    pub theta: f64,
+    pub dtheta: f64,
+    pub scale: f64,
+    pub dscale: f64,
+    pub exact: bool,
 }
 
 /// 5-point Gauss–Legendre nodes and weights on [−1, 1], for segment arc lengths.
@@ -234,11 +251,28 @@ pub fn scan_curve(
         twist: KeyCurve::resolve(&Keys::none(), Vec::new(), length, closed, 0.0),
         scale: KeyCurve::resolve(&Keys::none(), Vec::new(), length, closed, 1.0),
         closing,
+        keyed: Vec::new(),
     };
     let place = |keys: &Keys| keys.keys.iter().map(|k| table.arc_length_at(k.0)).collect();
     let (twist_s, scale_s) = (place(twist_radians), place(scale));
     table.twist = KeyCurve::resolve(twist_radians, twist_s, length, closed, 0.0);
     table.scale = KeyCurve::resolve(scale, scale_s, length, closed, 1.0);
+    table.keyed = (0..n)
+        .map(|k| {
+            let (arc_k, speed) = (table.samples[k].arc_length, table.samples[k].d1.length());
+            let (theta, dtheta) = table.twist.value_and_slope(arc_k);
+            let (scale, dscale) = table.scale.value_and_slope(arc_k);
+            let spread = if length > 0.0 { -closing / length } else { 0.0 };
+            let next = if k + 1 < n { table.samples[k + 1].arc_length } else { arc_k };
+            KeyedSample {
+                theta: theta + spread * arc_k,
+                dtheta: (dtheta + spread) * speed,
+                scale,
+                dscale: dscale * speed,
+                exact: table.twist.key_within(arc_k, next) || table.scale.key_within(arc_k, next),
+            }
+        })
+        .collect();
     table
 }
 
@@ -308,14 +342,25 @@ impl FrameTable {
                 double_reflection(v1, &a.frame, z)
             }
         };
-        let closing = if self.length > 0.0 { -self.closing * arc_length / self.length } else { 0.0 };
-        let theta = self.twist.value(arc_length) + closing;
+        let (ka, kb) = (&self.keyed[k], &self.keyed[k + 1]);
+        let (theta, scale) = if ka.exact {
+            // A key inside the interval: θ or scale may kink there, so from the keys.
+            let closing = if self.length > 0.0 { -self.closing * arc_length / self.length } else { 0.0 };
+            (self.twist.value(arc_length) + closing, self.scale.value(arc_length))
+        } else {
+            // Smooth across the interval: cubic Hermite in t from the samples' values and
+            // t-derivatives (exact for linear keys, O(h⁴) otherwise, ~1e-12 at K = 1024).
+            (
+                w[0] * ka.theta + w[1] * h * ka.dtheta + w[2] * kb.theta + w[3] * h * kb.dtheta,
+                w[0] * ka.scale + w[1] * h * ka.dscale + w[2] * kb.scale + w[3] * h * kb.dscale,
+            )
+        };
         let normal = (a.normal * (1.0 - s) + b.normal * s).normalize_or_zero();
         Lcf {
             origin,
             frame: base.twisted(theta),
             theta,
-            scale: self.scale.value(arc_length),
+            scale,
             arc_length,
             curvature: a.curvature * (1.0 - s) + b.curvature * s,
             normal,
@@ -349,6 +394,35 @@ mod tests {
             })
             .collect();
         BSpline::through_points(&pts, 3, false).unwrap()
+    }
+
+    #[test]
+    fn hermite_twist_and_scale_between_samples_match_the_keys() {
+        // Away from keys θ and scale come from the samples; they must equal the keys' own values
+        // at L(t) (exactly for linear keys, O(h⁴) otherwise), and kinks stay exact.
+        for interpolation in [Interpolation::Linear, Interpolation::Cosine, Interpolation::Cubic] {
+            for closed in [false, true] {
+                let curve = if closed { circle(1.5, 3) } else { helix() };
+                let twist = Keys { interpolation, keys: vec![(0.05, 0.3), (0.4, 4.0), (0.77, -2.0)] };
+                let scale = Keys { interpolation, keys: vec![(0.2, 1.0), (0.6, 2.5)] };
+                let settings = FrameSettings { method: FrameMethod::RotationMinimizing, ..FrameSettings::default() };
+                let table = FrameTable::build(&curve, 512, settings, &twist, &scale);
+                assert!(table.keyed.iter().filter(|k| k.exact).count() <= 10, "only intervals with keys");
+                for i in 0..=2000 {
+                    let t = i as f64 / 2000.0 * 0.999;
+                    let l = table.lcf_at(t);
+                    let arc = table.arc_length_at(t);
+                    let closing = -table.closing * arc / table.length;
+                    let (theta, sc) = (table.twist.value(arc) + closing, table.scale.value(arc));
+                    assert!(
+                        (l.theta - theta).abs() < 1e-9,
+                        "{interpolation:?} closed={closed} t={t}: {}",
+                        l.theta - theta
+                    );
+                    assert!((l.scale - sc).abs() < 1e-9, "{interpolation:?} closed={closed} t={t}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -47,7 +47,11 @@ pub struct GpuSample {
     pub normal: [f32; 3],
     pub scale: f32,
     pub chord: [f32; 3],
-    pub _pad: f32,
+    pub dtheta: f32,
+    pub dscale: f32,
+    pub exact: u32,
+    pub _pad0: f32,
+    pub _pad1: f32,
 }
 
 /// Mirrors `Key`.
@@ -123,7 +127,7 @@ pub struct GpuDetectParams {
 
 const _: () = assert!(size_of::<GpuDetectParams>() == 48);
 const _: () = assert!(size_of::<GpuCurve>() == 96);
-const _: () = assert!(size_of::<GpuSample>() == 96);
+const _: () = assert!(size_of::<GpuSample>() == 112);
 const _: () = assert!(size_of::<GpuKey>() == 16);
 const _: () = assert!(size_of::<GpuCurveState>() == 16);
 const _: () = assert!(size_of::<GpuBinding>() == 24);

@@ -30,12 +30,13 @@ fn upper_key(off: u32, n: u32, x: f32) -> u32 {
     return lo;
 }
 
-fn key_value(off: u32, n: u32, interp: u32, closed: bool, length: f32, default_value: f32, arc: f32) -> f32 {
+// Value and arc-length derivative at `arc` (`KeyCurve::value_and_slope`).
+fn key_value_slope(off: u32, n: u32, interp: u32, closed: bool, length: f32, default_value: f32, arc: f32) -> vec2<f32> {
     if n == 0u {
-        return default_value;
+        return vec2<f32>(default_value, 0.0);
     }
     if n == 1u {
-        return keys[off].value;
+        return vec2<f32>(keys[off].value, 0.0);
     }
     var x = arc;
     var a = 0u;
@@ -50,10 +51,10 @@ fn key_value(off: u32, n: u32, interp: u32, closed: bool, length: f32, default_v
         s_b = select(keys[off + b].s, keys[off].s + length, b == 0u);
     } else {
         if arc <= keys[off].s {
-            return keys[off].value;
+            return vec2<f32>(keys[off].value, 0.0);
         }
         if arc >= keys[off + n - 1u].s {
-            return keys[off + n - 1u].value;
+            return vec2<f32>(keys[off + n - 1u].value, 0.0);
         }
         a = upper_key(off, n, arc) - 1u;
         b = a + 1u;
@@ -63,21 +64,44 @@ fn key_value(off: u32, n: u32, interp: u32, closed: bool, length: f32, default_v
     let h = s_b - s_a;
     let va = keys[off + a].value;
     if h <= 0.0 {
-        return va;
+        return vec2<f32>(va, 0.0);
     }
     let vb = keys[off + b].value;
     let sigma = clamp((x - s_a) / h, 0.0, 1.0);
     if interp == INTERP_LINEAR {
-        return (1.0 - sigma) * va + sigma * vb;
+        return vec2<f32>((1.0 - sigma) * va + sigma * vb, (vb - va) / h);
     }
     if interp == INTERP_COSINE {
         let s2 = (1.0 - cos(sigma * PI)) * 0.5;
-        return (1.0 - s2) * va + s2 * vb;
+        return vec2<f32>((1.0 - s2) * va + s2 * vb, (vb - va) * 0.5 * PI * sin(sigma * PI) / h);
     }
     let ca = 1.0 - sigma;
     let cb = sigma;
-    return ca * va + cb * vb + ((ca * ca * ca - ca) * keys[off + a].m + (cb * cb * cb - cb) * keys[off + b].m) * h * h / 6.0;
+    let ma = keys[off + a].m;
+    let mb = keys[off + b].m;
+    let value = ca * va + cb * vb + ((ca * ca * ca - ca) * ma + (cb * cb * cb - cb) * mb) * h * h / 6.0;
+    let slope = (vb - va) / h + (-(3.0 * ca * ca - 1.0) * ma + (3.0 * cb * cb - 1.0) * mb) * h / 6.0;
+    return vec2<f32>(value, slope);
 }
+
+fn key_value(off: u32, n: u32, interp: u32, closed: bool, length: f32, default_value: f32, arc: f32) -> f32 {
+    return key_value_slope(off, n, interp, closed, length, default_value, arc).x;
+}
+
+// Whether a key of the set sits in the arc-length interval [lo, hi] (or one period on, closed).
+fn key_within(off: u32, n: u32, closed: bool, length: f32, lo: f32, hi: f32) -> bool {
+    if n < 2u {
+        return false;
+    }
+    for (var i = 0u; i < n; i++) {
+        let s = keys[off + i].s;
+        if (s >= lo && s <= hi) || (closed && s + length >= lo && s + length <= hi) {
+            return true;
+        }
+    }
+    return false;
+}
+
 
 // Sample interval k and local s ∈ [0, 1] of t on a table of `count` samples.
 fn table_interval(c: Curve, t_in: f32) -> vec2<f32> {
@@ -126,14 +150,23 @@ fn lcf_at(ci: u32, t: f32) -> Lcf {
         let v1 = a.chord * w.z + (a.d1 * w.y + b.d1 * w.w) * h;
         base = double_reflection(v1, fa, z);
     }
-    let st = states[ci];
-    var closing = 0.0;
-    if st.length > 0.0 {
-        closing = -st.closing * arc / st.length;
+    var theta: f32;
+    var scale: f32;
+    if a.exact == 1u {
+        // A key inside the interval: from the keys (see `FrameTable::lcf_at`).
+        let st = states[ci];
+        var closing = 0.0;
+        if st.length > 0.0 {
+            closing = -st.closing * arc / st.length;
+        }
+        let closed = c.closed == 1u;
+        theta = key_value(c.twist_offset, c.twist_count, c.twist_interp, closed, st.length, 0.0, arc) + closing;
+        scale = key_value(c.scale_offset, c.scale_count, c.scale_interp, closed, st.length, 1.0, arc);
+    } else {
+        // Smooth across the interval: cubic Hermite in t from the samples.
+        theta = w.x * a.theta + w.y * h * a.dtheta + w.z * b.theta + w.w * h * b.dtheta;
+        scale = w.x * a.scale + w.y * h * a.dscale + w.z * b.scale + w.w * h * b.dscale;
     }
-    let closed = c.closed == 1u;
-    let theta = key_value(c.twist_offset, c.twist_count, c.twist_interp, closed, st.length, 0.0, arc) + closing;
-    let scale = key_value(c.scale_offset, c.scale_count, c.scale_interp, closed, st.length, 1.0, arc);
     let normal = normalize_or(a.normal * (1.0 - s) + b.normal * s, vec3<f32>(0.0));
     return Lcf(origin, twisted(base, theta), theta, scale, arc, a.curvature * (1.0 - s) + b.curvature * s, normal);
 }

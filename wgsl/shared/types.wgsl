@@ -40,7 +40,13 @@ struct Sample {
     scale: f32,
     // c(t_k+1) − c(t_k), integrated from c' so it carries no cancellation (zero on the last).
     chord: vec3<f32>,
-    _pad: f32,
+    // dθ/dt and d(scale)/dt here (scan pass output), and 1 where the interval to the next sample
+    // holds a key (`KeyedSample` in `src/frames/table.rs`).
+    dtheta: f32,
+    dscale: f32,
+    exact: u32,
+    _pad0: f32,
+    _pad1: f32,
 }
 
 // A twist or scale key: t and value from the rig; s (arc length) and m (cubic spline second
