@@ -277,3 +277,56 @@ fn coarse_meshes_get_the_density_warning() {
         }
     }
 }
+
+/// `deform --detect` on an overlapping scene: the report's
+/// detection fields filled, and the GPU backend flagging what the CPU flags.
+#[test]
+fn deform_detect_reports_overlaps_on_both_backends() {
+    let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
+    let dir = crate::common::scratch("detect_overlap_cli");
+    axdeform::mesh::write_mesh(&dir.join("rod.obj"), &s.mesh, None).unwrap();
+    std::fs::write(dir.join("rig.json"), &s.rig_json).unwrap();
+    let run = |backend: &str| {
+        let (out, report) = (dir.join(format!("{backend}.ply")), dir.join(format!("{backend}.json")));
+        let (code, err) = crate::cli::run(&[
+            "deform",
+            "--mesh",
+            &dir.join("rod.obj").display().to_string(),
+            "--rig",
+            &dir.join("rig.json").display().to_string(),
+            "--out",
+            &out.display().to_string(),
+            "--backend",
+            backend,
+            "--detect",
+            "--report",
+            &report.display().to_string(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+        let list = |key: &str| -> Vec<u64> {
+            r["detection"][key].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect()
+        };
+        let (flagged, folds) = (list("flagged_vertices"), list("fold_vertices"));
+        assert_eq!(r["detection"]["global"], flagged.len());
+        assert_eq!(r["detection"]["local"], folds.len());
+        assert!(r["detection"]["density_warning"].is_null(), "this rod is dense enough: {}", r["detection"]);
+        assert_eq!(r["detection"]["global_criterion"], "winding");
+        (flagged, r)
+    };
+    let (cpu, _) = run("cpu");
+    let truth = {
+        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig);
+        oracle::truth(&scene.deform_cpu(&tables), &s.mesh.triangles).vertices
+    };
+    let (precision, recall) = oracle::score(&cpu.iter().map(|&v| v as u32).collect::<Vec<_>>(), &truth);
+    assert!(precision >= 0.8 && recall >= 0.9, "{precision} {recall}");
+    if crate::common::gpu("deform_detect_reports_overlaps_on_both_backends (gpu)").is_none() {
+        return;
+    }
+    let (gpu, report) = run("gpu");
+    assert_eq!(report["backend"], "gpu");
+    let differ = cpu.iter().filter(|v| !gpu.contains(v)).count() + gpu.iter().filter(|v| !cpu.contains(v)).count();
+    assert!(differ * 100 <= cpu.len(), "{differ} of {} flags differ between backends", cpu.len());
+}
