@@ -15,17 +15,6 @@ const STAGES: &[(&str, &[&str])] = &[
         &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "shared/dispatch.wgsl", "deform.wgsl"],
     ),
     (
-        "DETECT_FOLD",
-        &[
-            "shared/types.wgsl",
-            "shared/frame_math.wgsl",
-            "shared/lcf.wgsl",
-            "shared/dispatch.wgsl",
-            "shared/detect_bindings.wgsl",
-            "detect_fold.wgsl",
-        ],
-    ),
-    (
         "DETECT_OVERLAP",
         &[
             "shared/types.wgsl",

@@ -93,9 +93,6 @@ fn gpu(c: &mut Criterion) {
     let mut engine = GpuEngine::new(&ctx, &rig, &scene.bindings, &scene.rest_positions).expect("engine");
     let posed = hierarchy::resolve(&rig, &scene.rest_tables);
     engine.pose(&posed, &rig).expect("warm-up pose compiles the pipelines");
-    let broad = det.broad_phase(&tables);
-    engine.upload_detection(&det.sections, &broad, &det.work_list(&broad)).expect("detection data");
-    engine.run(|e| engine.encode_detect(e)).expect("warm-up detect compiles its pipelines");
     let mut g = c.benchmark_group(format!("gpu [{}]", ctx.adapter_name()));
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     g.throughput(Throughput::Elements(scene.bindings.len() as u64));
@@ -107,7 +104,30 @@ fn gpu(c: &mut Criterion) {
     });
     g.bench_function("deform_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_deform(e)).unwrap()));
     g.bench_function("pose_1m_vertices", |b| b.iter(|| engine.pose(&posed, &rig).unwrap()));
-    g.bench_function("detect_pass_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_detect(e)).unwrap()));
+    // With detection: the deform pass writes the fold bits, the overlap pass runs over the busy
+    // segments' vertices, the broad phase is built from the posed curves on the CPU.
+    engine.set_detection(true, &rig);
+    let broad = det.broad_phase(&tables);
+    engine.upload_detection(&det.sections, &broad, &det.work_list(&broad)).expect("detection data");
+    engine
+        .run(|e| {
+            engine.encode_deform(e);
+            engine.encode_detect(e);
+        })
+        .expect("warm-up detect compiles its pipelines");
+    g.bench_function("deform_and_detect_1m_vertices", |b| {
+        b.iter(|| {
+            let broad = det.broad_phase(&tables);
+            engine.upload_detection(&det.sections, &broad, &det.work_list(&broad)).unwrap();
+            engine
+                .run(|e| {
+                    engine.encode_deform(e);
+                    engine.encode_detect(e);
+                })
+                .unwrap();
+            black_box(engine.read_flags().unwrap())
+        })
+    });
     g.bench_function("readback_1m_vertices", |b| b.iter(|| black_box(engine.read_positions().unwrap())));
     g.finish();
 }

@@ -86,6 +86,7 @@ fn gpu_flags_match_cpu_on_every_scene() {
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &cpu_positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        engine.set_detection(true, &scene.rig);
         engine.upload_pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig).unwrap();
         engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad)).unwrap();
         engine

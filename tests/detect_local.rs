@@ -168,7 +168,7 @@ fn deform_detect_colours_folds_orange_and_reports_them() {
     }
 }
 
-/// The WGSL detect pass flags the same vertices as the CPU, except within FOLD_MARGIN of the
+/// The deform pass's fold bits flag the same vertices as the CPU, except within FOLD_MARGIN of the
 /// threshold, on the half circle and on random rigs, for both criteria.
 #[test]
 fn gpu_fold_flags_match_cpu() {
@@ -184,13 +184,14 @@ fn gpu_fold_flags_match_cpu() {
         for criterion in [LocalCriterion::PrincipalNormal, LocalCriterion::Conservative] {
             let mut r = scene.rig.clone();
             r.detect.local_criterion = criterion;
-            let engine = axdeform::gpu::GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+            let mut engine = axdeform::gpu::GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+            engine.set_detection(true, &r);
             let posed = axdeform::frames::hierarchy::resolve(&r, &scene.rest_tables);
             ctx.checked("detect", || {
                 engine.upload_pose(&posed, &r)?;
                 engine.run(|e| {
                     engine.encode_frames(e);
-                    engine.encode_detect(e);
+                    engine.encode_deform(e);
                 })
             })
             .unwrap();

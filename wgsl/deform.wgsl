@@ -10,8 +10,18 @@
 @group(0) @binding(5) var<storage, read> bindings: array<Binding>;
 @group(0) @binding(6) var<storage, read> rest: array<f32>;
 @group(0) @binding(7) var<storage, read_write> deformed: array<f32>;
+// The detect flags: deform has the vertex's LCF at hand, so it writes the fold bit too (the
+// local test of eq 31-32, twin of `fold_measure` in `src/detect/local.rs`), and the overlap pass
+// ORs its bit in afterwards.
+@group(0) @binding(8) var<storage, read_write> flags: array<u32>;
 
 const WG_SIZE: u32 = 64u;
+// `flags_mode`: leave the flags alone (no detection), write the fold bit, or clear them (the
+// global test alone).
+const FLAGS_NONE: u32 = 0u;
+const FLAGS_FOLD: u32 = 1u;
+const FLAGS_CLEAR: u32 = 2u;
+const FLAG_FOLD: u32 = 1u;
 
 @compute @workgroup_size(WG_SIZE)
 fn main(
@@ -29,6 +39,16 @@ fn main(
     if b.weight < 1.0 {
         let r = vec3<f32>(rest[3u * i], rest[3u * i + 1u], rest[3u * i + 2u]);
         p = r + (p - r) * b.weight;
+    }
+    if params.flags_mode == FLAGS_FOLD {
+        let o = (l.frame.x * b.u + l.frame.y * b.v) * l.scale + l.frame.z * b.w;
+        var measure = l.curvature * dot(o, l.normal);
+        if params.criterion == CRITERION_CONSERVATIVE {
+            measure = l.curvature * length(o);
+        }
+        flags[i] = select(0u, FLAG_FOLD, measure >= 1.0);
+    } else if params.flags_mode == FLAGS_CLEAR {
+        flags[i] = 0u;
     }
     deformed[3u * i] = p.x;
     deformed[3u * i + 1u] = p.y;

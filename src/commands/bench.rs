@@ -17,10 +17,11 @@ use crate::rig::{Rig, parse_rig};
 use crate::scene::BoundScene;
 use crate::shapes;
 
-/// Bytes the deform stage must move per vertex: the 24-byte binding read and the 12-byte
-/// position written (tightly packed, no vec3 padding). Rest positions (12 more) are read only
-/// where an influence zone blends, which the bench rod has not.
-pub const DEFORM_BYTES_PER_VERTEX: u64 = 24 + 12;
+/// Bytes each vertex must move in the deform stage as the bench runs it: the 24-byte binding
+/// read, the 12-byte position written (tightly packed, no vec3 padding) and, with detection on,
+/// the 4-byte detect flags the same pass writes. Rest positions (12 more) are read only where an
+/// influence zone blends, which the bench rod has not.
+pub const DEFORM_BYTES_PER_VERTEX: u64 = 24 + 12 + 4;
 
 /// One stage's median time and throughput.
 #[derive(Clone, Debug, Serialize)]
@@ -139,6 +140,8 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
             ctx.pipelines();
             let clock = Instant::now();
             let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+            // Detection on: the deform pass writes the fold bits (timed as deform).
+            engine.set_detection(true, &scene.rig);
             stages.insert("upload".to_owned(), stage(clock.elapsed().as_secs_f64() * 1e3, n));
             // Warm-up: the first dispatch of each pipeline compiles it (lavapipe JITs there).
             engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig)?;
@@ -199,10 +202,16 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
                 let (_, tables) = scene.pose(&posed_rig);
                 let a = clock.elapsed().as_secs_f64() * 1e3;
                 let clock = Instant::now();
-                let out: Vec<DVec3> = std::hint::black_box(scene.deform_cpu(&tables));
+                // With detection on, as on the GPU: the fold measure from the same LCF.
+                let (out, measures) = crate::deform::cpu::deform_measuring(
+                    &scene.bindings,
+                    &scene.rest_positions,
+                    &tables,
+                    detector.settings.local_criterion,
+                );
                 let b = clock.elapsed().as_secs_f64() * 1e3;
                 let clock = Instant::now();
-                std::hint::black_box(detector.detect_cpu(&scene.bindings, &tables, &out));
+                std::hint::black_box(detector.detect_cpu_measured(&scene.bindings, &tables, &out, Some(&measures)));
                 let d = clock.elapsed().as_secs_f64() * 1e3;
                 t_frames.push(a);
                 t_deform.push(b);
@@ -219,7 +228,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         stages.insert("readback".to_owned(), stage(median(t_readback), n));
     }
     notes.push(
-        "detect: fold test + winding count per vertex, broad phase from the posed curves, face passes on flagged vertices"
+        "detection on: deform also writes the fold bit; detect = broad phase (CPU, per curve sample) + the overlap pass over busy segments' vertices + flags back + face passes on what was flagged"
             .to_owned(),
     );
     let ceiling = bandwidth * 1e9 / DEFORM_BYTES_PER_VERTEX as f64;

@@ -161,11 +161,23 @@ pub fn pose_on(
     let (_, tables) = scene.pose(&scene.rig);
     timings.insert("frames".to_owned(), ms(clock));
     let clock = Instant::now();
-    let positions = scene.deform_cpu(&tables);
+    // With detection the fold measure comes from the same LCF evaluation, as on the GPU.
+    let (positions, measures) = match detector {
+        Some(d) => {
+            let (p, m) = crate::deform::cpu::deform_measuring(
+                &scene.bindings,
+                &scene.rest_positions,
+                &tables,
+                d.settings.local_criterion,
+            );
+            (p, Some(m))
+        }
+        None => (scene.deform_cpu(&tables), None),
+    };
     timings.insert("deform".to_owned(), ms(clock));
     let detection = detector.map(|d| {
         let clock = Instant::now();
-        let found = d.detect_cpu(&scene.bindings, &tables, &positions);
+        let found = d.detect_cpu_measured(&scene.bindings, &tables, &positions, measures.as_deref());
         timings.insert("detect".to_owned(), ms(clock));
         found
     });
@@ -181,6 +193,8 @@ fn pose_gpu(
 ) -> Result<(Vec<DVec3>, Option<Detection>), Error> {
     let clock = Instant::now();
     let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    // With detection the deform pass writes the fold bits as it goes.
+    engine.set_detection(detector.is_some(), &scene.rig);
     // Fault injection for the test suite: lose the device mid-run, as a driver reset would.
     if std::env::var_os("AXDEFORM_TEST_LOSE_DEVICE").is_some() {
         ctx.device.destroy();

@@ -16,7 +16,12 @@ pub const FOLD_MARGIN: f64 = 1e-4;
 /// The fold measure of one vertex: κ·(o·N) (or κ·|o|); the vertex folds where it is ≥ 1.
 #[must_use]
 pub fn fold_measure(b: &Binding, tables: &[FrameTable], criterion: LocalCriterion) -> f64 {
-    let lcf = tables[b.curve as usize].lcf_at(b.t);
+    measure_at(b, &tables[b.curve as usize].lcf_at(b.t), criterion)
+}
+
+/// [`fold_measure`] from the vertex's LCF, already evaluated.
+#[must_use]
+pub fn measure_at(b: &Binding, lcf: &crate::frames::table::Lcf, criterion: LocalCriterion) -> f64 {
     let f = lcf.frame;
     // The offset of the deformed point from its curve point, before influence blending: the
     // blend moves material towards its rest place, it does not change the axial map's fold.

@@ -156,13 +156,30 @@ impl Detector {
         positions: &[DVec3],
         broad: &BroadPhase,
     ) -> Vec<u32> {
+        self.per_vertex_measured(bindings, tables, positions, broad, None)
+    }
+
+    /// [`Detector::per_vertex`] with the fold measures already taken (by
+    /// [`crate::deform::cpu::deform_measuring`], under this detector's criterion).
+    #[must_use]
+    pub fn per_vertex_measured(
+        &self,
+        bindings: &[Binding],
+        tables: &[FrameTable],
+        positions: &[DVec3],
+        broad: &BroadPhase,
+        measures: Option<&[f64]>,
+    ) -> Vec<u32> {
         let input = OverlapInput { bindings, positions, tables, sections: &self.sections, broad };
         (0..bindings.len())
             .into_par_iter()
             .map(|i| {
                 let mut bits = 0;
                 if self.settings.local {
-                    let m = fold_measure(&bindings[i], tables, self.settings.local_criterion);
+                    let m = match measures {
+                        Some(m) => m[i],
+                        None => fold_measure(&bindings[i], tables, self.settings.local_criterion),
+                    };
                     if m >= 1.0 {
                         bits |= FLAG_FOLD;
                     }
@@ -226,8 +243,20 @@ impl Detector {
     /// The whole of detection on the CPU.
     #[must_use]
     pub fn detect_cpu(&self, bindings: &[Binding], tables: &[FrameTable], positions: &[DVec3]) -> Detection {
+        self.detect_cpu_measured(bindings, tables, positions, None)
+    }
+
+    /// [`Detector::detect_cpu`] with the fold measures already taken.
+    #[must_use]
+    pub fn detect_cpu_measured(
+        &self,
+        bindings: &[Binding],
+        tables: &[FrameTable],
+        positions: &[DVec3],
+        measures: Option<&[f64]>,
+    ) -> Detection {
         let broad = self.broad_phase(tables);
-        let flags = self.per_vertex(bindings, tables, positions, &broad);
+        let flags = self.per_vertex_measured(bindings, tables, positions, &broad, measures);
         self.finish(&flags, positions)
     }
 }

@@ -21,6 +21,10 @@ use crate::rig::{GlobalCriterion, Rig};
 
 /// Workgroup size of every stage (`WG_SIZE` in the WGSL files).
 pub const WG_SIZE: u32 = 64;
+/// `flags_mode` of the deform pass (`FLAGS_*` in `wgsl/deform.wgsl`).
+const FLAGS_NONE: u32 = 0;
+const FLAGS_FOLD: u32 = 1;
+const FLAGS_CLEAR: u32 = 2;
 /// Most keys per twist or scale set (`MAX_KEYS` in `wgsl/frames_scan.wgsl`).
 pub const MAX_KEYS: usize = 64;
 
@@ -36,8 +40,10 @@ struct Chunk {
     detect_values: GpuDetectParams,
     detect_group: wgpu::BindGroup,
     bindings: wgpu::Buffer,
+    deform_params: wgpu::Buffer,
+    deform_values: GpuDeformParams,
     // Kept alive for the bind groups.
-    _buffers: [wgpu::Buffer; 2],
+    _buffers: [wgpu::Buffer; 1],
 }
 
 /// Where the parts of the detect pass's data buffer start (u32 index), and its capacity.
@@ -159,15 +165,16 @@ impl<'c> GpuEngine<'c> {
                 let len = max_chunk.min(bindings.len() - start);
                 let part = &bindings[start..start + len];
                 let gpu: Vec<GpuBinding> = part.iter().map(GpuBinding::from).collect();
+                let deform_values = GpuDeformParams {
+                    vertex_count: len as u32,
+                    flags_mode: FLAGS_NONE,
+                    criterion: rig.detect.local_criterion.gpu_id(),
+                    _pad0: 0,
+                };
                 let params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("axdeform.deform_params"),
-                    contents: bytemuck::bytes_of(&GpuDeformParams {
-                        vertex_count: len as u32,
-                        _pad0: 0,
-                        _pad1: 0,
-                        _pad2: 0,
-                    }),
-                    usage: wgpu::BufferUsages::UNIFORM,
+                    contents: bytemuck::bytes_of(&deform_values),
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 });
                 let bind_buf =
                     storage(ctx, "axdeform.bindings", bytemuck::cast_slice(&gpu), wgpu::BufferUsages::empty());
@@ -180,9 +187,11 @@ impl<'c> GpuEngine<'c> {
                     zeroed(ctx, "axdeform.rest (unused)", 16)
                 };
                 let deformed = zeroed(ctx, "axdeform.deformed", (len * 12) as u64);
-                let bind_group = p
-                    .deform
-                    .bind(&ctx.device, &[&params, &headers, &samples, &keys, &states, &bind_buf, &rest_buf, &deformed]);
+                let flags = zeroed(ctx, "axdeform.flags", (len * 4) as u64);
+                let bind_group = p.deform.bind(
+                    &ctx.device,
+                    &[&params, &headers, &samples, &keys, &states, &bind_buf, &rest_buf, &deformed, &flags],
+                );
                 let detect = rig.detect;
                 let detect_values = GpuDetectParams {
                     vertex_count: len as u32,
@@ -204,8 +213,7 @@ impl<'c> GpuEngine<'c> {
                     contents: bytemuck::bytes_of(&detect_values),
                     usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 });
-                let flags = zeroed(ctx, "axdeform.flags", (len * 4) as u64);
-                let detect_group = p.detect_fold.bind(
+                let detect_group = p.detect_overlap.bind(
                     &ctx.device,
                     &[&detect_params, &headers, &samples, &keys, &states, &bind_buf, &deformed, &detect_data, &flags],
                 );
@@ -219,7 +227,9 @@ impl<'c> GpuEngine<'c> {
                     detect_values,
                     detect_group,
                     bindings: bind_buf,
-                    _buffers: [params, rest_buf],
+                    deform_params: params,
+                    deform_values,
+                    _buffers: [rest_buf],
                 });
                 start += len;
             }
@@ -283,7 +293,7 @@ impl<'c> GpuEngine<'c> {
                 self.detect_layout.capacity = capacity;
                 let p = self.ctx.pipelines();
                 for chunk in &mut self.chunks {
-                    chunk.detect_group = p.detect_fold.bind(
+                    chunk.detect_group = p.detect_overlap.bind(
                         &self.ctx.device,
                         &[
                             &chunk.detect_params,
@@ -336,6 +346,22 @@ impl<'c> GpuEngine<'c> {
         })
     }
 
+    /// Turns detection on or off for the following poses: on, the deform pass also writes each
+    /// vertex's detect flags (the fold bit where the rig's local test is on, else zero) for the
+    /// overlap pass and [`GpuEngine::read_flags`]. Off (the default), it writes only positions.
+    pub fn set_detection(&mut self, on: bool, rig: &Rig) {
+        let mode = match (on, rig.detect.local) {
+            (false, _) => FLAGS_NONE,
+            (true, true) => FLAGS_FOLD,
+            (true, false) => FLAGS_CLEAR,
+        };
+        for chunk in &mut self.chunks {
+            chunk.deform_values.flags_mode = mode;
+            chunk.deform_values.criterion = rig.detect.local_criterion.gpu_id();
+            self.ctx.queue.write_buffer(&chunk.deform_params, 0, bytemuck::bytes_of(&chunk.deform_values));
+        }
+    }
+
     /// Records the frames pass and the scan.
     pub fn encode_frames(&self, encoder: &mut wgpu::CommandEncoder) {
         let p = self.ctx.pipelines();
@@ -376,11 +402,11 @@ impl<'c> GpuEngine<'c> {
         self.encode_per_vertex(encoder, &self.ctx.pipelines().deform, |c| &c.bind_group);
     }
 
-    /// Records the detect pass over every chunk (after frames and deform: it reads the deformed
-    /// positions, and the broad phase from [`GpuEngine::upload_detection`]).
+    /// Records the overlap pass over each chunk's work list (after a deform pass with detection
+    /// on, which wrote the fold bits: it reads the deformed positions and the flags, and the broad
+    /// phase from [`GpuEngine::upload_detection`]). Nothing when no segment is busy.
     pub fn encode_detect(&self, encoder: &mut wgpu::CommandEncoder) {
         let p = self.ctx.pipelines();
-        self.encode_per_vertex(encoder, &p.detect_fold, |c| &c.detect_group);
         if !self.overlap_enabled || self.chunks.iter().all(|c| c.detect_values.work_count == 0) {
             return;
         }

@@ -23,7 +23,6 @@ pub struct Pipelines {
     pub frames: Stage,
     pub frames_scan: Stage,
     pub deform: Stage,
-    pub detect_fold: Stage,
     pub detect_overlap: Stage,
 }
 
@@ -31,7 +30,8 @@ pub struct Pipelines {
 pub const FRAMES_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
 /// Bindings of `wgsl/frames_scan.wgsl`: params, curves, samples, keys, states.
 pub const SCAN_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadWrite, Slot::ReadWrite, Slot::ReadWrite];
-/// Bindings of `wgsl/deform.wgsl`: params, curves, samples, keys, states, bindings, rest, deformed.
+/// Bindings of `wgsl/deform.wgsl`: params, curves, samples, keys, states, bindings, rest,
+/// deformed, flags.
 pub const DEFORM_SLOTS: &[Slot] = &[
     Slot::Uniform,
     Slot::ReadOnly,
@@ -41,9 +41,10 @@ pub const DEFORM_SLOTS: &[Slot] = &[
     Slot::ReadOnly,
     Slot::ReadOnly,
     Slot::ReadWrite,
+    Slot::ReadWrite,
 ];
 
-/// Bindings of both detect passes (`wgsl/shared/detect_bindings.wgsl`): params, curves, samples, keys, states, bindings, deformed,
+/// Bindings of the overlap pass (`wgsl/shared/detect_bindings.wgsl`): params, curves, samples, keys, states, bindings, deformed,
 /// detect data (sections, caps, broad phase), flags — eight storage buffers, WebGPU's default
 /// per-stage limit.
 pub const DETECT_SLOTS: &[Slot] = &[
@@ -66,7 +67,6 @@ impl Pipelines {
             frames: Stage::new(device, "axdeform.frames", shaders::FRAMES, FRAMES_SLOTS),
             frames_scan: Stage::new(device, "axdeform.frames_scan", shaders::FRAMES_SCAN, SCAN_SLOTS),
             deform: Stage::new(device, "axdeform.deform", shaders::DEFORM, DEFORM_SLOTS),
-            detect_fold: Stage::new(device, "axdeform.detect_fold", shaders::DETECT_FOLD, DETECT_SLOTS),
             detect_overlap: Stage::new(device, "axdeform.detect_overlap", shaders::DETECT_OVERLAP, DETECT_SLOTS),
         }
     }

@@ -101,9 +101,11 @@ pub struct GpuFramesParams {
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuDeformParams {
     pub vertex_count: u32,
+    /// What deform writes to the detect flags: `FLAGS_*` in `wgsl/deform.wgsl`.
+    pub flags_mode: u32,
+    /// 0 principal normal, 1 conservative (`CRITERION_*` in the WGSL).
+    pub criterion: u32,
     pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
 }
 
 /// Mirrors `DetectParams`.

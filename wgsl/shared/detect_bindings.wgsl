@@ -1,5 +1,5 @@
-// Bindings of both detect passes (`wgsl/detect_fold.wgsl`, `wgsl/detect_overlap.wgsl`): one
-// bind group layout, `DETECT_SLOTS` in `src/gpu/pipelines.rs`. Flag bits: `FLAG_*` in
+// Bindings of the overlap pass (`wgsl/detect_overlap.wgsl`), `DETECT_SLOTS` in
+// `src/gpu/pipelines.rs`. Flag bits: `FLAG_*` in
 // `src/detect/mod.rs`.
 
 @group(0) @binding(0) var<uniform> params: DetectParams;

@@ -85,9 +85,9 @@ struct FramesParams {
 
 struct DeformParams {
     vertex_count: u32,
+    flags_mode: u32,
+    criterion: u32,
     _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 struct DetectParams {
