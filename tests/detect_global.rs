@@ -279,8 +279,8 @@ fn coarse_meshes_get_the_density_warning() {
     }
 }
 
-/// `deform --detect` on an overlapping scene: the report's
-/// detection fields filled, and the GPU backend flagging what the CPU flags.
+/// `deform --detect` on an overlapping scene: the report's detection fields filled, the flags
+/// scored against the oracle, and the GPU backend flagging what the CPU flags.
 #[test]
 fn deform_detect_reports_overlaps_on_both_backends() {
     let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();

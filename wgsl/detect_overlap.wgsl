@@ -1,6 +1,6 @@
-// Detect pass 2, per vertex: the axial winding count, twin of `winding` in
-// `src/detect/winding.rs` (read that file's docs for the criterion). Runs after the fold pass
-// and the deform pass (it reads the deformed positions) and ORs bit 1 = overlap into the
+// Detect pass, per vertex: the axial winding count, twin of `winding` in `src/detect/winding.rs`
+// (read that file's docs for the criterion). Runs after the deform pass with detection on (it
+// reads the deformed positions and the fold bits deform wrote) and ORs bit 1 = overlap into the
 // vertex's flags. It runs only over the work list, the vertices of segments that are not clean:
 // on an ordinary pose that list is empty and the pass is not dispatched.
 // Dilation and the exact face pass follow on the CPU.

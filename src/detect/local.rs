@@ -3,7 +3,7 @@
 //! along N is 1 − κ·(o·N), so at 1 the cross-section's material crosses the curve's centre of
 //! curvature and turns inside out. The thesis's conservative form κ·|o| ≥ 1 flags every
 //! direction at that distance. Folds are reported apart from overlaps (DESIGN.md §4
-//! `fold_vertices`). Twin of `wgsl/detect_fold.wgsl`.
+//! `fold_vertices`). Twin of the fold bit the deform pass writes (`wgsl/deform.wgsl`).
 
 use crate::bind::Binding;
 use crate::frames::FrameTable;

@@ -1,7 +1,7 @@
 //! Stage 4, detect: where the deformed surface runs into itself (thesis chapter 4).
 //!
 //! Per vertex, in parallel, on either backend (the CPU functions here are the reference twins of
-//! `wgsl/detect_fold.wgsl` and `wgsl/detect_overlap.wgsl`):
+//! the fold bit in `wgsl/deform.wgsl` and `wgsl/detect_overlap.wgsl`):
 //!
 //! 1. **Fold** ([`local`], eq 31–32): κ·(o·N) ≥ 1 — material turned inside out. Reported as
 //!    `fold_vertices`, orange.

@@ -1,4 +1,4 @@
-//! The per-vertex overlap test, the **axial winding count**: CPU twin of the overlap half of
+//! The per-vertex overlap test, the **axial winding count**: CPU twin of
 //! `wgsl/detect_overlap.wgsl`.
 //!
 //! The axial map sends (t, u, v) to c(t) + s(t)·(u·lx + v·ly). A deformed point p is covered once

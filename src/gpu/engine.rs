@@ -411,7 +411,7 @@ impl<'c> GpuEngine<'c> {
             return;
         }
         // Its own compute pass, over each chunk's work list only: it reads and updates the flags
-        // the fold pass wrote.
+        // the deform pass wrote.
         let max = self.ctx.limits.max_compute_workgroups_per_dimension;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(p.detect_overlap.label),
