@@ -231,7 +231,7 @@ fn bench_json_has_the_contract_fields() {
     for key in ["pose_ms", "bandwidth_gbs", "ceiling_vertices_per_s"] {
         assert!(r[key].as_f64().unwrap() > 0.0, "{key}");
     }
-    assert_eq!(r["bytes_per_vertex"], 36);
+    assert_eq!(r["bytes_per_vertex"], 40, "binding read, position and detect flags written");
     let bad = run(&["bench", "--vertices", "3"]);
     assert_eq!(bad.0, 2, "{}", bad.1);
 }
