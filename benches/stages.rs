@@ -31,11 +31,6 @@ fn scene() -> (axdeform::rig::Rig, axdeform::mesh::Mesh) {
     (rig, shapes::tube(0.0, 5.0, 0.3, rings, segments))
 }
 
-/// Detection prepared for a bound scene (sections, adjacency: once per rest state).
-fn detector(scene: &BoundScene, mesh: &axdeform::mesh::Mesh) -> Detector {
-    Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &mesh.triangles)
-}
-
 fn cpu(c: &mut Criterion) {
     let (rig, mesh) = scene();
     let positions = mesh.positions.clone();
@@ -57,7 +52,7 @@ fn cpu(c: &mut Criterion) {
     g.throughput(Throughput::Elements(positions.len() as u64));
     g.bench_function("deform_1m_vertices", |b| b.iter(|| black_box(scene.deform_cpu(black_box(&tables)))));
     // Detection per pose: broad phase, fold + winding count per vertex, face passes.
-    let det = detector(&scene, &mesh);
+    let det = Detector::of_scene(&scene, &mesh.triangles);
     let posed_positions = scene.deform_cpu(&tables);
     g.bench_function("detect_1m_vertices", |b| {
         b.iter(|| black_box(det.detect_cpu(&scene.bindings, black_box(&tables), &posed_positions)))
@@ -88,7 +83,7 @@ fn gpu(c: &mut Criterion) {
     };
     let (rig, mesh) = scene();
     let scene = BoundScene::bind(rig.clone(), mesh.positions.clone());
-    let det = detector(&scene, &mesh);
+    let det = Detector::of_scene(&scene, &mesh.triangles);
     let (_, tables) = scene.pose(&rig);
     let mut engine = GpuEngine::new(&ctx, &rig, &scene.bindings, &scene.rest_positions).expect("engine");
     let posed = hierarchy::resolve(&rig, &scene.rest_tables);

@@ -19,8 +19,7 @@ pub fn score_scene(s: &Scene) -> Scored {
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
     let (_, tables) = scene.pose(&scene.rig);
     let positions = scene.deform_cpu(&tables);
-    let detector =
-        Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles);
+    let detector = Detector::of_scene(&scene, &s.mesh.triangles);
     let detection = detector.detect_cpu(&scene.bindings, &tables, &positions);
     let truth = oracle::truth(&positions, &s.mesh.triangles);
     let (precision, recall) = oracle::score(&detection.flagged, &truth.vertices);
@@ -76,13 +75,7 @@ fn gpu_flags_match_cpu_on_every_scene() {
         let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
         let (_, tables) = scene.pose(&scene.rig);
         let cpu_positions = scene.deform_cpu(&tables);
-        let detector = Detector::new(
-            scene.rig.detect,
-            &scene.bindings,
-            &scene.rest_positions,
-            &scene.rest_tables,
-            &s.mesh.triangles,
-        );
+        let detector = Detector::of_scene(&scene, &s.mesh.triangles);
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &cpu_positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
@@ -177,8 +170,7 @@ fn winding_count_on_parallel_legs_is_the_analytic_inside_test() {
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
     let (_, tables) = scene.pose(&scene.rig);
     let positions = scene.deform_cpu(&tables);
-    let d =
-        Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles);
+    let d = Detector::of_scene(&scene, &s.mesh.triangles);
     let broad = d.broad_phase(&tables);
     let input = OverlapInput {
         bindings: &scene.bindings,
@@ -240,13 +232,7 @@ fn the_broad_phase_keeps_per_vertex_work_local() {
         let s = detection_scenes().into_iter().find(|s| s.name == name).unwrap();
         let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
         let (_, tables) = scene.pose(&scene.rig);
-        let d = Detector::new(
-            scene.rig.detect,
-            &scene.bindings,
-            &scene.rest_positions,
-            &scene.rest_tables,
-            &s.mesh.triangles,
-        );
+        let d = Detector::of_scene(&scene, &s.mesh.triangles);
         let broad = d.broad_phase(&tables);
         let segments = broad.offsets.len() - 1;
         let busy = broad.busy_segments();

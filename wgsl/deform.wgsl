@@ -41,12 +41,7 @@ fn main(
         p = r + (p - r) * b.weight;
     }
     if params.flags_mode == FLAGS_FOLD {
-        let o = (l.frame.x * b.u + l.frame.y * b.v) * l.scale + l.frame.z * b.w;
-        var measure = l.curvature * dot(o, l.normal);
-        if params.criterion == CRITERION_CONSERVATIVE {
-            measure = l.curvature * length(o);
-        }
-        flags[i] = select(0u, FLAG_FOLD, measure >= 1.0);
+        flags[i] = select(0u, FLAG_FOLD, fold_measure(b, l, params.criterion) >= 1.0);
     } else if params.flags_mode == FLAGS_CLEAR {
         flags[i] = 0u;
     }

@@ -128,8 +128,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
     let scene = BoundScene::bind(rig(0), mesh.positions);
     let bind_ms = clock.elapsed().as_secs_f64() * 1e3;
     // Sections and face adjacency: once per rest state, like binding (not timed per pose).
-    let detector =
-        Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &mesh.triangles);
+    let detector = Detector::of_scene(&scene, &mesh.triangles);
     let mut stages = BTreeMap::new();
     stages.insert("bind".to_owned(), stage(bind_ms, n));
     let (mut t_frames, mut t_deform, mut t_pose, mut t_readback) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());

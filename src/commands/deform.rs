@@ -62,9 +62,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let (posed, tables) = scene.pose(&scene.rig);
     notes.extend(hierarchy::frame_warnings(&scene.rig, &posed, &tables));
     let ctx = open_backend(args.backend, &mut notes)?;
-    let detector = args.detect.then(|| {
-        Detector::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &rest.triangles)
-    });
+    let detector = args.detect.then(|| Detector::of_scene(&scene, &rest.triangles));
     let done = pose_on(args.backend, ctx.as_ref(), &scene, detector.as_ref(), &mut timings, &mut notes)?;
     let out_mesh = Mesh { positions: done.positions, triangles: rest.triangles.clone() };
     check_finite(&out_mesh.positions)?;
@@ -72,10 +70,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let mut detection = None;
     if let Some(found) = &done.detection {
         colors = Some(super::report::detection_colors(out_mesh.positions.len(), found));
-        let density =
-            crate::detect::surface::density_warning(&scene.bindings, &tables, &out_mesh.positions, &out_mesh.triangles);
-        let names: Vec<String> = scene.rig.curves.iter().map(|c| c.name.clone()).collect();
-        let density = density.map(|w| w.message(&names));
+        let density = super::report::density_note(&scene, &tables, &out_mesh);
         if let Some(w) = &density {
             notes.push(w.clone());
         }

@@ -185,13 +185,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let clock = Instant::now();
         let rig = parse_rig(Path::new(&format!("<embedded scene {}>", s.name)), &s.rig_json)?;
         let scene = BoundScene::bind(rig, s.mesh.positions.clone());
-        let detector = Detector::new(
-            scene.rig.detect,
-            &scene.bindings,
-            &scene.rest_positions,
-            &scene.rest_tables,
-            &s.mesh.triangles,
-        );
+        let detector = Detector::of_scene(&scene, &s.mesh.triangles);
         let mut timings = std::collections::BTreeMap::new();
         let mut notes = opening.clone();
         let done = pose_on(backend, ctx.as_ref(), &scene, Some(&detector), &mut timings, &mut notes)?;
@@ -210,10 +204,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         timings.insert("total".to_owned(), ms);
         let mut report = Report::of_scene(&scene, backend_name.clone(), adapter, posed.triangles.len(), timings, notes);
         let (_, tables) = scene.pose(&scene.rig);
-        let names: Vec<String> = scene.rig.curves.iter().map(|c| c.name.clone()).collect();
-        let density =
-            crate::detect::surface::density_warning(&scene.bindings, &tables, &posed.positions, &posed.triangles)
-                .map(|w| w.message(&names));
+        let density = super::report::density_note(&scene, &tables, &posed);
         report.detection = Some(super::report::detection_json(&found, &scene.rig.detect, density.as_deref()));
         report.write(&out.join(format!("{}.json", s.name)))?;
         rows.push(DemoRow {

@@ -41,6 +41,18 @@ pub fn detection_colors(vertices: usize, found: &Detection) -> Vec<[f32; 3]> {
     c
 }
 
+/// The eq 34 mesh-density warning for a posed mesh of `scene`, as the report's one line.
+#[must_use]
+pub fn density_note(
+    scene: &crate::scene::BoundScene,
+    tables: &[crate::frames::FrameTable],
+    posed: &crate::mesh::Mesh,
+) -> Option<String> {
+    let names: Vec<String> = scene.rig.curves.iter().map(|c| c.name.clone()).collect();
+    crate::detect::surface::density_warning(&scene.bindings, tables, &posed.positions, &posed.triangles)
+        .map(|w| w.message(&names))
+}
+
 /// The report's `detection` object (DESIGN.md §4).
 #[must_use]
 pub fn detection_json(

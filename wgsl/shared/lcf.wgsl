@@ -170,3 +170,13 @@ fn lcf_at(ci: u32, t: f32) -> Lcf {
     let normal = normalize_or(a.normal * (1.0 - s) + b.normal * s, vec3<f32>(0.0));
     return Lcf(origin, twisted(base, theta), theta, scale, arc, a.curvature * (1.0 - s) + b.curvature * s, normal);
 }
+
+// The fold measure of a vertex bound by b at its LCF l (eq 31-32): κ·(o·N), or κ·|o| under the
+// conservative criterion. Twin of `measure_at` in `src/detect/local.rs`.
+fn fold_measure(b: Binding, l: Lcf, criterion: u32) -> f32 {
+    let o = (l.frame.x * b.u + l.frame.y * b.v) * l.scale + l.frame.z * b.w;
+    if criterion == CRITERION_CONSERVATIVE {
+        return l.curvature * length(o);
+    }
+    return l.curvature * dot(o, l.normal);
+}
