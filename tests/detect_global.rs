@@ -317,3 +317,76 @@ fn deform_detect_reports_overlaps_on_both_backends() {
     let differ = cpu.iter().filter(|v| !gpu.contains(v)).count() + gpu.iter().filter(|v| !cpu.contains(v)).count();
     assert!(differ * 100 <= cpu.len(), "{differ} of {} flags differ between backends", cpu.len());
 }
+
+/// Random rigs (every frame method and interpolation, influence zones, strong bends that fold
+/// and overlap): the GPU's per-vertex flags equal the CPU's outside the decision margins.
+#[test]
+fn gpu_overlap_flags_match_cpu_on_random_rigs() {
+    use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP, FLAG_UNCERTAIN};
+    use axdeform::frames::hierarchy;
+    use axdeform::gpu::GpuEngine;
+    let Some(ctx) = crate::common::gpu("gpu_overlap_flags_match_cpu_on_random_rigs") else { return };
+    let mut rng = crate::common::Rng(2026);
+    let mesh = axdeform::shapes::tube(0.0, 4.0, 0.5, 80, 16);
+    let (mut overlapping, mut compared) = (0, 0);
+    for n in 0..8 {
+        let scene = BoundScene::bind(rig(&crate::common::random_rig(&mut rng, 4.0)), mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig);
+        let positions = scene.deform_cpu(&tables);
+        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let broad = detector.broad_phase(&tables);
+        let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
+        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        engine.set_detection(true, &scene.rig);
+        engine.upload_pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig).unwrap();
+        engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad)).unwrap();
+        engine
+            .run(|e| {
+                engine.encode_frames(e);
+                engine.encode_deform(e);
+                engine.encode_detect(e);
+            })
+            .unwrap();
+        let gpu = engine.read_flags().unwrap();
+        let mut uncertain = 0;
+        for (i, (&c, &g)) in cpu.iter().zip(&gpu).enumerate() {
+            if c & FLAG_UNCERTAIN != 0 {
+                uncertain += 1;
+                continue;
+            }
+            assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP), g, "rig {n}: vertex {i} (cpu {c:#b}, gpu {g:#b})");
+            compared += 1;
+        }
+        assert!(uncertain * 10 < cpu.len(), "rig {n}: {uncertain} uncertain");
+        overlapping += usize::from(cpu.iter().any(|&c| c & FLAG_OVERLAP != 0));
+    }
+    assert!(overlapping >= 2 && compared > 8000, "{overlapping} rigs overlap, {compared} vertices compared");
+}
+
+/// Detection on meshes without faces, on a ribbon, and with every test off never fails and
+/// keeps its meaning: no faces, no face passes; nothing on, nothing flagged.
+#[test]
+fn detection_handles_point_clouds_sheets_and_disabled_tests() {
+    let json = r#"{"version":1,"curves":[{"name":"rod","through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],
+        "pose":{"through_points":[[0,0,0],[1,0,0.9],[1.2,0,0.2],[0.4,0,0.25]]}}]}"#;
+    let tube = axdeform::shapes::tube(0.0, 3.0, 0.3, 90, 16);
+    let ribbon = axdeform::shapes::ribbon(0.0, 3.0, 0.6, 90, 7);
+    for (name, mesh) in [("tube", &tube), ("ribbon", &ribbon)] {
+        let scene = BoundScene::bind(rig(json), mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig);
+        let positions = scene.deform_cpu(&tables);
+        let full = Detector::of_scene(&scene, &mesh.triangles).detect_cpu(&scene.bindings, &tables, &positions);
+        let cloud = Detector::of_scene(&scene, &[]).detect_cpu(&scene.bindings, &tables, &positions);
+        assert_eq!(cloud.crossing_faces, 0, "{name}");
+        assert!(cloud.flagged.iter().all(|v| full.flagged.contains(v)), "{name}: no faces flags a subset");
+        let mut off = scene.rig.detect;
+        off.local = false;
+        off.global = false;
+        let none = Detector::new(off, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &mesh.triangles)
+            .detect_cpu(&scene.bindings, &tables, &positions);
+        assert!(none.flagged.is_empty() && none.folds.is_empty(), "{name}");
+        if name == "tube" {
+            assert!(!full.flagged.is_empty(), "this pose folds the tube back onto itself");
+        }
+    }
+}
