@@ -65,7 +65,7 @@ fn gpu_layouts_match_wgsl() {
             "Sample",
             rust_layout!(
                 GpuSample, position, arc_length, d1, curvature, frame_x, segment, frame_z, theta, normal, scale, chord,
-                dtheta, dscale, exact, _pad0, _pad1
+                dtheta, dscale, exact, cos_theta, sin_theta
             ),
         ),
         ("Key", rust_layout!(GpuKey, t, value, s, m)),

@@ -204,7 +204,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let speed = sqrt(dot(d1, d1));
         let tw = key_value_slope(c.twist_offset, c.twist_count, c.twist_interp, closed, length, 0.0, s);
         let sc = key_value_slope(c.scale_offset, c.scale_count, c.scale_interp, closed, length, 1.0, s);
-        samples[base + k].theta = tw.x + spread * s;
+        let theta = tw.x + spread * s;
+        samples[base + k].theta = theta;
+        samples[base + k].cos_theta = cos(theta);
+        samples[base + k].sin_theta = sin(theta);
         samples[base + k].dtheta = (tw.y + spread) * speed;
         samples[base + k].scale = sc.x;
         samples[base + k].dscale = sc.y * speed;

@@ -50,8 +50,8 @@ pub struct GpuSample {
     pub dtheta: f32,
     pub dscale: f32,
     pub exact: u32,
-    pub _pad0: f32,
-    pub _pad1: f32,
+    pub cos_theta: f32,
+    pub sin_theta: f32,
 }
 
 /// Mirrors `Key`.

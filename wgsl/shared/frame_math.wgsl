@@ -59,9 +59,25 @@ fn double_reflection(v1: vec3<f32>, f0: Frame, t1: vec3<f32>) -> Frame {
 
 // x' = cosθ·x + sinθ·y, y' = −sinθ·x + cosθ·y.
 fn twisted(f: Frame, theta: f32) -> Frame {
-    let s = sin(theta);
-    let c = cos(theta);
+    return twisted_cs(f, cos(theta), sin(theta));
+}
+
+// `f` turned about its z by the angle whose cosine and sine are c and s.
+fn twisted_cs(f: Frame, c: f32, s: f32) -> Frame {
     return Frame(f.x * c + f.y * s, f.y * c - f.x * s, f.z);
+}
+
+// cos and sin of θ = θ₀ + δ from cos θ₀ and sin θ₀: for |δ| ≤ 1/4 by the angle-sum identity with
+// Taylor series of δ (truncation below 1.3e-8, under f32 rounding), else by cos and sin of θ.
+fn cos_sin_near(theta: f32, theta0: f32, c0: f32, s0: f32) -> vec2<f32> {
+    let d = theta - theta0;
+    if abs(d) > 0.25 {
+        return vec2<f32>(cos(theta), sin(theta));
+    }
+    let d2 = d * d;
+    let cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0));
+    let sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0));
+    return vec2<f32>(c0 * cd - s0 * sd, s0 * cd + c0 * sd);
 }
 
 // Cubic Hermite basis (h00, h10, h01, h11) at s.

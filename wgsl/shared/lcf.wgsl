@@ -168,7 +168,9 @@ fn lcf_at(ci: u32, t: f32) -> Lcf {
         scale = w.x * a.scale + w.y * h * a.dscale + w.z * b.scale + w.w * h * b.dscale;
     }
     let normal = normalize_or(a.normal * (1.0 - s) + b.normal * s, vec3<f32>(0.0));
-    return Lcf(origin, twisted(base, theta), theta, scale, arc, a.curvature * (1.0 - s) + b.curvature * s, normal);
+    let cs = cos_sin_near(theta, a.theta, a.cos_theta, a.sin_theta);
+    let frame = twisted_cs(base, cs.x, cs.y);
+    return Lcf(origin, frame, theta, scale, arc, a.curvature * (1.0 - s) + b.curvature * s, normal);
 }
 
 // The fold measure of a vertex bound by b at its LCF l (eq 31-32): κ·(o·N), or κ·|o| under the

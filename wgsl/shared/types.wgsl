@@ -45,8 +45,10 @@ struct Sample {
     dtheta: f32,
     dscale: f32,
     exact: u32,
-    _pad0: f32,
-    _pad1: f32,
+    // cos θ and sin θ here: `lcf_at` turns them by the small angle to θ(t) (GPU only; sin and cos
+    // per vertex cost a third of the deform pass on lavapipe).
+    cos_theta: f32,
+    sin_theta: f32,
 }
 
 // A twist or scale key: t and value from the rig; s (arc length) and m (cubic spline second
