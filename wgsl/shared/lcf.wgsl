@@ -2,14 +2,13 @@
 // `FrameTable::lcf_at` in `src/frames/table.rs` and `KeyCurve::value` in `src/frames/keys.rs`.
 // Expects the including stage to bind `curves`, `samples`, `keys` and `states`.
 
+// The LCF at t: what the deform pass needs. Curvature and principal normal, for the fold test
+// only, come from `fold_terms` (not computed here: most poses never ask).
 struct Lcf {
     origin: vec3<f32>,
     frame: Frame,
     theta: f32,
     scale: f32,
-    arc_length: f32,
-    curvature: f32,
-    normal: vec3<f32>,
 }
 
 // First key index whose arc length exceeds x.
@@ -140,7 +139,6 @@ fn lcf_at(ci: u32, t: f32) -> Lcf {
     // With the integrated chord, not b − a: no cancellation (see `FrameTable::lcf_at`).
     let dcds = a.chord * dw.z + (a.d1 * dw.y + b.d1 * dw.w) * h;
     let z = normalize_or(dcds, a.frame_z);
-    let arc = hermite_arc(a, b, h, w);
     var base: Frame;
     if c.method == METHOD_NORMAL_PROJECTION {
         base = normal_projection(z, c.up.xyz, c.fallback.xyz);
@@ -153,7 +151,8 @@ fn lcf_at(ci: u32, t: f32) -> Lcf {
     var theta: f32;
     var scale: f32;
     if a.exact == 1u {
-        // A key inside the interval: from the keys (see `FrameTable::lcf_at`).
+        // A key inside the interval: from the keys at the arc length (see `FrameTable::lcf_at`).
+        let arc = hermite_arc(a, b, h, w);
         let st = states[ci];
         var closing = 0.0;
         if st.length > 0.0 {
@@ -167,18 +166,27 @@ fn lcf_at(ci: u32, t: f32) -> Lcf {
         theta = w.x * a.theta + w.y * h * a.dtheta + w.z * b.theta + w.w * h * b.dtheta;
         scale = w.x * a.scale + w.y * h * a.dscale + w.z * b.scale + w.w * h * b.dscale;
     }
-    let normal = normalize_or(a.normal * (1.0 - s) + b.normal * s, vec3<f32>(0.0));
     let cs = cos_sin_near(theta, a.theta, a.cos_theta, a.sin_theta);
-    let frame = twisted_cs(base, cs.x, cs.y);
-    return Lcf(origin, frame, theta, scale, arc, a.curvature * (1.0 - s) + b.curvature * s, normal);
+    return Lcf(origin, twisted_cs(base, cs.x, cs.y), theta, scale);
+}
+
+// Curvature (w) and principal normal (xyz) at t, interpolated between samples as
+// `FrameTable::lcf_at` does.
+fn fold_terms(ci: u32, t: f32) -> vec4<f32> {
+    let ks = table_interval(curves[ci], t);
+    let ia = curves[ci].sample_offset + u32(ks.x);
+    let s = ks.y;
+    let normal = normalize_or(samples[ia].normal * (1.0 - s) + samples[ia + 1u].normal * s, vec3<f32>(0.0));
+    return vec4<f32>(normal, samples[ia].curvature * (1.0 - s) + samples[ia + 1u].curvature * s);
 }
 
 // The fold measure of a vertex bound by b at its LCF l (eq 31-32): κ·(o·N), or κ·|o| under the
 // conservative criterion. Twin of `measure_at` in `src/detect/local.rs`.
 fn fold_measure(b: Binding, l: Lcf, criterion: u32) -> f32 {
     let o = (l.frame.x * b.u + l.frame.y * b.v) * l.scale + l.frame.z * b.w;
+    let k = fold_terms(b.curve, b.t);
     if criterion == CRITERION_CONSERVATIVE {
-        return l.curvature * length(o);
+        return k.w * length(o);
     }
-    return l.curvature * dot(o, l.normal);
+    return k.w * dot(o, k.xyz);
 }
