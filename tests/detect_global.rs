@@ -390,3 +390,47 @@ fn detection_handles_point_clouds_sheets_and_disabled_tests() {
         }
     }
 }
+
+/// The overlap pass across chunks, with a detection buffer that must grow: the tight U with 64
+/// samples a curve (little room reserved) split into chunks of 1024 vertices.
+#[test]
+fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
+    use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP, FLAG_UNCERTAIN};
+    use axdeform::frames::hierarchy;
+    use axdeform::gpu::GpuEngine;
+    let Some(ctx) = crate::common::gpu("gpu_overlap_pass_works_across_chunks_and_grows_its_buffer") else {
+        return;
+    };
+    let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
+    let json = s.rig_json.replacen(r#"{"version":1,"#, r#"{"version":1,"samples_per_curve":64,"#, 1);
+    let scene = BoundScene::bind(rig(&json), s.mesh.positions.clone());
+    let (_, tables) = scene.pose(&scene.rig);
+    let positions = scene.deform_cpu(&tables);
+    let detector = Detector::of_scene(&scene, &s.mesh.triangles);
+    let broad = detector.broad_phase(&tables);
+    let work = detector.work_list(&broad);
+    assert!(broad.candidates.len() + work.len() > 64 * 63, "the buffer must grow");
+    let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
+    let mut engine =
+        GpuEngine::with_chunk_limit(ctx, &scene.rig, &scene.bindings, &scene.rest_positions, 1024).unwrap();
+    assert!(engine.chunk_count() >= 3);
+    engine.set_detection(true, &scene.rig);
+    engine.upload_pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig).unwrap();
+    engine.upload_detection(&detector.sections, &broad, &work).unwrap();
+    engine
+        .run(|e| {
+            engine.encode_frames(e);
+            engine.encode_deform(e);
+            engine.encode_detect(e);
+        })
+        .unwrap();
+    let gpu = engine.read_flags().unwrap();
+    let mut overlaps = 0;
+    for (i, (&c, &g)) in cpu.iter().zip(&gpu).enumerate() {
+        if c & FLAG_UNCERTAIN == 0 {
+            assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP), g, "vertex {i}");
+        }
+        overlaps += usize::from(g & FLAG_OVERLAP != 0);
+    }
+    assert!(overlaps > 500, "{overlaps}");
+}
