@@ -71,10 +71,7 @@ pub fn detection_scenes() -> Vec<Scene> {
     };
     // Two fingers side by side; the second bends down so its tip enters the first.
     let mut fingers = shapes::tube(0.0, 3.0, 0.3, 90, 20);
-    let second = shapes::tube(0.0, 3.0, 0.3, 90, 20);
-    let base = fingers.positions.len() as u32;
-    fingers.positions.extend(second.positions.iter().map(|p| *p + DVec3::new(0.0, 0.0, 1.0)));
-    fingers.triangles.extend(second.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+    fingers.append(&shapes::tube(0.0, 3.0, 0.3, 90, 20), |p| p + DVec3::new(0.0, 0.0, 1.0));
     let finger_bend = |s: f64| {
         // Straight to x = 1.2, then curving down towards the first finger.
         if s <= 1.2 {
@@ -166,10 +163,7 @@ fn hand() -> (Mesh, String) {
         vec![format!(r#"{{"name":"palm","through_points":{}}}"#, path(5, 1.6, |s| DVec3::new(0.0, 0.0, s - 0.8)))];
     for i in 0..4 {
         let z = -0.6 + 0.4 * i as f64;
-        let finger = shapes::tube(0.45, 2.0, 0.14, 62, 16);
-        let base = mesh.positions.len() as u32;
-        mesh.positions.extend(finger.positions.iter().map(|p| *p + DVec3::new(0.0, 0.0, z)));
-        mesh.triangles.extend(finger.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+        mesh.append(&shapes::tube(0.45, 2.0, 0.14, 62, 16), |p| p + DVec3::new(0.0, 0.0, z));
         let bend = if i == 2 { 0.4 } else { 0.0 };
         let pose = move |s: f64| {
             let a = s / 1.4;

@@ -47,7 +47,6 @@ pub fn scenes() -> Vec<Scene> {
     for angle in [0.0f64, 90.0, 180.0, 270.0] {
         let arm = shapes::tube_with(0.0, 2.4, 50, 12, |s| 0.18 * (1.0 - s) + 0.03);
         let a = angle.to_radians();
-        let base = octopus.positions.len() as u32;
         // Arms hang from the head's lower end, splayed outwards and back along −X; each ring of
         // the arm tube is laid in the plane perpendicular to the arm's axis.
         let start = DVec3::new(0.1, 0.35 * a.cos(), 0.35 * a.sin());
@@ -55,8 +54,7 @@ pub fn scenes() -> Vec<Scene> {
         let along = dir.normalize();
         let e1 = (DVec3::X - along * along.x).normalize();
         let e2 = along.cross(e1);
-        octopus.positions.extend(arm.positions.iter().map(|p| start + dir * p.x + e1 * p.y + e2 * p.z));
-        octopus.triangles.extend(arm.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+        octopus.append(&arm, |p| start + dir * p.x + e1 * p.y + e2 * p.z);
     }
     let mut list = vec![
         Scene {

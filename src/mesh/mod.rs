@@ -18,6 +18,13 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// Appends `other` as a separate shell, each of its points moved by `place`.
+    pub fn append(&mut self, other: &Mesh, place: impl Fn(DVec3) -> DVec3) {
+        let base = self.positions.len() as u32;
+        self.positions.extend(other.positions.iter().map(|&p| place(p)));
+        self.triangles.extend(other.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+    }
+
     /// Length of the bounding-box diagonal (0 for an empty mesh).
     #[must_use]
     pub fn bbox_diagonal(&self) -> f64 {
