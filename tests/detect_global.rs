@@ -63,12 +63,45 @@ fn thesis_scenes_score_against_the_oracle() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+/// One pose on the GPU with detection on: frames, deform (with the fold bits), the overlap pass;
+/// the flags back.
+fn gpu_flags(
+    engine: &mut axdeform::gpu::GpuEngine<'_>,
+    scene: &BoundScene,
+    detector: &Detector,
+    broad: &axdeform::detect::broad::BroadPhase,
+) -> Vec<u32> {
+    engine.set_detection(true, &scene.rig);
+    engine.upload_pose(&axdeform::frames::hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig).unwrap();
+    engine.upload_detection(&detector.sections, broad, &detector.work_list(broad)).unwrap();
+    engine
+        .run(|e| {
+            engine.encode_frames(e);
+            engine.encode_deform(e);
+            engine.encode_detect(e);
+        })
+        .unwrap();
+    engine.read_flags().unwrap()
+}
+
+/// Asserts the GPU's fold and overlap bits equal the CPU's on every vertex the CPU is certain
+/// of; returns how many those were.
+fn same_flags(cpu: &[u32], gpu: &[u32], what: &str) -> usize {
+    use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP, FLAG_UNCERTAIN};
+    let mut compared = 0;
+    for (i, (&c, &g)) in cpu.iter().zip(gpu).enumerate() {
+        if c & FLAG_UNCERTAIN == 0 {
+            assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP), g, "{what}: vertex {i} (cpu {c:#b}, gpu {g:#b})");
+            compared += 1;
+        }
+    }
+    compared
+}
+
 /// The WGSL detect pass gives the CPU reference's per-vertex flags on every scene, except
 /// vertices where a decision was within the documented margin; the finished flags agree.
 #[test]
 fn gpu_flags_match_cpu_on_every_scene() {
-    use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP, FLAG_UNCERTAIN};
-    use axdeform::frames::hierarchy;
     use axdeform::gpu::GpuEngine;
     let Some(ctx) = crate::common::gpu("gpu_flags_match_cpu_on_every_scene") else { return };
     for s in detection_scenes() {
@@ -79,25 +112,8 @@ fn gpu_flags_match_cpu_on_every_scene() {
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &cpu_positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
-        engine.set_detection(true, &scene.rig);
-        engine.upload_pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig).unwrap();
-        engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad)).unwrap();
-        engine
-            .run(|e| {
-                engine.encode_frames(e);
-                engine.encode_deform(e);
-                engine.encode_detect(e);
-            })
-            .unwrap();
-        let gpu = engine.read_flags().unwrap();
-        let mut uncertain = 0;
-        for (i, (&c, &g)) in cpu.iter().zip(&gpu).enumerate() {
-            if c & FLAG_UNCERTAIN != 0 {
-                uncertain += 1;
-                continue;
-            }
-            assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP), g, "{}: vertex {i} (cpu {c:#b}, gpu {g:#b})", s.name);
-        }
+        let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
+        let uncertain = cpu.len() - same_flags(&cpu, &gpu, s.name);
         assert!(uncertain * 20 < cpu.len(), "{}: {uncertain} uncertain vertices", s.name);
         let positions: Vec<glam::DVec3> = engine
             .read_positions()
@@ -322,8 +338,7 @@ fn deform_detect_reports_overlaps_on_both_backends() {
 /// and overlap): the GPU's per-vertex flags equal the CPU's outside the decision margins.
 #[test]
 fn gpu_overlap_flags_match_cpu_on_random_rigs() {
-    use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP, FLAG_UNCERTAIN};
-    use axdeform::frames::hierarchy;
+    use axdeform::detect::FLAG_OVERLAP;
     use axdeform::gpu::GpuEngine;
     let Some(ctx) = crate::common::gpu("gpu_overlap_flags_match_cpu_on_random_rigs") else { return };
     let mut rng = crate::common::Rng(2026);
@@ -337,26 +352,10 @@ fn gpu_overlap_flags_match_cpu_on_random_rigs() {
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
-        engine.set_detection(true, &scene.rig);
-        engine.upload_pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig).unwrap();
-        engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad)).unwrap();
-        engine
-            .run(|e| {
-                engine.encode_frames(e);
-                engine.encode_deform(e);
-                engine.encode_detect(e);
-            })
-            .unwrap();
-        let gpu = engine.read_flags().unwrap();
-        let mut uncertain = 0;
-        for (i, (&c, &g)) in cpu.iter().zip(&gpu).enumerate() {
-            if c & FLAG_UNCERTAIN != 0 {
-                uncertain += 1;
-                continue;
-            }
-            assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP), g, "rig {n}: vertex {i} (cpu {c:#b}, gpu {g:#b})");
-            compared += 1;
-        }
+        let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
+        let same = same_flags(&cpu, &gpu, &format!("rig {n}"));
+        let uncertain = cpu.len() - same;
+        compared += same;
         assert!(uncertain * 10 < cpu.len(), "rig {n}: {uncertain} uncertain");
         overlapping += usize::from(cpu.iter().any(|&c| c & FLAG_OVERLAP != 0));
     }
@@ -395,8 +394,7 @@ fn detection_handles_point_clouds_sheets_and_disabled_tests() {
 /// samples a curve (little room reserved) split into chunks of 1024 vertices.
 #[test]
 fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
-    use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP, FLAG_UNCERTAIN};
-    use axdeform::frames::hierarchy;
+    use axdeform::detect::FLAG_OVERLAP;
     use axdeform::gpu::GpuEngine;
     let Some(ctx) = crate::common::gpu("gpu_overlap_pass_works_across_chunks_and_grows_its_buffer") else {
         return;
@@ -414,23 +412,8 @@ fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
     let mut engine =
         GpuEngine::with_chunk_limit(ctx, &scene.rig, &scene.bindings, &scene.rest_positions, 1024).unwrap();
     assert!(engine.chunk_count() >= 3);
-    engine.set_detection(true, &scene.rig);
-    engine.upload_pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig).unwrap();
-    engine.upload_detection(&detector.sections, &broad, &work).unwrap();
-    engine
-        .run(|e| {
-            engine.encode_frames(e);
-            engine.encode_deform(e);
-            engine.encode_detect(e);
-        })
-        .unwrap();
-    let gpu = engine.read_flags().unwrap();
-    let mut overlaps = 0;
-    for (i, (&c, &g)) in cpu.iter().zip(&gpu).enumerate() {
-        if c & FLAG_UNCERTAIN == 0 {
-            assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP), g, "vertex {i}");
-        }
-        overlaps += usize::from(g & FLAG_OVERLAP != 0);
-    }
+    let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
+    same_flags(&cpu, &gpu, "chunked");
+    let overlaps = gpu.iter().filter(|&&g| g & FLAG_OVERLAP != 0).count();
     assert!(overlaps > 500, "{overlaps}");
 }
