@@ -9,16 +9,40 @@ use std::path::Path;
 /// `src/gpu/shaders.rs`, which names the generated constants.
 const STAGES: &[(&str, &[&str])] = &[
     ("FRAMES", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/bspline.wgsl", "frames.wgsl"]),
-    ("FRAMES_SCAN", &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "frames_scan.wgsl"]),
+    (
+        "FRAMES_SCAN",
+        &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/keys.wgsl", "shared/lcf.wgsl", "frames_scan.wgsl"],
+    ),
+    ("FRAMES_SPANS", &["shared/types.wgsl", "frames_spans.wgsl"]),
     (
         "DEFORM",
-        &["shared/types.wgsl", "shared/frame_math.wgsl", "shared/lcf.wgsl", "shared/dispatch.wgsl", "deform.wgsl"],
+        &[
+            "shared/types.wgsl",
+            "shared/frame_math.wgsl",
+            "shared/span_lcf.wgsl",
+            "shared/dispatch.wgsl",
+            "shared/deform_write.wgsl",
+            "deform.wgsl",
+        ],
+    ),
+    (
+        "DEFORM_KEYED",
+        &[
+            "shared/types.wgsl",
+            "shared/frame_math.wgsl",
+            "shared/keys.wgsl",
+            "shared/lcf.wgsl",
+            "shared/dispatch.wgsl",
+            "shared/deform_write.wgsl",
+            "deform_keyed.wgsl",
+        ],
     ),
     (
         "DETECT_OVERLAP",
         &[
             "shared/types.wgsl",
             "shared/frame_math.wgsl",
+            "shared/keys.wgsl",
             "shared/lcf.wgsl",
             "shared/dispatch.wgsl",
             "shared/detect_bindings.wgsl",

@@ -68,11 +68,13 @@ fn gpu_layouts_match_wgsl() {
                 dtheta, dscale, exact, cos_theta, sin_theta
             ),
         ),
+        ("Span", rust_layout!(GpuSpan, c0, c1, c2, c3, d1, d2, more, axis, frame_z, normal_a, normal_b, kind)),
+        ("KeyedVertex", rust_layout!(GpuKeyedVertex, index, binding)),
         ("Key", rust_layout!(GpuKey, t, value, s, m)),
         ("CurveState", rust_layout!(GpuCurveState, length, closing, _pad0, _pad1)),
         ("Binding", rust_layout!(GpuBinding, curve, t, u, v, w, weight)),
         ("FramesParams", rust_layout!(GpuFramesParams, curve_count, samples_per_curve, _pad0, _pad1)),
-        ("DeformParams", rust_layout!(GpuDeformParams, vertex_count, flags_mode, criterion, _pad0)),
+        ("DeformParams", rust_layout!(GpuDeformParams, vertex_count, flags_mode, criterion, samples_per_curve)),
         (
             "DetectParams",
             rust_layout!(

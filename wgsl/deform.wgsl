@@ -1,27 +1,19 @@
 // Deform pass, per vertex: p = c(t) + s(t)·(u·lx + v·ly) + w·lz (thesis eq 4, 13), blended with
-// the rest position by the influence weight. Twin of `src/deform/cpu.rs`.
-// Positions are tightly packed f32 triples (no vec3 padding: 12 bytes per vertex, not 16).
+// the rest position by the influence weight. Twin of `src/deform/cpu.rs`. The LCF comes from the
+// vertex's span (`span_lcf`): one interval record per vertex, no curve header. Twist and scale
+// are the Hermite interpolants everywhere here; `deform_keyed.wgsl` then redoes the vertices of
+// intervals that hold a key.
 
 @group(0) @binding(0) var<uniform> params: DeformParams;
 @group(0) @binding(1) var<storage, read> curves: array<Curve>;
-@group(0) @binding(2) var<storage, read> samples: array<Sample>;
-@group(0) @binding(3) var<storage, read> keys: array<Key>;
-@group(0) @binding(4) var<storage, read> states: array<CurveState>;
-@group(0) @binding(5) var<storage, read> bindings: array<Binding>;
-@group(0) @binding(6) var<storage, read> rest: array<f32>;
-@group(0) @binding(7) var<storage, read_write> deformed: array<f32>;
+@group(0) @binding(2) var<storage, read> spans: array<Span>;
+@group(0) @binding(3) var<storage, read> bindings: array<Binding>;
+@group(0) @binding(4) var<storage, read> rest: array<f32>;
+@group(0) @binding(5) var<storage, read_write> deformed: array<f32>;
 // The detect flags: deform has the vertex's LCF at hand, so it writes the fold bit too (the
 // local test of eq 31-32, twin of `fold_measure` in `src/detect/local.rs`), and the overlap pass
 // ORs its bit in afterwards.
-@group(0) @binding(8) var<storage, read_write> flags: array<u32>;
-
-const WG_SIZE: u32 = 64u;
-// `flags_mode`: leave the flags alone (no detection), write the fold bit, or clear them (the
-// global test alone).
-const FLAGS_NONE: u32 = 0u;
-const FLAGS_FOLD: u32 = 1u;
-const FLAGS_CLEAR: u32 = 2u;
-const FLAG_FOLD: u32 = 1u;
+@group(0) @binding(6) var<storage, read_write> flags: array<u32>;
 
 @compute @workgroup_size(WG_SIZE)
 fn main(
@@ -34,18 +26,13 @@ fn main(
         return;
     }
     let b = bindings[i];
-    let l = lcf_at(b.curve, b.t);
-    var p = l.origin + (l.frame.x * b.u + l.frame.y * b.v) * l.scale + l.frame.z * b.w;
-    if b.weight < 1.0 {
-        let r = vec3<f32>(rest[3u * i], rest[3u * i + 1u], rest[3u * i + 2u]);
-        p = r + (p - r) * b.weight;
-    }
+    let js = span_of(b.curve, b.t, params.samples_per_curve);
+    let j = bitcast<u32>(js.x);
+    let l = span_lcf(j, js.y);
     if params.flags_mode == FLAGS_FOLD {
-        flags[i] = select(0u, FLAG_FOLD, fold_measure(b, l, params.criterion) >= 1.0);
+        flags[i] = select(0u, FLAG_FOLD, fold_measure(b, l, span_fold_terms(j, js.y), params.criterion) >= 1.0);
     } else if params.flags_mode == FLAGS_CLEAR {
         flags[i] = 0u;
     }
-    deformed[3u * i] = p.x;
-    deformed[3u * i + 1u] = p.y;
-    deformed[3u * i + 2u] = p.z;
+    write_vertex(i, b, l);
 }

@@ -233,7 +233,7 @@ fn main(
     }
     let i = detect_data[params.work_offset + w];
     let b = bindings[i];
-    let folded = fold_measure(b, lcf_at(b.curve, b.t), CRITERION_PRINCIPAL_NORMAL) >= 1.0;
+    let folded = fold_measure(b, lcf_at(b.curve, b.t), fold_terms(b.curve, b.t), CRITERION_PRINCIPAL_NORMAL) >= 1.0;
     let p = vec3<f32>(deformed[3u * i], deformed[3u * i + 1u], deformed[3u * i + 2u]);
     if overlaps(b, p, folded) {
         flags[i] |= FLAG_OVERLAP;

@@ -2,6 +2,7 @@
 
 pub mod keys;
 pub mod methods;
+pub mod spans;
 pub mod table;
 
 pub use keys::{Interpolation, KeyCurve, Keys};

@@ -6,17 +6,20 @@
 //! 24 bytes each) are split into chunks with their own buffers and bind groups; each chunk is
 //! dispatched in two dimensions past 65,535 workgroups.
 
+use std::cell::RefCell;
+
 use glam::DVec3;
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
+use super::pipelines::{Pipelines, Stage};
 use super::types::*;
 use crate::bind::Binding;
 use crate::detect::broad::BroadPhase;
 use crate::detect::sections::{KNOTS, Sections};
 use crate::error::Error;
-use crate::frames::Keys;
 use crate::frames::hierarchy::PosedCurve;
+use crate::frames::{FrameMethod, Keys};
 use crate::rig::{GlobalCriterion, Rig};
 
 /// Workgroup size of every stage (`WG_SIZE` in the WGSL files).
@@ -42,8 +45,53 @@ struct Chunk {
     bindings: wgpu::Buffer,
     deform_params: wgpu::Buffer,
     deform_values: GpuDeformParams,
-    // Kept alive for the bind groups.
-    _buffers: [wgpu::Buffer; 1],
+    /// The chunk's bindings as uploaded, to pick the keyed pass's vertices from.
+    gpu_bindings: Vec<GpuBinding>,
+    rest: wgpu::Buffer,
+    /// The keyed deform pass over this chunk's vertices in intervals holding a key (None: none).
+    keyed: RefCell<Option<KeyedPass>>,
+}
+
+/// One chunk's keyed deform pass (`wgsl/deform_keyed.wgsl`): its vertex list and parameters.
+struct KeyedPass {
+    count: u32,
+    params: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    _vertices: wgpu::Buffer,
+}
+
+/// The deform stage for a rig with (`carried`) or without carried frames.
+fn deform_stage(p: &Pipelines, carried: bool) -> &Stage {
+    if carried { &p.deform } else { &p.deform_projected }
+}
+
+/// The span (curve·K + k) the deform pass reads for a vertex: `span_of` in
+/// `wgsl/shared/span_lcf.wgsl`, in the same f32 arithmetic.
+fn span_index(b: &GpuBinding, k: u32) -> u32 {
+    let x = b.t.clamp(0.0, 1.0) * (k - 1) as f32;
+    b.curve * k + (x.floor() as u32).min(k - 2)
+}
+
+/// The spans whose interval holds a twist or scale key of `rig` (sorted), and their neighbours,
+/// so rounding at an interval's end cannot leave one out: those vertices take θ and scale from
+/// the keys (`wgsl/deform_keyed.wgsl`). A set of fewer than two keys is constant: no kink.
+fn keyed_spans(rig: &Rig, k: usize) -> Vec<u32> {
+    let intervals = (k - 1) as i64;
+    let mut spans = Vec::new();
+    for (ci, c) in rig.curves.iter().enumerate() {
+        for keys in [&c.twist, &c.scale].into_iter().filter(|keys| keys.keys.len() >= 2) {
+            for &(t, _) in &keys.keys {
+                let at = (t * intervals as f64).floor() as i64;
+                for j in at - 1..=at + 1 {
+                    let j = if c.rest.closed { j.rem_euclid(intervals) } else { j.clamp(0, intervals - 1) };
+                    spans.push((ci * k) as u32 + j as u32);
+                }
+            }
+        }
+    }
+    spans.sort_unstable();
+    spans.dedup();
+    spans
 }
 
 /// Where the parts of the detect pass's data buffer start (u32 index), and its capacity.
@@ -66,14 +114,22 @@ pub struct GpuEngine<'c> {
     ctrl: wgpu::Buffer,
     knots: wgpu::Buffer,
     samples: wgpu::Buffer,
+    /// One `GpuSpan` per sample (the last of each curve unused): what the deform pass reads.
+    spans: wgpu::Buffer,
     keys: wgpu::Buffer,
     states: wgpu::Buffer,
     frames_bg: wgpu::BindGroup,
     scan_bg: wgpu::BindGroup,
+    spans_bg: wgpu::BindGroup,
     chunks: Vec<Chunk>,
     /// Sections, caps and the pose's broad phase (`detect_data` in `wgsl/shared/detect_bindings.wgsl`).
     detect_data: wgpu::Buffer,
     detect_layout: DetectLayout,
+    /// The spans (curve·K + k) whose interval holds a key in the pose last uploaded, which the
+    /// chunks' keyed passes were built for.
+    keyed_spans: RefCell<Vec<u32>>,
+    /// Whether a curve carries its frames (Frenet, rotation-minimizing): picks the deform stage.
+    carried: bool,
     /// Whether the overlap pass runs (the rig's global test, winding criterion).
     overlap_enabled: bool,
     _frames_params: wgpu::Buffer,
@@ -128,6 +184,7 @@ impl<'c> GpuEngine<'c> {
         let max_chunk = max_chunk.max(WG_SIZE as usize);
         ctx.checked("uploading the scene", || {
             let p = ctx.pipelines();
+            let carried = rig.curves.iter().any(|c| c.frames.method != FrameMethod::NormalProjection);
             let curve_count = rig.curves.len();
             let k = rig.samples_per_curve;
             let n_ctrl: usize = rig.curves.iter().map(|c| c.rest.len()).sum();
@@ -150,6 +207,8 @@ impl<'c> GpuEngine<'c> {
             let states = zeroed(ctx, "axdeform.states", (curve_count * size_of::<GpuCurveState>()) as u64);
             let frames_bg = p.frames.bind(&ctx.device, &[&frames_params, &headers, &ctrl, &knots, &samples]);
             let scan_bg = p.frames_scan.bind(&ctx.device, &[&frames_params, &headers, &samples, &keys, &states]);
+            let spans = zeroed(ctx, "axdeform.spans", (curve_count * k * size_of::<GpuSpan>()) as u64);
+            let spans_bg = p.frames_spans.bind(&ctx.device, &[&frames_params, &headers, &samples, &spans]);
             // Detect data: radii, caps, offsets, then room for ~64 candidates a segment (grown
             // by `upload_detection` when a pose needs more).
             let segments = curve_count * (k - 1);
@@ -164,12 +223,13 @@ impl<'c> GpuEngine<'c> {
             while start < bindings.len() {
                 let len = max_chunk.min(bindings.len() - start);
                 let part = &bindings[start..start + len];
-                let gpu: Vec<GpuBinding> = part.iter().map(GpuBinding::from).collect();
+                let gpu: Vec<GpuBinding> =
+                    part.iter().map(|b| GpuBinding::new(b, rig.curves[b.curve as usize].rest.closed)).collect();
                 let deform_values = GpuDeformParams {
                     vertex_count: len as u32,
                     flags_mode: FLAGS_NONE,
                     criterion: rig.detect.local_criterion.gpu_id(),
-                    _pad0: 0,
+                    samples_per_curve: k as u32,
                 };
                 let params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("axdeform.deform_params"),
@@ -188,10 +248,8 @@ impl<'c> GpuEngine<'c> {
                 };
                 let deformed = zeroed(ctx, "axdeform.deformed", (len * 12) as u64);
                 let flags = zeroed(ctx, "axdeform.flags", (len * 4) as u64);
-                let bind_group = p.deform.bind(
-                    &ctx.device,
-                    &[&params, &headers, &samples, &keys, &states, &bind_buf, &rest_buf, &deformed, &flags],
-                );
+                let bind_group = deform_stage(p, carried)
+                    .bind(&ctx.device, &[&params, &headers, &spans, &bind_buf, &rest_buf, &deformed, &flags]);
                 let detect = rig.detect;
                 let detect_values = GpuDetectParams {
                     vertex_count: len as u32,
@@ -229,7 +287,9 @@ impl<'c> GpuEngine<'c> {
                     bindings: bind_buf,
                     deform_params: params,
                     deform_values,
-                    _buffers: [rest_buf],
+                    gpu_bindings: gpu,
+                    rest: rest_buf,
+                    keyed: RefCell::new(None),
                 });
                 start += len;
             }
@@ -242,13 +302,17 @@ impl<'c> GpuEngine<'c> {
                 ctrl,
                 knots,
                 samples,
+                spans,
                 keys,
                 states,
                 frames_bg,
                 scan_bg,
+                spans_bg,
                 chunks,
                 detect_data,
                 detect_layout: layout,
+                keyed_spans: RefCell::new(Vec::new()),
+                carried,
                 overlap_enabled: rig.detect.global && rig.detect.global_criterion == GlobalCriterion::Winding,
                 _frames_params: frames_params,
             })
@@ -276,7 +340,56 @@ impl<'c> GpuEngine<'c> {
         q.write_buffer(&self.ctrl, 0, bytemuck::cast_slice(&up.ctrl));
         q.write_buffer(&self.knots, 0, bytemuck::cast_slice(&up.knots));
         q.write_buffer(&self.keys, 0, bytemuck::cast_slice(&up.keys));
+        let spans = keyed_spans(rig, self.samples_per_curve);
+        if *self.keyed_spans.borrow() != spans {
+            self.build_keyed(&spans);
+            *self.keyed_spans.borrow_mut() = spans;
+        }
         Ok(())
+    }
+
+    /// Picks each chunk's vertices in the intervals `spans` and builds its keyed pass.
+    fn build_keyed(&self, spans: &[u32]) {
+        let p = self.ctx.pipelines();
+        let k = self.samples_per_curve as u32;
+        for chunk in &self.chunks {
+            let vertices: Vec<GpuKeyedVertex> = chunk
+                .gpu_bindings
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| spans.binary_search(&span_index(b, k)).is_ok())
+                .map(|(i, b)| GpuKeyedVertex { index: i as u32, binding: *b })
+                .collect();
+            *chunk.keyed.borrow_mut() = (!vertices.is_empty()).then(|| {
+                let values = GpuDeformParams { vertex_count: vertices.len() as u32, ..chunk.deform_values };
+                // Written through the queue, not mapped at creation: this runs per pose, where a
+                // lost device must surface as an error from the next submission, not a panic.
+                let params = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("axdeform.keyed_params"),
+                    size: size_of::<GpuDeformParams>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                self.ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&values));
+                let list = zeroed(self.ctx, "axdeform.keyed", (vertices.len() * size_of::<GpuKeyedVertex>()) as u64);
+                self.ctx.queue.write_buffer(&list, 0, bytemuck::cast_slice(&vertices));
+                let bind_group = p.deform_keyed.bind(
+                    &self.ctx.device,
+                    &[
+                        &params,
+                        &self.headers,
+                        &self.samples,
+                        &self.keys,
+                        &self.states,
+                        &list,
+                        &chunk.rest,
+                        &chunk.deformed,
+                        &chunk.flags,
+                    ],
+                );
+                KeyedPass { count: vertices.len() as u32, params, bind_group, _vertices: list }
+            });
+        }
     }
 
     /// Writes the detect pass's data: the sections (fixed per scene, cheap enough to rewrite) and
@@ -359,10 +472,14 @@ impl<'c> GpuEngine<'c> {
             chunk.deform_values.flags_mode = mode;
             chunk.deform_values.criterion = rig.detect.local_criterion.gpu_id();
             self.ctx.queue.write_buffer(&chunk.deform_params, 0, bytemuck::bytes_of(&chunk.deform_values));
+            if let Some(keyed) = &*chunk.keyed.borrow() {
+                let values = GpuDeformParams { vertex_count: keyed.count, ..chunk.deform_values };
+                self.ctx.queue.write_buffer(&keyed.params, 0, bytemuck::bytes_of(&values));
+            }
         }
     }
 
-    /// Records the frames pass and the scan.
+    /// Records the frames pass, the scan and the spans pass.
     pub fn encode_frames(&self, encoder: &mut wgpu::CommandEncoder) {
         let p = self.ctx.pipelines();
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -375,6 +492,9 @@ impl<'c> GpuEngine<'c> {
         pass.set_pipeline(&p.frames_scan.pipeline);
         pass.set_bind_group(0, &self.scan_bg, &[]);
         pass.dispatch_workgroups((self.curve_count as u32).div_ceil(WG_SIZE), 1, 1);
+        pass.set_pipeline(&p.frames_spans.pipeline);
+        pass.set_bind_group(0, &self.spans_bg, &[]);
+        pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
     }
 
     /// Records one per-vertex stage over every chunk, each chunk with the bind group `group`
@@ -397,9 +517,25 @@ impl<'c> GpuEngine<'c> {
         }
     }
 
-    /// Records the deform pass over every chunk.
+    /// Records the deform pass over every chunk, then the keyed pass over the chunks' vertices in
+    /// intervals that hold a key.
     pub fn encode_deform(&self, encoder: &mut wgpu::CommandEncoder) {
-        self.encode_per_vertex(encoder, &self.ctx.pipelines().deform, |c| &c.bind_group);
+        let p = self.ctx.pipelines();
+        self.encode_per_vertex(encoder, deform_stage(p, self.carried), |c| &c.bind_group);
+        let max = self.ctx.limits.max_compute_workgroups_per_dimension;
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(p.deform_keyed.label),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&p.deform_keyed.pipeline);
+        for chunk in &self.chunks {
+            if let Some(keyed) = &*chunk.keyed.borrow() {
+                let groups = keyed.count.div_ceil(WG_SIZE);
+                let x = groups.min(max);
+                pass.set_bind_group(0, &keyed.bind_group, &[]);
+                pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+            }
+        }
     }
 
     /// Records the overlap pass over each chunk's work list (after a deform pass with detection
@@ -490,6 +626,13 @@ impl<'c> GpuEngine<'c> {
     /// The deformed positions of every vertex, in mesh order.
     pub fn read_positions(&self) -> Result<Vec<[f32; 3]>, Error> {
         self.read_per_vertex(|c| &c.deformed)
+    }
+
+    /// The posed tables' spans, `samples_per_curve` per curve (the last of each unused).
+    pub fn read_spans(&self) -> Result<Vec<GpuSpan>, Error> {
+        let bytes =
+            self.read_buffer(&self.spans, (self.curve_count * self.samples_per_curve * size_of::<GpuSpan>()) as u64)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
     }
 
     /// The posed LCF tables, `samples_per_curve` samples per curve.

@@ -22,7 +22,12 @@ pub struct Stage {
 pub struct Pipelines {
     pub frames: Stage,
     pub frames_scan: Stage,
+    pub frames_spans: Stage,
+    /// The deform pass for any rig, and for rigs whose curves all use normal projection (the
+    /// carried frames' code compiled out: `CARRIED_FRAMES` in `wgsl/shared/span_lcf.wgsl`).
     pub deform: Stage,
+    pub deform_projected: Stage,
+    pub deform_keyed: Stage,
     pub detect_overlap: Stage,
 }
 
@@ -30,9 +35,14 @@ pub struct Pipelines {
 pub const FRAMES_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
 /// Bindings of `wgsl/frames_scan.wgsl`: params, curves, samples, keys, states.
 pub const SCAN_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadWrite, Slot::ReadWrite, Slot::ReadWrite];
-/// Bindings of `wgsl/deform.wgsl`: params, curves, samples, keys, states, bindings, rest,
-/// deformed, flags.
-pub const DEFORM_SLOTS: &[Slot] = &[
+/// Bindings of `wgsl/frames_spans.wgsl`: params, curves, samples, spans.
+pub const SPANS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
+/// Bindings of `wgsl/deform.wgsl`: params, curves, spans, bindings, rest, deformed, flags.
+pub const DEFORM_SLOTS: &[Slot] =
+    &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite, Slot::ReadWrite];
+/// Bindings of `wgsl/deform_keyed.wgsl`: params, curves, samples, keys, states, keyed vertices,
+/// rest, deformed, flags.
+pub const KEYED_SLOTS: &[Slot] = &[
     Slot::Uniform,
     Slot::ReadOnly,
     Slot::ReadOnly,
@@ -66,7 +76,16 @@ impl Pipelines {
         Self {
             frames: Stage::new(device, "axdeform.frames", shaders::FRAMES, FRAMES_SLOTS),
             frames_scan: Stage::new(device, "axdeform.frames_scan", shaders::FRAMES_SCAN, SCAN_SLOTS),
+            frames_spans: Stage::new(device, "axdeform.frames_spans", shaders::FRAMES_SPANS, SPANS_SLOTS),
             deform: Stage::new(device, "axdeform.deform", shaders::DEFORM, DEFORM_SLOTS),
+            deform_projected: Stage::with_constants(
+                device,
+                "axdeform.deform",
+                shaders::DEFORM,
+                DEFORM_SLOTS,
+                &[("CARRIED_FRAMES", 0.0)],
+            ),
+            deform_keyed: Stage::new(device, "axdeform.deform_keyed", shaders::DEFORM_KEYED, KEYED_SLOTS),
             detect_overlap: Stage::new(device, "axdeform.detect_overlap", shaders::DETECT_OVERLAP, DETECT_SLOTS),
         }
     }
@@ -74,6 +93,17 @@ impl Pipelines {
 
 impl Stage {
     fn new(device: &wgpu::Device, label: &'static str, source: &str, slots: &[Slot]) -> Self {
+        Self::with_constants(device, label, source, slots, &[])
+    }
+
+    /// The stage with its pipeline-overridable constants set.
+    fn with_constants(
+        device: &wgpu::Device,
+        label: &'static str,
+        source: &str,
+        slots: &[Slot],
+        constants: &[(&str, f64)],
+    ) -> Self {
         let entries: Vec<wgpu::BindGroupLayoutEntry> = slots
             .iter()
             .enumerate()
@@ -111,7 +141,7 @@ impl Stage {
             layout: Some(&pipeline_layout),
             module: &module,
             entry_point: Some("main"),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
             cache: None,
         });
         Self { pipeline, layout, label }

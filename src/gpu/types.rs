@@ -54,6 +54,24 @@ pub struct GpuSample {
     pub sin_theta: f32,
 }
 
+/// Mirrors `Span`: one sample interval as power-basis polynomials (`crate::frames::spans`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuSpan {
+    pub c0: [f32; 4],
+    pub c1: [f32; 4],
+    pub c2: [f32; 4],
+    pub c3: [f32; 4],
+    pub d1: [f32; 4],
+    pub d2: [f32; 4],
+    pub more: [f32; 4],
+    pub axis: [f32; 4],
+    pub frame_z: [f32; 4],
+    pub normal_a: [f32; 4],
+    pub normal_b: [f32; 4],
+    pub kind: [u32; 4],
+}
+
 /// Mirrors `Key`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
@@ -86,6 +104,15 @@ pub struct GpuBinding {
     pub weight: f32,
 }
 
+/// Mirrors `KeyedVertex`: a vertex of an interval holding a key, for the keyed deform pass.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuKeyedVertex {
+    /// Index in its chunk.
+    pub index: u32,
+    pub binding: GpuBinding,
+}
+
 /// Mirrors `FramesParams`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
@@ -105,7 +132,8 @@ pub struct GpuDeformParams {
     pub flags_mode: u32,
     /// 0 principal normal, 1 conservative (`CRITERION_*` in the WGSL).
     pub criterion: u32,
-    pub _pad0: u32,
+    /// K: a vertex's span is curve·K + k.
+    pub samples_per_curve: u32,
 }
 
 /// Mirrors `DetectParams`.
@@ -130,15 +158,21 @@ pub struct GpuDetectParams {
 const _: () = assert!(size_of::<GpuDetectParams>() == 48);
 const _: () = assert!(size_of::<GpuCurve>() == 96);
 const _: () = assert!(size_of::<GpuSample>() == 112);
+const _: () = assert!(size_of::<GpuSpan>() == 192);
+const _: () = assert!(size_of::<GpuKeyedVertex>() == 28);
 const _: () = assert!(size_of::<GpuKey>() == 16);
 const _: () = assert!(size_of::<GpuCurveState>() == 16);
 const _: () = assert!(size_of::<GpuBinding>() == 24);
 const _: () = assert!(size_of::<GpuFramesParams>() == 16);
 const _: () = assert!(size_of::<GpuDeformParams>() == 16);
 
-impl From<&Binding> for GpuBinding {
-    fn from(b: &Binding) -> Self {
-        Self { curve: b.curve, t: b.t as f32, u: b.u as f32, v: b.v as f32, w: b.w as f32, weight: b.weight as f32 }
+impl GpuBinding {
+    /// The binding as the GPU reads it, t wrapped into [0, 1) on a closed curve (the deform pass
+    /// finds the vertex's span from t by clamping).
+    #[must_use]
+    pub fn new(b: &Binding, closed: bool) -> Self {
+        let t = if closed { b.t - b.t.floor() } else { b.t };
+        Self { curve: b.curve, t: t as f32, u: b.u as f32, v: b.v as f32, w: b.w as f32, weight: b.weight as f32 }
     }
 }
 

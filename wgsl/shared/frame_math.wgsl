@@ -70,7 +70,11 @@ fn twisted_cs(f: Frame, c: f32, s: f32) -> Frame {
 // cos and sin of θ = θ₀ + δ from cos θ₀ and sin θ₀: for |δ| ≤ 1/4 by the angle-sum identity with
 // Taylor series of δ (truncation below 1.3e-8, under f32 rounding), else by cos and sin of θ.
 fn cos_sin_near(theta: f32, theta0: f32, c0: f32, s0: f32) -> vec2<f32> {
-    let d = theta - theta0;
+    return cos_sin_turned(theta, theta - theta0, c0, s0);
+}
+
+// The same with δ given (the spans form it without the cancellation of θ − θ₀).
+fn cos_sin_turned(theta: f32, d: f32, c0: f32, s0: f32) -> vec2<f32> {
     if abs(d) > 0.25 {
         return vec2<f32>(cos(theta), sin(theta));
     }
@@ -91,4 +95,24 @@ fn hermite(s: f32) -> vec4<f32> {
 fn hermite_ds(s: f32) -> vec4<f32> {
     let s2 = s * s;
     return vec4<f32>(6.0 * s2 - 6.0 * s, 3.0 * s2 - 4.0 * s + 1.0, -6.0 * s2 + 6.0 * s, 3.0 * s2 - 2.0 * s);
+}
+
+// The LCF at t: what the deform pass needs. Curvature and principal normal, for the fold test
+// only, come from `fold_terms` (not computed here: most poses never ask).
+struct Lcf {
+    origin: vec3<f32>,
+    frame: Frame,
+    theta: f32,
+    scale: f32,
+}
+
+// The fold measure of a vertex at offset o from its LCF's origin (eq 31-32), given the fold
+// terms there (principal normal in xyz, curvature in w): κ·(o·N), or κ·|o| under the
+// conservative criterion. Twin of `measure_at` in `src/detect/local.rs`.
+fn fold_measure(b: Binding, l: Lcf, terms: vec4<f32>, criterion: u32) -> f32 {
+    let o = (l.frame.x * b.u + l.frame.y * b.v) * l.scale + l.frame.z * b.w;
+    if criterion == CRITERION_CONSERVATIVE {
+        return terms.w * length(o);
+    }
+    return terms.w * dot(o, terms.xyz);
 }

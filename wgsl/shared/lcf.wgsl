@@ -1,106 +1,7 @@
-// The LCF at any t from a curve's table, and twist/scale keys over arc length: twin of
-// `FrameTable::lcf_at` in `src/frames/table.rs` and `KeyCurve::value` in `src/frames/keys.rs`.
-// Expects the including stage to bind `curves`, `samples`, `keys` and `states`.
-
-// The LCF at t: what the deform pass needs. Curvature and principal normal, for the fold test
-// only, come from `fold_terms` (not computed here: most poses never ask).
-struct Lcf {
-    origin: vec3<f32>,
-    frame: Frame,
-    theta: f32,
-    scale: f32,
-}
-
-// First key index whose arc length exceeds x.
-fn upper_key(off: u32, n: u32, x: f32) -> u32 {
-    var lo = 0u;
-    var hi = n;
-    loop {
-        if lo >= hi {
-            break;
-        }
-        let mid = (lo + hi) / 2u;
-        if keys[off + mid].s <= x {
-            lo = mid + 1u;
-        } else {
-            hi = mid;
-        }
-    }
-    return lo;
-}
-
-// Value and arc-length derivative at `arc` (`KeyCurve::value_and_slope`).
-fn key_value_slope(off: u32, n: u32, interp: u32, closed: bool, length: f32, default_value: f32, arc: f32) -> vec2<f32> {
-    if n == 0u {
-        return vec2<f32>(default_value, 0.0);
-    }
-    if n == 1u {
-        return vec2<f32>(keys[off].value, 0.0);
-    }
-    var x = arc;
-    var a = 0u;
-    var b = 0u;
-    var s_b = 0.0;
-    if closed {
-        if x < keys[off].s {
-            x += length;
-        }
-        a = max(upper_key(off, n, x), 1u) - 1u;
-        b = (a + 1u) % n;
-        s_b = select(keys[off + b].s, keys[off].s + length, b == 0u);
-    } else {
-        if arc <= keys[off].s {
-            return vec2<f32>(keys[off].value, 0.0);
-        }
-        if arc >= keys[off + n - 1u].s {
-            return vec2<f32>(keys[off + n - 1u].value, 0.0);
-        }
-        a = upper_key(off, n, arc) - 1u;
-        b = a + 1u;
-        s_b = keys[off + b].s;
-    }
-    let s_a = keys[off + a].s;
-    let h = s_b - s_a;
-    let va = keys[off + a].value;
-    if h <= 0.0 {
-        return vec2<f32>(va, 0.0);
-    }
-    let vb = keys[off + b].value;
-    let sigma = clamp((x - s_a) / h, 0.0, 1.0);
-    if interp == INTERP_LINEAR {
-        return vec2<f32>((1.0 - sigma) * va + sigma * vb, (vb - va) / h);
-    }
-    if interp == INTERP_COSINE {
-        let s2 = (1.0 - cos(sigma * PI)) * 0.5;
-        return vec2<f32>((1.0 - s2) * va + s2 * vb, (vb - va) * 0.5 * PI * sin(sigma * PI) / h);
-    }
-    let ca = 1.0 - sigma;
-    let cb = sigma;
-    let ma = keys[off + a].m;
-    let mb = keys[off + b].m;
-    let value = ca * va + cb * vb + ((ca * ca * ca - ca) * ma + (cb * cb * cb - cb) * mb) * h * h / 6.0;
-    let slope = (vb - va) / h + (-(3.0 * ca * ca - 1.0) * ma + (3.0 * cb * cb - 1.0) * mb) * h / 6.0;
-    return vec2<f32>(value, slope);
-}
-
-fn key_value(off: u32, n: u32, interp: u32, closed: bool, length: f32, default_value: f32, arc: f32) -> f32 {
-    return key_value_slope(off, n, interp, closed, length, default_value, arc).x;
-}
-
-// Whether a key of the set sits in the arc-length interval [lo, hi] (or one period on, closed).
-fn key_within(off: u32, n: u32, closed: bool, length: f32, lo: f32, hi: f32) -> bool {
-    if n < 2u {
-        return false;
-    }
-    for (var i = 0u; i < n; i++) {
-        let s = keys[off + i].s;
-        if (s >= lo && s <= hi) || (closed && s + length >= lo && s + length <= hi) {
-            return true;
-        }
-    }
-    return false;
-}
-
+// The LCF at any t from a curve's table samples: twin of `FrameTable::lcf_at` in
+// `src/frames/table.rs` (the scan and overlap passes; the deform pass reads the per-interval
+// spans instead, `span_lcf.wgsl`). Expects the including stage to bind `curves`, `samples` and
+// `states`, and to include `keys.wgsl`.
 
 // Sample interval k and local s ∈ [0, 1] of t on a table of `count` samples.
 fn table_interval(c: Curve, t_in: f32) -> vec2<f32> {
@@ -178,15 +79,4 @@ fn fold_terms(ci: u32, t: f32) -> vec4<f32> {
     let s = ks.y;
     let normal = normalize_or(samples[ia].normal * (1.0 - s) + samples[ia + 1u].normal * s, vec3<f32>(0.0));
     return vec4<f32>(normal, samples[ia].curvature * (1.0 - s) + samples[ia + 1u].curvature * s);
-}
-
-// The fold measure of a vertex bound by b at its LCF l (eq 31-32): κ·(o·N), or κ·|o| under the
-// conservative criterion. Twin of `measure_at` in `src/detect/local.rs`.
-fn fold_measure(b: Binding, l: Lcf, criterion: u32) -> f32 {
-    let o = (l.frame.x * b.u + l.frame.y * b.v) * l.scale + l.frame.z * b.w;
-    let k = fold_terms(b.curve, b.t);
-    if criterion == CRITERION_CONSERVATIVE {
-        return k.w * length(o);
-    }
-    return k.w * dot(o, k.xyz);
 }

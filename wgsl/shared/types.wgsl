@@ -51,6 +51,33 @@ struct Sample {
     sin_theta: f32,
 }
 
+// One sample interval [t_k, t_k+1] of a posed table as polynomials in s ∈ [0, 1], power basis
+// (`Span` in `src/frames/spans.rs`, written by `frames_spans.wgsl`): what the deform pass reads
+// per vertex instead of two samples. The fields every vertex reads come first.
+struct Span {
+    // xyz: c(s) = c0 + s(c1 + s(c2 + s·c3)), the Hermite interpolant of the positions;
+    // w: θ(s) likewise, from the samples' θ and dθ/dt.
+    c0: vec4<f32>,
+    c1: vec4<f32>,
+    c2: vec4<f32>,
+    c3: vec4<f32>,
+    // xyz: dc/ds = c1 + s(d1 + s·d2), from the integrated chord (no cancellation);
+    // w: scale(s) = d1.w + s(d2.w + s(more.x + s·more.y)).
+    d1: vec4<f32>,
+    d2: vec4<f32>,
+    // The scale's last two coefficients, then cos θ and sin θ at t_k.
+    more: vec4<f32>,
+    // Normal projection: the curve's up vector; carried frames: lx at t_k before twist.
+    axis: vec4<f32>,
+    // lz at t_k: the carried frames' start, and the tangent where dc/ds vanishes.
+    frame_z: vec4<f32>,
+    // Principal normal (xyz) and curvature (w) at t_k and t_k+1 (fold test only).
+    normal_a: vec4<f32>,
+    normal_b: vec4<f32>,
+    // Frame method, the curve's index, unused, unused.
+    kind: vec4<u32>,
+}
+
 // A twist or scale key: t and value from the rig; s (arc length) and m (cubic spline second
 // derivative) written by the scan pass.
 struct Key {
@@ -66,6 +93,13 @@ struct CurveState {
     closing: f32,
     _pad0: f32,
     _pad1: f32,
+}
+
+// A vertex in an interval that holds a twist or scale key, for `deform_keyed.wgsl`: its index
+// in the chunk and its binding.
+struct KeyedVertex {
+    index: u32,
+    binding: Binding,
 }
 
 // Axial coordinates of one vertex (`src/bind/mod.rs`, `Binding`).
@@ -89,7 +123,8 @@ struct DeformParams {
     vertex_count: u32,
     flags_mode: u32,
     criterion: u32,
-    _pad0: u32,
+    // K: vertex i's span is curve·K + k (`Span`).
+    samples_per_curve: u32,
 }
 
 struct DetectParams {

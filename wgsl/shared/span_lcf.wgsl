@@ -1,0 +1,69 @@
+// The LCF at s ∈ [0, 1] within one span (`frames_spans.wgsl`): twin of `FrameTable::lcf_at`
+// in `src/frames/table.rs`, evaluated from the power basis of `Span` (`src/frames/spans.rs`).
+// One record per vertex instead of two samples and the curve header; fields that only rare
+// vertices need (the fallbacks, the fold terms) are read inside the branch that needs them.
+// Expects the including stage to bind `spans` and `curves`.
+
+// Span index and local s of a vertex at t on curve ci, K samples per curve. t is bound in
+// [0, 1] (wrapped on closed curves, where t = 1 and t = 0 give the same LCF).
+fn span_of(ci: u32, t: f32, count: u32) -> vec2<f32> {
+    let x = clamp(t, 0.0, 1.0) * f32(count - 1u);
+    let k = min(u32(floor(x)), count - 2u);
+    return vec2<f32>(bitcast<f32>(ci * count + k), x - f32(k));
+}
+
+// False in the pipeline built for rigs whose curves all use normal projection: the carried
+// frames' branch is then compiled out (lavapipe pays for a branch's body whether or not an
+// invocation takes it: that branch cost a sixth of the pass).
+override CARRIED_FRAMES: bool = true;
+
+fn span_lcf(j: u32, s: f32) -> Lcf {
+    let c0 = spans[j].c0;
+    let c1 = spans[j].c1;
+    let c2 = spans[j].c2;
+    let c3 = spans[j].c3;
+    let d1 = spans[j].d1;
+    let d2 = spans[j].d2;
+    let more = spans[j].more;
+    let kind = spans[j].kind;
+    let origin = c0.xyz + s * (c1.xyz + s * (c2.xyz + s * c3.xyz));
+    let dcds = c1.xyz + s * (d1.xyz + s * d2.xyz);
+    let l = length(dcds);
+    var z: vec3<f32>;
+    if l > 0.0 {
+        z = dcds / l;
+    } else {
+        z = spans[j].frame_z.xyz;
+    }
+    let axis = spans[j].axis.xyz;
+    var base: Frame;
+    if kind.x == METHOD_NORMAL_PROJECTION || !CARRIED_FRAMES {
+        // Eq 9 (`normal_projection`), the curve's fallback read only where up projects to nothing.
+        var dir = axis - z * dot(axis, z);
+        if length(dir) <= VANISH * length(axis) {
+            let fallback = curves[kind.y].fallback.xyz;
+            dir = fallback - z * dot(fallback, z);
+        }
+        let y = normalize_or(dir, any_orthonormal(z));
+        base = Frame(cross(y, z), y, z);
+    } else {
+        let fz = spans[j].frame_z.xyz;
+        let fa = Frame(axis, cross(fz, axis), fz);
+        // c(s) − c(0) from the chord's coefficients, without cancellation.
+        let v1 = s * (c1.xyz + s * (0.5 * d1.xyz + s * (d2.xyz / 3.0)));
+        base = double_reflection(v1, fa, z);
+    }
+    // θ − θ(t_k) and the scale, by Horner. In intervals that hold a key they may kink there:
+    // `deform_keyed.wgsl` redoes those vertices from the keys afterwards.
+    let turn = s * (c1.w + s * (c2.w + s * c3.w));
+    let scale = d1.w + s * (d2.w + s * (more.x + s * more.y));
+    let cs = cos_sin_turned(c0.w + turn, turn, more.z, more.w);
+    return Lcf(origin, twisted_cs(base, cs.x, cs.y), c0.w + turn, scale);
+}
+
+// Principal normal (xyz) and curvature (w) at s, interpolated as `FrameTable::lcf_at` does.
+fn span_fold_terms(j: u32, s: f32) -> vec4<f32> {
+    let a = spans[j].normal_a;
+    let b = spans[j].normal_b;
+    return vec4<f32>(normalize_or(a.xyz * (1.0 - s) + b.xyz * s, vec3<f32>(0.0)), a.w * (1.0 - s) + b.w * s);
+}
