@@ -246,3 +246,108 @@ fn gpu_matches_cpu_on_every_method_interpolation_and_closure() {
         }
     }
 }
+
+/// The spans pass against its CPU twin: `Span::between` over the GPU's own posed samples, so
+/// only the spans pass's f32 arithmetic is under test.
+#[test]
+fn gpu_spans_match_their_cpu_twin() {
+    use axdeform::frames::spans::Span;
+    use axdeform::frames::table::{KeyedSample, Sample};
+    let Some(ctx) = gpu("gpu_spans_match_their_cpu_twin") else { return };
+    let mut rng = Rng(77);
+    for case in 0..6 {
+        let mut json = random_rig(&mut rng, 4.0);
+        if case % 2 == 1 {
+            json = json.replace("\"degree\":", "\"closed\":true,\"degree\":");
+        }
+        let r = rig(&json);
+        let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
+        let engine = GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+        engine.pose(&hierarchy::resolve(&r, &scene.rest_tables), &r).unwrap();
+        let samples = engine.read_samples().unwrap();
+        let spans = engine.read_spans().unwrap();
+        let v = |a: [f32; 3]| DVec3::from_array(a.map(f64::from));
+        let to_cpu = |g: &axdeform::gpu::types::GpuSample| {
+            let sample = Sample {
+                t: 0.0,
+                position: v(g.position),
+                d1: v(g.d1),
+                chord: v(g.chord),
+                arc_length: g.arc_length.into(),
+                frame: axdeform::frames::Frame::from_zx(v(g.frame_z), v(g.frame_x)),
+                curvature: g.curvature.into(),
+                normal: v(g.normal),
+            };
+            let keyed = KeyedSample {
+                theta: g.theta.into(),
+                dtheta: g.dtheta.into(),
+                scale: g.scale.into(),
+                dscale: g.dscale.into(),
+                exact: g.exact == 1,
+            };
+            (sample, keyed)
+        };
+        let n = samples.len();
+        let h = 1.0 / (n - 1) as f64;
+        let size = f64::from(engine.read_states().unwrap()[0].length);
+        for k in 0..n - 1 {
+            let (a, ka) = to_cpu(&samples[k]);
+            let (b, kb) = to_cpu(&samples[k + 1]);
+            let want = Span::between(&a, &ka, &b, &kb, h);
+            let got = &spans[k];
+            let xyz = |c: [f32; 4]| DVec3::new(c[0].into(), c[1].into(), c[2].into());
+            let close = |what: &str, g: DVec3, w: DVec3, scale: f64| {
+                assert!((g - w).length() <= 1e-5 * scale, "case {case} span {k} {what}: {g} vs {w}\n{json}");
+            };
+            close("c0", xyz(got.c0), want.origin[0], size);
+            let step = (a.d1.length() + b.d1.length()) * h + a.chord.length();
+            for (i, c) in [got.c1, got.c2, got.c3].into_iter().enumerate() {
+                close("origin coefficient", xyz(c), want.origin[i + 1], step + 1e-2 * size);
+            }
+            close("tangent d1", xyz(got.d1), want.tangent[1], step);
+            close("tangent d2", xyz(got.d2), want.tangent[2], step);
+            let theta = [got.c0[3], got.c1[3], got.c2[3], got.c3[3]].map(f64::from);
+            let scale = [got.d1[3], got.d2[3], got.more[0], got.more[1]].map(f64::from);
+            for i in 0..4 {
+                let tol = 1e-5 * (1.0 + want.theta[0].abs());
+                assert!((theta[i] - want.theta[i]).abs() <= tol, "case {case} span {k}: θ coefficient {i}");
+                assert!((scale[i] - want.scale[i]).abs() <= 1e-5 * 2.0, "case {case} span {k}: scale coefficient {i}");
+            }
+            let turn = (f64::from(got.more[2]), f64::from(got.more[3]));
+            assert!((turn.0 - ka.theta.cos()).abs() < 1e-5 && (turn.1 - ka.theta.sin()).abs() < 1e-5);
+        }
+    }
+}
+
+/// A linear twist kinks at its middle key: Hermite across that interval would be off by
+/// ~r·h·Δθ'/8 (≈ 1e-3 here, 25× the tolerance), so the GPU matches the CPU there only through
+/// the keyed pass. The key then moves between poses of the same engine, and the keyed vertices
+/// must follow it.
+#[test]
+fn keyed_intervals_follow_the_keys_across_poses() {
+    let Some(ctx) = gpu("keyed_intervals_follow_the_keys_across_poses") else { return };
+    let axis: Vec<DVec3> = (0..6).map(|i| DVec3::new(f64::from(i) * 0.8, 0.0, 0.0)).collect();
+    let bent: Vec<DVec3> = axis.iter().map(|p| *p + DVec3::new(0.0, 0.1 * p.x * p.x, 0.0)).collect();
+    let json = |at: f64| {
+        format!(
+            r#"{{"version":1,"samples_per_curve":1024,"curves":[{{"name":"rod","control_points":{},
+            "pose":{{"control_points":{}}},
+            "twist":{{"interpolation":"linear","keys":[{{"t":0,"degrees":0}},{{"t":{at},"degrees":360}},{{"t":1,"degrees":0}}]}}}}]}}"#,
+            points_json(&axis),
+            points_json(&bent)
+        )
+    };
+    // Rings ~0.002 apart: several in every table interval (0.004 long).
+    let mesh = shapes::tube(0.0, 4.0, 0.3, 2000, 8);
+    let first = BoundScene::bind(rig(&json(0.5)), mesh.positions.clone());
+    let engine = GpuEngine::new(ctx, &first.rig, &first.bindings, &first.rest_positions).unwrap();
+    for at in [0.5, 0.31, 0.5] {
+        let r = rig(&json(at));
+        let scene = BoundScene { rig: r.clone(), ..first.clone_rest() };
+        let (_, tables) = scene.pose(&r);
+        let cpu = scene.deform_cpu(&tables);
+        engine.pose(&hierarchy::resolve(&r, &scene.rest_tables), &r).unwrap();
+        let gpu_out = engine.read_positions().unwrap();
+        assert_close(&format!("key at t = {at}"), &cpu, &gpu_out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
+    }
+}
