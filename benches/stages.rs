@@ -99,6 +99,10 @@ fn gpu(c: &mut Criterion) {
     });
     g.bench_function("deform_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_deform(e)).unwrap()));
     g.bench_function("pose_1m_vertices", |b| b.iter(|| engine.pose(&posed, &rig).unwrap()));
+    // The deform pass's reads and writes with no math: the floor under the deform stage.
+    engine.run(|e| engine.encode_memory_floor(e)).expect("warm-up compiles the floor pass");
+    g.bench_function("memory_floor_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_memory_floor(e)).unwrap()));
+    engine.pose(&posed, &rig).expect("positions restored after the floor pass");
     // With detection: the deform pass writes the fold bits, the overlap pass runs over the busy
     // segments' vertices, the broad phase is built from the posed curves on the CPU.
     engine.set_detection(true, &rig);

@@ -351,3 +351,21 @@ fn keyed_intervals_follow_the_keys_across_poses() {
         assert_close(&format!("key at t = {at}"), &cpu, &gpu_out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
     }
 }
+
+/// The benchmarks' memory-floor pass reads every binding field through `load_binding` (the
+/// deform pass's reader) and writes each vertex's own slot.
+#[test]
+fn memory_floor_pass_reads_every_binding_field() {
+    let Some(ctx) = gpu("memory_floor_pass_reads_every_binding_field") else { return };
+    let mut rng = Rng(4);
+    let r = rig(&random_rig(&mut rng, 4.0));
+    let scene = BoundScene::bind(r.clone(), shapes::tube(-0.2, 4.2, 0.3, 40, 10).positions);
+    let engine = GpuEngine::with_chunk_limit(ctx, &r, &scene.bindings, &scene.rest_positions, 150).unwrap();
+    engine.run(|e| engine.encode_memory_floor(e)).unwrap();
+    let out = engine.read_positions().unwrap();
+    for (i, (b, p)) in scene.bindings.iter().zip(&out).enumerate() {
+        let g = axdeform::gpu::types::GpuBinding::new(b, false);
+        let want = [g.u + g.t, g.v + f32::from_bits(g.curve), g.w * g.weight];
+        assert_eq!(p.map(f32::to_bits), want.map(f32::to_bits), "vertex {i}");
+    }
+}

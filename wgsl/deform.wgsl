@@ -7,7 +7,8 @@
 @group(0) @binding(0) var<uniform> params: DeformParams;
 @group(0) @binding(1) var<storage, read> curves: array<Curve>;
 @group(0) @binding(2) var<storage, read> spans: array<Span>;
-@group(0) @binding(3) var<storage, read> bindings: array<Binding>;
+// `Binding`s as 8-byte pairs (`load_binding`).
+@group(0) @binding(3) var<storage, read> bindings: array<vec2<u32>>;
 @group(0) @binding(4) var<storage, read> rest: array<f32>;
 @group(0) @binding(5) var<storage, read_write> deformed: array<f32>;
 // The detect flags: deform has the vertex's LCF at hand, so it writes the fold bit too (the
@@ -25,7 +26,7 @@ fn main(
     if i >= params.vertex_count {
         return;
     }
-    let b = bindings[i];
+    let b = load_binding(i);
     let js = span_of(b.curve, b.t, params.samples_per_curve);
     let j = bitcast<u32>(js.x);
     let l = span_lcf(j, js.y);

@@ -12,7 +12,8 @@
 //! kink), and elsewhere by cubic Hermite in t from their values and t-derivatives at the samples
 //! (exact for linear keys, O(h⁴) for cosine and cubic ones): the same on both backends, and it
 //! spares the GPU a key search per vertex. Binding uses this same evaluator for the
-//! rest curve, so the rest pose reproduces every vertex to rounding.
+//! rest curve, so the rest pose reproduces every vertex to rounding. The GPU's deform pass reads
+//! the same interpolants in the power basis, one record per interval (`super::spans`).
 
 use glam::DVec3;
 

@@ -7,6 +7,7 @@
 //! dispatched in two dimensions past 65,535 workgroups.
 
 use std::cell::RefCell;
+use std::sync::OnceLock;
 
 use glam::DVec3;
 use wgpu::util::DeviceExt;
@@ -130,6 +131,8 @@ pub struct GpuEngine<'c> {
     keyed_spans: RefCell<Vec<u32>>,
     /// Whether a curve carries its frames (Frenet, rotation-minimizing): picks the deform stage.
     carried: bool,
+    /// The memory-floor pass and its bind group per chunk, built on first use (benchmarks).
+    floor: OnceLock<(Stage, Vec<(usize, wgpu::BindGroup)>)>,
     /// Whether the overlap pass runs (the rig's global test, winding criterion).
     overlap_enabled: bool,
     _frames_params: wgpu::Buffer,
@@ -313,6 +316,7 @@ impl<'c> GpuEngine<'c> {
                 detect_layout: layout,
                 keyed_spans: RefCell::new(Vec::new()),
                 carried,
+                floor: OnceLock::new(),
                 overlap_enabled: rig.detect.global && rig.detect.global_criterion == GlobalCriterion::Winding,
                 _frames_params: frames_params,
             })
@@ -499,11 +503,11 @@ impl<'c> GpuEngine<'c> {
 
     /// Records one per-vertex stage over every chunk, each chunk with the bind group `group`
     /// picks, dispatched in two dimensions past the per-dimension workgroup limit.
-    fn encode_per_vertex(
-        &self,
+    fn encode_per_vertex<'a>(
+        &'a self,
         encoder: &mut wgpu::CommandEncoder,
-        stage: &super::pipelines::Stage,
-        group: impl Fn(&Chunk) -> &wgpu::BindGroup,
+        stage: &Stage,
+        group: impl Fn(&'a Chunk) -> &'a wgpu::BindGroup,
     ) {
         let max = self.ctx.limits.max_compute_workgroups_per_dimension;
         let mut pass = encoder
@@ -536,6 +540,28 @@ impl<'c> GpuEngine<'c> {
                 pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
             }
         }
+    }
+
+    /// Records the memory-floor pass over every chunk (`wgsl/memory_floor.wgsl`): the deform
+    /// pass's reads and writes without its math, for benchmarks. Overwrites the positions.
+    pub fn encode_memory_floor(&self, encoder: &mut wgpu::CommandEncoder) {
+        let (stage, groups) = self.floor.get_or_init(|| {
+            let stage = Stage::new(
+                &self.ctx.device,
+                "axdeform.memory_floor",
+                super::shaders::MEMORY_FLOOR,
+                super::pipelines::FLOOR_SLOTS,
+            );
+            let groups = self
+                .chunks
+                .iter()
+                .map(|c| (c.start, stage.bind(&self.ctx.device, &[&c.deform_params, &c.bindings, &c.deformed])))
+                .collect();
+            (stage, groups)
+        });
+        self.encode_per_vertex(encoder, stage, |c| {
+            &groups.iter().find(|(start, _)| *start == c.start).expect("one bind group per chunk").1
+        });
     }
 
     /// Records the overlap pass over each chunk's work list (after a deform pass with detection

@@ -54,6 +54,9 @@ pub const KEYED_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
 ];
 
+/// Bindings of `wgsl/memory_floor.wgsl` (benchmarks only): params, bindings, deformed.
+pub const FLOOR_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadWrite];
+
 /// Bindings of the overlap pass (`wgsl/shared/detect_bindings.wgsl`): params, curves, samples, keys, states, bindings, deformed,
 /// detect data (sections, caps, broad phase), flags — eight storage buffers, WebGPU's default
 /// per-stage limit.
@@ -92,7 +95,7 @@ impl Pipelines {
 }
 
 impl Stage {
-    fn new(device: &wgpu::Device, label: &'static str, source: &str, slots: &[Slot]) -> Self {
+    pub(crate) fn new(device: &wgpu::Device, label: &'static str, source: &str, slots: &[Slot]) -> Self {
         Self::with_constants(device, label, source, slots, &[])
     }
 
