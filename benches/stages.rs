@@ -54,6 +54,8 @@ fn cpu(c: &mut Criterion) {
     // Detection per pose: broad phase, fold + winding count per vertex, face passes.
     let det = Detector::of_scene(&scene, &mesh.triangles);
     let posed_positions = scene.deform_cpu(&tables);
+    // Its per-pose part that no vertex is involved in, shared by both backends.
+    g.bench_function("broad_phase_1023_segments", |b| b.iter(|| black_box(det.broad_phase(black_box(&tables)))));
     g.bench_function("detect_1m_vertices", |b| {
         b.iter(|| black_box(det.detect_cpu(&scene.bindings, black_box(&tables), &posed_positions)))
     });
