@@ -21,7 +21,7 @@ const STAGES: &[(&str, &[&str])] = &[
             "shared/frame_math.wgsl",
             "shared/span_lcf.wgsl",
             "shared/dispatch.wgsl",
-            "shared/binding_pairs.wgsl",
+            "shared/quads.wgsl",
             "shared/deform_write.wgsl",
             "deform.wgsl",
         ],
@@ -50,7 +50,7 @@ const STAGES: &[(&str, &[&str])] = &[
             "detect_overlap.wgsl",
         ],
     ),
-    ("MEMORY_FLOOR", &["shared/types.wgsl", "shared/dispatch.wgsl", "shared/binding_pairs.wgsl", "memory_floor.wgsl"]),
+    ("MEMORY_FLOOR", &["shared/types.wgsl", "shared/dispatch.wgsl", "shared/quads.wgsl", "memory_floor.wgsl"]),
     ("RENDER", &["render.wgsl"]),
 ];
 

@@ -8,13 +8,32 @@
 @group(0) @binding(1) var<storage, read> curves: array<Curve>;
 @group(0) @binding(2) var<storage, read> spans: array<Span>;
 // `Binding`s as 8-byte pairs (`load_binding`).
-@group(0) @binding(3) var<storage, read> bindings: array<vec2<u32>>;
-@group(0) @binding(4) var<storage, read> rest: array<f32>;
-@group(0) @binding(5) var<storage, read_write> deformed: array<f32>;
+// Four vertices per invocation (`quads.wgsl`): bindings, rest positions, positions and flags
+// are read and written as whole `vec4`s.
+@group(0) @binding(3) var<storage, read> bindings: array<vec4<u32>>;
+@group(0) @binding(4) var<storage, read> rest: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read_write> deformed: array<vec4<f32>>;
 // The detect flags: deform has the vertex's LCF at hand, so it writes the fold bit too (the
 // local test of eq 31-32, twin of `fold_measure` in `src/detect/local.rs`), and the overlap pass
 // ORs its bit in afterwards.
-@group(0) @binding(6) var<storage, read_write> flags: array<u32>;
+@group(0) @binding(6) var<storage, read_write> flags: array<vec4<u32>>;
+
+// A vertex at its LCF, and its fold bit where the flags take it.
+struct Placed {
+    p: vec3<f32>,
+    fold: u32,
+}
+
+fn place(b: Binding) -> Placed {
+    let js = span_of(b.curve, b.t, params.samples_per_curve);
+    let j = bitcast<u32>(js.x);
+    let l = span_lcf(j, js.y);
+    var fold = 0u;
+    if params.flags_mode == FLAGS_FOLD {
+        fold = select(0u, FLAG_FOLD, fold_measure(b, l, span_fold_terms(j, js.y), params.criterion) >= 1.0);
+    }
+    return Placed(at_lcf(b, l), fold);
+}
 
 @compute @workgroup_size(WG_SIZE)
 fn main(
@@ -22,18 +41,31 @@ fn main(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = per_vertex_index(wid, nwg, lid);
-    if i >= params.vertex_count {
+    let q = invocation_index(wid, nwg, lid);
+    if 4u * q >= params.vertex_count {
         return;
     }
-    let b = load_binding(i);
-    let js = span_of(b.curve, b.t, params.samples_per_curve);
-    let j = bitcast<u32>(js.x);
-    let l = span_lcf(j, js.y);
-    if params.flags_mode == FLAGS_FOLD {
-        flags[i] = select(0u, FLAG_FOLD, fold_measure(b, l, span_fold_terms(j, js.y), params.criterion) >= 1.0);
-    } else if params.flags_mode == FLAGS_CLEAR {
-        flags[i] = 0u;
+    let v = load_quad(q);
+    let a = place(v.b0);
+    let b = place(v.b1);
+    let c = place(v.b2);
+    let d = place(v.b3);
+    var p0 = a.p;
+    var p1 = b.p;
+    var p2 = c.p;
+    var p3 = d.p;
+    if min(min(v.b0.weight, v.b1.weight), min(v.b2.weight, v.b3.weight)) < 1.0 {
+        let r0 = rest[3u * q];
+        let r1 = rest[3u * q + 1u];
+        let r2 = rest[3u * q + 2u];
+        p0 = blend(r0.xyz, p0, v.b0.weight);
+        p1 = blend(vec3<f32>(r0.w, r1.xy), p1, v.b1.weight);
+        p2 = blend(vec3<f32>(r1.zw, r2.x), p2, v.b2.weight);
+        p3 = blend(r2.yzw, p3, v.b3.weight);
     }
-    write_vertex(i, b, l);
+    if params.flags_mode != FLAGS_NONE {
+        // The fold bits, or zeros (`FLAGS_CLEAR`: `place` left them 0).
+        flags[q] = vec4<u32>(a.fold, b.fold, c.fold, d.fold);
+    }
+    store_quad(q, p0, p1, p2, p3);
 }

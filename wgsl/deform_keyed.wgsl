@@ -21,7 +21,7 @@ fn main(
     @builtin(local_invocation_index) lid: u32,
 ) {
     // `vertex_count` here is the length of the keyed list.
-    let n = per_vertex_index(wid, nwg, lid);
+    let n = invocation_index(wid, nwg, lid);
     if n >= params.vertex_count {
         return;
     }
@@ -31,5 +31,11 @@ fn main(
     if params.flags_mode == FLAGS_FOLD {
         flags[i] = select(0u, FLAG_FOLD, fold_measure(b, l, fold_terms(b.curve, b.t), params.criterion) >= 1.0);
     }
-    write_vertex(i, b, l);
+    var p = at_lcf(b, l);
+    if b.weight < 1.0 {
+        p = blend(vec3<f32>(rest[3u * i], rest[3u * i + 1u], rest[3u * i + 2u]), p, b.weight);
+    }
+    deformed[3u * i] = p.x;
+    deformed[3u * i + 1u] = p.y;
+    deformed[3u * i + 2u] = p.z;
 }

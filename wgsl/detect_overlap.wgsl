@@ -227,7 +227,7 @@ fn main(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let w = per_vertex_index(wid, nwg, lid);
+    let w = invocation_index(wid, nwg, lid);
     if w >= params.work_count {
         return;
     }

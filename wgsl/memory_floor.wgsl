@@ -1,11 +1,11 @@
 // The deform pass's memory traffic without its math, for benchmarks only
-// (`GpuEngine::encode_memory_floor`): each vertex reads its 24-byte binding and writes 12 bytes
-// of position, as the deform pass does. Its time is the floor lavapipe puts under any per-vertex
-// pass of this shape; the deform stage is reported against it (BENCHMARKS.md).
+// (`GpuEngine::encode_memory_floor`): each invocation reads four vertices' bindings and writes
+// their positions, as the deform pass does. Its time is the floor lavapipe puts under any pass
+// of this shape; the deform stage is reported against it (BENCHMARKS.md).
 
 @group(0) @binding(0) var<uniform> params: DeformParams;
-@group(0) @binding(1) var<storage, read> bindings: array<vec2<u32>>;
-@group(0) @binding(2) var<storage, read_write> deformed: array<f32>;
+@group(0) @binding(1) var<storage, read> bindings: array<vec4<u32>>;
+@group(0) @binding(2) var<storage, read_write> deformed: array<vec4<f32>>;
 
 const WG_SIZE: u32 = 64u;
 
@@ -15,13 +15,15 @@ fn main(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = per_vertex_index(wid, nwg, lid);
-    if i >= params.vertex_count {
+    let q = invocation_index(wid, nwg, lid);
+    if 4u * q >= params.vertex_count {
         return;
     }
-    let b = load_binding(i);
-    // Every field used, so none of the loads is dropped.
-    deformed[3u * i] = b.u + b.t;
-    deformed[3u * i + 1u] = b.v + bitcast<f32>(b.curve);
-    deformed[3u * i + 2u] = b.w * b.weight;
+    let v = load_quad(q);
+    store_quad(q, fields(v.b0), fields(v.b1), fields(v.b2), fields(v.b3));
+}
+
+// Every field of the binding used, so none of the loads is dropped.
+fn fields(b: Binding) -> vec3<f32> {
+    return vec3<f32>(b.u + b.t, b.v + bitcast<f32>(b.curve), b.w * b.weight);
 }

@@ -29,6 +29,9 @@ pub const WG_SIZE: u32 = 64;
 const FLAGS_NONE: u32 = 0;
 const FLAGS_FOLD: u32 = 1;
 const FLAGS_CLEAR: u32 = 2;
+/// Vertices per invocation of the deform pass and its memory floor (`wgsl/shared/quads.wgsl`).
+const QUAD: usize = 4;
+
 /// Most keys per twist or scale set (`MAX_KEYS` in `wgsl/frames_scan.wgsl`).
 pub const MAX_KEYS: usize = 64;
 
@@ -239,18 +242,24 @@ impl<'c> GpuEngine<'c> {
                     contents: bytemuck::bytes_of(&deform_values),
                     usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 });
+                // Per-vertex buffers hold whole quads (`wgsl/shared/quads.wgsl`): the padding
+                // vertices have weight 1 (no rest read) and nothing reads their results back.
+                let padded = len.next_multiple_of(QUAD);
+                let mut upload = gpu.clone();
+                upload.resize(padded, GpuBinding { weight: 1.0, ..bytemuck::Zeroable::zeroed() });
                 let bind_buf =
-                    storage(ctx, "axdeform.bindings", bytemuck::cast_slice(&gpu), wgpu::BufferUsages::empty());
+                    storage(ctx, "axdeform.bindings", bytemuck::cast_slice(&upload), wgpu::BufferUsages::empty());
                 // Rest positions are read only where an influence weight is below 1.
                 let rest_buf = if part.iter().any(|b| b.weight < 1.0) {
-                    let flat: Vec<f32> =
+                    let mut flat: Vec<f32> =
                         rest[start..start + len].iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
+                    flat.resize(3 * padded, 0.0);
                     storage(ctx, "axdeform.rest", bytemuck::cast_slice(&flat), wgpu::BufferUsages::empty())
                 } else {
                     zeroed(ctx, "axdeform.rest (unused)", 16)
                 };
-                let deformed = zeroed(ctx, "axdeform.deformed", (len * 12) as u64);
-                let flags = zeroed(ctx, "axdeform.flags", (len * 4) as u64);
+                let deformed = zeroed(ctx, "axdeform.deformed", (padded * 12) as u64);
+                let flags = zeroed(ctx, "axdeform.flags", (padded * 4) as u64);
                 let bind_group = deform_stage(p, carried)
                     .bind(&ctx.device, &[&params, &headers, &spans, &bind_buf, &rest_buf, &deformed, &flags]);
                 let detect = rig.detect;
@@ -501,9 +510,10 @@ impl<'c> GpuEngine<'c> {
         pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
     }
 
-    /// Records one per-vertex stage over every chunk, each chunk with the bind group `group`
-    /// picks, dispatched in two dimensions past the per-dimension workgroup limit.
-    fn encode_per_vertex<'a>(
+    /// Records one full-mesh stage over every chunk, a quad of vertices per invocation, each chunk
+    /// with the bind group `group` picks, dispatched in two dimensions past the per-dimension
+    /// workgroup limit.
+    fn encode_per_quad<'a>(
         &'a self,
         encoder: &mut wgpu::CommandEncoder,
         stage: &Stage,
@@ -514,7 +524,7 @@ impl<'c> GpuEngine<'c> {
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(stage.label), timestamp_writes: None });
         pass.set_pipeline(&stage.pipeline);
         for chunk in &self.chunks {
-            let groups = (chunk.len as u32).div_ceil(WG_SIZE);
+            let groups = (chunk.len.div_ceil(QUAD) as u32).div_ceil(WG_SIZE);
             let x = groups.min(max);
             pass.set_bind_group(0, group(chunk), &[]);
             pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
@@ -525,7 +535,7 @@ impl<'c> GpuEngine<'c> {
     /// intervals that hold a key.
     pub fn encode_deform(&self, encoder: &mut wgpu::CommandEncoder) {
         let p = self.ctx.pipelines();
-        self.encode_per_vertex(encoder, deform_stage(p, self.carried), |c| &c.bind_group);
+        self.encode_per_quad(encoder, deform_stage(p, self.carried), |c| &c.bind_group);
         let max = self.ctx.limits.max_compute_workgroups_per_dimension;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(p.deform_keyed.label),
@@ -559,7 +569,7 @@ impl<'c> GpuEngine<'c> {
                 .collect();
             (stage, groups)
         });
-        self.encode_per_vertex(encoder, stage, |c| {
+        self.encode_per_quad(encoder, stage, |c| {
             &groups.iter().find(|(start, _)| *start == c.start).expect("one bind group per chunk").1
         });
     }
