@@ -245,10 +245,16 @@ impl<'c> GpuEngine<'c> {
                 // Per-vertex buffers hold whole quads (`wgsl/shared/quads.wgsl`): the padding
                 // vertices have weight 1 (no rest read) and nothing reads their results back.
                 let padded = len.next_multiple_of(QUAD);
-                let mut upload = gpu.clone();
-                upload.resize(padded, GpuBinding { weight: 1.0, ..bytemuck::Zeroable::zeroed() });
-                let bind_buf =
-                    storage(ctx, "axdeform.bindings", bytemuck::cast_slice(&upload), wgpu::BufferUsages::empty());
+                let bind_buf = zeroed(ctx, "axdeform.bindings", (padded * size_of::<GpuBinding>()) as u64);
+                ctx.queue.write_buffer(&bind_buf, 0, bytemuck::cast_slice(&gpu));
+                let pad = vec![GpuBinding { weight: 1.0, ..bytemuck::Zeroable::zeroed() }; padded - len];
+                if !pad.is_empty() {
+                    ctx.queue.write_buffer(
+                        &bind_buf,
+                        (len * size_of::<GpuBinding>()) as u64,
+                        bytemuck::cast_slice(&pad),
+                    );
+                }
                 // Rest positions are read only where an influence weight is below 1.
                 let rest_buf = if part.iter().any(|b| b.weight < 1.0) {
                     let mut flat: Vec<f32> =
