@@ -1,7 +1,8 @@
 // The LCF at s ∈ [0, 1] within one span (`frames_spans.wgsl`): twin of `FrameTable::lcf_at`
 // in `src/frames/table.rs`, evaluated from the power basis of `Span` (`src/frames/spans.rs`).
-// One record per vertex instead of two samples and the curve header; fields that only rare
-// vertices need (the fallbacks, the fold terms) are read inside the branch that needs them.
+// One record per vertex instead of two samples and the curve header (loaded once for the
+// vertices of a quad that share it); fields that only rare vertices need (the fallbacks, the
+// fold terms) are read inside the branch that needs them.
 // Expects the including stage to bind `spans` and `curves`.
 
 // Span index and local s of a vertex at t on curve ci, K samples per curve. t is bound in
@@ -17,15 +18,52 @@ fn span_of(ci: u32, t: f32, count: u32) -> vec2<f32> {
 // invocation takes it: that branch cost a sixth of the pass).
 override CARRIED_FRAMES: bool = true;
 
-fn span_lcf(j: u32, s: f32) -> Lcf {
-    let c0 = spans[j].c0;
-    let c1 = spans[j].c1;
-    let c2 = spans[j].c2;
-    let c3 = spans[j].c3;
-    let d1 = spans[j].d1;
-    let d2 = spans[j].d2;
-    let more = spans[j].more;
-    let kind = spans[j].kind;
+// The fields of a span every vertex reads.
+struct HotSpan {
+    c0: vec4<f32>,
+    c1: vec4<f32>,
+    c2: vec4<f32>,
+    c3: vec4<f32>,
+    d1: vec4<f32>,
+    d2: vec4<f32>,
+    more: vec4<f32>,
+    axis: vec4<f32>,
+    kind: vec4<u32>,
+}
+
+fn load_span(j: u32) -> HotSpan {
+    return HotSpan(
+        spans[j].c0,
+        spans[j].c1,
+        spans[j].c2,
+        spans[j].c3,
+        spans[j].d1,
+        spans[j].d2,
+        spans[j].more,
+        spans[j].axis,
+        spans[j].kind,
+    );
+}
+
+// Span j, or `near` where j is its index `j_near`: neighbouring vertices mostly share a span,
+// and on lavapipe a load skipped by every lane costs a fraction of one taken.
+fn load_span_or(j: u32, j_near: u32, near: HotSpan) -> HotSpan {
+    var h = near;
+    if j != j_near {
+        h = load_span(j);
+    }
+    return h;
+}
+
+fn span_lcf(j: u32, h: HotSpan, s: f32) -> Lcf {
+    let c0 = h.c0;
+    let c1 = h.c1;
+    let c2 = h.c2;
+    let c3 = h.c3;
+    let d1 = h.d1;
+    let d2 = h.d2;
+    let more = h.more;
+    let kind = h.kind;
     let origin = c0.xyz + s * (c1.xyz + s * (c2.xyz + s * c3.xyz));
     let dcds = c1.xyz + s * (d1.xyz + s * d2.xyz);
     let l = length(dcds);
@@ -35,7 +73,7 @@ fn span_lcf(j: u32, s: f32) -> Lcf {
     } else {
         z = spans[j].frame_z.xyz;
     }
-    let axis = spans[j].axis.xyz;
+    let axis = h.axis.xyz;
     var base: Frame;
     if kind.x == METHOD_NORMAL_PROJECTION || !CARRIED_FRAMES {
         // Eq 9 (`normal_projection`), the curve's fallback read only where up projects to nothing.
