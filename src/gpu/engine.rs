@@ -1,6 +1,8 @@
 //! [`GpuEngine`]: buffers resident across frames. Binding is uploaded once per rest state; a new
 //! pose costs one small upload (control points, knots, headers, keys: bytes per curve, none per
-//! vertex) and three dispatches — frames, frames scan, deform — then an optional readback.
+//! vertex; the keyed pass's vertex list only when the keys' t change) and five dispatches —
+//! frames, frames scan, spans, deform (four vertices an invocation), keyed deform over the
+//! vertices of intervals that hold a key — then an optional readback.
 //!
 //! Meshes larger than the adapter's storage-binding limit (lavapipe: 128 MiB, 5.5 M vertices at
 //! 24 bytes each) are split into chunks with their own buffers and bind groups; each chunk is
