@@ -1,8 +1,8 @@
 // Keyed deform pass, after the deform pass, over the vertices of intervals that hold a twist or
 // scale key: there θ and scale may kink at the key, so they come from the keys at the arc
 // length (`lcf_at`, the sample-based twin of `FrameTable::lcf_at`) instead of the Hermite
-// interpolants the deform pass used. A separate pass because on lavapipe a branch costs its
-// body whether any invocation takes it or not: the key search in the deform pass doubled it.
+// interpolants the deform pass used. A separate pass because on lavapipe the key search behind
+// a branch in the deform pass, taken by a few vertices, doubled its time (BENCHMARKS.md).
 
 @group(0) @binding(0) var<uniform> params: DeformParams;
 @group(0) @binding(1) var<storage, read> curves: array<Curve>;

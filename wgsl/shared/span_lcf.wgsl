@@ -14,8 +14,8 @@ fn span_of(ci: u32, t: f32, count: u32) -> vec2<f32> {
 }
 
 // False in the pipeline built for rigs whose curves all use normal projection: the carried
-// frames' branch is then compiled out (lavapipe pays for a branch's body whether or not an
-// invocation takes it: that branch cost a sixth of the pass).
+// frames' branch is then compiled out (on lavapipe an untaken branch may still cost: this one
+// measured between nothing and a sixth of the pass, BENCHMARKS.md).
 override CARRIED_FRAMES: bool = true;
 
 // The fields of a span every vertex reads.
