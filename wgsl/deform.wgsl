@@ -7,7 +7,6 @@
 @group(0) @binding(0) var<uniform> params: DeformParams;
 @group(0) @binding(1) var<storage, read> curves: array<Curve>;
 @group(0) @binding(2) var<storage, read> spans: array<Span>;
-// `Binding`s as 8-byte pairs (`load_binding`).
 // Four vertices per invocation (`quads.wgsl`): bindings, rest positions, positions and flags
 // are read and written as whole `vec4`s.
 @group(0) @binding(3) var<storage, read> bindings: array<vec4<u32>>;
@@ -24,11 +23,11 @@ struct Placed {
     fold: u32,
 }
 
-fn place(b: Binding, j: u32, h: HotSpan, s: f32) -> Placed {
-    let l = span_lcf(j, h, s);
+fn place(b: Binding, at: SpanAt, h: HotSpan) -> Placed {
+    let l = span_lcf(at.j, h, at.s);
     var fold = 0u;
     if params.flags_mode == FLAGS_FOLD {
-        fold = select(0u, FLAG_FOLD, fold_measure(b, l, span_fold_terms(j, s), params.criterion) >= 1.0);
+        fold = select(0u, FLAG_FOLD, fold_measure(b, l, span_fold_terms(at.j, at.s), params.criterion) >= 1.0);
     }
     return Placed(at_lcf(b, l), fold);
 }
@@ -49,19 +48,15 @@ fn main(
     let s1 = span_of(v.b1.curve, v.b1.t, k);
     let s2 = span_of(v.b2.curve, v.b2.t, k);
     let s3 = span_of(v.b3.curve, v.b3.t, k);
-    let j0 = bitcast<u32>(s0.x);
-    let j1 = bitcast<u32>(s1.x);
-    let j2 = bitcast<u32>(s2.x);
-    let j3 = bitcast<u32>(s3.x);
     // A quad's vertices mostly share their span: each loads only where it differs from the last.
-    let h0 = load_span(j0);
-    let h1 = load_span_or(j1, j0, h0);
-    let h2 = load_span_or(j2, j1, h1);
-    let h3 = load_span_or(j3, j2, h2);
-    let a = place(v.b0, j0, h0, s0.y);
-    let b = place(v.b1, j1, h1, s1.y);
-    let c = place(v.b2, j2, h2, s2.y);
-    let d = place(v.b3, j3, h3, s3.y);
+    let h0 = load_span(s0.j);
+    let h1 = load_span_or(s1.j, s0.j, h0);
+    let h2 = load_span_or(s2.j, s1.j, h1);
+    let h3 = load_span_or(s3.j, s2.j, h2);
+    let a = place(v.b0, s0, h0);
+    let b = place(v.b1, s1, h1);
+    let c = place(v.b2, s2, h2);
+    let d = place(v.b3, s3, h3);
     var p0 = a.p;
     var p1 = b.p;
     var p2 = c.p;

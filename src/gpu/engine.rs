@@ -137,7 +137,7 @@ pub struct GpuEngine<'c> {
     /// Whether a curve carries its frames (Frenet, rotation-minimizing): picks the deform stage.
     carried: bool,
     /// The memory-floor pass and its bind group per chunk, built on first use (benchmarks).
-    floor: OnceLock<(Stage, Vec<(usize, wgpu::BindGroup)>)>,
+    floor: OnceLock<(Stage, Vec<wgpu::BindGroup>)>,
     /// Whether the overlap pass runs (the rig's global test, winding criterion).
     overlap_enabled: bool,
     _frames_params: wgpu::Buffer,
@@ -518,33 +518,39 @@ impl<'c> GpuEngine<'c> {
         pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
     }
 
-    /// Records one full-mesh stage over every chunk, a quad of vertices per invocation, each chunk
-    /// with the bind group `group` picks, dispatched in two dimensions past the per-dimension
-    /// workgroup limit.
+    /// Records one full-mesh stage over every chunk, a quad of vertices per invocation, chunk i
+    /// with the bind group `group(i)`.
     fn encode_per_quad<'a>(
         &'a self,
         encoder: &mut wgpu::CommandEncoder,
         stage: &Stage,
-        group: impl Fn(&'a Chunk) -> &'a wgpu::BindGroup,
+        group: impl Fn(usize) -> &'a wgpu::BindGroup,
     ) {
-        let max = self.ctx.limits.max_compute_workgroups_per_dimension;
         let mut pass = encoder
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(stage.label), timestamp_writes: None });
         pass.set_pipeline(&stage.pipeline);
-        for chunk in &self.chunks {
-            let groups = (chunk.len.div_ceil(QUAD) as u32).div_ceil(WG_SIZE);
-            let x = groups.min(max);
-            pass.set_bind_group(0, group(chunk), &[]);
-            pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+        for (i, chunk) in self.chunks.iter().enumerate() {
+            pass.set_bind_group(0, group(i), &[]);
+            self.dispatch(&mut pass, chunk.len.div_ceil(QUAD) as u32);
         }
     }
 
+    /// Dispatches `invocations` invocations of the bound stage, in two dimensions past the
+    /// per-dimension workgroup limit (`invocation_index` in `wgsl/shared/dispatch.wgsl`).
+    fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, invocations: u32) {
+        let groups = invocations.div_ceil(WG_SIZE);
+        let x = groups.min(self.ctx.limits.max_compute_workgroups_per_dimension);
+        pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+    }
+
     /// Records the deform pass over every chunk, then the keyed pass over the chunks' vertices in
-    /// intervals that hold a key.
+    /// intervals that hold a key (none: no keyed pass).
     pub fn encode_deform(&self, encoder: &mut wgpu::CommandEncoder) {
         let p = self.ctx.pipelines();
-        self.encode_per_quad(encoder, deform_stage(p, self.carried), |c| &c.bind_group);
-        let max = self.ctx.limits.max_compute_workgroups_per_dimension;
+        self.encode_per_quad(encoder, deform_stage(p, self.carried), |i| &self.chunks[i].bind_group);
+        if self.chunks.iter().all(|c| c.keyed.borrow().is_none()) {
+            return;
+        }
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(p.deform_keyed.label),
             timestamp_writes: None,
@@ -552,10 +558,8 @@ impl<'c> GpuEngine<'c> {
         pass.set_pipeline(&p.deform_keyed.pipeline);
         for chunk in &self.chunks {
             if let Some(keyed) = &*chunk.keyed.borrow() {
-                let groups = keyed.count.div_ceil(WG_SIZE);
-                let x = groups.min(max);
                 pass.set_bind_group(0, &keyed.bind_group, &[]);
-                pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+                self.dispatch(&mut pass, keyed.count);
             }
         }
     }
@@ -573,13 +577,11 @@ impl<'c> GpuEngine<'c> {
             let groups = self
                 .chunks
                 .iter()
-                .map(|c| (c.start, stage.bind(&self.ctx.device, &[&c.deform_params, &c.bindings, &c.deformed])))
+                .map(|c| stage.bind(&self.ctx.device, &[&c.deform_params, &c.bindings, &c.deformed]))
                 .collect();
             (stage, groups)
         });
-        self.encode_per_quad(encoder, stage, |c| {
-            &groups.iter().find(|(start, _)| *start == c.start).expect("one bind group per chunk").1
-        });
+        self.encode_per_quad(encoder, stage, |i| &groups[i]);
     }
 
     /// Records the overlap pass over each chunk's work list (after a deform pass with detection
@@ -592,17 +594,14 @@ impl<'c> GpuEngine<'c> {
         }
         // Its own compute pass, over each chunk's work list only: it reads and updates the flags
         // the deform pass wrote.
-        let max = self.ctx.limits.max_compute_workgroups_per_dimension;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(p.detect_overlap.label),
             timestamp_writes: None,
         });
         pass.set_pipeline(&p.detect_overlap.pipeline);
         for chunk in self.chunks.iter().filter(|c| c.detect_values.work_count > 0) {
-            let groups = chunk.detect_values.work_count.div_ceil(WG_SIZE);
-            let x = groups.min(max);
             pass.set_bind_group(0, &chunk.detect_group, &[]);
-            pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+            self.dispatch(&mut pass, chunk.detect_values.work_count);
         }
     }
 

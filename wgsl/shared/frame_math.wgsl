@@ -57,12 +57,8 @@ fn double_reflection(v1: vec3<f32>, f0: Frame, t1: vec3<f32>) -> Frame {
     return frame_from_zx(t1, r1);
 }
 
-// x' = cosθ·x + sinθ·y, y' = −sinθ·x + cosθ·y.
-fn twisted(f: Frame, theta: f32) -> Frame {
-    return twisted_cs(f, cos(theta), sin(theta));
-}
-
-// `f` turned about its z by the angle whose cosine and sine are c and s.
+// `f` turned about its z by the angle whose cosine and sine are c and s:
+// x' = c·x + s·y, y' = −s·x + c·y.
 fn twisted_cs(f: Frame, c: f32, s: f32) -> Frame {
     return Frame(f.x * c + f.y * s, f.y * c - f.x * s, f.z);
 }

@@ -5,12 +5,19 @@
 // fold terms) are read inside the branch that needs them.
 // Expects the including stage to bind `spans` and `curves`.
 
-// Span index and local s of a vertex at t on curve ci, K samples per curve. t is bound in
-// [0, 1] (wrapped on closed curves, where t = 1 and t = 0 give the same LCF).
-fn span_of(ci: u32, t: f32, count: u32) -> vec2<f32> {
+// Where a vertex sits in the spans: span index j = curve·K + k and local s ∈ [0, 1].
+struct SpanAt {
+    j: u32,
+    s: f32,
+}
+
+// The span of a vertex at t on curve ci, K samples per curve (`span_index` in
+// `src/gpu/engine.rs`). t is bound in [0, 1] (wrapped on closed curves, where t = 1 and t = 0
+// give the same LCF).
+fn span_of(ci: u32, t: f32, count: u32) -> SpanAt {
     let x = clamp(t, 0.0, 1.0) * f32(count - 1u);
     let k = min(u32(floor(x)), count - 2u);
-    return vec2<f32>(bitcast<f32>(ci * count + k), x - f32(k));
+    return SpanAt(ci * count + k, x - f32(k));
 }
 
 // False in the pipeline built for rigs whose curves all use normal projection: the carried
