@@ -352,8 +352,9 @@ fn keyed_intervals_follow_the_keys_across_poses() {
     }
 }
 
-/// The benchmarks' memory-floor pass reads every binding field through `load_binding` (the
-/// deform pass's reader) and writes each vertex's own slot.
+/// The benchmarks' memory-floor pass reads every binding field through `load_quad` and writes
+/// through `store_quad` (the deform pass's reader and writer) into each vertex's own slot, on a
+/// chunk of 150 vertices (not whole quads).
 #[test]
 fn memory_floor_pass_reads_every_binding_field() {
     let Some(ctx) = gpu("memory_floor_pass_reads_every_binding_field") else { return };
