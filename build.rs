@@ -27,7 +27,7 @@ const STAGES: &[(&str, &[&str])] = &[
         ],
     ),
     (
-        "DEFORM_KEYED",
+        "DEFORM_LISTED",
         &[
             "shared/types.wgsl",
             "shared/frame_math.wgsl",
@@ -35,7 +35,7 @@ const STAGES: &[(&str, &[&str])] = &[
             "shared/lcf.wgsl",
             "shared/dispatch.wgsl",
             "shared/place.wgsl",
-            "deform_keyed.wgsl",
+            "deform_listed.wgsl",
         ],
     ),
     (

@@ -370,3 +370,49 @@ fn memory_floor_pass_reads_every_binding_field() {
         assert_eq!(p.map(f32::to_bits), want.map(f32::to_bits), "vertex {i}");
     }
 }
+
+/// Quads whose vertices lie in more than one span (across two curves, across a tube's caps,
+/// across the span boundaries of a tube whose rings are out of step with the quads) are placed
+/// by the listed pass in a chunk built with one span a quad: without it the two vertices of the
+/// quad that straddles the curves would be placed from the other curve's span, 3 away, and with
+/// no keys in the rig the list must still be built at the first pose. A shuffled mesh, whose
+/// quads straddle spans everywhere, takes the span-sharing build. Both match the CPU.
+#[test]
+fn quads_straddling_spans_are_placed_from_their_own_spans() {
+    let Some(ctx) = gpu("quads_straddling_spans_are_placed_from_their_own_spans") else { return };
+    let rod = |y: f64| -> Vec<DVec3> { (0..5).map(|i| DVec3::new(f64::from(i), y, 0.0)).collect() };
+    let bent = |p: &[DVec3], s: f64| -> Vec<DVec3> {
+        p.iter().map(|q| *q + DVec3::new(0.0, s * 0.1 * q.x * q.x, 0.05 * q.x)).collect()
+    };
+    let (a, b) = (rod(0.0), rod(3.0));
+    let json = format!(
+        r#"{{"version":1,"samples_per_curve":16,"curves":[
+        {{"name":"a","control_points":{},"pose":{{"control_points":{}}}}},
+        {{"name":"b","control_points":{},"pose":{{"control_points":{}}}}}]}}"#,
+        points_json(&a),
+        points_json(&bent(&a, 1.0)),
+        points_json(&b),
+        points_json(&bent(&b, -1.0))
+    );
+    let r = rig(&json);
+    // Rings of 8 (two quads), 300 rings in 15 spans, and two cap centres: 2402 vertices.
+    let tube = shapes::tube(0.0, 4.0, 0.3, 300, 8).positions;
+    assert_eq!(tube.len() % 4, 2, "the second tube's quads are out of step with its rings");
+    let mut positions = tube.clone();
+    positions.extend(tube.iter().map(|p| *p + DVec3::new(0.0, 3.0, 0.0)));
+
+    let ordered = BoundScene::bind(r.clone(), positions.clone());
+    let engine = GpuEngine::new(ctx, &r, &ordered.bindings, &ordered.rest_positions).unwrap();
+    let (one_span, stragglers) = engine.quad_layout()[0];
+    assert!(one_span && stragglers >= 4, "one span a quad, with the straddling quads listed: {stragglers}");
+    check_scene("ordered", ctx, &ordered, None);
+
+    let mut rng = Rng(8);
+    for i in (1..positions.len()).rev() {
+        positions.swap(i, (rng.next_u64() % (i as u64 + 1)) as usize);
+    }
+    let shuffled = BoundScene::bind(r.clone(), positions);
+    let engine = GpuEngine::new(ctx, &r, &shuffled.bindings, &shuffled.rest_positions).unwrap();
+    assert_eq!(engine.quad_layout(), vec![(false, 0)], "shuffled: the span-sharing build");
+    check_scene("shuffled", ctx, &shuffled, None);
+}

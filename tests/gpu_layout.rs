@@ -69,7 +69,7 @@ fn gpu_layouts_match_wgsl() {
             ),
         ),
         ("Span", rust_layout!(GpuSpan, c0, c1, c2, c3, d1, d2, more, axis, frame_z, normal_a, normal_b, kind)),
-        ("KeyedVertex", rust_layout!(GpuKeyedVertex, index, binding)),
+        ("ListedVertex", rust_layout!(GpuListedVertex, index, binding)),
         ("Key", rust_layout!(GpuKey, t, value, s, m)),
         ("CurveState", rust_layout!(GpuCurveState, length, closing, _pad0, _pad1)),
         ("Binding", rust_layout!(GpuBinding, curve, t, u, v, w, weight)),

@@ -1,7 +1,7 @@
 // Deform pass, per vertex: p = c(t) + s(t)·(u·lx + v·ly) + w·lz (thesis eq 4, 13), blended with
 // the rest position by the influence weight. Twin of `src/deform/cpu.rs`. The LCF comes from the
 // vertex's span (`span_lcf`): one interval record per vertex, no curve header. Twist and scale
-// are the Hermite interpolants everywhere here; `deform_keyed.wgsl` then redoes the vertices of
+// are the Hermite interpolants everywhere here; `deform_listed.wgsl` then redoes the vertices of
 // intervals that hold a key.
 
 @group(0) @binding(0) var<uniform> params: DeformParams;
@@ -17,17 +17,23 @@
 // ORs its bit in afterwards.
 @group(0) @binding(6) var<storage, read_write> flags: array<vec4<u32>>;
 
+// True in the build for chunks whose quads each lie in one span (but for a few, whose other
+// vertices `deform_listed.wgsl` redoes): a quad then loads the span of its first vertex only. On
+// lavapipe the three loads of `load_span_or`, skipped by every lane where the quad shares a span,
+// still cost about a third of the pass (BENCHMARKS.md); compiled out, they cost nothing.
+override ONE_SPAN_QUADS: bool = false;
+
 // A vertex at its LCF, and its fold bit where the flags take it.
 struct Placed {
     p: vec3<f32>,
     fold: u32,
 }
 
-fn place(b: Binding, at: SpanAt, h: HotSpan) -> Placed {
+fn place(b: Binding, at: SpanAt, h: HotSpan, f: FoldEnds) -> Placed {
     let l = span_lcf(at.j, h, at.s);
     var fold = 0u;
     if params.flags_mode == FLAGS_FOLD {
-        fold = select(0u, FLAG_FOLD, fold_measure(b, l, span_fold_terms(at.j, at.s), params.criterion) >= 1.0);
+        fold = select(0u, FLAG_FOLD, fold_measure(b, l, span_fold_terms(f, at.s), params.criterion) >= 1.0);
     }
     return Placed(at_lcf(b, l), fold);
 }
@@ -48,15 +54,36 @@ fn main(
     let s1 = span_of(v.b1.curve, v.b1.t, k);
     let s2 = span_of(v.b2.curve, v.b2.t, k);
     let s3 = span_of(v.b3.curve, v.b3.t, k);
-    // A quad's vertices mostly share their span: each loads only where it differs from the last.
     let h0 = load_span(s0.j);
-    let h1 = load_span_or(s1.j, s0.j, h0);
-    let h2 = load_span_or(s2.j, s1.j, h1);
-    let h3 = load_span_or(s3.j, s2.j, h2);
-    let a = place(v.b0, s0, h0);
-    let b = place(v.b1, s1, h1);
-    let c = place(v.b2, s2, h2);
-    let d = place(v.b3, s3, h3);
+    var h1 = h0;
+    var h2 = h0;
+    var h3 = h0;
+    if !ONE_SPAN_QUADS {
+        // A quad's vertices mostly share their span: each loads only where it differs from the last.
+        h1 = load_span_or(s1.j, s0.j, h0);
+        h2 = load_span_or(s2.j, s1.j, h1);
+        h3 = load_span_or(s3.j, s2.j, h2);
+    }
+    // The fold terms likewise, where the fold test runs.
+    var f0: FoldEnds;
+    var f1: FoldEnds;
+    var f2: FoldEnds;
+    var f3: FoldEnds;
+    if params.flags_mode == FLAGS_FOLD {
+        f0 = load_fold_ends(s0.j);
+        f1 = f0;
+        f2 = f0;
+        f3 = f0;
+        if !ONE_SPAN_QUADS {
+            f1 = load_fold_ends_or(s1.j, s0.j, f0);
+            f2 = load_fold_ends_or(s2.j, s1.j, f1);
+            f3 = load_fold_ends_or(s3.j, s2.j, f2);
+        }
+    }
+    let a = place(v.b0, s0, h0, f0);
+    let b = place(v.b1, s1, h1, f1);
+    let c = place(v.b2, s2, h2, f2);
+    let d = place(v.b3, s3, h3, f3);
     var p0 = a.p;
     var p1 = b.p;
     var p2 = c.p;

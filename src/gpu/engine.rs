@@ -1,8 +1,9 @@
 //! [`GpuEngine`]: buffers resident across frames. Binding is uploaded once per rest state; a new
 //! pose costs one small upload (control points, knots, headers, keys: bytes per curve, none per
-//! vertex; the keyed pass's vertex list only when the keys' t change) and five dispatches —
-//! frames, frames scan, spans, deform (four vertices an invocation), keyed deform over the
-//! vertices of intervals that hold a key — then an optional readback.
+//! vertex; the listed pass's vertex list only when the keys' t change) and five dispatches —
+//! frames, frames scan, spans, deform (four vertices an invocation), listed deform over the
+//! vertices of intervals that hold a key and of quads that straddle spans — then an optional
+//! readback.
 //!
 //! Meshes larger than the adapter's storage-binding limit (lavapipe: 128 MiB, 5.5 M vertices at
 //! 24 bytes each) are split into chunks with their own buffers and bind groups; each chunk is
@@ -15,7 +16,7 @@ use glam::DVec3;
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::pipelines::{Pipelines, Stage};
+use super::pipelines::Stage;
 use super::types::*;
 use crate::bind::Binding;
 use crate::detect::broad::BroadPhase;
@@ -51,24 +52,25 @@ struct Chunk {
     bindings: wgpu::Buffer,
     deform_params: wgpu::Buffer,
     deform_values: GpuDeformParams,
-    /// The chunk's bindings as uploaded, to pick the keyed pass's vertices from.
+    /// The chunk's bindings as uploaded, to pick the listed pass's vertices from.
     gpu_bindings: Vec<GpuBinding>,
     rest: wgpu::Buffer,
-    /// The keyed deform pass over this chunk's vertices in intervals holding a key (None: none).
-    keyed: RefCell<Option<KeyedPass>>,
+    /// Whether the chunk's quads each lie in one span, but for `stragglers` (the one-span build
+    /// of the deform pass: [`quad_stragglers`]).
+    one_span: bool,
+    /// In a one-span chunk, the vertices (chunk indices, ascending) outside their quad's span.
+    stragglers: Vec<u32>,
+    /// The listed deform pass over this chunk's vertices in intervals holding a key, and its
+    /// stragglers (None: none).
+    listed: RefCell<Option<ListedPass>>,
 }
 
-/// One chunk's keyed deform pass (`wgsl/deform_keyed.wgsl`): its vertex list and parameters.
-struct KeyedPass {
+/// One chunk's listed deform pass (`wgsl/deform_listed.wgsl`): its vertex list and parameters.
+struct ListedPass {
     count: u32,
     params: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     _vertices: wgpu::Buffer,
-}
-
-/// The deform stage for a rig with (`carried`) or without carried frames.
-fn deform_stage(p: &Pipelines, carried: bool) -> &Stage {
-    if carried { &p.deform } else { &p.deform_projected }
 }
 
 /// The span (curve·K + k) the deform pass reads for a vertex: `span_of` in
@@ -78,9 +80,34 @@ fn span_index(b: &GpuBinding, k: u32) -> u32 {
     b.curve * k + (x.floor() as u32).min(k - 2)
 }
 
+/// A chunk uses the one-span build of the deform pass when at most one in this many of its
+/// vertices lie outside their quad's span: each of those costs the listed pass about five
+/// quad-pass vertices on lavapipe, and the build saves about a third of the pass (BENCHMARKS.md).
+const STRAGGLER_SHARE: usize = 64;
+
+/// The vertices (indices in `bindings`, ascending) that the one-span build of the deform pass
+/// would place from another vertex's span: those of each quad (`wgsl/shared/quads.wgsl`) whose
+/// span differs from the span of the quad's first vertex. None where they are more than one in
+/// [`STRAGGLER_SHARE`] of the vertices (the span-sharing build is then cheaper).
+fn quad_stragglers(bindings: &[GpuBinding], k: u32) -> Option<Vec<u32>> {
+    let mut stragglers = Vec::new();
+    for (q, quad) in bindings.chunks(QUAD).enumerate() {
+        let first = span_index(&quad[0], k);
+        for (i, b) in quad.iter().enumerate().skip(1) {
+            if span_index(b, k) != first {
+                stragglers.push((q * QUAD + i) as u32);
+            }
+        }
+        if stragglers.len() * STRAGGLER_SHARE > bindings.len() {
+            return None;
+        }
+    }
+    Some(stragglers)
+}
+
 /// The spans whose interval holds a twist or scale key of `rig` (sorted), and their neighbours,
 /// so rounding at an interval's end cannot leave one out: those vertices take θ and scale from
-/// the keys (`wgsl/deform_keyed.wgsl`). A set of fewer than two keys is constant: no kink.
+/// the keys (`wgsl/deform_listed.wgsl`). A set of fewer than two keys is constant: no kink.
 fn keyed_spans(rig: &Rig, k: usize) -> Vec<u32> {
     let intervals = (k - 1) as i64;
     let mut spans = Vec::new();
@@ -132,8 +159,8 @@ pub struct GpuEngine<'c> {
     detect_data: wgpu::Buffer,
     detect_layout: DetectLayout,
     /// The spans (curve·K + k) whose interval holds a key in the pose last uploaded, which the
-    /// chunks' keyed passes were built for.
-    keyed_spans: RefCell<Vec<u32>>,
+    /// chunks' listed passes were built for (None: not built yet).
+    keyed_spans: RefCell<Option<Vec<u32>>>,
     /// Whether a curve carries its frames (Frenet, rotation-minimizing): picks the deform stage.
     carried: bool,
     /// The memory-floor pass and its bind group per chunk, built on first use (benchmarks).
@@ -268,7 +295,9 @@ impl<'c> GpuEngine<'c> {
                 };
                 let deformed = zeroed(ctx, "axdeform.deformed", (padded * 12) as u64);
                 let flags = zeroed(ctx, "axdeform.flags", (padded * 4) as u64);
-                let bind_group = deform_stage(p, carried)
+                let stragglers = quad_stragglers(&gpu, k as u32);
+                let bind_group = p
+                    .deform(carried, stragglers.is_some())
                     .bind(&ctx.device, &[&params, &headers, &spans, &bind_buf, &rest_buf, &deformed, &flags]);
                 let detect = rig.detect;
                 let detect_values = GpuDetectParams {
@@ -309,7 +338,9 @@ impl<'c> GpuEngine<'c> {
                     deform_values,
                     gpu_bindings: gpu,
                     rest: rest_buf,
-                    keyed: RefCell::new(None),
+                    one_span: stragglers.is_some(),
+                    stragglers: stragglers.unwrap_or_default(),
+                    listed: RefCell::new(None),
                 });
                 start += len;
             }
@@ -331,7 +362,7 @@ impl<'c> GpuEngine<'c> {
                 chunks,
                 detect_data,
                 detect_layout: layout,
-                keyed_spans: RefCell::new(Vec::new()),
+                keyed_spans: RefCell::new(None),
                 carried,
                 floor: OnceLock::new(),
                 overlap_enabled: rig.detect.global && rig.detect.global_criterion == GlobalCriterion::Winding,
@@ -362,39 +393,44 @@ impl<'c> GpuEngine<'c> {
         q.write_buffer(&self.knots, 0, bytemuck::cast_slice(&up.knots));
         q.write_buffer(&self.keys, 0, bytemuck::cast_slice(&up.keys));
         let spans = keyed_spans(rig, self.samples_per_curve);
-        if *self.keyed_spans.borrow() != spans {
-            self.build_keyed(&spans);
-            *self.keyed_spans.borrow_mut() = spans;
+        if self.keyed_spans.borrow().as_ref() != Some(&spans) {
+            self.build_listed(&spans);
+            *self.keyed_spans.borrow_mut() = Some(spans);
         }
         Ok(())
     }
 
-    /// Picks each chunk's vertices in the intervals `spans` and builds its keyed pass.
-    fn build_keyed(&self, spans: &[u32]) {
+    /// Lists each chunk's vertices in the keyed intervals `spans` and its stragglers, and builds
+    /// its listed pass.
+    fn build_listed(&self, spans: &[u32]) {
         let p = self.ctx.pipelines();
         let k = self.samples_per_curve as u32;
         for chunk in &self.chunks {
-            let vertices: Vec<GpuKeyedVertex> = chunk
+            let mut stragglers = chunk.stragglers.iter().copied().peekable();
+            let vertices: Vec<GpuListedVertex> = chunk
                 .gpu_bindings
                 .iter()
                 .enumerate()
-                .filter(|(_, b)| spans.binary_search(&span_index(b, k)).is_ok())
-                .map(|(i, b)| GpuKeyedVertex { index: i as u32, binding: *b })
+                .filter(|&(i, b)| {
+                    let straggler = stragglers.next_if_eq(&(i as u32)).is_some();
+                    straggler || spans.binary_search(&span_index(b, k)).is_ok()
+                })
+                .map(|(i, b)| GpuListedVertex { index: i as u32, binding: *b })
                 .collect();
-            *chunk.keyed.borrow_mut() = (!vertices.is_empty()).then(|| {
+            *chunk.listed.borrow_mut() = (!vertices.is_empty()).then(|| {
                 let values = GpuDeformParams { vertex_count: vertices.len() as u32, ..chunk.deform_values };
                 // Written through the queue, not mapped at creation: this runs per pose, where a
                 // lost device must surface as an error from the next submission, not a panic.
                 let params = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("axdeform.keyed_params"),
+                    label: Some("axdeform.listed_params"),
                     size: size_of::<GpuDeformParams>() as u64,
                     usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 });
                 self.ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&values));
-                let list = zeroed(self.ctx, "axdeform.keyed", (vertices.len() * size_of::<GpuKeyedVertex>()) as u64);
+                let list = zeroed(self.ctx, "axdeform.listed", (vertices.len() * size_of::<GpuListedVertex>()) as u64);
                 self.ctx.queue.write_buffer(&list, 0, bytemuck::cast_slice(&vertices));
-                let bind_group = p.deform_keyed.bind(
+                let bind_group = p.deform_listed.bind(
                     &self.ctx.device,
                     &[
                         &params,
@@ -408,7 +444,7 @@ impl<'c> GpuEngine<'c> {
                         &chunk.flags,
                     ],
                 );
-                KeyedPass { count: vertices.len() as u32, params, bind_group, _vertices: list }
+                ListedPass { count: vertices.len() as u32, params, bind_group, _vertices: list }
             });
         }
     }
@@ -493,9 +529,9 @@ impl<'c> GpuEngine<'c> {
             chunk.deform_values.flags_mode = mode;
             chunk.deform_values.criterion = rig.detect.local_criterion.gpu_id();
             self.ctx.queue.write_buffer(&chunk.deform_params, 0, bytemuck::bytes_of(&chunk.deform_values));
-            if let Some(keyed) = &*chunk.keyed.borrow() {
-                let values = GpuDeformParams { vertex_count: keyed.count, ..chunk.deform_values };
-                self.ctx.queue.write_buffer(&keyed.params, 0, bytemuck::bytes_of(&values));
+            if let Some(listed) = &*chunk.listed.borrow() {
+                let values = GpuDeformParams { vertex_count: listed.count, ..chunk.deform_values };
+                self.ctx.queue.write_buffer(&listed.params, 0, bytemuck::bytes_of(&values));
             }
         }
     }
@@ -543,25 +579,43 @@ impl<'c> GpuEngine<'c> {
         pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
     }
 
-    /// Records the deform pass over every chunk, then the keyed pass over the chunks' vertices in
-    /// intervals that hold a key (none: no keyed pass).
+    /// Records the deform pass over every chunk (each in its build: one span per quad or
+    /// shared), then the listed pass over the chunks' vertices in intervals that hold a key and
+    /// their stragglers (none: no listed pass).
     pub fn encode_deform(&self, encoder: &mut wgpu::CommandEncoder) {
         let p = self.ctx.pipelines();
-        self.encode_per_quad(encoder, deform_stage(p, self.carried), |i| &self.chunks[i].bind_group);
-        if self.chunks.iter().all(|c| c.keyed.borrow().is_none()) {
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("axdeform.deform"),
+                timestamp_writes: None,
+            });
+            for chunk in &self.chunks {
+                pass.set_pipeline(&p.deform(self.carried, chunk.one_span).pipeline);
+                pass.set_bind_group(0, &chunk.bind_group, &[]);
+                self.dispatch(&mut pass, chunk.len.div_ceil(QUAD) as u32);
+            }
+        }
+        if self.chunks.iter().all(|c| c.listed.borrow().is_none()) {
             return;
         }
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some(p.deform_keyed.label),
+            label: Some(p.deform_listed.label),
             timestamp_writes: None,
         });
-        pass.set_pipeline(&p.deform_keyed.pipeline);
+        pass.set_pipeline(&p.deform_listed.pipeline);
         for chunk in &self.chunks {
-            if let Some(keyed) = &*chunk.keyed.borrow() {
-                pass.set_bind_group(0, &keyed.bind_group, &[]);
-                self.dispatch(&mut pass, keyed.count);
+            if let Some(listed) = &*chunk.listed.borrow() {
+                pass.set_bind_group(0, &listed.bind_group, &[]);
+                self.dispatch(&mut pass, listed.count);
             }
         }
+    }
+
+    /// For each chunk, whether it uses the one-span build of the deform pass, and its
+    /// stragglers (the vertices the listed pass places instead).
+    #[must_use]
+    pub fn quad_layout(&self) -> Vec<(bool, usize)> {
+        self.chunks.iter().map(|c| (c.one_span, c.stragglers.len())).collect()
     }
 
     /// Records the memory-floor pass over every chunk (`wgsl/memory_floor.wgsl`): the deform
@@ -689,5 +743,46 @@ impl<'c> GpuEngine<'c> {
     pub fn read_states(&self) -> Result<Vec<GpuCurveState>, Error> {
         let bytes = self.read_buffer(&self.states, (self.curve_count * size_of::<GpuCurveState>()) as u64)?;
         Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bindings on curve `curve` at t, K = 5 samples (spans a quarter of t long).
+    fn at(curve: u32, t: f32) -> GpuBinding {
+        GpuBinding { curve, t, u: 0.0, v: 0.0, w: 0.0, weight: 1.0 }
+    }
+
+    #[test]
+    fn stragglers_are_the_vertices_outside_their_quads_first_span() {
+        let k = 5;
+        // 512 vertices: up to 8 stragglers take the one-span build.
+        let mut b = vec![at(0, 0.1); 512];
+        assert_eq!(quad_stragglers(&b, k), Some(vec![]));
+        // Same span, other s: no straggler; the next span, or another curve: stragglers.
+        b[1] = at(0, 0.2);
+        b[6] = at(0, 0.3);
+        b[3] = at(1, 0.1);
+        assert_eq!(quad_stragglers(&b, k), Some(vec![3, 6]));
+        // A quad's first vertex sets its span, whatever the others share.
+        b[4] = at(0, 0.9);
+        assert_eq!(quad_stragglers(&b, k), Some(vec![3, 5, 6, 7]));
+        // The last, partial quad counts too.
+        b.extend([at(0, 0.1), at(0, 0.6)]);
+        assert_eq!(quad_stragglers(&b, k), Some(vec![3, 5, 6, 7, 513]));
+    }
+
+    #[test]
+    fn more_than_one_straggler_in_64_takes_the_span_sharing_build() {
+        let k = 5;
+        let mut b = vec![at(0, 0.1); 256];
+        for q in 0..4 {
+            b[4 * q + 1] = at(0, 0.6);
+        }
+        assert_eq!(quad_stragglers(&b, k).map(|s| s.len()), Some(4), "4 in 256: one in 64");
+        b[4 * 60 + 2] = at(0, 0.6);
+        assert_eq!(quad_stragglers(&b, k), None, "5 in 256");
     }
 }

@@ -23,11 +23,9 @@ pub struct Pipelines {
     pub frames: Stage,
     pub frames_scan: Stage,
     pub frames_spans: Stage,
-    /// The deform pass for any rig, and for rigs whose curves all use normal projection (the
-    /// carried frames' code compiled out: `CARRIED_FRAMES` in `wgsl/shared/span_lcf.wgsl`).
-    pub deform: Stage,
-    pub deform_projected: Stage,
-    pub deform_keyed: Stage,
+    /// The deform pass in its four builds, by [`Pipelines::deform`].
+    deform: [[Stage; 2]; 2],
+    pub deform_listed: Stage,
     pub detect_overlap: Stage,
 }
 
@@ -40,9 +38,9 @@ pub const SPANS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly
 /// Bindings of `wgsl/deform.wgsl`: params, curves, spans, bindings, rest, deformed, flags.
 pub const DEFORM_SLOTS: &[Slot] =
     &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite, Slot::ReadWrite];
-/// Bindings of `wgsl/deform_keyed.wgsl`: params, curves, samples, keys, states, keyed vertices,
-/// rest, deformed, flags.
-pub const KEYED_SLOTS: &[Slot] = &[
+/// Bindings of `wgsl/deform_listed.wgsl`: params, curves, samples, keys, states, listed
+/// vertices, rest, deformed, flags.
+pub const LISTED_SLOTS: &[Slot] = &[
     Slot::Uniform,
     Slot::ReadOnly,
     Slot::ReadOnly,
@@ -80,17 +78,32 @@ impl Pipelines {
             frames: Stage::new(device, "axdeform.frames", shaders::FRAMES, FRAMES_SLOTS),
             frames_scan: Stage::new(device, "axdeform.frames_scan", shaders::FRAMES_SCAN, SCAN_SLOTS),
             frames_spans: Stage::new(device, "axdeform.frames_spans", shaders::FRAMES_SPANS, SPANS_SLOTS),
-            deform: Stage::new(device, "axdeform.deform", shaders::DEFORM, DEFORM_SLOTS),
-            deform_projected: Stage::with_constants(
-                device,
-                "axdeform.deform",
-                shaders::DEFORM,
-                DEFORM_SLOTS,
-                &[("CARRIED_FRAMES", 0.0)],
-            ),
-            deform_keyed: Stage::new(device, "axdeform.deform_keyed", shaders::DEFORM_KEYED, KEYED_SLOTS),
+            deform: [false, true].map(|carried| {
+                [false, true].map(|one_span| {
+                    Stage::with_constants(
+                        device,
+                        "axdeform.deform",
+                        shaders::DEFORM,
+                        DEFORM_SLOTS,
+                        &[
+                            ("CARRIED_FRAMES", f64::from(u8::from(carried))),
+                            ("ONE_SPAN_QUADS", f64::from(u8::from(one_span))),
+                        ],
+                    )
+                })
+            }),
+            deform_listed: Stage::new(device, "axdeform.deform_listed", shaders::DEFORM_LISTED, LISTED_SLOTS),
             detect_overlap: Stage::new(device, "axdeform.detect_overlap", shaders::DETECT_OVERLAP, DETECT_SLOTS),
         }
+    }
+
+    /// The deform pass built for a rig with (`carried`) or without curves that carry their frames
+    /// (without, the carried frames' code is compiled out: `CARRIED_FRAMES` in
+    /// `wgsl/shared/span_lcf.wgsl`), and for a chunk whose quads each lie in one span
+    /// (`one_span`: `ONE_SPAN_QUADS` in `wgsl/deform.wgsl`) or not.
+    #[must_use]
+    pub fn deform(&self, carried: bool, one_span: bool) -> &Stage {
+        &self.deform[usize::from(carried)][usize::from(one_span)]
     }
 }
 

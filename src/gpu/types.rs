@@ -104,10 +104,11 @@ pub struct GpuBinding {
     pub weight: f32,
 }
 
-/// Mirrors `KeyedVertex`: a vertex of an interval holding a key, for the keyed deform pass.
+/// Mirrors `ListedVertex`: a vertex the quad deform pass cannot place (in an interval holding a
+/// key, or in a quad whose vertices lie in more than one span), for the listed deform pass.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct GpuKeyedVertex {
+pub struct GpuListedVertex {
     /// Index in its chunk.
     pub index: u32,
     pub binding: GpuBinding,
@@ -159,7 +160,7 @@ const _: () = assert!(size_of::<GpuDetectParams>() == 48);
 const _: () = assert!(size_of::<GpuCurve>() == 96);
 const _: () = assert!(size_of::<GpuSample>() == 112);
 const _: () = assert!(size_of::<GpuSpan>() == 192);
-const _: () = assert!(size_of::<GpuKeyedVertex>() == 28);
+const _: () = assert!(size_of::<GpuListedVertex>() == 28);
 const _: () = assert!(size_of::<GpuKey>() == 16);
 const _: () = assert!(size_of::<GpuCurveState>() == 16);
 const _: () = assert!(size_of::<GpuBinding>() == 24);

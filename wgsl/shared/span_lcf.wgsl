@@ -99,16 +99,33 @@ fn span_lcf(j: u32, h: HotSpan, s: f32) -> Lcf {
         base = double_reflection(v1, fa, z);
     }
     // θ − θ(t_k) and the scale, by Horner. In intervals that hold a key they may kink there:
-    // `deform_keyed.wgsl` redoes those vertices from the keys afterwards.
+    // `deform_listed.wgsl` redoes those vertices from the keys afterwards.
     let turn = s * (c1.w + s * (c2.w + s * c3.w));
     let scale = d1.w + s * (d2.w + s * (more.x + s * more.y));
     let cs = cos_sin_turned(c0.w + turn, turn, more.z, more.w);
     return Lcf(origin, twisted_cs(base, cs.x, cs.y), c0.w + turn, scale);
 }
 
+// What the fold test reads of a span: principal normal (xyz) and curvature (w) at its ends.
+struct FoldEnds {
+    a: vec4<f32>,
+    b: vec4<f32>,
+}
+
+fn load_fold_ends(j: u32) -> FoldEnds {
+    return FoldEnds(spans[j].normal_a, spans[j].normal_b);
+}
+
+// Span j's, or `near` where j is its index `j_near` (as `load_span_or`).
+fn load_fold_ends_or(j: u32, j_near: u32, near: FoldEnds) -> FoldEnds {
+    var f = near;
+    if j != j_near {
+        f = load_fold_ends(j);
+    }
+    return f;
+}
+
 // Principal normal (xyz) and curvature (w) at s, interpolated as `FrameTable::lcf_at` does.
-fn span_fold_terms(j: u32, s: f32) -> vec4<f32> {
-    let a = spans[j].normal_a;
-    let b = spans[j].normal_b;
-    return vec4<f32>(normalize_or(a.xyz * (1.0 - s) + b.xyz * s, vec3<f32>(0.0)), a.w * (1.0 - s) + b.w * s);
+fn span_fold_terms(f: FoldEnds, s: f32) -> vec4<f32> {
+    return vec4<f32>(normalize_or(f.a.xyz * (1.0 - s) + f.b.xyz * s, vec3<f32>(0.0)), f.a.w * (1.0 - s) + f.b.w * s);
 }

@@ -95,9 +95,9 @@ struct CurveState {
     _pad1: f32,
 }
 
-// A vertex in an interval that holds a twist or scale key, for `deform_keyed.wgsl`: its index
-// in the chunk and its binding.
-struct KeyedVertex {
+// A vertex the quad deform pass cannot place, for `deform_listed.wgsl`: its index in the chunk
+// and its binding.
+struct ListedVertex {
     index: u32,
     binding: Binding,
 }
