@@ -19,8 +19,9 @@
 
 // True in the build for chunks whose quads each lie in one span (but for a few, whose other
 // vertices `deform_listed.wgsl` redoes): a quad then loads the span of its first vertex only. On
-// lavapipe the three loads of `load_span_or`, skipped by every lane where the quad shares a span,
-// still cost about a third of the pass (BENCHMARKS.md); compiled out, they cost nothing.
+// lavapipe an `if` masks lanes instead of jumping, and a load loops over its lanes even where the
+// mask skips them all: the three loads of `load_span_or`, skipped wherever a quad shares a span,
+// still cost about a quarter of the pass (BENCHMARKS.md). Compiled out, they cost nothing.
 override ONE_SPAN_QUADS: bool = false;
 
 // A vertex at its LCF, and its fold bit where the flags take it.

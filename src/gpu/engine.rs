@@ -81,8 +81,9 @@ fn span_index(b: &GpuBinding, k: u32) -> u32 {
 }
 
 /// A chunk uses the one-span build of the deform pass when at most one in this many of its
-/// vertices lie outside their quad's span: each of those costs the listed pass about five
-/// quad-pass vertices on lavapipe, and the build saves about a third of the pass (BENCHMARKS.md).
+/// vertices lie outside their quad's span: on lavapipe each of those costs the listed pass three
+/// to five quad-pass vertices, and the build saves about a quarter of the pass (BENCHMARKS.md),
+/// so it pays up to about one in 16.
 const STRAGGLER_SHARE: usize = 64;
 
 /// The vertices (indices in `bindings`, ascending) that the one-span build of the deform pass
