@@ -208,13 +208,23 @@ fn drop_one_sided(tables: &[FrameTable], sections: &Sections, ball: &Sphere, lis
 fn drop_monotone_window(table: &FrameTable, k: usize, reach: f64, list: &mut Vec<usize>, c: usize, per_curve: usize) {
     let arc = |m: usize| table.samples[m].arc_length;
     let kappa = |m: usize| table.samples[m].curvature.max(table.samples[m + 1].curvature);
+    let n = per_curve as isize;
+    // A window holds fewer than n segments around k ∈ [0, n), so its ends lie in (−n, 2n): one
+    // comparison each finds the lap (no integer division: this runs for every step of every
+    // segment's window).
+    let lap = |m: isize| -> (usize, f64) {
+        if m < 0 {
+            ((m + n) as usize, -1.0)
+        } else if m >= n {
+            ((m - n) as usize, 1.0)
+        } else {
+            (m as usize, 0.0)
+        }
+    };
     let length_of = |lo: isize, hi: isize| {
         // Arc length of segments lo..=hi (indices may run past the seam on closed curves).
-        let (n, total) = (per_curve as isize, table.length);
-        let wrap = |m: isize| m.rem_euclid(n) as usize;
-        let (a, b) = (wrap(lo), wrap(hi));
-        let turns = (hi.div_euclid(n) - lo.div_euclid(n)) as f64;
-        arc(b + 1) - arc(a) + turns * total
+        let ((a, lap_a), (b, lap_b)) = (lap(lo), lap(hi));
+        arc(b + 1) - arc(a) + (lap_b - lap_a) * table.length
     };
     // The farthest a point of the run is from segment k along the curve (k's own length
     // included: the vertex may sit at either end of it).
@@ -224,7 +234,6 @@ fn drop_monotone_window(table: &FrameTable, k: usize, reach: f64, list: &mut Vec
     if bend * (reach + reach_of(lo, hi)) >= 1.0 {
         return;
     }
-    let n = per_curve as isize;
     loop {
         let mut grew = false;
         for side in [-1isize, 1] {
@@ -235,7 +244,7 @@ fn drop_monotone_window(table: &FrameTable, k: usize, reach: f64, list: &mut Vec
             if nhi - nlo + 1 >= n {
                 continue;
             }
-            let m = if side < 0 { nlo } else { nhi }.rem_euclid(n) as usize;
+            let m = lap(if side < 0 { nlo } else { nhi }).0;
             let b = bend.max(kappa(m));
             if b * (reach + reach_of(nlo, nhi)) < 1.0 {
                 (lo, hi, bend, grew) = (nlo, nhi, b, true);
