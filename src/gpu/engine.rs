@@ -556,18 +556,21 @@ impl<'c> GpuEngine<'c> {
     }
 
     /// Records one full-mesh stage over every chunk, a quad of vertices per invocation, chunk i
-    /// with the bind group `group(i)`.
+    /// with the build of the stage and the bind group `pick(i)` gives.
     fn encode_per_quad<'a>(
         &'a self,
         encoder: &mut wgpu::CommandEncoder,
-        stage: &Stage,
-        group: impl Fn(usize) -> &'a wgpu::BindGroup,
+        pick: impl Fn(usize) -> (&'a Stage, &'a wgpu::BindGroup),
     ) {
+        if self.chunks.is_empty() {
+            return;
+        }
         let mut pass = encoder
-            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(stage.label), timestamp_writes: None });
-        pass.set_pipeline(&stage.pipeline);
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(pick(0).0.label), timestamp_writes: None });
         for (i, chunk) in self.chunks.iter().enumerate() {
-            pass.set_bind_group(0, group(i), &[]);
+            let (stage, group) = pick(i);
+            pass.set_pipeline(&stage.pipeline);
+            pass.set_bind_group(0, group, &[]);
             self.dispatch(&mut pass, chunk.len.div_ceil(QUAD) as u32);
         }
     }
@@ -585,17 +588,10 @@ impl<'c> GpuEngine<'c> {
     /// their stragglers (none: no listed pass).
     pub fn encode_deform(&self, encoder: &mut wgpu::CommandEncoder) {
         let p = self.ctx.pipelines();
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("axdeform.deform"),
-                timestamp_writes: None,
-            });
-            for chunk in &self.chunks {
-                pass.set_pipeline(&p.deform(self.carried, chunk.one_span).pipeline);
-                pass.set_bind_group(0, &chunk.bind_group, &[]);
-                self.dispatch(&mut pass, chunk.len.div_ceil(QUAD) as u32);
-            }
-        }
+        self.encode_per_quad(encoder, |i| {
+            let chunk = &self.chunks[i];
+            (p.deform(self.carried, chunk.one_span), &chunk.bind_group)
+        });
         if self.chunks.iter().all(|c| c.listed.borrow().is_none()) {
             return;
         }
@@ -636,7 +632,7 @@ impl<'c> GpuEngine<'c> {
                 .collect();
             (stage, groups)
         });
-        self.encode_per_quad(encoder, stage, |i| &groups[i]);
+        self.encode_per_quad(encoder, |i| (stage, &groups[i]));
     }
 
     /// Records the overlap pass over each chunk's work list (after a deform pass with detection
