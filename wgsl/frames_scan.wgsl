@@ -10,7 +10,6 @@
 @group(0) @binding(3) var<storage, read_write> keys: array<Key>;
 @group(0) @binding(4) var<storage, read_write> states: array<CurveState>;
 
-const WG_SIZE: u32 = 64u;
 // Most keys per twist or scale set (the rig parser refuses more).
 const MAX_KEYS: u32 = 64u;
 
@@ -30,6 +29,26 @@ fn carry_backward(i: u32) {
     samples[i - 1u].frame_x = f.x;
 }
 
+// One curve per invocation, `SCAN_WG` to a workgroup. The spline solve's work arrays live in
+// workgroup memory, a row per invocation (`row`), not in function-local arrays: lavapipe turns
+// each run-time index into a local array into a select over all its elements, and with 64-key
+// arrays the scan took 0.9 s to compile (BENCHMARKS.md). 10 arrays × 64 keys × 4 rows: 10 KiB.
+const SCAN_WG: u32 = 4u;
+var<private> row: u32;
+// Key spacing and the chord slope after each key.
+var<workgroup> spline_h: array<array<f32, MAX_KEYS>, SCAN_WG>;
+var<workgroup> spline_slope: array<array<f32, MAX_KEYS>, SCAN_WG>;
+// The tridiagonal system (`thomas` solves it into `tri_x`), its elimination terms, and the first
+// of the two solutions of the cyclic case.
+var<workgroup> tri_lower: array<array<f32, MAX_KEYS>, SCAN_WG>;
+var<workgroup> tri_diag: array<array<f32, MAX_KEYS>, SCAN_WG>;
+var<workgroup> tri_upper: array<array<f32, MAX_KEYS>, SCAN_WG>;
+var<workgroup> tri_rhs: array<array<f32, MAX_KEYS>, SCAN_WG>;
+var<workgroup> tri_c: array<array<f32, MAX_KEYS>, SCAN_WG>;
+var<workgroup> tri_d: array<array<f32, MAX_KEYS>, SCAN_WG>;
+var<workgroup> tri_x: array<array<f32, MAX_KEYS>, SCAN_WG>;
+var<workgroup> tri_first: array<array<f32, MAX_KEYS>, SCAN_WG>;
+
 // Second derivatives of the C2 cubic through the keys (natural when open, periodic when closed).
 fn solve_spline(off: u32, n: u32, closed: bool, length: f32) {
     for (var i = 0u; i < n; i++) {
@@ -38,31 +57,27 @@ fn solve_spline(off: u32, n: u32, closed: bool, length: f32) {
     if (n < 3u && !closed) || n < 2u {
         return;
     }
-    var h: array<f32, MAX_KEYS>;
-    var slope: array<f32, MAX_KEYS>;
     for (var i = 0u; i < n; i++) {
         if i + 1u < n {
-            h[i] = keys[off + i + 1u].s - keys[off + i].s;
+            spline_h[row][i] = keys[off + i + 1u].s - keys[off + i].s;
         } else {
-            h[i] = keys[off].s + length - keys[off + n - 1u].s;
+            spline_h[row][i] = keys[off].s + length - keys[off + n - 1u].s;
         }
-        slope[i] = (keys[off + (i + 1u) % n].value - keys[off + i].value) / h[i];
+        spline_slope[row][i] = (keys[off + (i + 1u) % n].value - keys[off + i].value) / spline_h[row][i];
     }
     if closed && n == 2u {
-        let r0 = 6.0 * (slope[0] - slope[1]);
-        let r1 = 6.0 * (slope[1] - slope[0]);
-        let aa = 2.0 * (h[0] + h[1]);
-        let bb = h[0] + h[1];
+        let h0 = spline_h[row][0];
+        let h1 = spline_h[row][1];
+        let r0 = 6.0 * (spline_slope[row][0] - spline_slope[row][1]);
+        let r1 = -r0;
+        let aa = 2.0 * (h0 + h1);
+        let bb = h0 + h1;
         let det = aa * aa - bb * bb;
         keys[off].m = (r0 * aa - bb * r1) / det;
         keys[off + 1u].m = (aa * r1 - bb * r0) / det;
         return;
     }
     // Rows of the (cyclic) tridiagonal system; open curves drop the first and last key.
-    var lower: array<f32, MAX_KEYS>;
-    var diag: array<f32, MAX_KEYS>;
-    var upper: array<f32, MAX_KEYS>;
-    var rhs: array<f32, MAX_KEYS>;
     var first = 0u;
     var rows = n;
     if !closed {
@@ -72,57 +87,60 @@ fn solve_spline(off: u32, n: u32, closed: bool, length: f32) {
     for (var r = 0u; r < rows; r++) {
         let i = r + first;
         let prev = (i + n - 1u) % n;
-        lower[r] = h[prev];
-        diag[r] = 2.0 * (h[prev] + h[i]);
-        upper[r] = h[i];
-        rhs[r] = 6.0 * (slope[i] - slope[prev]);
+        tri_lower[row][r] = spline_h[row][prev];
+        tri_diag[row][r] = 2.0 * (spline_h[row][prev] + spline_h[row][i]);
+        tri_upper[row][r] = spline_h[row][i];
+        tri_rhs[row][r] = 6.0 * (spline_slope[row][i] - spline_slope[row][prev]);
     }
-    var x: array<f32, MAX_KEYS>;
-    if !closed {
-        x = thomas(lower, diag, upper, rhs, rows);
-    } else {
-        // Sherman–Morrison for the corner terms.
-        let alpha = upper[rows - 1u];
-        let beta = lower[0];
-        let gamma = -diag[0];
-        var d2 = diag;
-        d2[0] -= gamma;
-        d2[rows - 1u] -= alpha * beta / gamma;
-        let xa = thomas(lower, d2, upper, rhs, rows);
-        var u: array<f32, MAX_KEYS>;
-        u[0] = gamma;
-        u[rows - 1u] = alpha;
-        let z = thomas(lower, d2, upper, u, rows);
-        let fact = (xa[0] + beta * xa[rows - 1u] / gamma) / (1.0 + z[0] + beta * z[rows - 1u] / gamma);
+    if closed {
+        // Sherman–Morrison for the corner terms: solve with the corners folded into the diagonal,
+        // then for the correction vector u = (γ, 0, …, 0, α), and combine.
+        let alpha = tri_upper[row][rows - 1u];
+        let beta = tri_lower[row][0];
+        let gamma = -tri_diag[row][0];
+        tri_diag[row][0] -= gamma;
+        tri_diag[row][rows - 1u] -= alpha * beta / gamma;
+        thomas(rows);
         for (var r = 0u; r < rows; r++) {
-            x[r] = xa[r] - fact * z[r];
+            tri_first[row][r] = tri_x[row][r];
+            tri_rhs[row][r] = 0.0;
         }
+        tri_rhs[row][0] = gamma;
+        tri_rhs[row][rows - 1u] = alpha;
+        thomas(rows);
+        let xa0 = tri_first[row][0];
+        let xan = tri_first[row][rows - 1u];
+        let fact = (xa0 + beta * xan / gamma) / (1.0 + tri_x[row][0] + beta * tri_x[row][rows - 1u] / gamma);
+        for (var r = 0u; r < rows; r++) {
+            tri_x[row][r] = tri_first[row][r] - fact * tri_x[row][r];
+        }
+    } else {
+        thomas(rows);
     }
     for (var r = 0u; r < rows; r++) {
-        keys[off + r + first].m = x[r];
+        keys[off + r + first].m = tri_x[row][r];
     }
 }
 
-fn thomas(lower: array<f32, MAX_KEYS>, diag: array<f32, MAX_KEYS>, upper: array<f32, MAX_KEYS>, rhs: array<f32, MAX_KEYS>, n: u32) -> array<f32, MAX_KEYS> {
-    var c: array<f32, MAX_KEYS>;
-    var d: array<f32, MAX_KEYS>;
-    c[0] = upper[0] / diag[0];
-    d[0] = rhs[0] / diag[0];
+// Solves this row's tridiagonal system (`tri_lower`, `tri_diag`, `tri_upper`, `tri_rhs`, n rows)
+// into `tri_x` (Thomas' algorithm).
+fn thomas(n: u32) {
+    tri_c[row][0] = tri_upper[row][0] / tri_diag[row][0];
+    tri_d[row][0] = tri_rhs[row][0] / tri_diag[row][0];
     for (var i = 1u; i < n; i++) {
-        let den = diag[i] - lower[i] * c[i - 1u];
-        c[i] = upper[i] / den;
-        d[i] = (rhs[i] - lower[i] * d[i - 1u]) / den;
+        let den = tri_diag[row][i] - tri_lower[row][i] * tri_c[row][i - 1u];
+        tri_c[row][i] = tri_upper[row][i] / den;
+        tri_d[row][i] = (tri_rhs[row][i] - tri_lower[row][i] * tri_d[row][i - 1u]) / den;
     }
-    var x: array<f32, MAX_KEYS>;
-    x[n - 1u] = d[n - 1u];
+    tri_x[row][n - 1u] = tri_d[row][n - 1u];
     for (var i = i32(n) - 2; i >= 0; i--) {
-        x[i] = d[i] - c[i] * x[i + 1];
+        tri_x[row][i] = tri_d[row][i] - tri_c[row][i] * tri_x[row][i + 1];
     }
-    return x;
 }
 
-@compute @workgroup_size(WG_SIZE)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+@compute @workgroup_size(SCAN_WG)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    row = lid;
     let ci = gid.x;
     if ci >= params.curve_count {
         return;

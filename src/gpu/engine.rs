@@ -35,6 +35,10 @@ const FLAGS_CLEAR: u32 = 2;
 /// Vertices per invocation of the deform pass and its memory floor (`wgsl/shared/quads.wgsl`).
 const QUAD: usize = 4;
 
+/// Curves per workgroup of the frames scan (`SCAN_WG` in `wgsl/frames_scan.wgsl`: its spline
+/// solve keeps a row of workgroup memory per curve).
+const SCAN_WG: u32 = 4;
+
 /// Most keys per twist or scale set (`MAX_KEYS` in `wgsl/frames_scan.wgsl`).
 pub const MAX_KEYS: usize = 64;
 
@@ -549,7 +553,7 @@ impl<'c> GpuEngine<'c> {
         pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
         pass.set_pipeline(&p.frames_scan.pipeline);
         pass.set_bind_group(0, &self.scan_bg, &[]);
-        pass.dispatch_workgroups((self.curve_count as u32).div_ceil(WG_SIZE), 1, 1);
+        pass.dispatch_workgroups((self.curve_count as u32).div_ceil(SCAN_WG), 1, 1);
         pass.set_pipeline(&p.frames_spans.pipeline);
         pass.set_bind_group(0, &self.spans_bg, &[]);
         pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
