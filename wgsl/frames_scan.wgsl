@@ -30,9 +30,10 @@ fn carry_backward(i: u32) {
 }
 
 // One curve per invocation, `SCAN_WG` to a workgroup. The spline solve's work arrays live in
-// workgroup memory, a row per invocation (`row`), not in function-local arrays: lavapipe turns
-// each run-time index into a local array into a select over all its elements, and with 64-key
-// arrays the scan took 0.9 s to compile (BENCHMARKS.md). 10 arrays × 64 keys × 4 rows: 10 KiB.
+// workgroup memory, a row per invocation (`row`), not in function-local arrays: lavapipe lowers
+// a run-time index into a local array to code over all its elements, and with 64-key arrays the
+// scan took 0.9 s to compile and most of the frames stage's time to run (BENCHMARKS.md).
+// 10 arrays × 64 keys × 4 rows: 10 KiB.
 const SCAN_WG: u32 = 4u;
 var<private> row: u32;
 // Key spacing and the chord slope after each key.
