@@ -32,7 +32,7 @@ fn carry_backward(i: u32) {
 // One curve per invocation, `SCAN_WG` to a workgroup. The spline solve's work arrays live in
 // workgroup memory, a row per invocation (`row`), not in function-local arrays: lavapipe lowers
 // a run-time index into a local array to code over all its elements, and with 64-key arrays the
-// scan took 0.9 s to compile and most of the frames stage's time to run (BENCHMARKS.md).
+// scan took 0.9 s to compile and about a third of the frames stage's time (BENCHMARKS.md).
 // 10 arrays × 64 keys × 4 rows: 10 KiB.
 const SCAN_WG: u32 = 4u;
 var<private> row: u32;
