@@ -2,7 +2,7 @@
 // the rest position by the influence weight. Twin of `src/deform/cpu.rs`. The LCF comes from the
 // vertex's span (`span_lcf`): one interval record per vertex, no curve header. Twist and scale
 // are the Hermite interpolants everywhere here; `deform_listed.wgsl` then redoes the vertices of
-// intervals that hold a key.
+// intervals that hold a key, and in the one-span build the vertices outside their quad's span.
 
 @group(0) @binding(0) var<uniform> params: DeformParams;
 @group(0) @binding(1) var<storage, read> curves: array<Curve>;
