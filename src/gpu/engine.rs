@@ -59,11 +59,10 @@ struct Chunk {
     /// The chunk's bindings as uploaded, to pick the listed pass's vertices from.
     gpu_bindings: Vec<GpuBinding>,
     rest: wgpu::Buffer,
-    /// Whether the chunk's quads each lie in one span, but for `stragglers` (the one-span build
-    /// of the deform pass: [`quad_stragglers`]).
-    one_span: bool,
-    /// In a one-span chunk, the vertices (chunk indices, ascending) outside their quad's span.
-    stragglers: Vec<u32>,
+    /// Where the chunk's quads each lie in one span but for these vertices (chunk indices,
+    /// ascending), the one-span build of the deform pass runs over it (None: the span-sharing
+    /// build; [`quad_stragglers`]).
+    stragglers: Option<Vec<u32>>,
     /// The listed deform pass over this chunk's vertices in intervals holding a key, and its
     /// stragglers (None: none).
     listed: RefCell<Option<ListedPass>>,
@@ -343,8 +342,7 @@ impl<'c> GpuEngine<'c> {
                     deform_values,
                     gpu_bindings: gpu,
                     rest: rest_buf,
-                    one_span: stragglers.is_some(),
-                    stragglers: stragglers.unwrap_or_default(),
+                    stragglers,
                     listed: RefCell::new(None),
                 });
                 start += len;
@@ -411,7 +409,7 @@ impl<'c> GpuEngine<'c> {
         let p = self.ctx.pipelines();
         let k = self.samples_per_curve as u32;
         for chunk in &self.chunks {
-            let mut stragglers = chunk.stragglers.iter().copied().peekable();
+            let mut stragglers = chunk.stragglers.iter().flatten().copied().peekable();
             let vertices: Vec<GpuListedVertex> = chunk
                 .gpu_bindings
                 .iter()
@@ -594,7 +592,7 @@ impl<'c> GpuEngine<'c> {
         let p = self.ctx.pipelines();
         self.encode_per_quad(encoder, |i| {
             let chunk = &self.chunks[i];
-            (p.deform(self.carried, chunk.one_span), &chunk.bind_group)
+            (p.deform(self.carried, chunk.stragglers.is_some()), &chunk.bind_group)
         });
         if self.chunks.iter().all(|c| c.listed.borrow().is_none()) {
             return;
@@ -616,7 +614,7 @@ impl<'c> GpuEngine<'c> {
     /// stragglers (the vertices the listed pass places instead).
     #[must_use]
     pub fn quad_layout(&self) -> Vec<(bool, usize)> {
-        self.chunks.iter().map(|c| (c.one_span, c.stragglers.len())).collect()
+        self.chunks.iter().map(|c| (c.stragglers.is_some(), c.stragglers.as_ref().map_or(0, Vec::len))).collect()
     }
 
     /// Records the memory-floor pass over every chunk (`wgsl/memory_floor.wgsl`): the deform
