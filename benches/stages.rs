@@ -48,7 +48,7 @@ fn cpu(c: &mut Criterion) {
     let scene = BoundScene::bind(rig.clone(), positions.clone());
     g.throughput(Throughput::Elements(rig.samples_per_curve as u64));
     g.bench_function("frames_1024_samples", |b| b.iter(|| black_box(scene.pose(black_box(&rig)))));
-    let (_, tables) = scene.pose(&rig);
+    let (_, tables) = scene.pose(&rig).unwrap();
     g.throughput(Throughput::Elements(positions.len() as u64));
     g.bench_function("deform_1m_vertices", |b| b.iter(|| black_box(scene.deform_cpu(black_box(&tables)))));
     // Detection per pose: broad phase, fold + winding count per vertex, face passes.
@@ -86,25 +86,25 @@ fn gpu(c: &mut Criterion) {
     let (rig, mesh) = scene();
     let scene = BoundScene::bind(rig.clone(), mesh.positions.clone());
     let det = Detector::of_scene(&scene, &mesh.triangles);
-    let (_, tables) = scene.pose(&rig);
+    let (_, tables) = scene.pose(&rig).unwrap();
     let mut engine = GpuEngine::new(&ctx, &rig, &scene.bindings, &scene.rest_positions).expect("engine");
-    let posed = hierarchy::resolve(&rig, &scene.rest_tables);
-    engine.pose(&posed, &rig).expect("warm-up pose compiles the pipelines");
+    let posed = hierarchy::resolve(&rig, &scene.rest_tables).unwrap();
+    engine.pose(&posed).expect("warm-up pose compiles the pipelines");
     let mut g = c.benchmark_group(format!("gpu [{}]", ctx.adapter_name()));
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     g.throughput(Throughput::Elements(scene.bindings.len() as u64));
     g.bench_function("frames", |b| {
         b.iter(|| {
-            engine.upload_pose(&posed, &rig).unwrap();
+            engine.upload_pose(&posed).unwrap();
             engine.run(|e| engine.encode_frames(e)).unwrap()
         })
     });
     g.bench_function("deform_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_deform(e)).unwrap()));
-    g.bench_function("pose_1m_vertices", |b| b.iter(|| engine.pose(&posed, &rig).unwrap()));
+    g.bench_function("pose_1m_vertices", |b| b.iter(|| engine.pose(&posed).unwrap()));
     // The deform pass's reads and writes with no math: the floor under the deform stage.
     engine.run(|e| engine.encode_memory_floor(e)).expect("warm-up compiles the floor pass");
     g.bench_function("memory_floor_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_memory_floor(e)).unwrap()));
-    engine.pose(&posed, &rig).expect("positions restored after the floor pass");
+    engine.pose(&posed).expect("positions restored after the floor pass");
     // With detection: the deform pass writes the fold bits, the overlap pass runs over the busy
     // segments' vertices, the broad phase is built from the posed curves on the CPU.
     engine.set_detection(true, &rig);

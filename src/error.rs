@@ -17,6 +17,10 @@ pub enum Error {
     /// Reading or writing a file failed.
     #[error("{}: {source}", file.display())]
     Io { file: PathBuf, source: std::io::Error },
+    /// A pose (a rig value, or a rig at an animation time) cannot be resolved: an LCF handle
+    /// cannot be met. `place` is the JSON path of the handle (`curves[0].handles[1].x`).
+    #[error("{place}: {message}")]
+    Pose { place: String, message: String },
     /// A command-line argument is unusable (named in `place`).
     #[error("{place}: {message}")]
     Usage { place: String, message: String },
@@ -33,7 +37,7 @@ impl Error {
     #[must_use]
     pub fn exit_code(&self) -> i32 {
         match self {
-            Self::Rig { .. } | Self::Mesh { .. } | Self::Usage { .. } => 2,
+            Self::Rig { .. } | Self::Mesh { .. } | Self::Usage { .. } | Self::Pose { .. } => 2,
             Self::Io { .. } => 2,
             Self::NoAdapter(_) => 3,
             Self::Gpu(_) => 1,

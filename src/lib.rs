@@ -20,6 +20,7 @@ pub mod detect;
 pub mod error;
 pub mod frames;
 pub mod gpu;
+pub mod limits;
 pub mod mesh;
 pub mod render;
 pub mod rig;

@@ -41,10 +41,10 @@ impl BoundScene {
         }
     }
 
-    /// Resolves a pose of this rig (the rig itself, or one at an animation time): effective
-    /// posed curves and their LCF tables (stage 2, CPU).
-    #[must_use]
-    pub fn pose(&self, posed_rig: &Rig) -> (Vec<PosedCurve>, Vec<FrameTable>) {
+    /// Resolves a pose of this rig (the rig itself, or one at an animation time): handles
+    /// solved, effective posed curves and their LCF tables (stage 2, CPU). Fails only where a
+    /// handle cannot be met (`Error::Pose`, naming it).
+    pub fn pose(&self, posed_rig: &Rig) -> Result<(Vec<PosedCurve>, Vec<FrameTable>), crate::Error> {
         hierarchy::pose(posed_rig, &self.rest_tables)
     }
 

@@ -24,7 +24,7 @@ fn rest_pose_reproduces_the_input() {
         }
         let r = rig(&json);
         let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
-        let (_, tables) = scene.pose(&r);
+        let (_, tables) = scene.pose(&r).unwrap();
         let out = scene.deform_cpu(&tables);
         let err = max_distance(&out, &mesh.positions);
         assert!(err <= 1e-9 * diag, "case {case}: rest pose moved a vertex by {err}\n{json}");
@@ -61,7 +61,7 @@ fn straight_rod_under_pure_twist_rotates_by_theta() {
         let r = rig(&json);
         let mesh = shapes::tube(0.0, 4.0, 0.25, 60, 12);
         let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
-        let (_, tables) = scene.pose(&r);
+        let (_, tables) = scene.pose(&r).unwrap();
         let out = scene.deform_cpu(&tables);
         // Arc length of each key on the straight rod = x of its curve point (exact evaluation).
         let spline = BSpline::from_control_points(&ctrl, 3, false).unwrap();
@@ -100,7 +100,7 @@ fn full_turn_is_identity_past_the_key() {
     let r = rig(json);
     let mesh = shapes::tube(1.6, 3.0, 0.2, 10, 8);
     let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
-    let (_, tables) = scene.pose(&r);
+    let (_, tables) = scene.pose(&r).unwrap();
     // Past t = 0.5 the cubic through (0.5, 360), (1, 360) is not constant (natural spline), so
     // compare only at the key itself: the ring at x = 1.5 is t = 0.5 on this evenly spaced rod.
     let key_ring = shapes::tube(1.5, 1.5 + 1e-9, 0.2, 2, 8);
@@ -149,7 +149,7 @@ fn child_curve_moves_rigidly_with_its_parent() {
     }
     let scene = BoundScene::bind(r.clone(), arm.positions.clone());
     assert!(scene.bindings.iter().all(|b| b.curve == 1), "every arm vertex binds to the arm");
-    let (_, tables) = scene.pose(&r);
+    let (_, tables) = scene.pose(&r).unwrap();
     let out = scene.deform_cpu(&tables);
     // Rigid: every pairwise distance kept.
     let mut worst: f64 = 0.0;
@@ -196,7 +196,7 @@ fn influence_zone_blends_with_the_rest_position() {
     let r = rig(json);
     let pts = vec![DVec3::new(1.5, 0.1, 0.0), DVec3::new(1.5, 0.35, 0.0), DVec3::new(1.5, 0.0, 0.8)];
     let scene = BoundScene::bind(r.clone(), pts.clone());
-    let (_, tables) = scene.pose(&r);
+    let (_, tables) = scene.pose(&r).unwrap();
     let out = scene.deform_cpu(&tables);
     assert_eq!(scene.bindings[0].weight, 1.0);
     assert!(scene.bindings[1].weight > 0.0 && scene.bindings[1].weight < 1.0);
@@ -234,7 +234,7 @@ fn closed_ring_mesh_is_continuous_across_the_seam() {
         let r = rig(&json);
         let torus = shapes::torus(2.0, 0.3, 256, 12);
         let scene = BoundScene::bind(r.clone(), torus.positions.clone());
-        let (_, tables) = scene.pose(&r);
+        let (_, tables) = scene.pose(&r).unwrap();
         let out = scene.deform_cpu(&tables);
         // Every edge of the torus keeps a bounded stretch: no tear anywhere, the seam included.
         let mut worst: f64 = 0.0;
@@ -259,7 +259,7 @@ fn random_rigs_give_orthonormal_frames_and_finite_output() {
     for case in 0..40 {
         let r = rig(&random_rig(&mut rng, 3.0));
         let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
-        let (_, tables) = scene.pose(&r);
+        let (_, tables) = scene.pose(&r).unwrap();
         for table in &tables {
             for i in 0..=50 {
                 let f = table.lcf_at(i as f64 / 50.0).frame;
@@ -279,12 +279,12 @@ fn frames_near_up_are_warned_about() {
         {"name":"riser","control_points":[[0,2,0],[0.001,3,0],[0,4,0],[0.5,5,0]]}]}"#;
     let r = rig(json);
     let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
-    let (posed, tables) = scene.pose(&r);
+    let (posed, tables) = scene.pose(&r).unwrap();
     let w = axdeform::frames::hierarchy::frame_warnings(&r, &posed, &tables);
     assert_eq!(w.len(), 1, "{w:?}");
     assert!(w[0].starts_with("curve `riser`: the tangent comes within"), "{w:?}");
     // With another up, no warning.
     let fixed = rig(&json.replace(r#"[0.5,5,0]]}"#, r#"[0.5,5,0]],"frames":{"up":[0,0,1]}}"#));
-    let (posed, tables) = scene.pose(&fixed);
+    let (posed, tables) = scene.pose(&fixed).unwrap();
     assert!(axdeform::frames::hierarchy::frame_warnings(&fixed, &posed, &tables).is_empty());
 }

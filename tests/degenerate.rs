@@ -18,7 +18,7 @@ fn coincident_control_points_give_finite_frames_and_output() {
         let r = rig(&json.replace(r#""twist""#, &format!(r#""frames":{{"method":"{method}"}},"twist""#)));
         let mesh = axdeform::shapes::tube(0.0, 3.0, 0.2, 30, 8);
         let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
-        let (_, tables) = scene.pose(&r);
+        let (_, tables) = scene.pose(&r).unwrap();
         for i in 0..=200 {
             let f = tables[0].lcf_at(i as f64 / 200.0).frame;
             assert!(f.x.is_finite() && f.y.is_finite() && f.z.is_finite(), "{method}");
@@ -38,7 +38,7 @@ fn vertices_on_the_axis_follow_the_curve() {
     let pts: Vec<DVec3> = (0..=30).map(|i| DVec3::new(3.0 * i as f64 / 30.0, 0.0, 0.0)).collect();
     let scene = BoundScene::bind(r.clone(), pts);
     assert!(scene.bindings.iter().all(|b| b.u == 0.0 && b.v == 0.0));
-    let (_, tables) = scene.pose(&r);
+    let (_, tables) = scene.pose(&r).unwrap();
     let out = scene.deform_cpu(&tables);
     for (b, p) in scene.bindings.iter().zip(&out) {
         assert!((tables[0].lcf_at(b.t).origin - *p).length() < 1e-12);
@@ -96,7 +96,7 @@ fn tangent_parallel_to_up_uses_the_fallback_and_deforms() {
         *p = DVec3::new(p.y, p.x, p.z);
     }
     let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
-    let (_, tables) = scene.pose(&r);
+    let (_, tables) = scene.pose(&r).unwrap();
     let out = scene.deform_cpu(&tables);
     // The top ring turned 90° about +Y; the bottom ring stayed.
     assert!(max_distance(&out[..8], &mesh.positions[..8]) < 1e-9);

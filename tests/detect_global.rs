@@ -17,7 +17,7 @@ pub struct Scored {
 
 pub fn score_scene(s: &Scene) -> Scored {
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
-    let (_, tables) = scene.pose(&scene.rig);
+    let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let detector = Detector::of_scene(&scene, &s.mesh.triangles);
     let detection = detector.detect_cpu(&scene.bindings, &tables, &positions);
@@ -72,7 +72,7 @@ fn gpu_flags(
     broad: &axdeform::detect::broad::BroadPhase,
 ) -> Vec<u32> {
     engine.set_detection(true, &scene.rig);
-    engine.upload_pose(&axdeform::frames::hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig).unwrap();
+    engine.upload_pose(&axdeform::frames::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
     engine.upload_detection(&detector.sections, broad, &detector.work_list(broad)).unwrap();
     engine
         .run(|e| {
@@ -106,7 +106,7 @@ fn gpu_flags_match_cpu_on_every_scene() {
     let Some(ctx) = crate::common::gpu("gpu_flags_match_cpu_on_every_scene") else { return };
     for s in detection_scenes() {
         let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
-        let (_, tables) = scene.pose(&scene.rig);
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
         let cpu_positions = scene.deform_cpu(&tables);
         let detector = Detector::of_scene(&scene, &s.mesh.triangles);
         let broad = detector.broad_phase(&tables);
@@ -133,7 +133,7 @@ fn gpu_flags_match_cpu_on_every_scene() {
 fn variants(s: &Scene) -> [(f64, f64); 3] {
     use axdeform::rig::GlobalCriterion;
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
-    let (_, tables) = scene.pose(&scene.rig);
+    let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let truth = oracle::truth(&positions, &s.mesh.triangles);
     let mut out = [(0.0, 0.0); 3];
@@ -184,7 +184,7 @@ fn winding_count_on_parallel_legs_is_the_analytic_inside_test() {
     use axdeform::detect::winding::{INSIDE_MARGIN, OverlapInput, winding};
     let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
-    let (_, tables) = scene.pose(&scene.rig);
+    let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let d = Detector::of_scene(&scene, &s.mesh.triangles);
     let broad = d.broad_phase(&tables);
@@ -223,7 +223,7 @@ fn the_thesis_test_misses_parallel_legs_and_the_winding_count_does_not() {
     use axdeform::rig::GlobalCriterion;
     let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
-    let (_, tables) = scene.pose(&scene.rig);
+    let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let legs = |flagged: &[u32]| flagged.iter().filter(|&&v| positions[v as usize].x < 1.5).count();
     let mut settings = scene.rig.detect;
@@ -247,7 +247,7 @@ fn the_broad_phase_keeps_per_vertex_work_local() {
     {
         let s = detection_scenes().into_iter().find(|s| s.name == name).unwrap();
         let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
-        let (_, tables) = scene.pose(&scene.rig);
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
         let d = Detector::of_scene(&scene, &s.mesh.triangles);
         let broad = d.broad_phase(&tables);
         let segments = broad.offsets.len() - 1;
@@ -270,7 +270,7 @@ fn coarse_meshes_get_the_density_warning() {
     for (rings, warns) in [(5, true), (60, false)] {
         let mesh = axdeform::shapes::tube(0.0, 4.0, 0.3, rings, 12);
         let scene = BoundScene::bind(rig(json), mesh.positions.clone());
-        let (_, tables) = scene.pose(&scene.rig);
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
         let w = density_warning(&scene.bindings, &tables, &positions, &mesh.triangles);
         assert_eq!(w.is_some(), warns, "{rings} rings");
@@ -320,7 +320,7 @@ fn deform_detect_reports_overlaps_on_both_backends() {
     let (cpu, _) = run("cpu");
     let truth = {
         let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
-        let (_, tables) = scene.pose(&scene.rig);
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
         oracle::truth(&scene.deform_cpu(&tables), &s.mesh.triangles).vertices
     };
     let (precision, recall) = oracle::score(&cpu.iter().map(|&v| v as u32).collect::<Vec<_>>(), &truth);
@@ -346,7 +346,7 @@ fn gpu_overlap_flags_match_cpu_on_random_rigs() {
     let (mut overlapping, mut compared) = (0, 0);
     for n in 0..8 {
         let scene = BoundScene::bind(rig(&crate::common::random_rig(&mut rng, 4.0)), mesh.positions.clone());
-        let (_, tables) = scene.pose(&scene.rig);
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
         let detector = Detector::of_scene(&scene, &mesh.triangles);
         let broad = detector.broad_phase(&tables);
@@ -372,7 +372,7 @@ fn detection_handles_point_clouds_sheets_and_disabled_tests() {
     let ribbon = axdeform::shapes::ribbon(0.0, 3.0, 0.6, 90, 7);
     for (name, mesh) in [("tube", &tube), ("ribbon", &ribbon)] {
         let scene = BoundScene::bind(rig(json), mesh.positions.clone());
-        let (_, tables) = scene.pose(&scene.rig);
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
         let full = Detector::of_scene(&scene, &mesh.triangles).detect_cpu(&scene.bindings, &tables, &positions);
         let cloud = Detector::of_scene(&scene, &[]).detect_cpu(&scene.bindings, &tables, &positions);
@@ -402,7 +402,7 @@ fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
     let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
     let json = s.rig_json.replacen(r#"{"version":1,"#, r#"{"version":1,"samples_per_curve":64,"#, 1);
     let scene = BoundScene::bind(rig(&json), s.mesh.positions.clone());
-    let (_, tables) = scene.pose(&scene.rig);
+    let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let detector = Detector::of_scene(&scene, &s.mesh.triangles);
     let broad = detector.broad_phase(&tables);

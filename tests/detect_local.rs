@@ -35,7 +35,7 @@ fn bent_rod() -> (BoundScene, Vec<DVec3>) {
 #[test]
 fn fold_flags_match_the_half_circle_analytically() {
     let (scene, _) = bent_rod();
-    let (_, tables) = scene.pose(&scene.rig);
+    let (_, tables) = scene.pose(&scene.rig).unwrap();
     let deformed = scene.deform_cpu(&tables);
     let centre = DVec3::new(0.0, BEND, 0.0);
     for criterion in [LocalCriterion::PrincipalNormal, LocalCriterion::Conservative] {
@@ -71,11 +71,12 @@ fn fold_flags_match_the_half_circle_analytically() {
 fn a_gentle_bend_has_no_folds() {
     let (scene, _) = bent_rod();
     let thin = BoundScene::bind(scene.rig.clone(), shapes::tube(0.2, 1.3, 0.3, 20, 12).positions);
-    let (_, tables) = thin.pose(&thin.rig);
+    let (_, tables) = thin.pose(&thin.rig).unwrap();
     assert!(fold_vertices(&thin.bindings, &tables, LocalCriterion::PrincipalNormal).is_empty());
     // The measure is the axial map's: a straight rest rod never folds.
-    let (_, rest_tables) =
-        thin.pose(&rig(r#"{"version":1,"curves":[{"name":"r","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#));
+    let (_, rest_tables) = thin
+        .pose(&rig(r#"{"version":1,"curves":[{"name":"r","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#))
+        .unwrap();
     assert!(thin.bindings.iter().all(|b| fold_measure(b, &rest_tables, LocalCriterion::Conservative) == 0.0));
 }
 
@@ -159,7 +160,7 @@ fn deform_detect_colours_folds_orange_and_reports_them() {
     assert_eq!(g["backend"], "gpu");
     let gpu_folds: Vec<u64> =
         g["detection"]["fold_vertices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
-    let (_, tables) = scene.pose(&scene.rig);
+    let (_, tables) = scene.pose(&scene.rig).unwrap();
     for i in 0..scene.bindings.len() as u64 {
         if folds.contains(&i) != gpu_folds.contains(&i) {
             let m = fold_measure(&scene.bindings[i as usize], &tables, LocalCriterion::PrincipalNormal);
@@ -186,9 +187,9 @@ fn gpu_fold_flags_match_cpu() {
             r.detect.local_criterion = criterion;
             let mut engine = axdeform::gpu::GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
             engine.set_detection(true, &r);
-            let posed = axdeform::frames::hierarchy::resolve(&r, &scene.rest_tables);
+            let posed = axdeform::frames::hierarchy::resolve(&r, &scene.rest_tables).unwrap();
             ctx.checked("detect", || {
-                engine.upload_pose(&posed, &r)?;
+                engine.upload_pose(&posed)?;
                 engine.run(|e| {
                     engine.encode_frames(e);
                     engine.encode_deform(e);
@@ -196,7 +197,7 @@ fn gpu_fold_flags_match_cpu() {
             })
             .unwrap();
             let gpu_flags = engine.read_flags().unwrap();
-            let (_, tables) = scene.pose(&r);
+            let (_, tables) = scene.pose(&r).unwrap();
             let mut compared = 0;
             for (i, b) in scene.bindings.iter().enumerate() {
                 let m = fold_measure(b, &tables, criterion);

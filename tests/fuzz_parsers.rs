@@ -62,7 +62,7 @@ fn mutated_rigs_never_panic() {
                 Ok(rig) => {
                     // A rig that parses must pose without panicking or producing NaN.
                     let scene = axdeform::BoundScene::bind(rig.clone(), vec![glam::DVec3::new(1.0, 0.1, 0.0)]);
-                    let (_, tables) = scene.pose(&rig);
+                    let (_, tables) = scene.pose(&rig).unwrap();
                     prop_assert!(scene.deform_cpu(&tables).iter().all(|p| p.is_finite()));
                 }
                 Err(e) => one_clean_line(&e, "fuzz.json"),

@@ -17,15 +17,15 @@ const POSITION_TOLERANCE: f64 = 1e-5;
 
 fn check_scene(what: &str, ctx: &axdeform::gpu::GpuContext, scene: &BoundScene, max_chunk: Option<usize>) {
     let rig = &scene.rig;
-    let (_, tables) = scene.pose(rig);
+    let (_, tables) = scene.pose(rig).unwrap();
     let cpu = scene.deform_cpu(&tables);
     let engine = match max_chunk {
         Some(m) => GpuEngine::with_chunk_limit(ctx, rig, &scene.bindings, &scene.rest_positions, m),
         None => GpuEngine::new(ctx, rig, &scene.bindings, &scene.rest_positions),
     }
     .unwrap();
-    let posed = hierarchy::resolve(rig, &scene.rest_tables);
-    engine.pose(&posed, rig).unwrap_or_else(|e| panic!("{what}: {e}"));
+    let posed = hierarchy::resolve(rig, &scene.rest_tables).unwrap();
+    engine.pose(&posed).unwrap_or_else(|e| panic!("{what}: {e}"));
     let gpu_out = engine.read_positions().unwrap();
     assert_close(what, &cpu, &gpu_out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
 }
@@ -95,9 +95,9 @@ fn gpu_frames_table_matches_cpu_table() {
         }
         let r = rig(&json);
         let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
-        let (_, tables) = scene.pose(&r);
+        let (_, tables) = scene.pose(&r).unwrap();
         let engine = GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
-        engine.pose(&hierarchy::resolve(&r, &scene.rest_tables), &r).unwrap();
+        engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
         let samples = engine.read_samples().unwrap();
         let states = engine.read_states().unwrap();
         let table = &tables[0];
@@ -166,9 +166,9 @@ fn ten_million_vertices_in_chunks_match_cpu() {
         .collect();
     let engine = GpuEngine::new(ctx, &r, &bindings, &[]).unwrap();
     assert!(engine.chunk_count() >= 2, "10 M vertices must not fit one binding on this adapter");
-    engine.pose(&hierarchy::resolve(&r, &scene.rest_tables), &r).unwrap();
+    engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
     let gpu_out = engine.read_positions().unwrap();
-    let (_, tables) = scene.pose(&r);
+    let (_, tables) = scene.pose(&r).unwrap();
     // The CPU reference on the f32-rounded bindings the GPU was given: the comparison is of the
     // deformation, not of the upload's rounding.
     let rest = vec![DVec3::ZERO; n];
@@ -215,9 +215,8 @@ fn lost_device_is_an_error_not_a_hang() {
     let engine = GpuEngine::new(&ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
     ctx.device.destroy();
     let clock = std::time::Instant::now();
-    let r = engine
-        .pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig)
-        .and_then(|_| engine.read_positions());
+    let r =
+        engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).and_then(|_| engine.read_positions());
     let e = r.expect_err("a destroyed device cannot pose").to_string();
     assert!(e.starts_with("GPU error"), "{e}");
     assert!(clock.elapsed().as_secs() < 60, "no hang");
@@ -263,7 +262,7 @@ fn gpu_spans_match_their_cpu_twin() {
         let r = rig(&json);
         let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
         let engine = GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
-        engine.pose(&hierarchy::resolve(&r, &scene.rest_tables), &r).unwrap();
+        engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
         let samples = engine.read_samples().unwrap();
         let spans = engine.read_spans().unwrap();
         let v = |a: [f32; 3]| DVec3::from_array(a.map(f64::from));
@@ -344,9 +343,9 @@ fn keyed_intervals_follow_the_keys_across_poses() {
     for at in [0.5, 0.31, 0.5] {
         let r = rig(&json(at));
         let scene = BoundScene { rig: r.clone(), ..first.clone_rest() };
-        let (_, tables) = scene.pose(&r);
+        let (_, tables) = scene.pose(&r).unwrap();
         let cpu = scene.deform_cpu(&tables);
-        engine.pose(&hierarchy::resolve(&r, &scene.rest_tables), &r).unwrap();
+        engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
         let gpu_out = engine.read_positions().unwrap();
         assert_close(&format!("key at t = {at}"), &cpu, &gpu_out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
     }

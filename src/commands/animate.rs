@@ -85,11 +85,11 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         let scene = BoundScene { rig: rig.at_time(time), ..base.clone_rest() };
         let positions: Vec<DVec3> = match &engine {
             Some(engine) => {
-                engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig)?;
+                engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables)?)?;
                 engine.read_positions()?.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
             }
             None => {
-                let (_, tables) = scene.pose(&scene.rig);
+                let (_, tables) = scene.pose(&scene.rig)?;
                 scene.deform_cpu(&tables)
             }
         };

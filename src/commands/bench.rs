@@ -143,9 +143,9 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
             engine.set_detection(true, &scene.rig);
             stages.insert("upload".to_owned(), stage(clock.elapsed().as_secs_f64() * 1e3, n));
             // Warm-up: the first dispatch of each pipeline compiles it (lavapipe JITs there).
-            engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables), &scene.rig)?;
+            engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables)?)?;
             {
-                let (_, tables) = scene.pose(&scene.rig);
+                let (_, tables) = scene.pose(&scene.rig)?;
                 let broad = detector.broad_phase(&tables);
                 let mut work = detector.work_list(&broad);
                 // One vertex is enough to compile the overlap pass.
@@ -159,9 +159,9 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
             for f in 0..frames {
                 let posed_rig = rig(f + 1);
                 let clock = Instant::now();
-                let posed = hierarchy::resolve(&posed_rig, &scene.rest_tables);
+                let posed = hierarchy::resolve(&posed_rig, &scene.rest_tables)?;
                 ctx.checked("frames", || {
-                    engine.upload_pose(&posed, &posed_rig)?;
+                    engine.upload_pose(&posed)?;
                     engine.run(|e| engine.encode_frames(e))
                 })?;
                 let a = clock.elapsed().as_secs_f64() * 1e3;
@@ -171,7 +171,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
                 // Detect: the broad phase from the posed curves (CPU, per curve sample), the
                 // per-vertex pass, the flags back, and the face passes on what was flagged.
                 let clock = Instant::now();
-                let (_, tables) = scene.pose(&posed_rig);
+                let (_, tables) = scene.pose(&posed_rig)?;
                 let broad = detector.broad_phase(&tables);
                 engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad))?;
                 ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
@@ -198,7 +198,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
             for f in 0..frames {
                 let posed_rig = rig(f + 1);
                 let clock = Instant::now();
-                let (_, tables) = scene.pose(&posed_rig);
+                let (_, tables) = scene.pose(&posed_rig)?;
                 let a = clock.elapsed().as_secs_f64() * 1e3;
                 let clock = Instant::now();
                 // With detection on, as on the GPU: the fold measure from the same LCF.

@@ -59,7 +59,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let mut notes = Vec::new();
     // Frame warnings read the posed tables on the CPU whichever backend runs the pose: O(K) per
     // curve, a fraction of a millisecond, and the CPU path builds its own tables again (timed).
-    let (posed, tables) = scene.pose(&scene.rig);
+    let (posed, tables) = scene.pose(&scene.rig)?;
     notes.extend(hierarchy::frame_warnings(&scene.rig, &posed, &tables));
     let ctx = open_backend(args.backend, &mut notes)?;
     let detector = args.detect.then(|| Detector::of_scene(&scene, &rest.triangles));
@@ -153,7 +153,7 @@ pub fn pose_on(
         }
     }
     let clock = Instant::now();
-    let (_, tables) = scene.pose(&scene.rig);
+    let (_, tables) = scene.pose(&scene.rig)?;
     timings.insert("frames".to_owned(), ms(clock));
     let clock = Instant::now();
     // With detection the fold measure comes from the same LCF evaluation, as on the GPU.
@@ -196,9 +196,9 @@ fn pose_gpu(
     }
     timings.insert("upload".to_owned(), ms(clock));
     let clock = Instant::now();
-    let posed = hierarchy::resolve(&scene.rig, &scene.rest_tables);
+    let posed = hierarchy::resolve(&scene.rig, &scene.rest_tables)?;
     ctx.checked("frames", || {
-        engine.upload_pose(&posed, &scene.rig)?;
+        engine.upload_pose(&posed)?;
         engine.run(|e| engine.encode_frames(e))
     })?;
     timings.insert("frames".to_owned(), ms(clock));
@@ -211,7 +211,7 @@ fn pose_gpu(
         let clock = Instant::now();
         // The broad phase reads the posed curves on the CPU (O(samples), the same lists the CPU
         // path uses); the per-vertex pass runs on the GPU.
-        let (_, tables) = scene.pose(&scene.rig);
+        let (_, tables) = scene.pose(&scene.rig)?;
         let broad = d.broad_phase(&tables);
         engine.upload_detection(&d.sections, &broad, &d.work_list(&broad))?;
         ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;

@@ -152,7 +152,7 @@ pub fn render_scene(
     colors: Option<&[[f32; 3]]>,
     path: &Path,
 ) -> Result<(), Error> {
-    let (_, tables) = scene.pose(&scene.rig);
+    let (_, tables) = scene.pose(&scene.rig)?;
     let axis = 0.08 * posed.bbox_diagonal();
     let lines: Vec<_> = tables.iter().flat_map(|t| crate::render::curve_lines(t, 5, axis)).collect();
     crate::render::render_png(ctx, posed, colors, &lines, path)
@@ -201,7 +201,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let ms = clock.elapsed().as_secs_f64() * 1e3;
         timings.insert("total".to_owned(), ms);
         let mut report = Report::of_scene(&scene, backend_name.clone(), adapter, posed.triangles.len(), timings, notes);
-        let (_, tables) = scene.pose(&scene.rig);
+        let (_, tables) = scene.pose(&scene.rig)?;
         let density = super::report::density_note(&scene, &tables, &posed);
         report.detection = Some(super::report::detection_json(&found, &scene.rig.detect, density.as_deref()));
         report.write(&out.join(format!("{}.json", s.name)))?;

@@ -340,6 +340,49 @@ impl BSpline {
         CurvePoint { position: out[0], d1: out[1], d2: out[2] }
     }
 
+    /// The user's distinct control points: all of them on an open curve, the first m (without
+    /// the periodic repeat of the first `degree`) on a closed one. What a handle solve changes.
+    #[must_use]
+    pub fn distinct_points(&self) -> &[DVec3] {
+        let m = if self.closed { self.control_points.len() - self.degree } else { self.control_points.len() };
+        &self.control_points[..m]
+    }
+
+    /// The row of the linear map from the distinct control points to c⁽ᵒʳᵈᵉʳ⁾(t) (order 0:
+    /// position, 1: first derivative): `(point index, weight)` pairs, so that
+    /// c⁽ᵒʳᵈᵉʳ⁾(t) = Σ weight·P[index]. On a closed curve the repeated points fold onto the
+    /// ones they repeat (a row near the seam reaches both ends of the list); indices are distinct.
+    #[must_use]
+    pub fn basis_row(&self, t: f64, order: usize) -> Vec<(usize, f64)> {
+        let t = self.normalize_t(t);
+        let p = self.degree;
+        let (span, ders) = self.basis_derivatives(t, order.min(p));
+        let m = self.distinct_points().len();
+        let mut row: Vec<(usize, f64)> = Vec::with_capacity(p + 1);
+        for j in 0..=p {
+            let index = (span - p + j) % m;
+            let w = if order <= p { ders[order][j] } else { 0.0 };
+            match row.iter_mut().find(|(i, _)| *i == index) {
+                Some(entry) => entry.1 += w,
+                None => row.push((index, w)),
+            }
+        }
+        row
+    }
+
+    /// The same curve (degree, knots, closure) on other distinct control points (as many as
+    /// [`Self::distinct_points`]); a closed curve repeats the first `degree` again. Keeping the
+    /// knots matters for curves given by `through_points`, whose knots are not uniform.
+    #[must_use]
+    pub fn with_distinct_points(&self, points: &[DVec3]) -> Self {
+        assert_eq!(points.len(), self.distinct_points().len(), "one point per distinct control point");
+        let mut control_points = points.to_vec();
+        if self.closed {
+            control_points.extend_from_slice(&points[..self.degree]);
+        }
+        Self { control_points, ..self.clone() }.with_taylor()
+    }
+
     /// Position only.
     #[must_use]
     pub fn position(&self, t: f64) -> DVec3 {
@@ -492,6 +535,33 @@ mod tests {
             for (i, qi) in q.iter().enumerate() {
                 let t = (i as f64 + shift) / q.len() as f64;
                 assert!((cc.position(t) - *qi).length() < 1e-9, "closed p={p} i={i}");
+            }
+        }
+    }
+
+    #[test]
+    fn basis_rows_reproduce_position_and_derivative() {
+        let q =
+            pts(&[[0., 0., 0.], [1., 2., 0.], [3., 2., 1.], [4., 0., 0.], [5., 1., 2.], [6., 3., 1.], [7., 0., 0.]]);
+        for closed in [false, true] {
+            for p in 1..=5 {
+                let c = BSpline::from_control_points(&q, p, closed).unwrap();
+                for i in 0..=40 {
+                    let t = if closed { i as f64 / 41.0 } else { i as f64 / 40.0 };
+                    let at = c.evaluate(t);
+                    for (order, want) in [(0, at.position), (1, at.d1)] {
+                        let row = c.basis_row(t, order);
+                        let mut seen: Vec<usize> = row.iter().map(|e| e.0).collect();
+                        seen.sort_unstable();
+                        seen.dedup();
+                        assert_eq!(seen.len(), row.len(), "distinct indices");
+                        let got: DVec3 = row.iter().map(|&(j, w)| c.distinct_points()[j] * w).sum();
+                        assert!((got - want).length() < 1e-10 * (1.0 + want.length()), "p={p} closed={closed} t={t}");
+                    }
+                }
+                let moved: Vec<DVec3> = c.distinct_points().iter().map(|v| *v * 2.0).collect();
+                let d = c.with_distinct_points(&moved);
+                assert!((d.position(0.3) - c.position(0.3) * 2.0).length() < 1e-12, "linear in the points");
             }
         }
     }

@@ -1,5 +1,5 @@
-//! Posing a rig: curve hierarchies (thesis eq 19, DESIGN.md §2 "Hierarchy") and the posed LCF
-//! tables of every curve.
+//! Posing a rig: LCF handles (thesis §3.6.1), curve hierarchies (thesis eq 19, DESIGN.md §2
+//! "Hierarchy") and the posed LCF tables of every curve.
 //!
 //! A child's pose is given in its parent's rest configuration. The rigid motion of the parent's
 //! LCF at the attachment point, rest → pose, `x ↦ c_pose(t_a) + R·(x − c_rest(t_a))` with
@@ -7,9 +7,16 @@
 //! child's own twist and scale then apply on top. The parent's LCF includes its twist, not its
 //! scale. B-splines are affine invariant, so mapping control points maps the whole curve, and all
 //! three frame methods commute with rotations: a child with no pose of its own moves rigidly.
+//!
+//! Handles are solved per curve in the walk's order, in world space: a parent's handles first
+//! (they move its LCFs, and so its children), a child's after its parent carried it
+//! ([`super::handles`]). What comes out, [`PosedCurve`], is the effective pose both backends
+//! consume: the solved spline and the key sets with the handles' keys merged in.
 
-use super::{FrameSettings, FrameTable};
+use super::handles::{self, HandleError};
+use super::{FrameSettings, FrameTable, Keys};
 use crate::curve::BSpline;
+use crate::error::Error;
 use crate::rig::Rig;
 
 /// One curve as posed, before its frames are computed: what the GPU frames pass is given.
@@ -17,6 +24,35 @@ use crate::rig::Rig;
 pub struct PosedCurve {
     pub spline: BSpline,
     pub settings: FrameSettings,
+    /// Twist keys in radians: the curve's own and its handles'.
+    pub twist: Keys,
+    /// Scale keys: the curve's own and its handles'.
+    pub scale: Keys,
+}
+
+/// A curve whose handles cannot be met in this pose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseError {
+    /// Index into `Rig::curves`.
+    pub curve: usize,
+    pub error: HandleError,
+}
+
+impl PoseError {
+    /// The JSON path of the culprit: `curves[0].handles[1].x`.
+    #[must_use]
+    pub fn place(&self) -> String {
+        format!("curves[{}].{}", self.curve, self.error.place())
+    }
+
+    /// As the crate's error, naming the curve (a rig value has no file to name).
+    #[must_use]
+    pub fn into_error(self, rig: &Rig) -> Error {
+        Error::Pose {
+            place: self.place(),
+            message: format!("curve `{}`: {}", rig.curves[self.curve].name, self.error.message),
+        }
+    }
 }
 
 /// Rest tables of every curve (untwisted, unscaled).
@@ -25,22 +61,31 @@ pub fn rest_tables(rig: &Rig) -> Vec<FrameTable> {
     rig.curves.iter().map(|c| FrameTable::rest(&c.rest, rig.samples_per_curve, c.frames)).collect()
 }
 
-/// Resolves the hierarchy: each curve's effective posed spline and frame settings, plus the posed
-/// tables (parents' tables are needed to place children, so both come out together).
-#[must_use]
-pub fn pose(rig: &Rig, rest: &[FrameTable]) -> (Vec<PosedCurve>, Vec<FrameTable>) {
-    let (posed, tables) = walk(rig, rest, true);
-    (posed, tables.into_iter().map(|t| t.expect("every curve tabled")).collect())
+/// Resolves handles and the hierarchy: each curve's effective posed spline, frame settings and
+/// keys, plus the posed tables (parents' tables are needed to place children, so both come out
+/// together).
+pub fn pose(rig: &Rig, rest: &[FrameTable]) -> Result<(Vec<PosedCurve>, Vec<FrameTable>), Error> {
+    let (posed, tables) = walk(rig, rest, true).map_err(|e| e.into_error(rig))?;
+    Ok((posed, tables.into_iter().map(|t| t.expect("every curve tabled")).collect()))
 }
 
 /// The effective posed curves only: what the GPU frames pass is given. Tables are built on the
-/// CPU just for curves that have children (O(K) each), to place those children.
-#[must_use]
-pub fn resolve(rig: &Rig, rest: &[FrameTable]) -> Vec<PosedCurve> {
-    walk(rig, rest, false).0
+/// CPU just for curves that have children (O(K) each), to place those children, and for curves
+/// with `x` handles (their keys are angles measured on the solved curve's frames).
+pub fn resolve(rig: &Rig, rest: &[FrameTable]) -> Result<Vec<PosedCurve>, Error> {
+    Ok(walk(rig, rest, false).map_err(|e| e.into_error(rig))?.0)
 }
 
-fn walk(rig: &Rig, rest: &[FrameTable], all_tables: bool) -> (Vec<PosedCurve>, Vec<Option<FrameTable>>) {
+/// [`resolve`] with the failing curve and handle as data (the rig parser names the JSON path).
+pub fn resolve_handles(rig: &Rig, rest: &[FrameTable]) -> Result<Vec<PosedCurve>, PoseError> {
+    Ok(walk(rig, rest, false)?.0)
+}
+
+fn walk(
+    rig: &Rig,
+    rest: &[FrameTable],
+    all_tables: bool,
+) -> Result<(Vec<PosedCurve>, Vec<Option<FrameTable>>), PoseError> {
     let n = rig.curves.len();
     let is_parent: Vec<bool> =
         (0..n).map(|i| rig.curves.iter().any(|c| c.parent.is_some_and(|p| p.curve == i))).collect();
@@ -48,8 +93,8 @@ fn walk(rig: &Rig, rest: &[FrameTable], all_tables: bool) -> (Vec<PosedCurve>, V
     let mut tables: Vec<Option<FrameTable>> = vec![None; n];
     for i in rig.topological_order() {
         let c = &rig.curves[i];
-        let pc = match c.parent {
-            None => PosedCurve { spline: c.pose.clone(), settings: c.frames },
+        let (carried, settings) = match c.parent {
+            None => (c.pose.clone(), c.frames),
             Some(link) => {
                 let parent_pose = tables[link.curve].as_ref().expect("parents come first and are tabled");
                 let lp = parent_pose.lcf_at(link.t);
@@ -57,15 +102,24 @@ fn walk(rig: &Rig, rest: &[FrameTable], all_tables: bool) -> (Vec<PosedCurve>, V
                 let r = lp.frame.matrix() * lr.frame.matrix().transpose();
                 let spline = c.pose.map_points(|x| lp.origin + r * (x - lr.origin));
                 let settings = FrameSettings { up: r * c.frames.up, fallback: r * c.frames.fallback, ..c.frames };
-                PosedCurve { spline, settings }
+                (spline, settings)
             }
         };
+        let fail = |error| PoseError { curve: i, error };
+        let spline = handles::solve_curve(&carried, &c.handles).map_err(fail)?;
+        let (twist, scale) = if c.handles.iter().any(|h| h.turn.is_some() || h.scale.is_some()) {
+            let keyless = FrameTable::rest(&spline, rig.samples_per_curve, settings);
+            handles::merge_keys(&keyless, &c.twist, &c.scale, &c.handles).map_err(fail)?
+        } else {
+            (c.twist.clone(), c.scale.clone())
+        };
+        let pc = PosedCurve { spline, settings, twist, scale };
         if all_tables || is_parent[i] {
-            tables[i] = Some(FrameTable::build(&pc.spline, rig.samples_per_curve, pc.settings, &c.twist, &c.scale));
+            tables[i] = Some(FrameTable::build(&pc.spline, rig.samples_per_curve, pc.settings, &pc.twist, &pc.scale));
         }
         posed[i] = Some(pc);
     }
-    (posed.into_iter().map(|p| p.expect("every curve posed")).collect(), tables)
+    Ok((posed.into_iter().map(|p| p.expect("every curve posed")).collect(), tables))
 }
 
 /// Below this sin(angle between tangent and `up`) a normal-projection frame is near eq 9's

@@ -22,8 +22,8 @@ use crate::bind::Binding;
 use crate::detect::broad::BroadPhase;
 use crate::detect::sections::{KNOTS, Sections};
 use crate::error::Error;
+use crate::frames::FrameMethod;
 use crate::frames::hierarchy::PosedCurve;
-use crate::frames::{FrameMethod, Keys};
 use crate::rig::{GlobalCriterion, Rig};
 
 /// Workgroup size of every stage (`WG_SIZE` in the WGSL files).
@@ -39,8 +39,7 @@ const QUAD: usize = 4;
 /// solve keeps a row of workgroup memory per curve).
 const SCAN_WG: u32 = 4;
 
-/// Most keys per twist or scale set (`MAX_KEYS` in `wgsl/frames_scan.wgsl`).
-pub const MAX_KEYS: usize = 64;
+pub use crate::limits::MAX_KEYS;
 
 struct Chunk {
     start: usize,
@@ -109,18 +108,19 @@ fn quad_stragglers(bindings: &[GpuBinding], k: u32) -> Option<Vec<u32>> {
     Some(stragglers)
 }
 
-/// The spans whose interval holds a twist or scale key of `rig` (sorted), and their neighbours,
-/// so rounding at an interval's end cannot leave one out: those vertices take θ and scale from
-/// the keys (`wgsl/deform_listed.wgsl`). A set of fewer than two keys is constant: no kink.
-fn keyed_spans(rig: &Rig, k: usize) -> Vec<u32> {
+/// The spans whose interval holds a twist or scale key of the pose (sorted; handles' keys
+/// included), and their neighbours, so rounding at an interval's end cannot leave one out: those
+/// vertices take θ and scale from the keys (`wgsl/deform_listed.wgsl`). A set of fewer than two
+/// keys is constant: no kink.
+fn keyed_spans(posed: &[PosedCurve], k: usize) -> Vec<u32> {
     let intervals = (k - 1) as i64;
     let mut spans = Vec::new();
-    for (ci, c) in rig.curves.iter().enumerate() {
+    for (ci, c) in posed.iter().enumerate() {
         for keys in [&c.twist, &c.scale].into_iter().filter(|keys| keys.keys.len() >= 2) {
             for &(t, _) in &keys.keys {
                 let at = (t * intervals as f64).floor() as i64;
                 for j in at - 1..=at + 1 {
-                    let j = if c.rest.closed { j.rem_euclid(intervals) } else { j.clamp(0, intervals - 1) };
+                    let j = if c.spline.closed { j.rem_euclid(intervals) } else { j.clamp(0, intervals - 1) };
                     spans.push((ci * k) as u32 + j as u32);
                 }
             }
@@ -380,22 +380,21 @@ impl<'c> GpuEngine<'c> {
         self.chunks.len()
     }
 
-    /// Writes a pose: the posed curves (after hierarchy) with the rig's twist and scale keys.
-    pub fn upload_pose(&self, posed: &[PosedCurve], rig: &Rig) -> Result<(), Error> {
-        let twist: Vec<&Keys> = rig.curves.iter().map(|c| &c.twist).collect();
-        let scale: Vec<&Keys> = rig.curves.iter().map(|c| &c.scale).collect();
-        for (c, (t, s)) in rig.curves.iter().zip(twist.iter().zip(&scale)) {
-            if t.keys.len() > MAX_KEYS || s.keys.len() > MAX_KEYS {
-                return Err(Error::Gpu(format!("curve `{}` has more than {MAX_KEYS} keys", c.name)));
+    /// Writes a pose: the posed curves (after handles and hierarchy, `frames::hierarchy::resolve`)
+    /// with their key sets.
+    pub fn upload_pose(&self, posed: &[PosedCurve]) -> Result<(), Error> {
+        for (i, c) in posed.iter().enumerate() {
+            if c.twist.keys.len() > MAX_KEYS || c.scale.keys.len() > MAX_KEYS {
+                return Err(Error::Gpu(format!("curve {i} has more than {MAX_KEYS} keys")));
             }
         }
-        let up = CurveUpload::new(posed, &twist, &scale, self.samples_per_curve);
+        let up = CurveUpload::new(posed, self.samples_per_curve);
         let q = &self.ctx.queue;
         q.write_buffer(&self.headers, 0, bytemuck::cast_slice(&up.headers));
         q.write_buffer(&self.ctrl, 0, bytemuck::cast_slice(&up.ctrl));
         q.write_buffer(&self.knots, 0, bytemuck::cast_slice(&up.knots));
         q.write_buffer(&self.keys, 0, bytemuck::cast_slice(&up.keys));
-        let spans = keyed_spans(rig, self.samples_per_curve);
+        let spans = keyed_spans(posed, self.samples_per_curve);
         if self.keyed_spans.borrow().as_ref() != Some(&spans) {
             self.build_listed(&spans);
             *self.keyed_spans.borrow_mut() = Some(spans);
@@ -677,9 +676,9 @@ impl<'c> GpuEngine<'c> {
     }
 
     /// Uploads a pose and runs frames and deform, waiting for the GPU.
-    pub fn pose(&self, posed: &[PosedCurve], rig: &Rig) -> Result<(), Error> {
+    pub fn pose(&self, posed: &[PosedCurve]) -> Result<(), Error> {
         self.ctx.checked("posing", || {
-            self.upload_pose(posed, rig)?;
+            self.upload_pose(posed)?;
             self.run(|e| {
                 self.encode_frames(e);
                 self.encode_deform(e);

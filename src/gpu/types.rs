@@ -191,9 +191,9 @@ pub struct CurveUpload {
 }
 
 impl CurveUpload {
-    /// Flattens posed curves with their twist (radians) and scale keys.
+    /// Flattens posed curves with their twist (radians) and scale keys (handles' keys included).
     #[must_use]
-    pub fn new(posed: &[PosedCurve], twist: &[&Keys], scale: &[&Keys], samples_per_curve: usize) -> Self {
+    pub fn new(posed: &[PosedCurve], samples_per_curve: usize) -> Self {
         let mut up = Self::default();
         for (i, pc) in posed.iter().enumerate() {
             let s = &pc.spline;
@@ -202,8 +202,8 @@ impl CurveUpload {
                 keys.extend(k.keys.iter().map(|&(t, v)| GpuKey { t: t as f32, value: v as f32, s: 0.0, m: 0.0 }));
                 (off, k.keys.len() as u32, interp_id(k.interpolation))
             };
-            let (twist_offset, twist_count, twist_interp) = push_keys(&mut up.keys, twist[i]);
-            let (scale_offset, scale_count, scale_interp) = push_keys(&mut up.keys, scale[i]);
+            let (twist_offset, twist_count, twist_interp) = push_keys(&mut up.keys, &pc.twist);
+            let (scale_offset, scale_count, scale_interp) = push_keys(&mut up.keys, &pc.scale);
             up.headers.push(GpuCurve {
                 degree: s.degree as u32,
                 n_ctrl: s.len() as u32,

@@ -7,7 +7,7 @@ mod parse;
 use glam::DVec3;
 
 use crate::curve::BSpline;
-use crate::frames::{FrameSettings, Keys};
+use crate::frames::{FrameSettings, Handle, Keys, Turn};
 
 pub use parse::{load_rig, parse_rig};
 
@@ -79,6 +79,9 @@ pub struct CurveRig {
     pub scale: Keys,
     pub influence: Option<Influence>,
     pub parent: Option<ParentLink>,
+    /// LCF handles (DESIGN.md §2), solved into the pose and the key sets when the pose is
+    /// resolved (`frames::hierarchy`); set them on a rig value to move a frame without JSON.
+    pub handles: Vec<Handle>,
 }
 
 /// Which local fold criterion to use (DESIGN.md §2 "Local self-intersection").
@@ -157,6 +160,9 @@ pub struct CurveKey {
     pub pose: Option<CurvePoints>,
     pub twist: Option<Keys>,
     pub scale: Option<Keys>,
+    /// The curve's handles at this keyframe: as many as the curve's own, at the same t, giving
+    /// the same constraints (checked at load).
+    pub handles: Option<Vec<Handle>>,
 }
 
 /// One animation keyframe.
@@ -247,14 +253,52 @@ impl Rig {
                 lerp_keys(a.twist.as_ref().unwrap_or(&base.twist), bk.twist.as_ref().unwrap_or(&base.twist), x);
             curve.scale =
                 lerp_keys(a.scale.as_ref().unwrap_or(&base.scale), bk.scale.as_ref().unwrap_or(&base.scale), x);
+            let (ha, hb) = (a.handles.as_ref().unwrap_or(&base.handles), bk.handles.as_ref().unwrap_or(&base.handles));
+            curve.handles = ha.iter().zip(hb).map(|(p, q)| lerp_handle(p, q, x)).collect();
         }
         out
+    }
+
+    /// Index of the curve named `name`.
+    #[must_use]
+    pub fn curve_index(&self, name: &str) -> Option<usize> {
+        self.curves.iter().position(|c| c.name == name)
     }
 
     /// Duration of the animation in seconds (0 without one).
     #[must_use]
     pub fn duration(&self) -> f64 {
         self.animation.as_ref().and_then(|a| a.keyframes.last()).map_or(0.0, |k| k.time)
+    }
+}
+
+/// Blends two keyframes' versions of one handle (same t and constraints, checked at load):
+/// positions, twist and scale linearly, directions linearly then renormalized (DESIGN.md §3).
+/// A blend of opposite directions passes through zero; the solve then refuses it, naming the
+/// handle, rather than inventing a direction.
+fn lerp_handle(a: &Handle, b: &Handle, x: f64) -> Handle {
+    let direction = |p: DVec3, q: DVec3| {
+        let (p, q) = (p.normalize_or_zero(), q.normalize_or_zero());
+        p.lerp(q, x).normalize_or_zero()
+    };
+    let both = |p: Option<DVec3>, q: Option<DVec3>, f: &dyn Fn(DVec3, DVec3) -> DVec3| match (p, q) {
+        (Some(p), Some(q)) => Some(f(p, q)),
+        (p, q) => p.or(q),
+    };
+    let turn = match (a.turn, b.turn) {
+        (Some(Turn::X(p)), Some(Turn::X(q))) => Some(Turn::X(direction(p, q))),
+        (Some(Turn::Twist(p)), Some(Turn::Twist(q))) => Some(Turn::Twist(p + (q - p) * x)),
+        (p, q) => p.or(q),
+    };
+    Handle {
+        t: a.t,
+        position: both(a.position, b.position, &|p, q| p.lerp(q, x)),
+        tangent: both(a.tangent, b.tangent, &direction),
+        turn,
+        scale: match (a.scale, b.scale) {
+            (Some(p), Some(q)) => Some(p + (q - p) * x),
+            (p, q) => p.or(q),
+        },
     }
 }
 

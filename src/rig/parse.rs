@@ -7,8 +7,8 @@ use glam::DVec3;
 use super::json::{Child, Node, Object, parse_document};
 use super::*;
 use crate::error::Error;
-use crate::frames::{FrameMethod, Interpolation};
-use crate::gpu::engine::MAX_KEYS;
+use crate::frames::{FrameMethod, Handle, Interpolation, Turn};
+use crate::limits::MAX_KEYS;
 
 /// Reads and checks a rig file.
 pub fn load_rig(path: &Path) -> Result<Rig, Error> {
@@ -94,10 +94,124 @@ pub fn parse_rig(file: &Path, text: &str) -> Result<Rig, Error> {
         Some(a) => Some(parse_animation(a.node(), &curves)?),
         None => None,
     };
-    Ok(Rig { samples_per_curve, curves, detect, animation })
+    let rig = Rig { samples_per_curve, curves, detect, animation };
+    check_handles_solve(file, &rig)?;
+    Ok(rig)
 }
 
-const CURVE_KEYS: [&str; 11] = [
+/// Solves the handles of the rig's own pose and of every keyframe that gives handles, so a
+/// handle that cannot be met is a load error naming its JSON path, not a failure mid-run.
+/// (Blends between keyframes are solved when they are posed; `animate` names the time.)
+fn check_handles_solve(file: &Path, rig: &Rig) -> Result<(), Error> {
+    let with_handles = |r: &Rig| r.curves.iter().any(|c| !c.handles.is_empty());
+    if !with_handles(rig) {
+        return Ok(());
+    }
+    let rest = crate::frames::hierarchy::rest_tables(rig);
+    let named = |place: String, message: String| Error::Rig { file: file.to_owned(), place, message };
+    crate::frames::hierarchy::resolve_handles(rig, &rest).map_err(|e| named(e.place(), e.error.message.clone()))?;
+    for (j, key) in rig.animation.iter().flat_map(|a| a.keyframes.iter().enumerate()) {
+        if !key.curves.iter().any(|(_, k)| k.handles.is_some()) {
+            continue;
+        }
+        crate::frames::hierarchy::resolve_handles(&rig.at_time(key.time), &rest).map_err(|e| {
+            let gives = key.curves.iter().any(|(ci, k)| *ci == e.curve && k.handles.is_some());
+            let place = if gives {
+                format!("animation.keyframes[{j}].curves.{}.{}", rig.curves[e.curve].name, e.error.place())
+            } else {
+                format!("{} (at keyframe {j}, time {})", e.place(), key.time)
+            };
+            named(place, e.error.message.clone())
+        })?;
+    }
+    Ok(())
+}
+
+const HANDLE_KEYS: [&str; 6] = ["t", "position", "tangent", "x", "twist_degrees", "scale"];
+
+/// A curve's `handles` (DESIGN.md §2 "LCF handles", §3).
+fn parse_handles(node: Node<'_>, closed: bool) -> Result<Vec<Handle>, Error> {
+    let mut handles = Vec::new();
+    for item in node.array()? {
+        let n = item.node();
+        let o = n.object(&HANDLE_KEYS)?;
+        let t_child = o.require("t")?;
+        let t = unit_interval(t_child.node())?;
+        if closed && t >= 1.0 {
+            return Err(t_child.node().error("on a closed curve t must be below 1 (t = 1 is t = 0)"));
+        }
+        let mut h = Handle::at(t);
+        if let Some(p) = o.get("position") {
+            h.position = Some(p.node().vec3()?);
+        }
+        for key in ["tangent", "x"] {
+            if let Some(v) = o.get(key) {
+                let d = v.node().vec3()?;
+                if d.length() < 1e-12 {
+                    return Err(v.node().error(format!("{key} must not be the zero vector")));
+                }
+                if key == "tangent" {
+                    h.tangent = Some(d);
+                } else {
+                    h.turn = Some(Turn::X(d));
+                }
+            }
+        }
+        if let Some(d) = o.get("twist_degrees") {
+            if h.turn.is_some() {
+                return Err(d.node().error("give x or twist_degrees, not both (each sets the turn about lz)"));
+            }
+            h.turn = Some(Turn::Twist(d.node().number()?.to_radians()));
+        }
+        if let Some(v) = o.get("scale") {
+            let s = v.node().number()?;
+            if s < 0.0 {
+                return Err(v.node().error("scale must not be negative"));
+            }
+            h.scale = Some(s);
+        }
+        handles.push(h);
+    }
+    Ok(handles)
+}
+
+/// A keyframe's handles must match the curve's own one for one: same t, same constraints (so a
+/// blend never makes a constraint appear or vanish between keyframes).
+fn check_keyframe_handles(node: Node<'_>, own: &[Handle], given: &[Handle]) -> Result<(), Error> {
+    if own.len() != given.len() {
+        return Err(node.error(format!(
+            "a keyframe gives {} handles but the curve has {}: give the same handles (same count and t)",
+            given.len(),
+            own.len()
+        )));
+    }
+    let items = node.array()?;
+    for (i, (a, b)) in own.iter().zip(given).enumerate() {
+        let what = |h: &Handle| {
+            let turn = match h.turn {
+                Some(Turn::X(_)) => "x",
+                Some(Turn::Twist(_)) => "twist_degrees",
+                None => "",
+            };
+            (h.position.is_some(), h.tangent.is_some(), turn, h.scale.is_some())
+        };
+        let o = items[i].node().object(&HANDLE_KEYS)?;
+        if a.t != b.t {
+            return Err(o
+                .require("t")?
+                .node()
+                .error(format!("t = {} but the curve's handles[{i}] is at t = {}", b.t, a.t)));
+        }
+        if what(a) != what(b) {
+            return Err(items[i]
+                .node()
+                .error(format!("handles[{i}] must give the same keys as the curve's own handles[{i}]")));
+        }
+    }
+    Ok(())
+}
+
+const CURVE_KEYS: [&str; 12] = [
     "name",
     "degree",
     "closed",
@@ -109,6 +223,7 @@ const CURVE_KEYS: [&str; 11] = [
     "scale",
     "influence",
     "parent",
+    "handles",
 ];
 
 /// Parent as written: (name, t, JSON path of the `parent` object).
@@ -195,7 +310,12 @@ fn parse_curve(node: Node<'_>) -> Result<(CurveRig, ParentRef), Error> {
         }
         None => None,
     };
+    let handles = match obj.get("handles") {
+        Some(h) => parse_handles(h.node(), closed)?,
+        None => Vec::new(),
+    };
     let curve = CurveRig {
+        handles,
         name,
         degree,
         closed,
@@ -392,7 +512,7 @@ fn parse_animation(node: Node<'_>, curves: &[CurveRig]) -> Result<Animation, Err
                     };
                     let curve = &curves[ci];
                     let en = child.node();
-                    let eo = en.object(&["pose", "twist", "scale"])?;
+                    let eo = en.object(&["pose", "twist", "scale", "handles"])?;
                     let mut key = CurveKey::default();
                     if let Some(p) = eo.get("pose") {
                         let pn = p.node();
@@ -415,6 +535,11 @@ fn parse_animation(node: Node<'_>, curves: &[CurveRig]) -> Result<Animation, Err
                         key.scale = Some(parse_keys(s.node(), "value", curve.closed, |v| {
                             if v < 0.0 { Err("scale must not be negative".to_owned()) } else { Ok(v) }
                         })?);
+                    }
+                    if let Some(h) = eo.get("handles") {
+                        let given = parse_handles(h.node(), curve.closed)?;
+                        check_keyframe_handles(h.node(), &curve.handles, &given)?;
+                        key.handles = Some(given);
                     }
                     entries.push((ci, key));
                 }
