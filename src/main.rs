@@ -81,6 +81,22 @@ enum Command {
     },
     /// List GPU adapters and their limits.
     Info,
+    /// Print the posed LCFs (origin, lx, ly, lz, θ, scale) as JSON, after the rig's handles are
+    /// solved: the frames `deform` uses.
+    Lcf {
+        /// Rig file (JSON, version 1).
+        #[arg(long)]
+        rig: PathBuf,
+        /// Only this curve (default: every curve).
+        #[arg(long)]
+        curve: Option<String>,
+        /// Comma-separated parameters in [0, 1] (default: 0, 0.5, 1 and every handle's t).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        t: Option<Vec<f64>>,
+        /// Print the rest LCFs instead (untwisted, unscaled: the frames binding measures in).
+        #[arg(long)]
+        rest: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -113,6 +129,10 @@ fn main() -> ExitCode {
                 .map(|frames| println!("{} frames written to {}", frames.len(), args.out_dir.display()))
         }
         Command::Render { mesh, png } => commands::render::run(&mesh, &png),
+        Command::Lcf { rig, curve, t, rest } => commands::lcf::run(&commands::lcf::LcfArgs { rig, curve, t, rest })
+            .map(|r| {
+                println!("{}", serde_json::to_string_pretty(&r).expect("frames serialize"));
+            }),
         Command::Info => {
             print!("{}", commands::info::report());
             Ok(())

@@ -46,6 +46,71 @@ fn gpu_matches_cpu_on_random_rigs() {
     }
 }
 
+/// 1–3 random handles for a curve along +X of `length`, as a `"handles"` member.
+fn random_handles(rng: &mut Rng, length: f64) -> String {
+    let count = 1 + rng.next_u64() % 3;
+    let mut items = Vec::new();
+    for i in 0..count {
+        // Spaced t, so two handles never share one (that is an error of its own).
+        let t = (i as f64 + rng.range(0.15, 0.85)) / count as f64;
+        let mut parts = vec![format!("\"t\":{t}")];
+        let noise = |rng: &mut Rng| rng.range(-0.5, 0.5);
+        if rng.unit() < 0.7 {
+            parts.push(format!("\"position\":[{},{},{}]", length * t + noise(rng) * 0.4, noise(rng), noise(rng)));
+        }
+        if rng.unit() < 0.5 {
+            parts.push(format!("\"tangent\":[1,{},{}]", noise(rng), noise(rng)));
+        }
+        match rng.next_u64() % 3 {
+            0 => parts.push(format!("\"x\":[{},1,{}]", noise(rng), noise(rng))),
+            1 => parts.push(format!("\"twist_degrees\":{}", rng.range(-500.0, 500.0))),
+            _ => {}
+        }
+        if rng.unit() < 0.4 {
+            parts.push(format!("\"scale\":{}", rng.range(0.5, 1.5)));
+        }
+        items.push(format!("{{{}}}", parts.join(",")));
+    }
+    format!("\"handles\":[{}],", items.join(","))
+}
+
+/// Handles are solved once per pose on the CPU; the GPU consumes the solved curve and keys like
+/// any pose, and must place every vertex as the CPU reference does.
+#[test]
+fn gpu_matches_cpu_on_random_rigs_with_handles() {
+    let Some(ctx) = gpu("gpu_matches_cpu_on_random_rigs_with_handles") else { return };
+    let mut rng = Rng(4242);
+    let mesh = shapes::tube(-0.2, 4.2, 0.3, 48, 12);
+    let (mut checked, mut refused) = (0, 0);
+    for case in 0..90 {
+        let mut json = random_rig(&mut rng, 4.0);
+        if case % 3 == 2 {
+            json = json.replace("\"degree\":", "\"closed\":true,\"degree\":");
+        }
+        json = json.replace("\"frames\":", &format!("{}\"frames\":", random_handles(&mut rng, 4.0)));
+        // More constraints than a low-degree curve's points can take is refused at load (its own
+        // test); such draws are skipped, and most must run.
+        let Ok(r) = axdeform::rig::parse_rig(std::path::Path::new("random.json"), &json) else {
+            refused += 1;
+            continue;
+        };
+        assert!(!r.curves[0].handles.is_empty());
+        // A handle's twist key a hair from one of the curve's own makes θ arbitrarily steep by
+        // arc length, which f32 arc lengths cannot follow (the random rigs keep their own keys
+        // 0.05 apart for the same reason): such draws are skipped too.
+        let c = &r.curves[0];
+        let own = c.twist.keys.iter().chain(&c.scale.keys).map(|k| k.0);
+        if own.into_iter().any(|t| c.handles.iter().any(|h| (h.t - t).abs() < 0.05)) {
+            refused += 1;
+            continue;
+        }
+        let scene = BoundScene::bind(r, mesh.positions.clone());
+        check_scene(&format!("case {case}: {json}"), ctx, &scene, None);
+        checked += 1;
+    }
+    assert!(checked >= 30, "{checked} checked, {refused} skipped");
+}
+
 #[test]
 fn gpu_matches_cpu_on_hierarchies_and_influence() {
     let Some(ctx) = gpu("gpu_matches_cpu_on_hierarchies_and_influence") else { return };

@@ -11,5 +11,6 @@ mod detect_local;
 mod fuzz_parsers;
 mod gpu;
 mod gpu_layout;
+mod handles;
 mod mesh_io;
 mod rig_errors;

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod deform;
 pub mod demo;
 pub mod info;
+pub mod lcf;
 pub mod render;
 pub mod report;
 
