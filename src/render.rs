@@ -25,6 +25,32 @@ pub struct Line {
     pub color: [f32; 3],
 }
 
+/// An LCF handle's glyph, unlike the plain LCF axes of [`curve_lines`]: a twist ring in the
+/// normal plane (amber), a small square at the origin, and the axes twice as long in magenta
+/// (lx), green (ly) and blue (lz), so a picture shows which frames the user placed. (Red is kept
+/// for flagged vertices.)
+#[must_use]
+pub fn handle_lines(table: &FrameTable, t: f64, size: f64) -> Vec<Line> {
+    let l = table.lcf_at(t);
+    let (x, y, z) = (l.frame.x, l.frame.y, l.frame.z);
+    let ring = 32;
+    let on_ring = |i: usize| {
+        let a = std::f64::consts::TAU * i as f64 / ring as f64;
+        l.origin + (x * a.cos() + y * a.sin()) * (0.6 * size)
+    };
+    let mut lines: Vec<Line> =
+        (0..ring).map(|i| Line { a: on_ring(i), b: on_ring(i + 1), color: [0.95, 0.6, 0.05] }).collect();
+    let corner = |sx: f64, sy: f64| l.origin + (x * sx + y * sy) * (0.12 * size);
+    let square = [corner(1.0, 1.0), corner(-1.0, 1.0), corner(-1.0, -1.0), corner(1.0, -1.0)];
+    for i in 0..4 {
+        lines.push(Line { a: square[i], b: square[(i + 1) % 4], color: [0.05, 0.05, 0.05] });
+    }
+    for (dir, color) in [(x, [0.85, 0.1, 0.6]), (y, [0.1, 0.7, 0.2]), (z, [0.1, 0.3, 1.0])] {
+        lines.push(Line { a: l.origin, b: l.origin + dir * size, color });
+    }
+    lines
+}
+
 /// The axial curve as a black polyline and lx (red), ly (green), lz (blue) at `axes` points.
 #[must_use]
 pub fn curve_lines(table: &FrameTable, axes: usize, axis_length: f64) -> Vec<Line> {

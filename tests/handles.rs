@@ -443,3 +443,75 @@ fn lcf_prints_the_frames_deform_uses() {
     let (code, err) = run(&["lcf", "--rig", &rig_arg, "--t", "0.5,2"]);
     assert!(code == 2 && err.contains("--t: t = 2 is outside [0, 1]"), "{err}");
 }
+
+#[test]
+fn the_shipped_handle_rigs_parse_and_meet_their_handles() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let section = &readme[readme.find("## Rig file (version 1)").expect("README has the rig section")..];
+    let start = section.find("```json").unwrap() + "```json".len();
+    let readme_rig = &section[start..start + section[start..].find("```").unwrap()];
+    let example = std::fs::read_to_string(root.join("examples/rod/handles.json")).unwrap();
+    let demo: Vec<String> = axdeform::commands::demo::scenes()
+        .into_iter()
+        .filter(|s| s.rig_json.contains("\"handles\""))
+        .map(|s| s.rig_json)
+        .collect();
+    assert!(demo.len() >= 2, "the butterfly and the bar are built from handles");
+    for json in demo.iter().map(String::as_str).chain([readme_rig, example.as_str()]) {
+        let r = rig(json);
+        let (curves, tables) = posed(&r);
+        let mut handles = 0;
+        for ((c, pc), table) in r.curves.iter().zip(&curves).zip(&tables) {
+            for h in &c.handles {
+                handles += 1;
+                if let Some(p) = h.position {
+                    assert!((pc.spline.position(h.t) - p).length() < 1e-12 * p.length().max(1.0), "{}: {h:?}", c.name);
+                }
+                if let Some(d) = h.tangent {
+                    assert!(
+                        (pc.spline.evaluate(h.t).d1.normalize() - d.normalize()).length() < 1e-12,
+                        "{}: {h:?}",
+                        c.name
+                    );
+                }
+                if let Some(axdeform::frames::Turn::Twist(a)) = h.turn {
+                    assert!((table.lcf_at(h.t).theta - a).abs() < 1e-12, "{}: {h:?}", c.name);
+                }
+            }
+        }
+        assert!(handles > 0);
+    }
+}
+
+#[test]
+fn animate_refuses_a_blend_no_curve_can_meet_before_writing_a_frame() {
+    let dir = scratch("handle_animate");
+    mesh::write_mesh(&dir.join("rod.obj"), &shapes::tube(0.0, 4.0, 0.2, 20, 8), None).unwrap();
+    // The tangent turns from +X to −X between keyframes: half-way the blend has no direction.
+    let json = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+      "handles":[{"t":1,"tangent":[1,0,0]}]}],
+      "animation":{"fps":10,"keyframes":[
+        {"time":0,"curves":{"rod":{"handles":[{"t":1,"tangent":[1,0,0]}]}}},
+        {"time":1,"curves":{"rod":{"handles":[{"t":1,"tangent":[-1,0,0]}]}}}]}}"#;
+    std::fs::write(dir.join("rig.json"), json).unwrap();
+    let out = dir.join("frames");
+    let (code, err) = run(&[
+        "animate",
+        "--mesh",
+        &dir.join("rod.obj").display().to_string(),
+        "--rig",
+        &dir.join("rig.json").display().to_string(),
+        "--out-dir",
+        &out.display().to_string(),
+        "--backend",
+        "cpu",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("curves[0].handles[0].tangent (animation frame 5, time 0.500 s): curve `rod`: tangent must not be the zero vector"),
+        "{err}"
+    );
+    let written = std::fs::read_dir(&out).map(|d| d.count()).unwrap_or(0);
+    assert_eq!(written, 0, "no frame written");
+}

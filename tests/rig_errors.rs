@@ -180,33 +180,48 @@ fn detect_and_animation_errors_name_the_path() {
 
 #[test]
 fn the_design_example_parses() {
+    // DESIGN.md §3's example, verbatim: both curves, the child's pose, handles (a moved, tilted,
+    // turned frame and a twisted, scaled one) and keyframes that blend the handles.
     let json = r#"{
-      "version": 1,
-      "samples_per_curve": 1024,
-      "curves": [
-        {"name":"body","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]},
-        {
-          "name": "spine",
-          "degree": 3,
-          "closed": false,
-          "control_points": [[0,0,0],[1,0,0],[2,0,0],[3,0,0]],
-          "pose": { "control_points": [[0,0,0],[1,0.5,0],[2,0.5,0],[3,0,0]] },
-          "frames": { "method": "normal_projection", "up": [0,1,0], "fallback": [-1,0,0] },
-          "twist": { "interpolation": "cosine", "keys": [{"t":0,"degrees":0},{"t":1,"degrees":180}] },
-          "scale": { "interpolation": "cosine", "keys": [{"t":0,"value":1}] },
-          "influence": { "r_min": 0.5, "r_max": 1.0 },
-          "parent": { "curve": "body", "t": 0.25 }
-        }
-      ],
-      "detect": { "local": true, "global": true, "local_criterion": "principal_normal" },
-      "animation": { "fps": 30, "keyframes": [ { "time": 0.0, "curves": { "spine": { "pose": {}, "twist": {} } } } ] }
-    }"#;
-    // The DESIGN example's keyframe has an empty pose object: that is "pose geometry missing".
-    let e = parse_rig(Path::new("rig.json"), json).unwrap_err().to_string();
-    assert!(e.contains("animation.keyframes[0].curves.spine.pose: pose geometry missing"), "{e}");
-    let fixed = json.replace(r#""pose": {}, "#, "");
-    let rig = parse_rig(Path::new("rig.json"), &fixed).unwrap();
+  "version": 1,
+  "samples_per_curve": 1024,
+  "curves": [
+    { "name": "body", "control_points": [[0,-1,0],[0,-0.5,0],[0,0,0],[0,0.5,0]], "frames": { "up": [0,0,1] } },
+    {
+      "name": "spine",
+      "degree": 3,
+      "closed": false,
+      "control_points": [[0,0,0],[1,0,0],[2,0,0],[3,0,0]],
+      "pose": { "control_points": [[0,0,0],[1,0.5,0],[2,0.5,0],[3,0,0]] },
+      "frames": { "method": "normal_projection", "up": [0,1,0], "fallback": [-1,0,0] },
+      "twist": { "interpolation": "cosine", "keys": [{"t":0,"degrees":0},{"t":1,"degrees":180}] },
+      "scale": { "interpolation": "cosine", "keys": [{"t":0,"value":1}] },
+      "influence": { "r_min": 0.5, "r_max": 1.0 },
+      "parent": { "curve": "body", "t": 0.25 },
+      "handles": [ { "t": 0.5, "position": [1.5, 0.8, 0.2], "tangent": [1, 0.2, 0], "x": [0, 0, 1] },
+                   { "t": 0.8, "twist_degrees": 90, "scale": 0.8 } ]
+    }
+  ],
+  "detect": { "local": true, "global": true, "local_criterion": "principal_normal" },
+  "animation": { "fps": 30, "keyframes": [
+    { "time": 0.0, "curves": { "spine": { "pose": { "control_points": [[0,0,0],[1,0,0],[2,0,0],[3,0,0]] } } } },
+    { "time": 1.0, "curves": { "spine": { "twist": { "keys": [{"t":0,"degrees":0},{"t":1,"degrees":90}] },
+                                          "handles": [ { "t": 0.5, "position": [1.5, 1.2, 0], "tangent": [1, 0, 0], "x": [0, 0, 1] },
+                                                       { "t": 0.8, "twist_degrees": 45, "scale": 1.0 } ] } } } ] }
+}"#;
+    let rig = parse_rig(Path::new("rig.json"), json).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(rig.curves[1].parent.unwrap().curve, 0);
     assert_eq!(rig.curves[1].parent.unwrap().t, 0.25);
-    assert_eq!(rig.animation.unwrap().fps, 30.0);
+    assert_eq!(rig.curves[1].handles.len(), 2);
+    let anim = rig.animation.as_ref().unwrap();
+    assert_eq!((anim.fps, anim.keyframes.len()), (30.0, 2));
+    // The handles hold in world space at the rig's own pose and at each keyframe (the child is
+    // carried by `body` first).
+    let rest = axdeform::frames::hierarchy::rest_tables(&rig);
+    for (time, want) in [(None, [1.5, 0.8, 0.2]), (Some(1.0), [1.5, 1.2, 0.0]), (Some(0.5), [1.5, 1.0, 0.1])] {
+        let r = time.map_or_else(|| rig.clone(), |t| rig.at_time(t));
+        let posed = axdeform::frames::hierarchy::resolve(&r, &rest).unwrap();
+        let got = posed[1].spline.position(0.5);
+        assert!((got - glam::DVec3::from_array(want)).length() < 1e-12, "time {time:?}: {got:?}");
+    }
 }

@@ -64,6 +64,20 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         return Err(Error::NoAdapter("--png needs a GPU adapter for the render pipeline".into()));
     }
     let base = BoundScene::bind(rig.clone(), rest.positions.clone());
+    // Every frame's handles are solved before any frame is written (per curve, no vertex: cheap),
+    // so a blend between keyframes that no curve can meet is an error naming the handle and the
+    // time, with nothing on disk.
+    let with_handles = rig.curves.iter().any(|c| !c.handles.is_empty());
+    for i in (0..frames).filter(|_| with_handles) {
+        let time = i as f64 / animation.fps;
+        if let Err(Error::Pose { place, message }) = hierarchy::resolve(&rig.at_time(time), &base.rest_tables) {
+            return Err(Error::Rig {
+                file: args.rig.clone(),
+                place: format!("{place} (animation frame {i}, time {time:.3} s)"),
+                message,
+            });
+        }
+    }
     let bar = if args.progress {
         let b = indicatif::ProgressBar::new(frames as u64);
         b.set_style(

@@ -56,6 +56,12 @@ pub fn scenes() -> Vec<Scene> {
         let e2 = along.cross(e1);
         octopus.append(&arm, |p| start + dir * p.x + e1 * p.y + e2 * p.z);
     }
+    // A flat bar (an octagonal section twice as wide in z as thick in y), so that the
+    // handles' turns show; it bends in the XY plane, its easy way.
+    let mut bar = shapes::tube(0.0, 4.0, 0.12, 160, 8);
+    for p in &mut bar.positions {
+        p.z *= 2.0;
+    }
     let mut list = vec![
         Scene {
             name: "s_ribbon",
@@ -88,6 +94,13 @@ pub fn scenes() -> Vec<Scene> {
             rig_json: RING.to_owned(),
             intersecting: false,
         },
+        Scene {
+            name: "bar_handles",
+            figure: "§3.6.1",
+            mesh: bar,
+            rig_json: BAR_HANDLES.to_owned(),
+            intersecting: false,
+        },
     ];
     let wanted = ["u_rod_tight", "s_rod_fold", "ring_ends", "hand"];
     list.extend(detection_scenes().into_iter().filter(|s| wanted.contains(&s.name)));
@@ -98,11 +111,26 @@ const S_RIBBON: &str = r#"{"version":1,"curves":[{"name":"axis",
   "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
   "pose":{"through_points":[[0,0,0],[0.9,0,0.9],[2,0,0],[3.1,0,-0.9],[4,0,0]]}}]}"#;
 
+// Fig 8 from LCF handles (thesis §3.6.1): the straight ribbon's frames are grabbed at five
+// points, moved and turned (wings up and down, turned ±90°), and the curve and every frame
+// between follow; cubic interpolation keeps the turn smooth across the handles.
 const BUTTERFLY: &str = r#"{"version":1,"curves":[{"name":"axis",
   "through_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
-  "pose":{"through_points":[[0,0,0],[0.8,0.9,0.4],[2,0,0],[3.2,-0.9,0.4],[4,0,0]]},
   "frames":{"method":"rotation_minimizing"},
-  "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.25,"degrees":90},{"t":0.5,"degrees":0},{"t":0.75,"degrees":-90},{"t":1,"degrees":0}]}}]}"#;
+  "twist":{"interpolation":"cubic"},
+  "handles":[{"t":0,"position":[0,0,0],"twist_degrees":0},
+             {"t":0.25,"position":[0.8,0.9,0.4],"twist_degrees":90},
+             {"t":0.5,"position":[2,0,0],"twist_degrees":0},
+             {"t":0.75,"position":[3.2,-0.9,0.4],"twist_degrees":-90},
+             {"t":1,"position":[4,0,0],"twist_degrees":0}]}]}"#;
+
+// Three handles bend and turn a flat bar: the root held, the middle lifted and its frame
+// turned towards x, the tip swung down and turned 150°.
+const BAR_HANDLES: &str = r#"{"version":1,"curves":[{"name":"bar",
+  "control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0,0],[3.5,0,0],[4,0,0]],
+  "handles":[{"t":0,"position":[0,0,0],"tangent":[1,0,0],"twist_degrees":0},
+             {"t":0.5,"position":[1.9,0.5,0],"tangent":[1,-0.15,0],"x":[0,1,1]},
+             {"t":1,"position":[3.7,-0.4,0],"tangent":[1,-0.9,0],"twist_degrees":150}]}]}"#;
 
 const TWISTED: &str = r#"{"version":1,"curves":[{"name":"axis",
   "control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
@@ -144,7 +172,8 @@ const RING: &str = r#"{"version":1,"curves":[{"name":"ring","closed":true,
   "pose":{"through_points":[[2.2,0,0],[1.414,0.5,1.414],[0,0,1.8],[-1.414,-0.5,1.414],[-2.2,0,0],[-1.414,0.5,-1.414],[0,0,-1.8],[1.414,-0.5,-1.414]]},
   "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180}]}}]}"#;
 
-/// A picture of a posed scene with its posed axial curves and a few LCF axes.
+/// A picture of a posed scene with its posed axial curves, a few LCF axes and a glyph at every
+/// LCF handle.
 pub fn render_scene(
     ctx: &crate::gpu::GpuContext,
     scene: &BoundScene,
@@ -154,7 +183,12 @@ pub fn render_scene(
 ) -> Result<(), Error> {
     let (_, tables) = scene.pose(&scene.rig)?;
     let axis = 0.08 * posed.bbox_diagonal();
-    let lines: Vec<_> = tables.iter().flat_map(|t| crate::render::curve_lines(t, 5, axis)).collect();
+    let mut lines: Vec<_> = tables.iter().flat_map(|t| crate::render::curve_lines(t, 5, axis)).collect();
+    for (c, table) in scene.rig.curves.iter().zip(&tables) {
+        for h in &c.handles {
+            lines.extend(crate::render::handle_lines(table, h.t, 2.0 * axis));
+        }
+    }
     crate::render::render_png(ctx, posed, colors, &lines, path)
 }
 
