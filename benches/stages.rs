@@ -133,5 +133,46 @@ fn gpu(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, cpu, gpu);
+/// The per-pose handle solve for one curve of 64 control points and 16 handles (a position and a
+/// tangent each: 32 constraint rows), beside the same curve resolved without handles; and with
+/// an `x` on every handle too, which adds a key-free table of the solved curve (1024 samples).
+fn handles(c: &mut Criterion) {
+    use axdeform::frames::Handle;
+    use glam::DVec3;
+    let points: Vec<String> = (0..64).map(|i| format!("[{},0,0]", i as f64 / 16.0)).collect();
+    let json = format!(
+        r#"{{"version":1,"samples_per_curve":1024,"curves":[{{"name":"rod","control_points":[{}]}}]}}"#,
+        points.join(",")
+    );
+    let plain = parse_rig(std::path::Path::new("bench.json"), &json).expect("bench rig parses");
+    let rest = hierarchy::rest_tables(&plain);
+    let with = |x: bool| {
+        let mut r = plain.clone();
+        r.curves[0].handles = (0..16)
+            .map(|i| {
+                let t = (i as f64 + 0.5) / 16.0;
+                let h = Handle::at(t)
+                    .position(DVec3::new(4.0 * t, 0.3 * (7.0 * t).sin(), 0.2 * (5.0 * t).cos()))
+                    .tangent(DVec3::new(1.0, 0.3 * (3.0 * t).cos(), 0.1));
+                if x { h.x(DVec3::new(0.0, (2.0 * t).cos(), (2.0 * t).sin())) } else { h }
+            })
+            .collect();
+        r
+    };
+    let (solve, solve_x) = (with(false), with(true));
+    let mut g = c.benchmark_group("handles");
+    g.sample_size(30).measurement_time(Duration::from_secs(5));
+    g.bench_function("resolve_64_points_no_handles", |b| {
+        b.iter(|| black_box(hierarchy::resolve(black_box(&plain), &rest).unwrap()))
+    });
+    g.bench_function("solve_64_points_16_handles", |b| {
+        b.iter(|| black_box(hierarchy::resolve(black_box(&solve), &rest).unwrap()))
+    });
+    g.bench_function("solve_64_points_16_handles_with_x", |b| {
+        b.iter(|| black_box(hierarchy::resolve(black_box(&solve_x), &rest).unwrap()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, cpu, gpu, handles);
 criterion_main!(benches);
