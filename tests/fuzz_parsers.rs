@@ -1,5 +1,6 @@
-//! Bounded, seeded fuzzing of the two input parsers (rig JSON and OBJ): random mutations of
-//! valid documents must give `Ok` or one clean error line naming the file — never a panic.
+//! Bounded, seeded fuzzing of the input parsers (rig JSON, OBJ, and PLY in ascii and both binary
+//! byte orders): random mutations of valid documents must give `Ok` or one clean error line
+//! naming the file — never a panic, never an allocation the input cannot back.
 //! The cargo-fuzz targets in `fuzz/` drive the same entry points without a bound.
 
 use std::path::Path;
@@ -22,9 +23,14 @@ f 1 2 3 4\nf 5 6 7 8\nf 1/1 2/2 6/3\nf -1 -2 -3\nvt 0 0\nvn 0 0 1\no x\ng y\ns o
 
 /// A document with a few bytes replaced, inserted or deleted.
 fn mutated(base: &'static str) -> impl Strategy<Value = Vec<u8>> {
+    mutated_bytes(base.as_bytes())
+}
+
+/// Bytes with a few bytes replaced, inserted or deleted.
+fn mutated_bytes(base: &'static [u8]) -> impl Strategy<Value = Vec<u8>> {
     let edits = prop::collection::vec((0usize..base.len(), any::<u8>(), 0u8..3), 1..8);
     edits.prop_map(move |edits| {
-        let mut b = base.as_bytes().to_vec();
+        let mut b = base.to_vec();
         for (at, byte, kind) in edits {
             let at = at.min(b.len().saturating_sub(1));
             match kind {
@@ -86,6 +92,40 @@ fn mutated_objs_never_panic() {
             Ok(())
         })
         .unwrap();
+}
+
+/// The PLY seeds of `fuzz/corpus/ply` (a triangle in each format) and the two inputs that once
+/// crashed the reader: a list count of 1e20 (ascii) and of 0xFFFFFFFF (binary).
+const PLY_SEEDS: [(&str, &[u8]); 5] = [
+    ("ascii", include_bytes!("../fuzz/corpus/ply/ascii.ply")),
+    ("binary_le", include_bytes!("../fuzz/corpus/ply/binary_le.ply")),
+    ("binary_be", include_bytes!("../fuzz/corpus/ply/binary_be.ply")),
+    ("crash_ascii_list_1e20", include_bytes!("../fuzz/corpus/ply/crash_ascii_list_1e20.ply")),
+    ("crash_binary_list_ffffffff", include_bytes!("../fuzz/corpus/ply/crash_binary_list_ffffffff.ply")),
+];
+
+#[test]
+fn mutated_plys_never_panic() {
+    for (name, seed) in PLY_SEEDS {
+        let parsed = axdeform::mesh::ply::parse_ply(Path::new("fuzz.ply"), seed);
+        if name.starts_with("crash") {
+            one_clean_line(&parsed.unwrap_err(), "fuzz.ply");
+        } else {
+            assert_eq!(parsed.unwrap_or_else(|e| panic!("{name}: {e}")).triangles, vec![[0, 1, 2]], "{name}");
+        }
+        runner(2000)
+            .run(&mutated_bytes(seed), |bytes| {
+                match axdeform::mesh::ply::parse_ply(Path::new("fuzz.ply"), &bytes) {
+                    Ok(m) => {
+                        prop_assert!(m.positions.iter().all(|p| p.is_finite()));
+                        prop_assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < m.positions.len()));
+                    }
+                    Err(e) => one_clean_line(&e, "fuzz.ply"),
+                }
+                Ok(())
+            })
+            .unwrap();
+    }
 }
 
 /// Every test RELIABILITY.md names exists in the suite.

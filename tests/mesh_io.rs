@@ -111,7 +111,100 @@ fn truncated_ply_is_refused() {
     let bytes = std::fs::read(&path).unwrap();
     std::fs::write(&path, &bytes[..bytes.len() - 7]).unwrap();
     let e = mesh::read_mesh(&path).unwrap_err().to_string();
-    assert!(e.contains("file ends inside face"), "{e}");
+    assert!(e.contains(": face 23: file ends inside this element"), "{e}");
     std::fs::write(&path, b"plx\n").unwrap();
     assert!(mesh::read_mesh(&path).unwrap_err().to_string().contains("line 1: not a PLY file"));
+}
+
+/// A PLY header for 3 vertices and `faces` faces whose lists count with `count`.
+fn ply_header(format: &str, faces: &str, count: &str) -> Vec<u8> {
+    format!(
+        "ply\nformat {format} 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+         element face {faces}\nproperty list {count} uint vertex_indices\nend_header\n"
+    )
+    .into_bytes()
+}
+
+fn floats(big_endian: bool) -> Vec<u8> {
+    [0f32, 0., 0., 1., 0., 0., 0., 1., 0.]
+        .iter()
+        .flat_map(|v| if big_endian { v.to_be_bytes() } else { v.to_le_bytes() })
+        .collect()
+}
+
+/// (case, file bytes, expected place and message) — listed in RELIABILITY.md.
+fn ply_cases() -> Vec<(&'static str, Vec<u8>, &'static str)> {
+    let le_face = |count: u32| {
+        let mut b = ply_header("binary_little_endian", "1", "uint");
+        b.extend(floats(false));
+        b.extend(count.to_le_bytes());
+        b.extend([0u32, 1, 2].iter().flat_map(|v| v.to_le_bytes()));
+        b
+    };
+    let mut ascii_1e20 = ply_header("ascii", "1", "uchar");
+    ascii_1e20.extend(b"0 0 0\n1 0 0\n0 1 0\n1e20 0 1 2\n");
+    let mut ascii_fraction = ply_header("ascii", "1", "uchar");
+    ascii_fraction.extend(b"0 0 0\n1 0 0\n0 1 0\n2.5 0 1 2\n");
+    let mut many_faces = ply_header("binary_little_endian", "4000000000", "uchar");
+    many_faces.extend(floats(false));
+    vec![
+        ("ascii list count 1e20", ascii_1e20, "face 0: list `vertex_indices` claims 100000000000000000000 entries"),
+        ("ascii list count not whole", ascii_fraction, "face 0: list `vertex_indices` claims 2.5 entries"),
+        ("binary list count 0xFFFFFFFF", le_face(u32::MAX), "face 0: list `vertex_indices` claims 4294967295 entries"),
+        (
+            "element count past the body",
+            many_faces,
+            "element `face` (header element 1): declares 4000000000 items but the 36 bytes after the header cannot hold them",
+        ),
+        ("header not text", b"ply\nformat ascii 1.0\n\xff\xfe\n".to_vec(), "line 3: the header is not text"),
+    ]
+}
+
+#[test]
+fn hostile_ply_counts_are_refused_before_anything_is_reserved() {
+    for (case, bytes, want) in ply_cases() {
+        let e = axdeform::mesh::ply::parse_ply(Path::new("in.ply"), &bytes).unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{case}");
+        let s = e.to_string();
+        assert!(s.starts_with("in.ply: ") && !s.contains('\n') && s.contains(want), "{case}: got `{s}`, want `{want}`");
+    }
+    // Through the CLI: exit 2, one line, nothing written.
+    let dir = scratch("ply_hostile");
+    let (_, bytes, _) = &ply_cases()[2];
+    std::fs::write(dir.join("bad.ply"), bytes).unwrap();
+    std::fs::write(
+        dir.join("rig.json"),
+        r#"{"version":1,"curves":[{"name":"c","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#,
+    )
+    .unwrap();
+    let out = dir.join("out.ply");
+    let (code, err) = crate::cli::run(&[
+        "deform",
+        "--mesh",
+        &dir.join("bad.ply").display().to_string(),
+        "--rig",
+        &dir.join("rig.json").display().to_string(),
+        "--out",
+        &out.display().to_string(),
+        "--backend",
+        "cpu",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn big_endian_ply_reads_like_little_endian() {
+    let mut files = Vec::new();
+    for (format, big) in [("binary_little_endian", false), ("binary_big_endian", true)] {
+        let mut b = ply_header(format, "1", "uchar");
+        b.extend(floats(big));
+        b.push(3);
+        b.extend([0u32, 1, 2].iter().flat_map(|v| if big { v.to_be_bytes() } else { v.to_le_bytes() }));
+        files.push(axdeform::mesh::ply::parse_ply(Path::new("t.ply"), &b).unwrap());
+    }
+    assert_eq!(files[0], files[1]);
+    assert_eq!(files[1].triangles, vec![[0, 1, 2]]);
+    assert_eq!(files[1].positions[1], glam::DVec3::X);
 }

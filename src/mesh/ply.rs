@@ -1,7 +1,8 @@
 //! Binary little-endian PLY out (positions, normals, optional colours, triangles) and PLY in for
-//! the files axdeform writes and other common vertex/face PLYs (ascii or binary little-endian).
+//! the files axdeform writes and other common vertex/face PLYs (ascii, binary little- or
+//! big-endian).
 
-use std::io::{BufRead, Read, Write};
+use std::io::{BufRead, Write};
 use std::path::Path;
 
 use glam::DVec3;
@@ -88,16 +89,22 @@ impl Scalar {
             Self::F64 => 8,
         }
     }
-    fn read(self, b: &[u8]) -> f64 {
+    /// The value of `b` (exactly `size()` bytes) in the file's byte order.
+    fn read(self, b: &[u8], big_endian: bool) -> f64 {
+        let mut w = [0u8; 8];
+        w[..b.len()].copy_from_slice(b);
+        if big_endian {
+            w[..b.len()].reverse();
+        }
         match self {
-            Self::I8 => b[0] as i8 as f64,
-            Self::U8 => b[0] as f64,
-            Self::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
-            Self::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
-            Self::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Self::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Self::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Self::F64 => f64::from_le_bytes(b[..8].try_into().expect("8 bytes")),
+            Self::I8 => w[0] as i8 as f64,
+            Self::U8 => w[0] as f64,
+            Self::I16 => i16::from_le_bytes([w[0], w[1]]) as f64,
+            Self::U16 => u16::from_le_bytes([w[0], w[1]]) as f64,
+            Self::I32 => i32::from_le_bytes([w[0], w[1], w[2], w[3]]) as f64,
+            Self::U32 => u32::from_le_bytes([w[0], w[1], w[2], w[3]]) as f64,
+            Self::F32 => f32::from_le_bytes([w[0], w[1], w[2], w[3]]) as f64,
+            Self::F64 => f64::from_le_bytes(w),
         }
     }
 }
@@ -109,19 +116,45 @@ struct Element {
     props: Vec<(String, Scalar, Option<Scalar>)>,
 }
 
-/// Reads a PLY file with `vertex` (x, y, z) and `face` (vertex_indices) elements.
+/// How the body is stored.
+#[derive(Clone, Copy, PartialEq)]
+enum Format {
+    Ascii,
+    Binary { big_endian: bool },
+}
+
+/// Reads a PLY file with `vertex` (x, y, z) and `face` (vertex_indices) elements: ascii or
+/// binary, either byte order. Every count the header or a list gives is checked against what
+/// the rest of the file can hold before anything is reserved, so a hostile count is a one-line
+/// error naming the element and its index, never an allocation failure.
 pub fn read_ply(path: &Path) -> Result<Mesh, Error> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut r = std::io::BufReader::new(file);
+    read_ply_from(path, std::io::BufReader::new(file))
+}
+
+/// [`read_ply`] on bytes already in memory (`path` only names the source in errors; the fuzz
+/// targets use this).
+pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<Mesh, Error> {
+    read_ply_from(path, std::io::BufReader::new(bytes))
+}
+
+fn read_ply_from(path: &Path, mut r: impl BufRead) -> Result<Mesh, Error> {
     let bad = |place: &str, message: String| Error::Mesh { file: path.to_owned(), place: place.to_owned(), message };
     let mut line = String::new();
     let mut elements: Vec<Element> = Vec::new();
-    let mut binary = false;
+    let mut format = Format::Ascii;
     let mut lineno = 0;
     loop {
         line.clear();
         lineno += 1;
-        if r.read_line(&mut line).map_err(|e| Error::io(path, e))? == 0 {
+        let read = match r.read_line(&mut line) {
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::InvalidData => {
+                return Err(bad(&format!("line {lineno}"), "the header is not text".into()));
+            }
+            Err(e) => return Err(Error::io(path, e)),
+        };
+        if read == 0 {
             return Err(bad(&format!("line {lineno}"), "header ends before end_header".into()));
         }
         let words: Vec<&str> = line.split_ascii_whitespace().collect();
@@ -129,8 +162,9 @@ pub fn read_ply(path: &Path) -> Result<Mesh, Error> {
         match words.as_slice() {
             ["ply"] if lineno == 1 => {}
             _ if lineno == 1 => return Err(bad(&place, "not a PLY file (no `ply` magic)".into())),
-            ["format", "ascii", _] => binary = false,
-            ["format", "binary_little_endian", _] => binary = true,
+            ["format", "ascii", _] => format = Format::Ascii,
+            ["format", "binary_little_endian", _] => format = Format::Binary { big_endian: false },
+            ["format", "binary_big_endian", _] => format = Format::Binary { big_endian: true },
             ["format", other, ..] => return Err(bad(&place, format!("unsupported PLY format `{other}`"))),
             ["comment", ..] | ["obj_info", ..] => {}
             ["element", name, count] => {
@@ -158,30 +192,53 @@ pub fn read_ply(path: &Path) -> Result<Mesh, Error> {
             _ => return Err(bad(&place, format!("unexpected header line `{}`", line.trim()))),
         }
     }
-    let mut positions = Vec::new();
-    let mut triangles = Vec::new();
     let mut rest = Vec::new();
     r.read_to_end(&mut rest).map_err(|e| Error::io(path, e))?;
-    let mut words = if binary {
-        None
-    } else {
-        Some(std::str::from_utf8(&rest).map_err(|_| bad("body", "not text".into()))?.split_ascii_whitespace())
+    // Bounds first: an element of `count` items takes at least `count` times its smallest item
+    // (binary: the fixed properties' sizes plus each list's count; ascii: a number and a
+    // separator, two bytes, per property; the file's last number may lack its separator), and
+    // all elements share the body.
+    let room = rest.len() as u128 + u128::from(format == Format::Ascii);
+    let mut least = 0u128;
+    for (ei, e) in elements.iter().enumerate() {
+        let item: u128 = match format {
+            Format::Binary { .. } => {
+                e.props.iter().map(|(_, ty, list)| list.map_or(ty.size(), Scalar::size) as u128).sum()
+            }
+            Format::Ascii => 2 * e.props.len() as u128,
+        };
+        least += item * e.count as u128;
+        if least > room {
+            return Err(bad(
+                &format!("element `{}` (header element {ei})", e.name),
+                format!("declares {} items but the {} bytes after the header cannot hold them", e.count, rest.len()),
+            ));
+        }
+    }
+    let mut positions = Vec::with_capacity(elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count));
+    let mut triangles = Vec::new();
+    let mut words = match format {
+        Format::Binary { .. } => None,
+        Format::Ascii => {
+            Some(std::str::from_utf8(&rest).map_err(|_| bad("body", "not text".into()))?.split_ascii_whitespace())
+        }
     };
     let mut at = 0usize;
     let mut next = |ty: Scalar, what: &str| -> Result<f64, Error> {
         if let Some(w) = words.as_mut() {
-            let s = w.next().ok_or_else(|| bad("body", format!("file ends inside {what}")))?;
-            s.parse().map_err(|_| bad("body", format!("`{s}` in {what} is not a number")))
+            let s = w.next().ok_or_else(|| bad(what, "file ends inside this element".into()))?;
+            s.parse().map_err(|_| bad(what, format!("`{s}` is not a number")))
         } else {
             let n = ty.size();
             if at + n > rest.len() {
-                return Err(bad("body", format!("file ends inside {what}")));
+                return Err(bad(what, "file ends inside this element".into()));
             }
-            let v = ty.read(&rest[at..at + n]);
+            let v = ty.read(&rest[at..at + n], format == Format::Binary { big_endian: true });
             at += n;
             Ok(v)
         }
     };
+    let body = rest.len();
     for e in &elements {
         for i in 0..e.count {
             let what = format!("{} {i}", e.name);
@@ -200,8 +257,19 @@ pub fn read_ply(path: &Path) -> Result<Mesh, Error> {
                         }
                     }
                     Some(ct) => {
-                        let n = next(*ct, &what)? as usize;
-                        let mut idx = Vec::with_capacity(n);
+                        let n = next(*ct, &what)?;
+                        // A list of n entries takes at least n bytes whatever the format: a
+                        // count past the body (or not a whole number) is refused, not reserved.
+                        if !(n >= 0.0 && n.fract() == 0.0 && n <= body as f64) {
+                            return Err(bad(
+                                &what,
+                                format!(
+                                    "list `{name}` claims {n} entries; the file holds {body} bytes after its header"
+                                ),
+                            ));
+                        }
+                        let n = n as usize;
+                        let mut idx = Vec::with_capacity(n.min(16));
                         for _ in 0..n {
                             idx.push(next(*ty, &what)?);
                         }
