@@ -27,6 +27,10 @@ pub enum Error {
     /// `--backend gpu` was asked for and no adapter exists.
     #[error("no GPU adapter: {0}")]
     NoAdapter(String),
+    /// A deformed vertex came out non-finite (a numerical failure, not bad input): names the
+    /// path that computed it.
+    #[error("deformed vertex {vertex} is not finite ({backend} path)")]
+    NonFinite { backend: String, vertex: usize },
     /// The GPU failed during a run (validation, device lost, out of memory).
     #[error("GPU error: {0}")]
     Gpu(String),
@@ -40,7 +44,7 @@ impl Error {
             Self::Rig { .. } | Self::Mesh { .. } | Self::Usage { .. } | Self::Pose { .. } => 2,
             Self::Io { .. } => 2,
             Self::NoAdapter(_) => 3,
-            Self::Gpu(_) => 1,
+            Self::Gpu(_) | Self::NonFinite { .. } => 1,
         }
     }
 

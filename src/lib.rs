@@ -22,6 +22,8 @@ pub mod frames;
 pub mod gpu;
 pub mod limits;
 pub mod mesh;
+pub mod output;
+pub mod posing;
 pub mod render;
 pub mod rig;
 pub mod scene;

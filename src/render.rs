@@ -93,12 +93,24 @@ fn v3(p: DVec3) -> [f32; 3] {
     [p.x as f32, p.y as f32, p.z as f32]
 }
 
-/// Renders `mesh` (with `colors` per vertex, or the plain surface colour) and `lines` to RGBA8.
+/// The box a picture of `mesh` and `lines` frames: their bounding box.
+#[must_use]
+pub fn bounds(mesh: &Mesh, lines: &[Line]) -> (DVec3, DVec3) {
+    mesh.positions
+        .iter()
+        .chain(lines.iter().flat_map(|l| [&l.a, &l.b]))
+        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+}
+
+/// Renders `mesh` (with `colors` per vertex, or the plain surface colour) and `lines` to RGBA8,
+/// the camera framing `framing` (a box: lo, hi) or, without one, the picture's own bounds. A
+/// sequence of pictures passes one box so the camera stays put.
 pub fn render_rgba(
     ctx: &GpuContext,
     mesh: &Mesh,
     colors: Option<&[[f32; 3]]>,
     lines: &[Line],
+    framing: Option<(DVec3, DVec3)>,
     width: u32,
     height: u32,
 ) -> Result<Vec<u8>, Error> {
@@ -118,13 +130,7 @@ pub fn render_rgba(
             .collect();
         // Camera: look at the bounding box's centre from above and to the side, far enough that
         // its bounding sphere fits the narrower field of view.
-        let (lo, hi) = mesh
-            .positions
-            .iter()
-            .chain(lines.iter().flat_map(|l| [&l.a, &l.b]))
-            .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
-                (lo.min(*p), hi.max(*p))
-            });
+        let (lo, hi) = framing.unwrap_or_else(|| bounds(mesh, lines));
         let centre = ((lo + hi) * 0.5).as_vec3();
         let radius = (((hi - lo).length() * 0.5) as f32).max(1e-6);
         let fov = 40f32.to_radians();
@@ -324,9 +330,24 @@ pub fn render_png(
     lines: &[Line],
     path: &Path,
 ) -> Result<(), Error> {
+    let mut outputs = crate::output::Outputs::new();
+    stage_png(&mut outputs, ctx, mesh, colors, lines, None, path)?;
+    outputs.commit()
+}
+
+/// [`render_png`] as one output of a run that writes several, all or none.
+pub fn stage_png(
+    outputs: &mut crate::output::Outputs,
+    ctx: &GpuContext,
+    mesh: &Mesh,
+    colors: Option<&[[f32; 3]]>,
+    lines: &[Line],
+    framing: Option<(DVec3, DVec3)>,
+    path: &Path,
+) -> Result<(), Error> {
     let (width, height) = (800, 600);
-    let rgba = render_rgba(ctx, mesh, colors, lines, width, height)?;
-    crate::mesh::write_atomically(path, |w| {
+    let rgba = render_rgba(ctx, mesh, colors, lines, framing, width, height)?;
+    outputs.stage(path, |w| {
         let mut enc = png::Encoder::new(w, width, height);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);

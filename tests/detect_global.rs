@@ -66,7 +66,7 @@ fn thesis_scenes_score_against_the_oracle() {
 /// One pose on the GPU with detection on: frames, deform (with the fold bits), the overlap pass;
 /// the flags back.
 fn gpu_flags(
-    engine: &mut axdeform::gpu::GpuEngine<'_>,
+    engine: &mut axdeform::gpu::GpuEngine,
     scene: &BoundScene,
     detector: &Detector,
     broad: &axdeform::detect::broad::BroadPhase,

@@ -16,7 +16,7 @@ const RIG: &str = r#"{"version":1,"samples_per_curve":64,"curves":[
   "scale":{"keys":[{"t":0.5,"value":2}]},"influence":{"r_min":0.1,"r_max":0.4}},
  {"name":"b","through_points":[[0,1,0],[1,1,0],[2,1,0],[3,1,0]],"parent":{"curve":"a","t":0.5}}],
  "detect":{"local":true,"global":false},
- "animation":{"fps":24,"keyframes":[{"time":0,"curves":{"a":{"twist":{"keys":[{"t":0,"degrees":5}]}}}}]}}"#;
+ "animation":{"fps":24,"keyframes":[{"time":0,"curves":{"a":{"twist":{"keys":[{"t":0,"degrees":5},{"t":1,"degrees":45}]}}}}]}}"#;
 
 const OBJ: &str = "# cube\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
 f 1 2 3 4\nf 5 6 7 8\nf 1/1 2/2 6/3\nf -1 -2 -3\nvt 0 0\nvn 0 0 1\no x\ng y\ns off\n";
@@ -61,6 +61,8 @@ fn one_clean_line(e: &axdeform::Error, file: &str) {
 
 #[test]
 fn mutated_rigs_never_panic() {
+    // The seed itself parses: mutations start from a valid rig, so they reach every stage.
+    axdeform::rig::parse_rig(Path::new("seed.json"), RIG).unwrap_or_else(|e| panic!("the seed rig: {e}"));
     runner(3000)
         .run(&mutated(RIG), |bytes| {
             let text = String::from_utf8_lossy(&bytes);

@@ -274,7 +274,7 @@ fn keyframe_handles_blend_linearly_and_renormalize_directions() {
         {"time":0,"curves":{"rod":{"handles":[{"t":0.5,"position":[2,0,0],"tangent":[1,0,0],"twist_degrees":0}]}}},
         {"time":1,"curves":{"rod":{"handles":[{"t":0.5,"position":[2,1,0],"tangent":[0,1,0],"twist_degrees":90}]}}}]}}"#;
     let r = rig(json);
-    let mid = r.at_time(0.5);
+    let mid = r.at_time(0.5).unwrap();
     let (curves, tables) = posed(&mid);
     assert!((curves[0].spline.position(0.5) - DVec3::new(2.0, 0.5, 0.0)).length() < 1e-12);
     let d = curves[0].spline.evaluate(0.5).d1.normalize();

@@ -6,12 +6,13 @@ use std::path::{Path, PathBuf};
 use super::Backend;
 use glam::DVec3;
 
-use super::deform::open_backend;
 use super::require_file;
 use crate::error::Error;
 use crate::frames::hierarchy;
 use crate::gpu::GpuEngine;
 use crate::mesh::{self, Mesh};
+use crate::output::Outputs;
+use crate::posing::{fault_point, open_backend, picture_context, run_with_fallback};
 use crate::rig::load_rig;
 use crate::scene::BoundScene;
 
@@ -53,72 +54,117 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             message: "no keyframes to play".into(),
         });
     }
-    std::fs::create_dir_all(&args.out_dir).map_err(|e| Error::io(&args.out_dir, e))?;
     let frames = frame_count(rig.duration(), animation.fps);
     let mut notes = Vec::new();
     let ctx = open_backend(args.backend, &mut notes)?;
+    // Pictures need wgpu's render pipeline whatever the backend (as in `deform`).
+    let picture = if args.png { Some(picture_context(ctx.as_ref())?) } else { None };
+    let base = BoundScene::bind(rig.clone(), rest.positions.clone());
+    // Every frame's pose is resolved (handles solved) before any frame is written: per curve, no
+    // vertex, cheap. A blend between keyframes that cannot be built or met is an error naming
+    // the place and the time, with nothing on disk.
+    let mut poses = Vec::with_capacity(frames);
+    for i in 0..frames {
+        let time = i as f64 / animation.fps;
+        let at = rig.at_time(time).map_err(|e| at_frame(args, e, i, time))?;
+        hierarchy::resolve(&at, &base.rest_tables).map_err(|e| at_frame(args, e, i, time))?;
+        poses.push(at);
+    }
+    let run = |engine: Option<&GpuEngine>| -> Result<(Outputs, Vec<PathBuf>), Error> {
+        let mut outputs = Outputs::new();
+        outputs.make_folder(&args.out_dir)?;
+        let bar = progress_bar(args.progress, frames, if picture.is_some() { 2 } else { 1 });
+        let place = |i: usize| -> Result<Mesh, Error> {
+            let scene = BoundScene { rig: poses[i].clone(), ..base.clone_rest() };
+            let positions: Vec<DVec3> = match engine {
+                Some(engine) => {
+                    engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables)?)?;
+                    if let Some(ctx) = &ctx {
+                        fault_point(ctx);
+                    }
+                    engine.read_positions()?.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
+                }
+                None => {
+                    let (_, tables) = scene.pose(&scene.rig)?;
+                    scene.deform_cpu(&tables)
+                }
+            };
+            if let Some(vertex) = positions.iter().position(|v| !v.is_finite()) {
+                let backend = if engine.is_some() { "gpu" } else { "cpu" };
+                return Err(Error::NonFinite { backend: backend.into(), vertex });
+            }
+            Ok(Mesh { positions, triangles: rest.triangles.clone() })
+        };
+        let mut written = Vec::with_capacity(frames);
+        // One camera for the whole sequence: the union of every frame's picture bounds, so the
+        // frames can be compared (a picture framed on itself zooms and drifts with the motion).
+        let mut framing = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for i in 0..frames {
+            let posed = place(i)?;
+            let path = frame_path(&args.out_dir, i);
+            mesh::stage_mesh(&mut outputs, &path, &posed, None)?;
+            if picture.is_some() {
+                let scene = BoundScene { rig: poses[i].clone(), ..base.clone_rest() };
+                let (lo, hi) = crate::render::bounds(&posed, &super::demo::scene_lines(&scene, &posed)?);
+                framing = (framing.0.min(lo), framing.1.max(hi));
+            }
+            written.push(path);
+            bar.inc(1);
+        }
+        if let Some(ctx) = &picture {
+            for (i, path) in written.iter().enumerate() {
+                let posed = place(i)?;
+                let scene = BoundScene { rig: poses[i].clone(), ..base.clone_rest() };
+                let png = path.with_extension("png");
+                super::demo::stage_scene_png(&mut outputs, ctx, &scene, &posed, None, Some(framing), &png)?;
+                bar.inc(1);
+            }
+        }
+        bar.finish_and_clear();
+        Ok((outputs, written))
+    };
+    let (outputs, written) = run_with_fallback(
+        args.backend,
+        ctx.as_ref(),
+        &mut notes,
+        |ctx| {
+            // Bindings are uploaded once; each frame uploads only its posed curves.
+            let engine = GpuEngine::new(ctx, &rig, &base.bindings, &base.rest_positions)?;
+            run(Some(&engine))
+        },
+        || run(None),
+    )?;
     for n in &notes {
         eprintln!("axdeform: {n}");
     }
-    if args.png && ctx.is_none() {
-        return Err(Error::NoAdapter("--png needs a GPU adapter for the render pipeline".into()));
-    }
-    let base = BoundScene::bind(rig.clone(), rest.positions.clone());
-    // Every frame's handles are solved before any frame is written (per curve, no vertex: cheap),
-    // so a blend between keyframes that no curve can meet is an error naming the handle and the
-    // time, with nothing on disk.
-    let with_handles = rig.curves.iter().any(|c| !c.handles.is_empty());
-    for i in (0..frames).filter(|_| with_handles) {
-        let time = i as f64 / animation.fps;
-        if let Err(Error::Pose { place, message }) = hierarchy::resolve(&rig.at_time(time), &base.rest_tables) {
-            return Err(Error::Rig {
-                file: args.rig.clone(),
-                place: format!("{place} (animation frame {i}, time {time:.3} s)"),
-                message,
-            });
-        }
-    }
-    let bar = if args.progress {
-        let b = indicatif::ProgressBar::new(frames as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames, {elapsed} elapsed, {eta} left")
-                .expect("progress template"),
-        );
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    let mut written = Vec::with_capacity(frames);
-    // Bindings are uploaded once; each frame uploads only its posed curves.
-    let engine = match &ctx {
-        Some(ctx) => Some(GpuEngine::new(ctx, &rig, &base.bindings, &base.rest_positions)?),
-        None => None,
-    };
-    for i in 0..frames {
-        let time = i as f64 / animation.fps;
-        let scene = BoundScene { rig: rig.at_time(time), ..base.clone_rest() };
-        let positions: Vec<DVec3> = match &engine {
-            Some(engine) => {
-                engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables)?)?;
-                engine.read_positions()?.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
-            }
-            None => {
-                let (_, tables) = scene.pose(&scene.rig)?;
-                scene.deform_cpu(&tables)
-            }
-        };
-        let posed = Mesh { positions, triangles: rest.triangles.clone() };
-        let path = args.out_dir.join(format!("frame_{i:04}.ply"));
-        mesh::write_mesh(&path, &posed, None)?;
-        if args.png {
-            let ctx = ctx.as_ref().expect("checked above");
-            super::demo::render_scene(ctx, &scene, &posed, None, &path.with_extension("png"))?;
-        }
-        written.push(path);
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
+    outputs.commit()?;
     Ok(written)
+}
+
+/// A pose error at one frame, named with the rig file, the place and the time.
+fn at_frame(args: &AnimateArgs, e: Error, i: usize, time: f64) -> Error {
+    match e {
+        Error::Pose { place, message } => Error::Rig {
+            file: args.rig.clone(),
+            place: format!("{place} (animation frame {i}, time {time:.3} s)"),
+            message,
+        },
+        other => other,
+    }
+}
+
+fn progress_bar(show: bool, frames: usize, passes: usize) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new((frames * passes) as u64);
+    let template = if passes == 1 {
+        "{bar:40} {pos}/{len} frames, {elapsed} elapsed, {eta} left"
+    } else {
+        "{bar:40} {pos}/{len} (meshes, then pictures), {elapsed} elapsed, {eta} left"
+    };
+    b.set_style(indicatif::ProgressStyle::with_template(template).expect("progress template"));
+    b
 }
 
 /// Where the frames of `dir` are.

@@ -8,11 +8,11 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::Backend;
-use super::deform::open_backend;
 use crate::detect::Detector;
 use crate::error::Error;
 use crate::frames::hierarchy;
 use crate::gpu::{GpuContext, GpuEngine};
+use crate::posing::{fault_point, open_backend, run_with_fallback};
 use crate::rig::{Rig, parse_rig};
 use crate::scene::BoundScene;
 use crate::shapes;
@@ -131,95 +131,29 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
     let detector = Detector::of_scene(&scene, &mesh.triangles);
     let mut stages = BTreeMap::new();
     stages.insert("bind".to_owned(), stage(bind_ms, n));
-    let (mut t_frames, mut t_deform, mut t_pose, mut t_readback) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut t_detect = Vec::new();
-    let (backend_name, adapter, bandwidth) = match &ctx {
-        Some(ctx) => {
-            // Shader compilation is start-up, not upload.
-            ctx.pipelines();
-            let clock = Instant::now();
-            let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
-            // Detection on: the deform pass writes the fold bits (timed as deform).
-            engine.set_detection(true, &scene.rig);
-            stages.insert("upload".to_owned(), stage(clock.elapsed().as_secs_f64() * 1e3, n));
-            // Warm-up: the first dispatch of each pipeline compiles it (lavapipe JITs there).
-            engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables)?)?;
-            {
-                let (_, tables) = scene.pose(&scene.rig)?;
-                let broad = detector.broad_phase(&tables);
-                let mut work = detector.work_list(&broad);
-                // One vertex is enough to compile the overlap pass.
-                work.truncate(1);
-                if work.is_empty() {
-                    work.push(0);
-                }
-                engine.upload_detection(&detector.sections, &broad, &work)?;
-                engine.run(|e| engine.encode_detect(e))?;
-            }
-            for f in 0..frames {
-                let posed_rig = rig(f + 1);
-                let clock = Instant::now();
-                let posed = hierarchy::resolve(&posed_rig, &scene.rest_tables)?;
-                ctx.checked("frames", || {
-                    engine.upload_pose(&posed)?;
-                    engine.run(|e| engine.encode_frames(e))
-                })?;
-                let a = clock.elapsed().as_secs_f64() * 1e3;
-                let clock = Instant::now();
-                ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
-                let b = clock.elapsed().as_secs_f64() * 1e3;
-                // Detect: the broad phase from the posed curves (CPU, per curve sample), the
-                // per-vertex pass, the flags back, and the face passes on what was flagged.
-                let clock = Instant::now();
-                let (_, tables) = scene.pose(&posed_rig)?;
-                let broad = detector.broad_phase(&tables);
-                engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad))?;
-                ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
-                let flags = engine.read_flags()?;
-                let mut d = clock.elapsed().as_secs_f64() * 1e3;
-                let clock = Instant::now();
-                let positions = engine.read_positions()?;
-                t_readback.push(clock.elapsed().as_secs_f64() * 1e3);
-                let clock = Instant::now();
-                if flags.iter().any(|&f| f != 0) {
-                    let p: Vec<DVec3> =
-                        positions.iter().map(|q| DVec3::new(q[0].into(), q[1].into(), q[2].into())).collect();
-                    std::hint::black_box(detector.finish(&flags, &p));
-                }
-                d += clock.elapsed().as_secs_f64() * 1e3;
-                t_frames.push(a);
-                t_deform.push(b);
-                t_detect.push(d);
-                t_pose.push(a + b + d);
-            }
-            ("gpu".to_owned(), Some(ctx.adapter_name()), device_bandwidth_gbs(ctx)?)
-        }
-        None => {
-            for f in 0..frames {
-                let posed_rig = rig(f + 1);
-                let clock = Instant::now();
-                let (_, tables) = scene.pose(&posed_rig)?;
-                let a = clock.elapsed().as_secs_f64() * 1e3;
-                let clock = Instant::now();
-                // With detection on, as on the GPU: the fold measure from the same LCF.
-                let (out, measures) = crate::deform::cpu::deform_measuring(
-                    &scene.bindings,
-                    &scene.rest_positions,
-                    &tables,
-                    detector.settings.local_criterion,
-                );
-                let b = clock.elapsed().as_secs_f64() * 1e3;
-                let clock = Instant::now();
-                std::hint::black_box(detector.detect_cpu_measured(&scene.bindings, &tables, &out, Some(&measures)));
-                let d = clock.elapsed().as_secs_f64() * 1e3;
-                t_frames.push(a);
-                t_deform.push(b);
-                t_detect.push(d);
-                t_pose.push(a + b + d);
-            }
-            ("cpu".to_owned(), None, host_bandwidth_gbs())
-        }
-    };
+    // One fallback for every command (crate::posing): under `auto` a GPU that fails mid-run
+    // gives the CPU path's numbers, said in the notes.
+    let timed = run_with_fallback(
+        backend,
+        ctx.as_ref(),
+        &mut notes,
+        |ctx| bench_gpu(ctx, &scene, &detector, frames),
+        || bench_cpu(&scene, &detector, frames),
+    )?;
+    let Timed {
+        t_frames,
+        t_deform,
+        t_detect,
+        t_pose,
+        t_readback,
+        upload_ms,
+        backend: backend_name,
+        adapter,
+        bandwidth,
+    } = timed;
+    if let Some(ms) = upload_ms {
+        stages.insert("upload".to_owned(), stage(ms, n));
+    }
     stages.insert("frames".to_owned(), stage(median(t_frames), n));
     stages.insert("deform".to_owned(), stage(median(t_deform), n));
     stages.insert("detect".to_owned(), stage(median(t_detect), n));
@@ -242,6 +176,130 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         bandwidth_gbs: bandwidth,
         ceiling_vertices_per_s: ceiling,
         notes,
+    })
+}
+
+/// Per-pose times of one backend's run.
+struct Timed {
+    t_frames: Vec<f64>,
+    t_deform: Vec<f64>,
+    t_detect: Vec<f64>,
+    t_pose: Vec<f64>,
+    t_readback: Vec<f64>,
+    upload_ms: Option<f64>,
+    backend: String,
+    adapter: Option<String>,
+    bandwidth: f64,
+}
+
+fn bench_gpu(ctx: &GpuContext, scene: &BoundScene, detector: &Detector, frames: usize) -> Result<Timed, Error> {
+    let (mut t_frames, mut t_deform, mut t_pose, mut t_readback) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut t_detect = Vec::new();
+    // Shader compilation is start-up, not upload.
+    ctx.pipelines();
+    let clock = Instant::now();
+    let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    // Detection on: the deform pass writes the fold bits (timed as deform).
+    engine.set_detection(true, &scene.rig);
+    let upload_ms = clock.elapsed().as_secs_f64() * 1e3;
+    // Warm-up: the first dispatch of each pipeline compiles it (lavapipe JITs there).
+    engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables)?)?;
+    {
+        let (_, tables) = scene.pose(&scene.rig)?;
+        let broad = detector.broad_phase(&tables);
+        let mut work = detector.work_list(&broad);
+        // One vertex is enough to compile the overlap pass.
+        work.truncate(1);
+        if work.is_empty() {
+            work.push(0);
+        }
+        engine.upload_detection(&detector.sections, &broad, &work)?;
+        engine.run(|e| engine.encode_detect(e))?;
+    }
+    for f in 0..frames {
+        let posed_rig = rig(f + 1);
+        let clock = Instant::now();
+        let posed = hierarchy::resolve(&posed_rig, &scene.rest_tables)?;
+        fault_point(ctx);
+        ctx.checked("frames", || {
+            engine.upload_pose(&posed)?;
+            engine.run(|e| engine.encode_frames(e))
+        })?;
+        let a = clock.elapsed().as_secs_f64() * 1e3;
+        let clock = Instant::now();
+        ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
+        let b = clock.elapsed().as_secs_f64() * 1e3;
+        // Detect: the broad phase from the posed curves (CPU, per curve sample), the
+        // per-vertex pass, the flags back, and the face passes on what was flagged.
+        let clock = Instant::now();
+        let (_, tables) = scene.pose(&posed_rig)?;
+        let broad = detector.broad_phase(&tables);
+        engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad))?;
+        ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
+        let flags = engine.read_flags()?;
+        let mut d = clock.elapsed().as_secs_f64() * 1e3;
+        let clock = Instant::now();
+        let positions = engine.read_positions()?;
+        t_readback.push(clock.elapsed().as_secs_f64() * 1e3);
+        let clock = Instant::now();
+        if flags.iter().any(|&f| f != 0) {
+            let p: Vec<DVec3> = positions.iter().map(|q| DVec3::new(q[0].into(), q[1].into(), q[2].into())).collect();
+            std::hint::black_box(detector.finish(&flags, &p));
+        }
+        d += clock.elapsed().as_secs_f64() * 1e3;
+        t_frames.push(a);
+        t_deform.push(b);
+        t_detect.push(d);
+        t_pose.push(a + b + d);
+    }
+    Ok(Timed {
+        t_frames,
+        t_deform,
+        t_detect,
+        t_pose,
+        t_readback,
+        upload_ms: Some(upload_ms),
+        backend: "gpu".to_owned(),
+        adapter: Some(ctx.adapter_name()),
+        bandwidth: device_bandwidth_gbs(ctx)?,
+    })
+}
+
+fn bench_cpu(scene: &BoundScene, detector: &Detector, frames: usize) -> Result<Timed, Error> {
+    let (mut t_frames, mut t_deform, mut t_pose) = (Vec::new(), Vec::new(), Vec::new());
+    let mut t_detect = Vec::new();
+    for f in 0..frames {
+        let posed_rig = rig(f + 1);
+        let clock = Instant::now();
+        let (_, tables) = scene.pose(&posed_rig)?;
+        let a = clock.elapsed().as_secs_f64() * 1e3;
+        let clock = Instant::now();
+        // With detection on, as on the GPU: the fold measure from the same LCF.
+        let (out, measures) = crate::deform::cpu::deform_measuring(
+            &scene.bindings,
+            &scene.rest_positions,
+            &tables,
+            detector.settings.local_criterion,
+        );
+        let b = clock.elapsed().as_secs_f64() * 1e3;
+        let clock = Instant::now();
+        std::hint::black_box(detector.detect_cpu_measured(&scene.bindings, &tables, &out, Some(&measures)));
+        let d = clock.elapsed().as_secs_f64() * 1e3;
+        t_frames.push(a);
+        t_deform.push(b);
+        t_detect.push(d);
+        t_pose.push(a + b + d);
+    }
+    Ok(Timed {
+        t_frames,
+        t_deform,
+        t_detect,
+        t_pose,
+        t_readback: Vec::new(),
+        upload_ms: None,
+        backend: "cpu".to_owned(),
+        adapter: None,
+        bandwidth: host_bandwidth_gbs(),
     })
 }
 

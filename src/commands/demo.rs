@@ -7,11 +7,11 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::Backend;
-use super::deform::{open_backend, pose_on};
 use super::report::Report;
 use crate::detect::Detector;
 use crate::error::Error;
 use crate::mesh::{self, Mesh};
+use crate::posing::{open_backend, pose_on};
 use crate::rig::parse_rig;
 use crate::scene::BoundScene;
 use crate::scenes::{Scene, detection_scenes};
@@ -172,15 +172,9 @@ const RING: &str = r#"{"version":1,"curves":[{"name":"ring","closed":true,
   "pose":{"through_points":[[2.2,0,0],[1.414,0.5,1.414],[0,0,1.8],[-1.414,-0.5,1.414],[-2.2,0,0],[-1.414,0.5,-1.414],[0,0,-1.8],[1.414,-0.5,-1.414]]},
   "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180}]}}]}"#;
 
-/// A picture of a posed scene with its posed axial curves, a few LCF axes and a glyph at every
-/// LCF handle.
-pub fn render_scene(
-    ctx: &crate::gpu::GpuContext,
-    scene: &BoundScene,
-    posed: &Mesh,
-    colors: Option<&[[f32; 3]]>,
-    path: &Path,
-) -> Result<(), Error> {
+/// What a picture of a posed scene draws besides the mesh: its posed axial curves, a few LCF
+/// axes and a glyph at every LCF handle.
+pub fn scene_lines(scene: &BoundScene, posed: &Mesh) -> Result<Vec<crate::render::Line>, Error> {
     let (_, tables) = scene.pose(&scene.rig)?;
     let axis = 0.08 * posed.bbox_diagonal();
     let mut lines: Vec<_> = tables.iter().flat_map(|t| crate::render::curve_lines(t, 5, axis)).collect();
@@ -189,13 +183,30 @@ pub fn render_scene(
             lines.extend(crate::render::handle_lines(table, h.t, 2.0 * axis));
         }
     }
-    crate::render::render_png(ctx, posed, colors, &lines, path)
+    Ok(lines)
+}
+
+/// Stages a picture of a posed scene (mesh, [`scene_lines`]) as one of a run's outputs, framed
+/// on `framing` or on the picture's own bounds.
+pub fn stage_scene_png(
+    outputs: &mut crate::output::Outputs,
+    ctx: &crate::gpu::GpuContext,
+    scene: &BoundScene,
+    posed: &Mesh,
+    colors: Option<&[[f32; 3]]>,
+    framing: Option<(DVec3, DVec3)>,
+    path: &Path,
+) -> Result<(), Error> {
+    let lines = scene_lines(scene, posed)?;
+    crate::render::stage_png(outputs, ctx, posed, colors, &lines, framing, path)
 }
 
 /// Runs every scene, writing `DIR/<scene>.ply`, `DIR/<scene>.json` and, where a GPU adapter
 /// exists (lavapipe counts), `DIR/<scene>.png`.
 pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    // Every scene's mesh, picture and report are staged and land together at the end.
+    let mut outputs = crate::output::Outputs::new();
+    outputs.make_folder(out)?;
     let mut opening = Vec::new();
     let ctx = open_backend(backend, &mut opening)?;
     // Pictures need wgpu's render pipeline even when the stages run on the CPU.
@@ -213,6 +224,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         eprintln!("axdeform: {n}");
     }
     let mut rows = Vec::new();
+    let mut pictures = true;
     for s in scenes() {
         let clock = Instant::now();
         let rig = parse_rig(Path::new(&format!("<embedded scene {}>", s.name)), &s.rig_json)?;
@@ -226,11 +238,23 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let (backend_name, adapter) = (done.backend, done.adapter);
         let posed = Mesh { positions: done.positions, triangles: s.mesh.triangles.clone() };
         let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
-        mesh::write_mesh(&mesh_path, &posed, Some(&colors))?;
-        if let Some(ctx) = ctx.as_ref().or(picture_ctx.as_ref()) {
+        mesh::stage_mesh(&mut outputs, &mesh_path, &posed, Some(&colors))?;
+        if let Some(ctx) = ctx.as_ref().or(picture_ctx.as_ref()).filter(|_| pictures) {
             let clock = Instant::now();
-            render_scene(ctx, &scene, &posed, Some(&colors), &out.join(format!("{}.png", s.name)))?;
-            timings.insert("render".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
+            let png = out.join(format!("{}.png", s.name));
+            match stage_scene_png(&mut outputs, ctx, &scene, &posed, Some(&colors), None, &png) {
+                Ok(()) => {
+                    timings.insert("render".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
+                }
+                // Under `auto` a GPU that failed mid-run costs the pictures, not the run: the
+                // meshes and reports come from the CPU path (said in each report).
+                Err(e @ Error::Gpu(_)) if backend == Backend::Auto => {
+                    eprintln!("axdeform: {e}: pictures (PNG) are skipped from scene {} on", s.name);
+                    notes.push(format!("picture skipped: {e}"));
+                    pictures = false;
+                }
+                Err(e) => return Err(e),
+            }
         }
         let ms = clock.elapsed().as_secs_f64() * 1e3;
         timings.insert("total".to_owned(), ms);
@@ -238,7 +262,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let (_, tables) = scene.pose(&scene.rig)?;
         let density = super::report::density_note(&scene, &tables, &posed);
         report.detection = Some(super::report::detection_json(&found, &scene.rig.detect, density.as_deref()));
-        report.write(&out.join(format!("{}.json", s.name)))?;
+        report.stage(&mut outputs, &out.join(format!("{}.json", s.name)))?;
         rows.push(DemoRow {
             name: s.name,
             figure: s.figure,
@@ -249,6 +273,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
             ms,
         });
     }
+    outputs.commit()?;
     Ok(rows)
 }
 

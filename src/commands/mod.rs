@@ -14,17 +14,7 @@ use std::path::Path;
 
 use crate::error::Error;
 
-/// Which engine runs the per-pose stages.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Backend {
-    /// A GPU adapter when one exists, else the CPU path (and say which).
-    Auto,
-    /// The GPU; exit 3 when there is no adapter.
-    Gpu,
-    /// The f64 CPU reference.
-    Cpu,
-}
+pub use crate::posing::Backend;
 
 /// Checks an input file exists before work starts, so the error names it.
 pub fn require_file(path: &Path) -> Result<(), Error> {

@@ -102,8 +102,15 @@ impl Report {
 
     /// Writes the report atomically.
     pub fn write(&self, path: &Path) -> Result<(), Error> {
+        let mut outputs = crate::output::Outputs::new();
+        self.stage(&mut outputs, path)?;
+        outputs.commit()
+    }
+
+    /// [`Report::write`] as one output of a run that writes several, all or none.
+    pub fn stage(&self, outputs: &mut crate::output::Outputs, path: &Path) -> Result<(), Error> {
         let text = serde_json::to_string_pretty(self).expect("report serializes");
-        crate::mesh::write_atomically(path, |w| {
+        outputs.stage(path, |w| {
             use std::io::Write;
             w.write_all(text.as_bytes())?;
             w.write_all(b"\n")

@@ -1,6 +1,10 @@
 //! Device setup, apart from the work (STYLE.md §7): one [`GpuContext`] picks the adapter
 //! (honouring `WGPU_ADAPTER_NAME`), opens a device with the adapter's own limits, and holds the
-//! compiled pipelines.
+//! compiled pipelines — or wraps a device an application opened itself
+//! ([`GpuContext::from_device`]), so the engine and the app's drawing share one device.
+//!
+//! A context is a cheap handle (an `Arc`): engines keep a clone, not a borrow, so an app struct
+//! can own its engine and its context side by side.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -13,15 +17,30 @@ use super::pipelines::Pipelines;
 /// How long any single wait on the GPU may take before the run fails rather than hangs.
 pub const GPU_WAIT: Duration = Duration::from_secs(120);
 
-/// An open device and what it was opened on.
+/// An open device and what it was opened on; clones share it.
+#[derive(Clone)]
 pub struct GpuContext {
-    pub adapter: wgpu::Adapter,
+    shared: Arc<Shared>,
+}
+
+/// What every clone of a [`GpuContext`] shares (reached through `Deref`: `ctx.device`).
+pub struct Shared {
+    /// The adapter, where axdeform opened the device itself (None for an app's own device).
+    pub adapter: Option<wgpu::Adapter>,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
+    /// The device's limits (what chunking and dispatch sizes follow).
     pub limits: wgpu::Limits,
     lost: Arc<AtomicBool>,
     pipelines: OnceLock<Pipelines>,
+}
+
+impl std::ops::Deref for GpuContext {
+    type Target = Shared;
+    fn deref(&self) -> &Shared {
+        &self.shared
+    }
 }
 
 fn instance() -> wgpu::Instance {
@@ -70,17 +89,38 @@ impl GpuContext {
             })?,
         };
         let info = adapter.get_info();
-        let limits = adapter.limits();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("axdeform"),
-            required_limits: limits.clone(),
+            required_limits: adapter.limits(),
             ..Default::default()
         }))
         .map_err(|e| Error::NoAdapter(format!("{}: {e}", describe(&info))))?;
+        Ok(Self::wrap(Some(adapter), device, queue, info))
+    }
+
+    /// A context on a device the application opened (its window's, say): axdeform's passes are
+    /// recorded on it and its output buffers can be bound by the app's own pipelines. The
+    /// device's own limits bound chunk sizes; open it with the adapter's limits
+    /// (`required_limits: adapter.limits()`) to allow the largest chunks. axdeform sets the
+    /// device-lost callback to notice a lost device; an app that needs its own should keep it
+    /// and call [`GpuContext::mark_lost`] from it.
+    #[must_use]
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
+        Self::wrap(None, device, queue, info)
+    }
+
+    fn wrap(adapter: Option<wgpu::Adapter>, device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
+        let limits = device.limits();
         let lost = Arc::new(AtomicBool::new(false));
         let flag = lost.clone();
         device.set_device_lost_callback(move |_, _| flag.store(true, Ordering::SeqCst));
-        Ok(Self { adapter, device, queue, info, limits, lost, pipelines: OnceLock::new() })
+        Self { shared: Arc::new(Shared { adapter, device, queue, info, limits, lost, pipelines: OnceLock::new() }) }
+    }
+
+    /// Records that the device was lost (for apps that keep their own device-lost callback):
+    /// every later wait fails with an error instead of hanging.
+    pub fn mark_lost(&self) {
+        self.lost.store(true, Ordering::SeqCst);
     }
 
     /// `name (backend, device type)`.

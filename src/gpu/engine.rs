@@ -142,8 +142,9 @@ struct DetectLayout {
 }
 
 /// The resident GPU state of one bound scene.
-pub struct GpuEngine<'c> {
-    ctx: &'c GpuContext,
+pub struct GpuEngine {
+    /// A clone of the context the engine was built on (a shared handle, not a borrow).
+    ctx: GpuContext,
     curve_count: usize,
     samples_per_curve: usize,
     vertex_count: usize,
@@ -203,15 +204,15 @@ pub fn max_chunk_vertices(limits: &wgpu::Limits) -> usize {
     (by_size.min(by_dispatch) / WG_SIZE as usize) * WG_SIZE as usize
 }
 
-impl<'c> GpuEngine<'c> {
+impl GpuEngine {
     /// Uploads a bound scene (bindings, and rest positions where influence zones need them).
-    pub fn new(ctx: &'c GpuContext, rig: &Rig, bindings: &[Binding], rest: &[DVec3]) -> Result<Self, Error> {
+    pub fn new(ctx: &GpuContext, rig: &Rig, bindings: &[Binding], rest: &[DVec3]) -> Result<Self, Error> {
         Self::with_chunk_limit(ctx, rig, bindings, rest, max_chunk_vertices(&ctx.limits))
     }
 
     /// As [`GpuEngine::new`], with chunks of at most `max_chunk` vertices.
     pub fn with_chunk_limit(
-        ctx: &'c GpuContext,
+        ctx: &GpuContext,
         rig: &Rig,
         bindings: &[Binding],
         rest: &[DVec3],
@@ -219,6 +220,13 @@ impl<'c> GpuEngine<'c> {
     ) -> Result<Self, Error> {
         if bindings.len() > u32::MAX as usize {
             return Err(Error::Gpu(format!("{} vertices exceed the u32 index range", bindings.len())));
+        }
+        let mismatch = |message: String| Error::Usage { place: "GpuEngine::new".into(), message };
+        if rest.len() < bindings.len() {
+            return Err(mismatch(format!("{} rest positions for {} bindings", rest.len(), bindings.len())));
+        }
+        if let Some(b) = bindings.iter().find(|b| b.curve as usize >= rig.curves.len()) {
+            return Err(mismatch(format!("a binding names curve {} of a rig with {} curves", b.curve, rig.curves.len())));
         }
         let max_chunk = max_chunk.max(WG_SIZE as usize);
         ctx.checked("uploading the scene", || {
@@ -348,7 +356,7 @@ impl<'c> GpuEngine<'c> {
                 start += len;
             }
             Ok(Self {
-                ctx,
+                ctx: ctx.clone(),
                 curve_count,
                 samples_per_curve: k,
                 vertex_count: bindings.len(),
@@ -383,6 +391,19 @@ impl<'c> GpuEngine<'c> {
     /// Writes a pose: the posed curves (after handles and hierarchy, `frames::hierarchy::resolve`)
     /// with their key sets.
     pub fn upload_pose(&self, posed: &[PosedCurve]) -> Result<(), Error> {
+        let mismatch = |message: String| Error::Usage { place: "GpuEngine::upload_pose".into(), message };
+        if posed.len() != self.curve_count {
+            return Err(mismatch(format!("a pose of {} curves for an engine of {}", posed.len(), self.curve_count)));
+        }
+        let ctrl: usize = posed.iter().map(|c| c.spline.len()).sum();
+        let knots: usize = posed.iter().map(|c| c.spline.knots.len()).sum();
+        if (ctrl * 16) as u64 > self.ctrl.size() || (knots * 4) as u64 > self.knots.size() {
+            return Err(mismatch(format!(
+                "the pose has {ctrl} control points and {knots} knots; the engine was built for {} and {} (a rig of other curves)",
+                self.ctrl.size() / 16,
+                self.knots.size() / 4
+            )));
+        }
         for (i, c) in posed.iter().enumerate() {
             if c.twist.keys.len() > MAX_KEYS || c.scale.keys.len() > MAX_KEYS {
                 return Err(Error::Gpu(format!("curve {i} has more than {MAX_KEYS} keys")));
@@ -430,7 +451,7 @@ impl<'c> GpuEngine<'c> {
                     mapped_at_creation: false,
                 });
                 self.ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&values));
-                let list = zeroed(self.ctx, "axdeform.listed", (vertices.len() * size_of::<GpuListedVertex>()) as u64);
+                let list = zeroed(&self.ctx, "axdeform.listed", (vertices.len() * size_of::<GpuListedVertex>()) as u64);
                 self.ctx.queue.write_buffer(&list, 0, bytemuck::cast_slice(&vertices));
                 let bind_group = p.deform_listed.bind(
                     &self.ctx.device,
@@ -461,7 +482,7 @@ impl<'c> GpuEngine<'c> {
         self.ctx.checked("uploading detection data", || {
             if needed > layout.capacity {
                 let capacity = needed + needed / 2;
-                self.detect_data = zeroed(self.ctx, "axdeform.detect_data", (capacity * 4) as u64);
+                self.detect_data = zeroed(&self.ctx, "axdeform.detect_data", (capacity * 4) as u64);
                 self.detect_layout.capacity = capacity;
                 let p = self.ctx.pipelines();
                 for chunk in &mut self.chunks {

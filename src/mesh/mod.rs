@@ -3,7 +3,6 @@
 pub mod obj;
 pub mod ply;
 
-use std::io::Write;
 use std::path::Path;
 
 use glam::DVec3;
@@ -119,32 +118,33 @@ pub fn check_output_path(path: &Path) -> Result<(), Error> {
 /// Writes a mesh as OBJ or PLY (by extension) with normals and optional colours. The file is
 /// written beside its destination and renamed into place, so a failed run leaves nothing behind.
 pub fn write_mesh(path: &Path, mesh: &Mesh, colors: Option<&[[f32; 3]]>) -> Result<(), Error> {
+    let mut outputs = crate::output::Outputs::new();
+    stage_mesh(&mut outputs, path, mesh, colors)?;
+    outputs.commit()
+}
+
+/// [`write_mesh`] as one output of a run that writes several, all or none.
+pub fn stage_mesh(
+    outputs: &mut crate::output::Outputs,
+    path: &Path,
+    mesh: &Mesh,
+    colors: Option<&[[f32; 3]]>,
+) -> Result<(), Error> {
     check_output_path(path)?;
     let normals = mesh.vertex_normals();
     let ext = extension(path);
-    write_atomically(path, |w| {
+    outputs.stage(path, |w| {
         if ext == "obj" { obj::write_obj(w, mesh, &normals, colors) } else { ply::write_ply(w, mesh, &normals, colors) }
     })
 }
 
-/// Writes through a temporary file in the destination folder, then renames it over `path`.
+/// Writes through a temporary file in the destination folder, then renames it over `path`
+/// (a run of one output; runs of several stage them all in one [`crate::output::Outputs`]).
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<(), Error> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let file = std::fs::File::create(&tmp)?;
-        let mut w = std::io::BufWriter::new(file);
-        write(&mut w)?;
-        w.flush()?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
+    let mut outputs = crate::output::Outputs::new();
+    outputs.stage(path, write)?;
+    outputs.commit()
 }

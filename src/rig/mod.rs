@@ -217,38 +217,43 @@ impl Rig {
     }
 
     /// A copy of the rig posed as its animation stands at `time` (seconds): keyframe values
-    /// interpolated linearly in time, held before the first and after the last keyframe.
-    #[must_use]
-    pub fn at_time(&self, time: f64) -> Rig {
+    /// interpolated linearly in time, held before the first and after the last keyframe. The
+    /// loader guarantees that what blends matches (point kinds and counts, key and handle `t`s);
+    /// a blend of valid poses that is itself no curve (every point in one place, say) is an
+    /// error naming the curve and the keyframes, never a silently kept base pose.
+    pub fn at_time(&self, time: f64) -> Result<Rig, crate::Error> {
         let mut out = self.clone();
-        let Some(anim) = &self.animation else { return out };
+        let Some(anim) = &self.animation else { return Ok(out) };
         if anim.keyframes.is_empty() {
-            return out;
+            return Ok(out);
         }
         let frames = &anim.keyframes;
         let b = frames.partition_point(|k| k.time <= time);
-        let (ka, kb, x) = if b == 0 {
-            (&frames[0], &frames[0], 0.0)
+        let (ia, ib, x) = if b == 0 {
+            (0, 0, 0.0)
         } else if b == frames.len() {
-            (&frames[b - 1], &frames[b - 1], 0.0)
+            (b - 1, b - 1, 0.0)
         } else {
-            let (a, bb) = (&frames[b - 1], &frames[b]);
-            (a, bb, (time - a.time) / (bb.time - a.time))
+            (b - 1, b, (time - frames[b - 1].time) / (frames[b].time - frames[b - 1].time))
         };
+        let (ka, kb) = (&frames[ia], &frames[ib]);
         for (ci, curve) in out.curves.iter_mut().enumerate() {
             let get = |k: &'_ Keyframe| k.curves.iter().find(|(i, _)| *i == ci).map(|(_, c)| c.clone());
             let (a, bk) = (get(ka).unwrap_or_default(), get(kb).unwrap_or_default());
             let base = self.curves[ci].clone();
             let pa = a.pose.unwrap_or_else(|| base.pose_points.clone());
             let pb = bk.pose.unwrap_or_else(|| base.pose_points.clone());
-            if pa.kind == pb.kind && pa.points.len() == pb.points.len() {
-                let pts = pa.points.iter().zip(&pb.points).map(|(p, q)| p.lerp(*q, x)).collect();
-                let posed = CurvePoints { kind: pa.kind, points: pts };
-                if let Ok(s) = posed.spline(curve.degree, curve.closed) {
-                    curve.pose = s;
-                    curve.pose_points = posed;
-                }
-            }
+            debug_assert!(pa.kind == pb.kind && pa.points.len() == pb.points.len(), "checked at load");
+            let pts = pa.points.iter().zip(&pb.points).map(|(p, q)| p.lerp(*q, x)).collect();
+            let posed = CurvePoints { kind: pa.kind, points: pts };
+            curve.pose = posed.spline(curve.degree, curve.closed).map_err(|e| crate::Error::Pose {
+                place: format!("curves[{ci}].pose"),
+                message: format!(
+                    "curve `{}`: the blend of keyframes {ia} and {ib} at time {time} is no curve: {e}",
+                    curve.name
+                ),
+            })?;
+            curve.pose_points = posed;
             curve.twist =
                 lerp_keys(a.twist.as_ref().unwrap_or(&base.twist), bk.twist.as_ref().unwrap_or(&base.twist), x);
             curve.scale =
@@ -256,7 +261,7 @@ impl Rig {
             let (ha, hb) = (a.handles.as_ref().unwrap_or(&base.handles), bk.handles.as_ref().unwrap_or(&base.handles));
             curve.handles = ha.iter().zip(hb).map(|(p, q)| lerp_handle(p, q, x)).collect();
         }
-        out
+        Ok(out)
     }
 
     /// Index of the curve named `name`.
@@ -302,18 +307,12 @@ fn lerp_handle(a: &Handle, b: &Handle, x: f64) -> Handle {
     }
 }
 
-/// Blends two key sets with the same key parameters value by value; otherwise holds `a` until
-/// x reaches 1 (keyframes with different key layouts cut over).
+/// Blends two key sets value by value (the loader makes every keyframe's set sit at the curve's
+/// own key parameters, so they pair up).
 fn lerp_keys(a: &Keys, b: &Keys, x: f64) -> Keys {
-    let same = a.keys.len() == b.keys.len() && a.keys.iter().zip(&b.keys).all(|(p, q)| p.0 == q.0);
-    if same {
-        Keys {
-            interpolation: a.interpolation,
-            keys: a.keys.iter().zip(&b.keys).map(|(p, q)| (p.0, p.1 + (q.1 - p.1) * x)).collect(),
-        }
-    } else if x < 1.0 {
-        a.clone()
-    } else {
-        b.clone()
+    debug_assert!(a.keys.len() == b.keys.len() && a.keys.iter().zip(&b.keys).all(|(p, q)| p.0 == q.0));
+    Keys {
+        interpolation: a.interpolation,
+        keys: a.keys.iter().zip(&b.keys).map(|(p, q)| (p.0, p.1 + (q.1 - p.1) * x)).collect(),
     }
 }

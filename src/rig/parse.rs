@@ -114,7 +114,11 @@ fn check_handles_solve(file: &Path, rig: &Rig) -> Result<(), Error> {
         if !key.curves.iter().any(|(_, k)| k.handles.is_some()) {
             continue;
         }
-        crate::frames::hierarchy::resolve_handles(&rig.at_time(key.time), &rest).map_err(|e| {
+        let at = rig.at_time(key.time).map_err(|e| match e {
+            Error::Pose { place, message } => named(format!("{place} (at keyframe {j}, time {})", key.time), message),
+            other => other,
+        })?;
+        crate::frames::hierarchy::resolve_handles(&at, &rest).map_err(|e| {
             let gives = key.curves.iter().any(|(ci, k)| *ci == e.curve && k.handles.is_some());
             let place = if gives {
                 format!("animation.keyframes[{j}].curves.{}.{}", rig.curves[e.curve].name, e.error.place())
@@ -123,6 +127,27 @@ fn check_handles_solve(file: &Path, rig: &Rig) -> Result<(), Error> {
             };
             named(place, e.error.message.clone())
         })?;
+    }
+    Ok(())
+}
+
+fn kind_name(kind: PointKind) -> &'static str {
+    match kind {
+        PointKind::Control => "control_points",
+        PointKind::Through => "through_points",
+    }
+}
+
+/// A keyframe's key set must sit at the curve's own key parameters, so keyframes blend value by
+/// value (a set at other `t`s would have to cut over abruptly).
+fn same_key_ts(node: Node<'_>, given: &Keys, own: &Keys, what: &str) -> Result<(), Error> {
+    let ts = |k: &Keys| k.keys.iter().map(|k| k.0).collect::<Vec<f64>>();
+    if ts(given) != ts(own) {
+        return Err(node.error(format!(
+            "keyframe {what} keys at t = {:?} but the curve's own {what} keys are at t = {:?}: give the curve keys at the same t (blends pair keys up)",
+            ts(given),
+            ts(own)
+        )));
     }
     Ok(())
 }
@@ -525,16 +550,26 @@ fn parse_animation(node: Node<'_>, curves: &[CurveRig]) -> Result<Animation, Err
                                 curve.rest_points.points.len()
                             )));
                         }
+                        if pts.kind != curve.pose_points.kind {
+                            let (given, own) = (kind_name(pts.kind), kind_name(curve.pose_points.kind));
+                            return Err(at.node().error(format!(
+                                "the keyframe gives {given} but the curve's pose is {own}: blends need one kind"
+                            )));
+                        }
                         build_spline(&at, &pts, curve.degree, curve.closed)?;
                         key.pose = Some(pts);
                     }
                     if let Some(t) = eo.get("twist") {
-                        key.twist = Some(parse_keys(t.node(), "degrees", curve.closed, |d| Ok(d.to_radians()))?);
+                        let keys = parse_keys(t.node(), "degrees", curve.closed, |d| Ok(d.to_radians()))?;
+                        same_key_ts(t.node(), &keys, &curve.twist, "twist")?;
+                        key.twist = Some(keys);
                     }
                     if let Some(s) = eo.get("scale") {
-                        key.scale = Some(parse_keys(s.node(), "value", curve.closed, |v| {
+                        let keys = parse_keys(s.node(), "value", curve.closed, |v| {
                             if v < 0.0 { Err("scale must not be negative".to_owned()) } else { Ok(v) }
-                        })?);
+                        })?;
+                        same_key_ts(s.node(), &keys, &curve.scale, "scale")?;
+                        key.scale = Some(keys);
                     }
                     if let Some(h) = eo.get("handles") {
                         let given = parse_handles(h.node(), curve.closed)?;

@@ -1,0 +1,231 @@
+//! Posing a bound scene on the backend the user chose: the one place that picks the GPU or the
+//! CPU reference path and falls back from one to the other (DESIGN.md §4: `auto` uses a GPU
+//! adapter when one exists, else the CPU path, and says which). Every command — `deform`,
+//! `demo`, `animate`, `bench` — runs its per-pose work through [`run_with_fallback`], so a GPU
+//! that fails mid-run under `auto` is a note and a CPU result, never an error, in all of them.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use glam::DVec3;
+
+use crate::detect::{Detection, Detector};
+use crate::error::Error;
+use crate::frames::hierarchy;
+use crate::gpu::{GpuContext, GpuEngine};
+use crate::rig::GlobalCriterion;
+use crate::scene::BoundScene;
+
+/// Which engine runs the per-pose stages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backend {
+    /// A GPU adapter when one exists, else the CPU path (and say which).
+    Auto,
+    /// The GPU; exit 3 when there is no adapter.
+    Gpu,
+    /// The f64 CPU reference.
+    Cpu,
+}
+
+/// Runs `gpu` on `ctx` when there is one, else `cpu`. Under [`Backend::Auto`] a GPU failure
+/// (validation, out of memory, a lost device) is noted and `cpu` runs instead; under
+/// [`Backend::Gpu`] it is the answer. `cpu` must redo the whole job: what `gpu` did is dropped.
+pub fn run_with_fallback<T>(
+    backend: Backend,
+    ctx: Option<&GpuContext>,
+    notes: &mut Vec<String>,
+    gpu: impl FnOnce(&GpuContext) -> Result<T, Error>,
+    cpu: impl FnOnce() -> Result<T, Error>,
+) -> Result<T, Error> {
+    if let Some(ctx) = ctx {
+        match gpu(ctx) {
+            Ok(v) => return Ok(v),
+            Err(e @ Error::Gpu(_)) if backend == Backend::Auto => {
+                notes.push(format!("backend auto: GPU failed ({e}); using the CPU reference path"));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    cpu()
+}
+
+/// Fault injection for the test suite: with `AXDEFORM_TEST_LOSE_DEVICE=N` the device is
+/// destroyed, as a driver reset would, at the N-th call in this process (1 = the first; any
+/// other value: the first). Commands call it once per pose, after the engine is uploaded.
+pub fn fault_point(ctx: &GpuContext) {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let Some(v) = std::env::var_os("AXDEFORM_TEST_LOSE_DEVICE") else { return };
+    let at = v.to_str().and_then(|s| s.parse::<usize>().ok()).filter(|&n| n >= 1).unwrap_or(1);
+    if CALLS.fetch_add(1, Ordering::SeqCst) + 1 == at {
+        ctx.device.destroy();
+    }
+}
+
+/// The context pictures are rendered with: the posing one, or one opened for the picture alone
+/// (the CPU backend computes the pose; wgpu's render pipeline still draws it). No adapter at
+/// all: exit 3, whatever the backend, saying why.
+pub fn picture_context(ctx: Option<&GpuContext>) -> Result<GpuContext, Error> {
+    match ctx {
+        Some(c) => Ok(c.clone()),
+        None => GpuContext::new().map_err(|e| {
+            Error::NoAdapter(format!(
+                "pictures (--png) need wgpu's render pipeline on a GPU adapter, with any backend: {e}"
+            ))
+        }),
+    }
+}
+
+/// Opens the GPU a backend asks for: `gpu` must have one (exit 3 otherwise), `auto` takes one if
+/// it opens and notes the fallback if not, `cpu` never opens one.
+pub fn open_backend(backend: Backend, notes: &mut Vec<String>) -> Result<Option<GpuContext>, Error> {
+    match backend {
+        Backend::Cpu => Ok(None),
+        Backend::Gpu => Ok(Some(GpuContext::new()?)),
+        Backend::Auto => match GpuContext::new() {
+            Ok(ctx) => {
+                notes.push(format!("backend auto: using GPU adapter {}", ctx.adapter_name()));
+                Ok(Some(ctx))
+            }
+            Err(e) => {
+                notes.push(format!("backend auto: {e}; using the CPU reference path"));
+                Ok(None)
+            }
+        },
+    }
+}
+
+/// What the per-pose stages produced.
+pub struct Posed {
+    pub backend: String,
+    pub adapter: Option<String>,
+    pub positions: Vec<DVec3>,
+    /// Detection, when a detector was given.
+    pub detection: Option<Detection>,
+}
+
+/// Runs the per-pose stages of the scene's own rig (and detection when `detector` is given): on
+/// `ctx` when given, else on the CPU, through [`run_with_fallback`].
+pub fn pose_on(
+    backend: Backend,
+    ctx: Option<&GpuContext>,
+    scene: &BoundScene,
+    detector: Option<&Detector>,
+    timings: &mut BTreeMap<String, f64>,
+    notes: &mut Vec<String>,
+) -> Result<Posed, Error> {
+    let mut gpu_notes = Vec::new();
+    let mut gpu_timings = BTreeMap::new();
+    let done = run_with_fallback(
+        backend,
+        ctx,
+        notes,
+        |ctx| {
+            let (positions, detection) = pose_gpu(ctx, scene, detector, &mut gpu_timings, &mut gpu_notes)?;
+            Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, detection })
+        },
+        || pose_cpu(scene, detector, timings),
+    )?;
+    if done.backend == "gpu" {
+        timings.extend(gpu_timings);
+        notes.extend(gpu_notes);
+    }
+    Ok(done)
+}
+
+fn pose_cpu(
+    scene: &BoundScene,
+    detector: Option<&Detector>,
+    timings: &mut BTreeMap<String, f64>,
+) -> Result<Posed, Error> {
+    let clock = Instant::now();
+    let (_, tables) = scene.pose(&scene.rig)?;
+    timings.insert("frames".to_owned(), ms(clock));
+    let clock = Instant::now();
+    // With detection the fold measure comes from the same LCF evaluation, as on the GPU.
+    let (positions, measures) = match detector {
+        Some(d) => {
+            let (p, m) = crate::deform::cpu::deform_measuring(
+                &scene.bindings,
+                &scene.rest_positions,
+                &tables,
+                d.settings.local_criterion,
+            );
+            (p, Some(m))
+        }
+        None => (scene.deform_cpu(&tables), None),
+    };
+    timings.insert("deform".to_owned(), ms(clock));
+    let detection = detector.map(|d| {
+        let clock = Instant::now();
+        let found = d.detect_cpu_measured(&scene.bindings, &tables, &positions, measures.as_deref());
+        timings.insert("detect".to_owned(), ms(clock));
+        found
+    });
+    Ok(Posed { backend: "cpu".to_owned(), adapter: None, positions, detection })
+}
+
+fn pose_gpu(
+    ctx: &GpuContext,
+    scene: &BoundScene,
+    detector: Option<&Detector>,
+    timings: &mut BTreeMap<String, f64>,
+    notes: &mut Vec<String>,
+) -> Result<(Vec<DVec3>, Option<Detection>), Error> {
+    let clock = Instant::now();
+    let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    // With detection the deform pass writes the fold bits as it goes.
+    engine.set_detection(detector.is_some(), &scene.rig);
+    fault_point(ctx);
+    timings.insert("upload".to_owned(), ms(clock));
+    let clock = Instant::now();
+    let posed = hierarchy::resolve(&scene.rig, &scene.rest_tables)?;
+    ctx.checked("frames", || {
+        engine.upload_pose(&posed)?;
+        engine.run(|e| engine.encode_frames(e))
+    })?;
+    timings.insert("frames".to_owned(), ms(clock));
+    let clock = Instant::now();
+    ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
+    timings.insert("deform".to_owned(), ms(clock));
+    let mut flags = None;
+    let mut broad_tables = None;
+    if let Some(d) = detector {
+        let clock = Instant::now();
+        // The broad phase reads the posed curves on the CPU (O(samples), the same lists the CPU
+        // path uses); the per-vertex pass runs on the GPU.
+        let (_, tables) = scene.pose(&scene.rig)?;
+        let broad = d.broad_phase(&tables);
+        engine.upload_detection(&d.sections, &broad, &d.work_list(&broad))?;
+        ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
+        flags = Some(engine.read_flags()?);
+        timings.insert("detect".to_owned(), ms(clock));
+        broad_tables = Some((broad, tables));
+    }
+    let clock = Instant::now();
+    let out = engine.read_positions()?;
+    let positions: Vec<DVec3> = out.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect();
+    timings.insert("readback".to_owned(), ms(clock));
+    let detection = match (detector, flags, broad_tables) {
+        (Some(d), Some(mut flags), Some((broad, tables))) => {
+            let clock = Instant::now();
+            if d.settings.global && d.settings.global_criterion == GlobalCriterion::Thesis {
+                notes.push("detection: the thesis's global test runs on the CPU".to_owned());
+                let cpu = d.per_vertex(&scene.bindings, &tables, &positions, &broad);
+                for (f, c) in flags.iter_mut().zip(&cpu) {
+                    *f |= c & crate::detect::FLAG_OVERLAP;
+                }
+            }
+            let found = d.finish(&flags, &positions);
+            *timings.entry("detect".to_owned()).or_default() += ms(clock);
+            Some(found)
+        }
+        _ => None,
+    };
+    Ok((positions, detection))
+}
+
+fn ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}
