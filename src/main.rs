@@ -15,7 +15,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Deform a mesh with a rig and write the posed mesh.
+    /// Deform a mesh with a rig and write the posed mesh (all outputs are written, or none).
     Deform {
         /// Rest mesh (.obj or .ply).
         #[arg(long)]
@@ -31,14 +31,20 @@ enum Command {
         /// Write a JSON report here.
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Also render the posed mesh, its curves and a few LCF axes to this PNG.
+        /// Also render the posed mesh, its curves, a few LCF axes and its handles to this PNG.
+        /// Drawing needs a GPU adapter (lavapipe counts) with any backend, cpu included: without
+        /// one, exit 3.
         #[arg(long)]
         png: Option<PathBuf>,
-        /// Detect folds (local test, eq 31-32): fold vertices orange in the mesh and picture.
+        /// Detect self-intersection: the fold test (eq 31-32), the overlap test (axial winding
+        /// count, or the thesis's plane-pair test) and the exact face pass; vertices in
+        /// self-intersecting regions red, fold-only vertices orange (mesh colours and picture),
+        /// both listed in the report.
         #[arg(long)]
         detect: bool,
     },
-    /// Run the embedded demo scenes (the thesis's experiments) and write meshes and reports.
+    /// Run the embedded demo scenes (the thesis's experiments, with detection) and write a mesh,
+    /// a report and, where a GPU adapter opens, a picture of each, with a summary table.
     Demo {
         /// Output folder.
         #[arg(long, default_value = "axdeform-demo")]
@@ -46,24 +52,32 @@ enum Command {
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
     },
-    /// Play the rig's animation keyframes at its fps: one posed mesh (and PNG) per frame.
+    /// Play the rig's animation keyframes at its fps: one posed mesh (and PNG) per frame, all
+    /// written or none.
     Animate {
+        /// Rest mesh (.obj or .ply).
         #[arg(long)]
         mesh: PathBuf,
+        /// Rig file with `animation.keyframes`.
         #[arg(long)]
         rig: PathBuf,
+        /// Folder for frame_NNNN.ply (made if missing).
         #[arg(long)]
         out_dir: PathBuf,
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
-        /// Also render each frame to frame_NNNN.png.
+        /// Also render each frame to frame_NNNN.png, every frame through one camera (framing the
+        /// whole motion). Drawing needs a GPU adapter with any backend, cpu included: without
+        /// one, exit 3.
         #[arg(long)]
         png: bool,
     },
     /// Time every stage on a generated dense rod, beside the measured bandwidth ceiling.
     Bench {
+        /// Vertices of the generated tube (about; whole rings of 64).
         #[arg(long, default_value_t = 1_000_000)]
         vertices: usize,
+        /// Poses to time (each stage's median is reported).
         #[arg(long, default_value_t = 20)]
         frames: usize,
         #[arg(long, value_enum, default_value = "auto")]
@@ -74,8 +88,10 @@ enum Command {
     },
     /// Render a mesh to a PNG headlessly (wgpu render pipeline; lavapipe works).
     Render {
+        /// Mesh to draw (.obj or .ply).
         #[arg(long)]
         mesh: PathBuf,
+        /// Picture to write (.png).
         #[arg(long)]
         png: PathBuf,
     },

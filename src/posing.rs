@@ -21,7 +21,8 @@ use crate::scene::BoundScene;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Backend {
-    /// A GPU adapter when one exists, else the CPU path (and say which).
+    /// A GPU adapter when one opens, else the CPU path (and say which); falls back to the CPU
+    /// path if the GPU fails mid-run, and says so.
     Auto,
     /// The GPU; exit 3 when there is no adapter.
     Gpu,

@@ -5,7 +5,6 @@
 use std::path::Path;
 
 use glam::{DVec3, Vec3};
-use wgpu::util::DeviceExt;
 
 use crate::error::Error;
 use crate::frames::FrameTable;
@@ -114,6 +113,7 @@ pub fn render_rgba(
     width: u32,
     height: u32,
 ) -> Result<Vec<u8>, Error> {
+    ctx.alive()?;
     ctx.checked("rendering", || {
         let device = &ctx.device;
         let normals = mesh.vertex_normals();
@@ -145,25 +145,22 @@ pub fn render_rgba(
             view_proj: (proj * view).to_cols_array(),
             light: Vec3::new(0.4, 0.8, 0.6).normalize().extend(0.0).to_array(),
         };
-        let cam_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("axdeform.render.camera"),
-            contents: bytemuck::bytes_of(&camera),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let cam_buf =
+            ctx.buffer_with("axdeform.render.camera", bytemuck::bytes_of(&camera), wgpu::BufferUsages::UNIFORM);
         let vbuf = |label, data: &[Vertex]| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: if data.is_empty() { &[0u8; 36] } else { bytemuck::cast_slice(data) },
-                usage: wgpu::BufferUsages::VERTEX,
-            })
+            ctx.buffer_with(
+                label,
+                if data.is_empty() { &[0u8; 36] } else { bytemuck::cast_slice(data) },
+                wgpu::BufferUsages::VERTEX,
+            )
         };
         let mesh_vb = vbuf("axdeform.render.mesh", &vertices);
         let line_vb = vbuf("axdeform.render.lines", &line_vertices);
-        let ibuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("axdeform.render.indices"),
-            contents: if indices.is_empty() { &[0u8; 12] } else { bytemuck::cast_slice(&indices) },
-            usage: wgpu::BufferUsages::INDEX,
-        });
+        let ibuf = ctx.buffer_with(
+            "axdeform.render.indices",
+            if indices.is_empty() { &[0u8; 12] } else { bytemuck::cast_slice(&indices) },
+            wgpu::BufferUsages::INDEX,
+        );
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("axdeform.render"),
             entries: &[wgpu::BindGroupLayoutEntry {

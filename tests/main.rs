@@ -13,4 +13,5 @@ mod gpu;
 mod gpu_layout;
 mod handles;
 mod mesh_io;
+mod reliability;
 mod rig_errors;

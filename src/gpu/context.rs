@@ -134,6 +134,38 @@ impl GpuContext {
         self.pipelines.get_or_init(|| Pipelines::new(&self.device))
     }
 
+    /// Whether the device was lost (destroyed, reset, removed).
+    #[must_use]
+    pub fn is_lost(&self) -> bool {
+        self.lost.load(Ordering::SeqCst)
+    }
+
+    /// An error if the device is lost: checked before work that would otherwise meet the loss
+    /// inside wgpu (mapping a buffer at creation panics there).
+    pub fn alive(&self) -> Result<(), Error> {
+        if self.is_lost() { Err(Error::Gpu(format!("device lost on {}", self.adapter_name()))) } else { Ok(()) }
+    }
+
+    /// A buffer holding `contents`, written through the queue rather than mapped at creation,
+    /// so that a device lost meanwhile surfaces as an error of the next submission, not a panic.
+    #[must_use]
+    pub fn buffer_with(&self, label: &str, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (contents.len() as u64).next_multiple_of(4).max(16),
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let whole = contents.len() - contents.len() % 4;
+        self.queue.write_buffer(&buffer, 0, &contents[..whole]);
+        if whole < contents.len() {
+            let mut tail = [0u8; 4];
+            tail[..contents.len() - whole].copy_from_slice(&contents[whole..]);
+            self.queue.write_buffer(&buffer, whole as u64, &tail);
+        }
+        buffer
+    }
+
     /// Waits for submitted work, failing (not hanging) on a lost device or a stuck queue.
     pub fn wait(&self) -> Result<(), Error> {
         if self.lost.load(Ordering::SeqCst) {

@@ -13,7 +13,6 @@ use std::cell::RefCell;
 use std::sync::OnceLock;
 
 use glam::DVec3;
-use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
 use super::pipelines::Stage;
@@ -176,11 +175,7 @@ pub struct GpuEngine {
 }
 
 fn storage(ctx: &GpuContext, label: &str, contents: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
-    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC | extra,
-    })
+    ctx.buffer_with(label, contents, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | extra)
 }
 
 fn zeroed(ctx: &GpuContext, label: &str, size: u64) -> wgpu::Buffer {
@@ -226,9 +221,14 @@ impl GpuEngine {
             return Err(mismatch(format!("{} rest positions for {} bindings", rest.len(), bindings.len())));
         }
         if let Some(b) = bindings.iter().find(|b| b.curve as usize >= rig.curves.len()) {
-            return Err(mismatch(format!("a binding names curve {} of a rig with {} curves", b.curve, rig.curves.len())));
+            return Err(mismatch(format!(
+                "a binding names curve {} of a rig with {} curves",
+                b.curve,
+                rig.curves.len()
+            )));
         }
         let max_chunk = max_chunk.max(WG_SIZE as usize);
+        ctx.alive()?;
         ctx.checked("uploading the scene", || {
             let p = ctx.pipelines();
             let carried = rig.curves.iter().any(|c| c.frames.method != FrameMethod::NormalProjection);
@@ -236,16 +236,16 @@ impl GpuEngine {
             let k = rig.samples_per_curve;
             let n_ctrl: usize = rig.curves.iter().map(|c| c.rest.len()).sum();
             let n_knots: usize = rig.curves.iter().map(|c| c.rest.knots.len()).sum();
-            let frames_params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("axdeform.frames_params"),
-                contents: bytemuck::bytes_of(&GpuFramesParams {
+            let frames_params = ctx.buffer_with(
+                "axdeform.frames_params",
+                bytemuck::bytes_of(&GpuFramesParams {
                     curve_count: curve_count as u32,
                     samples_per_curve: k as u32,
                     _pad0: 0,
                     _pad1: 0,
                 }),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+                wgpu::BufferUsages::UNIFORM,
+            );
             let headers = zeroed(ctx, "axdeform.curves", (curve_count * size_of::<GpuCurve>()) as u64);
             let ctrl = zeroed(ctx, "axdeform.ctrl", (n_ctrl * 16) as u64);
             let knots = zeroed(ctx, "axdeform.knots", (n_knots * 4) as u64);
@@ -278,11 +278,11 @@ impl GpuEngine {
                     criterion: rig.detect.local_criterion.gpu_id(),
                     samples_per_curve: k as u32,
                 };
-                let params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("axdeform.deform_params"),
-                    contents: bytemuck::bytes_of(&deform_values),
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                });
+                let params = ctx.buffer_with(
+                    "axdeform.deform_params",
+                    bytemuck::bytes_of(&deform_values),
+                    wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                );
                 // Per-vertex buffers hold whole quads (`wgsl/shared/quads.wgsl`): the padding
                 // vertices have weight 1 (no rest read) and nothing reads their results back.
                 let padded = len.next_multiple_of(QUAD);
@@ -327,11 +327,11 @@ impl GpuEngine {
                     work_count: 0,
                     _pad0: 0,
                 };
-                let detect_params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("axdeform.detect_params"),
-                    contents: bytemuck::bytes_of(&detect_values),
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                });
+                let detect_params = ctx.buffer_with(
+                    "axdeform.detect_params",
+                    bytemuck::bytes_of(&detect_values),
+                    wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                );
                 let detect_group = p.detect_overlap.bind(
                     &ctx.device,
                     &[&detect_params, &headers, &samples, &keys, &states, &bind_buf, &deformed, &detect_data, &flags],
