@@ -95,19 +95,20 @@ fn straight_rod_under_pure_twist_rotates_by_theta() {
 /// 360° of twist between two keys returns to the identity at and beyond the second key.
 #[test]
 fn full_turn_is_identity_past_the_key() {
+    // Cosine keys 0° → 360° → 360°: past t = 0.5 the twist is a constant full turn, so that half
+    // of the rod must come back exactly where it was, while the half before the key turns.
     let json = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],
-        "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":360},{"t":1,"degrees":360}]}}]}"#;
+        "twist":{"interpolation":"cosine","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":360},{"t":1,"degrees":360}]}}]}"#;
     let r = rig(json);
-    let mesh = shapes::tube(1.6, 3.0, 0.2, 10, 8);
-    let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
-    let (_, tables) = scene.pose(&r).unwrap();
-    // Past t = 0.5 the cubic through (0.5, 360), (1, 360) is not constant (natural spline), so
-    // compare only at the key itself: the ring at x = 1.5 is t = 0.5 on this evenly spaced rod.
-    let key_ring = shapes::tube(1.5, 1.5 + 1e-9, 0.2, 2, 8);
-    let ring_scene = BoundScene::bind(r.clone(), key_ring.positions.clone());
-    let out = ring_scene.deform_cpu(&tables);
-    assert!(max_distance(&out, &key_ring.positions) < 1e-9);
-    assert!(scene.bindings.len() == mesh.positions.len());
+    let (_, tables) = BoundScene::bind(r.clone(), vec![DVec3::ZERO]).pose(&r).unwrap();
+    let past = shapes::tube(1.5, 3.0, 0.2, 10, 8);
+    let scene = BoundScene::bind(r.clone(), past.positions.clone());
+    assert!(scene.bindings.iter().all(|b| b.t >= 0.5 - 1e-12), "the tube lies past the key");
+    let out = scene.deform_cpu(&tables);
+    assert!(max_distance(&out, &past.positions) < 1e-9, "a full turn is the identity");
+    let before = shapes::tube(0.3, 1.2, 0.2, 10, 8);
+    let moved = BoundScene::bind(r, before.positions.clone()).deform_cpu(&tables);
+    assert!(max_distance(&moved, &before.positions) > 0.1, "the rod does turn before the key");
 }
 
 /// The normal-projection fallback engages exactly where the tangent is parallel to `up`.
@@ -236,17 +237,30 @@ fn closed_ring_mesh_is_continuous_across_the_seam() {
         let scene = BoundScene::bind(r.clone(), torus.positions.clone());
         let (_, tables) = scene.pose(&r).unwrap();
         let out = scene.deform_cpu(&tables);
-        // Every edge of the torus keeps a bounded stretch: no tear anywhere, the seam included.
-        let mut worst: f64 = 0.0;
+        // The edges that cross the seam (one end bound just after t = 0, the other just before
+        // t = 1) stretch like their neighbours do: a tear there (a frame or twist that jumps at
+        // the seam) would stretch them several times more than the pose stretches any other
+        // edge. The pose itself (radius ±10 %, a wave, 120° of twist over a thick torus) stretches
+        // inner edges by up to ~1.5 (measured), so an absolute bound would hide a small tear: the
+        // seam's worst must stay within 2 % of the worst elsewhere.
+        let (mut seam, mut elsewhere): (f64, f64) = (0.0, 0.0);
         for t in &torus.triangles {
             for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
                 let (a, b) = (a as usize, b as usize);
-                let rest = (torus.positions[a] - torus.positions[b]).length();
-                let now = (out[a] - out[b]).length();
-                worst = worst.max(now / rest);
+                let stretch = (out[a] - out[b]).length() / (torus.positions[a] - torus.positions[b]).length();
+                let (ta, tb) = (scene.bindings[a].t, scene.bindings[b].t);
+                if (ta - tb).abs() > 0.5 {
+                    seam = seam.max(stretch);
+                } else {
+                    elsewhere = elsewhere.max(stretch);
+                }
             }
         }
-        assert!(worst < 1.5, "{method}: an edge stretched {worst}x: a tear");
+        assert!(seam > 0.0, "{method}: some edges cross the seam");
+        assert!(
+            seam <= elsewhere * 1.02,
+            "{method}: a seam edge stretched {seam}x, others at most {elsewhere}x: a tear"
+        );
     }
 }
 

@@ -45,8 +45,9 @@ fn vertices_on_the_axis_follow_the_curve() {
     }
 }
 
-/// A vertex equidistant from two points of one curve (the centre of a closed circle) binds the
-/// same way every time, and to the lowest t among the ties the seed finds.
+/// A vertex equidistant from many points of one curve (the centre of a closed circle) binds the
+/// same way every time, to a point as near as any other; and a tie between two curves goes to
+/// the lower curve index (src/bind/mod.rs), exactly.
 #[test]
 fn equidistant_vertices_bind_deterministically() {
     let ring = crate::common::circle_points(16, 1.0);
@@ -61,7 +62,20 @@ fn equidistant_vertices_bind_deterministically() {
         let again = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
         assert_eq!(again.bindings[0], first.bindings[0]);
     }
-    assert!(first.bindings[0].t.is_finite() && first.bindings[0].u.is_finite());
+    let b = first.bindings[0];
+    let bound = r.curves[0].rest.position(b.t).length();
+    let nearest = (0..10_000).map(|k| r.curves[0].rest.position(k as f64 / 10_000.0).length()).fold(f64::MAX, f64::min);
+    assert!(bound <= nearest + 1e-9, "bound at distance {bound}, a point at {nearest} exists");
+    // Two identical curves: every vertex is equally near both and goes to the first.
+    let twice = rig(&json.replace(
+        "]}]}",
+        &format!(r#"]}},{{"name":"copy","closed":true,"through_points":{}}}]}}"#, crate::common::points_json(&ring)),
+    ));
+    let pts: Vec<DVec3> = (0..40)
+        .map(|i| DVec3::new(0.3 * (i as f64).cos(), 0.1 * (i % 5) as f64, 1.4 * (i as f64 * 0.7).sin()))
+        .collect();
+    let scene = BoundScene::bind(twice, pts);
+    assert!(scene.bindings.iter().all(|b| b.curve == 0), "ties between curves go to the lower index");
 }
 
 /// A curve with no length left after coincident points is refused (not divided by zero).

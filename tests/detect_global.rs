@@ -289,6 +289,8 @@ fn deform_detect_reports_overlaps_on_both_backends() {
     let dir = crate::common::scratch("detect_overlap_cli");
     axdeform::mesh::write_mesh(&dir.join("rod.obj"), &s.mesh, None).unwrap();
     std::fs::write(dir.join("rig.json"), &s.rig_json).unwrap();
+    let library = crate::common::library_detection(&s.mesh, &s.rig_json);
+    assert!(!library.flagged.is_empty() && !library.folds.is_empty(), "the tight U overlaps and folds");
     let run = |backend: &str| {
         let (out, report) = (dir.join(format!("{backend}.ply")), dir.join(format!("{backend}.json")));
         let (code, err) = crate::cli::run(&[
@@ -311,8 +313,16 @@ fn deform_detect_reports_overlaps_on_both_backends() {
             r["detection"][key].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect()
         };
         let (flagged, folds) = (list("flagged_vertices"), list("fold_vertices"));
-        assert_eq!(r["detection"]["global"], flagged.len());
-        assert_eq!(r["detection"]["local"], folds.len());
+        // The counts are the library's own detection of the same pose (the CPU path's lists; a
+        // GPU run may differ by the documented margin, checked below).
+        let near = |a: usize, b: usize| a.abs_diff(b) <= 2 + b / 50;
+        let (global, local) = (r["detection"]["global"].as_u64().unwrap(), r["detection"]["local"].as_u64().unwrap());
+        assert_eq!((global as usize, local as usize), (flagged.len(), folds.len()), "{backend}: counts are the lists'");
+        if backend == "cpu" {
+            assert_eq!((flagged.len(), folds.len()), (library.flagged.len(), library.folds.len()));
+        } else {
+            assert!(near(flagged.len(), library.flagged.len()) && near(folds.len(), library.folds.len()), "{backend}");
+        }
         assert!(r["detection"]["density_warning"].is_null(), "this rod is dense enough: {}", r["detection"]);
         assert_eq!(r["detection"]["global_criterion"], "winding");
         (flagged, r)

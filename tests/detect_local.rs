@@ -86,8 +86,6 @@ fn deform_detect_colours_folds_orange_and_reports_them() {
     let dir = scratch("detect_cli");
     let mesh = axdeform::mesh::Mesh { positions: rest, triangles: shapes::tube(0.2, 1.0, ROD, 30, 24).triangles };
     axdeform::mesh::write_mesh(&dir.join("rod.obj"), &mesh, None).unwrap();
-    let length = std::f64::consts::PI * BEND;
-    let _ = length;
     let rig_json = {
         let r = &scene.rig.curves[0];
         format!(
@@ -96,7 +94,7 @@ fn deform_detect_colours_folds_orange_and_reports_them() {
             points_json(&r.pose_points.points)
         )
     };
-    std::fs::write(dir.join("rig.json"), rig_json).unwrap();
+    std::fs::write(dir.join("rig.json"), &rig_json).unwrap();
     let out = dir.join("out.obj");
     let report = dir.join("r.json");
     let (code, err) = crate::cli::run(&[
@@ -117,11 +115,15 @@ fn deform_detect_colours_folds_orange_and_reports_them() {
     let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     let folds: Vec<u64> =
         r["detection"]["fold_vertices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
-    assert_eq!(r["detection"]["local"], folds.len());
+    // Counts and lists are the library's own detection of the same pose.
+    let library = crate::common::library_detection(&mesh, &rig_json);
+    assert_eq!(r["detection"]["local"], library.folds.len());
+    assert_eq!(folds, library.folds.iter().map(|&v| v as u64).collect::<Vec<_>>());
     assert!(!folds.is_empty() && folds.windows(2).all(|w| w[0] < w[1]), "sorted, non-empty");
     let flagged: Vec<u64> =
         r["detection"]["flagged_vertices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
-    assert_eq!(r["detection"]["global"], flagged.len());
+    assert_eq!(r["detection"]["global"], library.flagged.len());
+    assert_eq!(flagged, library.flagged.iter().map(|&v| v as u64).collect::<Vec<_>>());
     // OBJ colours: flagged vertices red, fold-only vertices orange, the others neither.
     let text = std::fs::read_to_string(&out).unwrap();
     let colours: Vec<[f32; 3]> = text

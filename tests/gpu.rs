@@ -149,6 +149,12 @@ fn gpu_matches_cpu_on_hierarchies_and_influence() {
     }
 }
 
+/// The GPU's frame at a sample against the CPU's: f32 rounding of the tangent, amplified where a
+/// normal-projection frame turns fast near `up` (1/sin of the angle to it), and the f32 walk of
+/// carried frames over 512 samples. Measured on these rigs (printed with --nocapture): 1e-7 to
+/// 6e-6, and 1.6e-5 on a normal-projection rig whose tangent passes near `up`; bounded at 2e-4.
+const FRAME_X_TOLERANCE: f64 = 2e-4;
+
 #[test]
 fn gpu_frames_table_matches_cpu_table() {
     let Some(ctx) = gpu("gpu_frames_table_matches_cpu_table") else { return };
@@ -174,13 +180,15 @@ fn gpu_frames_table_matches_cpu_table() {
             table.closing
         );
         let scale = table.length;
+        let mut worst_x: f64 = 0.0;
         for (k, (g, c)) in samples.iter().zip(&table.samples).enumerate() {
             let gp = DVec3::from_array(g.position.map(f64::from));
             assert!((gp - c.position).length() < 1e-5 * scale, "case {case} sample {k}: position");
             assert!((g.arc_length as f64 - c.arc_length).abs() < 1e-5 * scale, "case {case} sample {k}: arc length");
             let gx = DVec3::from_array(g.frame_x.map(f64::from));
+            worst_x = worst_x.max((gx - c.frame.x).length());
             assert!(
-                (gx - c.frame.x).length() < 1e-3,
+                (gx - c.frame.x).length() < FRAME_X_TOLERANCE,
                 "case {case} sample {k}: frame x {gx:?} vs {:?}\n{json}",
                 c.frame.x
             );
@@ -193,6 +201,7 @@ fn gpu_frames_table_matches_cpu_table() {
             );
             assert!((g.scale as f64 - cl.scale).abs() < 1e-4, "case {case} sample {k}: scale");
         }
+        eprintln!("case {case} ({}): frame x off by at most {worst_x:.1e}", r.curves[0].frames.method.name());
     }
 }
 
@@ -204,7 +213,9 @@ fn chunked_dispatch_matches_cpu() {
         "twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":300}]}}]}"#;
     let scene = BoundScene::bind(rig(json), shapes::tube(0.0, 4.0, 0.3, 400, 64).positions);
     let engine = GpuEngine::with_chunk_limit(ctx, &scene.rig, &scene.bindings, &scene.rest_positions, 1000).unwrap();
-    assert_eq!(engine.chunk_count(), scene.bindings.len().div_ceil(1024), "chunks round down to whole workgroups");
+    // 25,602 vertices in chunks of at most 1000: 25 full ones and a last of 602.
+    assert_eq!(scene.bindings.len(), 25_602);
+    assert_eq!(engine.chunk_count(), 26, "chunks of at most the limit, the last one partial");
     check_scene("chunks of 1000", ctx, &scene, Some(1000));
 }
 
@@ -364,10 +375,15 @@ fn gpu_spans_match_their_cpu_twin() {
                 assert!((g - w).length() <= 1e-5 * scale, "case {case} span {k} {what}: {g} vs {w}\n{json}");
             };
             close("c0", xyz(got.c0), want.origin[0], size);
+            // The other coefficients are of the order of the segment (c1 = c′·h) or smaller
+            // (c2, c3 and the tangent's are differences of such terms): f32 keeps them to a few
+            // ulps of the segment's size, so they are compared at 1e-5 of it, not of the curve.
             let step = (a.d1.length() + b.d1.length()) * h + a.chord.length();
             for (i, c) in [got.c1, got.c2, got.c3].into_iter().enumerate() {
-                close("origin coefficient", xyz(c), want.origin[i + 1], step + 1e-2 * size);
+                close(&format!("origin coefficient c{}", i + 1), xyz(c), want.origin[i + 1], step);
             }
+            // tangent[0] = c′(t_k)·h is the origin's c1: the GPU stores it once.
+            close("tangent d0 (= c1)", xyz(got.c1), want.tangent[0], step);
             close("tangent d1", xyz(got.d1), want.tangent[1], step);
             close("tangent d2", xyz(got.d2), want.tangent[2], step);
             let theta = [got.c0[3], got.c1[3], got.c2[3], got.c3[3]].map(f64::from);

@@ -10,6 +10,7 @@ mod detect_global;
 mod detect_local;
 mod fuzz_parsers;
 mod gpu;
+mod gpu_availability;
 mod gpu_layout;
 mod handles;
 mod mesh_io;

@@ -203,12 +203,16 @@ fn blends_that_cannot_be_built_are_errors_naming_the_keyframe() {
 #[test]
 fn mismatched_engine_calls_are_errors_not_panics() {
     let Some(ctx) = gpu("mismatched_engine_calls_are_errors_not_panics") else { return };
-    let rig = crate::common::rig(ROD);
+    // With an influence zone the deform pass blends towards the rest positions: too few is refused.
+    let zoned = crate::common::rig(&ROD.replace(r#""pose""#, r#""influence":{"r_min":0.1,"r_max":0.3},"pose""#));
     let mesh = shapes::tube(0.0, 3.0, 0.2, 24, 8);
-    let scene = axdeform::BoundScene::bind(rig.clone(), mesh.positions.clone());
+    let scene = axdeform::BoundScene::bind(zoned.clone(), mesh.positions.clone());
+    assert!(scene.bindings.iter().any(|b| b.weight < 1.0));
     let short = &scene.rest_positions[..10];
-    let e = axdeform::gpu::GpuEngine::new(ctx, &rig, &scene.bindings, short).err().expect("refused");
+    let e = axdeform::gpu::GpuEngine::new(ctx, &zoned, &scene.bindings, short).err().expect("refused");
     assert!(e.to_string().contains("10 rest positions for"), "{e}");
+    let rig = crate::common::rig(ROD);
+    let scene = axdeform::BoundScene::bind(rig.clone(), mesh.positions.clone());
     // A pose of a larger rig than the engine was built for.
     let engine = axdeform::gpu::GpuEngine::new(ctx, &rig, &scene.bindings, &scene.rest_positions).unwrap();
     let bigger = crate::common::rig(

@@ -78,14 +78,63 @@ pub fn thesis_flag(
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::detect::Detector;
+    use crate::mesh::Mesh;
+    use crate::scene::BoundScene;
+
+    /// `thesis_flag` over every vertex of `mesh` posed by `rig_json` (thesis criterion).
+    fn flags(mesh: &Mesh, rig_json: &str) -> Vec<bool> {
+        let rig = crate::rig::parse_rig(std::path::Path::new("t.json"), rig_json).unwrap();
+        let scene = BoundScene::bind(rig, mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
+        let positions = scene.deform_cpu(&tables);
+        let det = Detector::of_scene(&scene, &mesh.triangles);
+        let broad = det.broad_phase(&tables);
+        (0..positions.len())
+            .map(|i| thesis_flag(&scene.bindings, &positions, &tables, &det.sections, &broad, i))
+            .collect()
+    }
+
+    const THESIS: &str = r#""detect":{"global_criterion":"thesis"}"#;
+
     #[test]
-    fn the_plane_line_point_satisfies_both_planes() {
-        use glam::DVec3;
-        let (ni, nk) = (DVec3::new(1.0, 0.0, 0.0), DVec3::new(0.0, 0.6, 0.8));
-        let (ci, ck) = (DVec3::new(2.0, 1.0, 0.0), DVec3::new(0.0, 1.0, 3.0));
-        let (h1, h2, n12) = (ni.dot(ci), nk.dot(ck), ni.dot(nk));
-        let len2 = ni.cross(nk).length_squared();
-        let x0 = (ni * (h1 - h2 * n12) + nk * (h2 - h1 * n12)) / len2;
-        assert!((ni.dot(x0) - h1).abs() < 1e-12 && (nk.dot(x0) - h2).abs() < 1e-12);
+    fn a_straight_rod_is_never_flagged_by_its_own_neighbourhood() {
+        let rig = format!(
+            r#"{{"version":1,{THESIS},"curves":[{{"name":"r","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}}]}}"#
+        );
+        let f = flags(&crate::shapes::tube(0.0, 3.0, 0.4, 60, 16), &rig);
+        assert_eq!(f.iter().filter(|&&x| x).count(), 0);
+    }
+
+    #[test]
+    fn crossing_planes_of_a_tight_fold_are_flagged() {
+        // The S fold of Fig 29: its sections swing through each other at non-parallel angles.
+        let s = crate::scenes::detection_scenes().into_iter().find(|s| s.name == "s_rod_fold").unwrap();
+        let rig = s.rig_json.replacen("{\"version\":1,", &format!("{{\"version\":1,{THESIS},"), 1);
+        let f = flags(&s.mesh, &rig);
+        let n = f.iter().filter(|&&x| x).count();
+        assert!(n > 20 && n < f.len() / 2, "{n} of {} flagged", f.len());
+    }
+
+    #[test]
+    fn parallel_planes_are_its_blind_spot() {
+        // Two straight rods pushed into each other side by side: every plane pair is parallel
+        // (eq 22), so the thesis's test sees nothing (§4.2.1.3) though the rods overlap.
+        let mut mesh = crate::shapes::tube(0.0, 3.0, 0.4, 60, 16);
+        mesh.append(&crate::shapes::tube(0.0, 3.0, 0.4, 60, 16), |p| p + DVec3::new(0.0, 0.0, 0.5));
+        let rig = format!(
+            r#"{{"version":1,{THESIS},"curves":[{{"name":"a","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}},
+            {{"name":"b","control_points":[[0,0,0.5],[1,0,0.5],[2,0,0.5],[3,0,0.5]]}}]}}"#
+        );
+        assert!(flags(&mesh, &rig).iter().all(|&x| !x));
+        // Tilt the second rod by a few degrees and the planes cross: now it fires.
+        let tilted = rig
+            .replace("[3,0,0.5]]", "[3,0.4,0.5]]")
+            .replace("[2,0,0.5]", "[2,0.27,0.5]")
+            .replace("[1,0,0.5]", "[1,0.13,0.5]");
+        let mut moved = crate::shapes::tube(0.0, 3.0, 0.4, 60, 16);
+        moved.append(&crate::shapes::tube(0.0, 3.0, 0.4, 60, 16), |p| p + DVec3::new(0.0, 0.133 * p.x, 0.5));
+        assert!(flags(&moved, &tilted).iter().any(|&x| x), "crossing planes of overlapping rods are found");
     }
 }

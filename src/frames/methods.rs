@@ -26,6 +26,16 @@ pub enum FrameMethod {
 }
 
 impl FrameMethod {
+    /// The rig file's name for it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::NormalProjection => "normal_projection",
+            Self::Frenet => "frenet",
+            Self::RotationMinimizing => "rotation_minimizing",
+        }
+    }
+
     /// The id the GPU header stores (kept in sync with `wgsl/shared/types.wgsl`).
     #[must_use]
     pub fn gpu_id(self) -> u32 {

@@ -200,7 +200,8 @@ pub fn max_chunk_vertices(limits: &wgpu::Limits) -> usize {
 }
 
 impl GpuEngine {
-    /// Uploads a bound scene (bindings, and rest positions where influence zones need them).
+    /// Uploads a bound scene: the bindings, and the rest positions (one a vertex; they may be left
+    /// out, `&[]`, when no binding has an influence weight below 1, since only those read them).
     pub fn new(ctx: &GpuContext, rig: &Rig, bindings: &[Binding], rest: &[DVec3]) -> Result<Self, Error> {
         Self::with_chunk_limit(ctx, rig, bindings, rest, max_chunk_vertices(&ctx.limits))
     }
@@ -217,8 +218,13 @@ impl GpuEngine {
             return Err(Error::Gpu(format!("{} vertices exceed the u32 index range", bindings.len())));
         }
         let mismatch = |message: String| Error::Usage { place: "GpuEngine::new".into(), message };
-        if rest.len() < bindings.len() {
-            return Err(mismatch(format!("{} rest positions for {} bindings", rest.len(), bindings.len())));
+        // Rest positions are read only where an influence weight blends towards them.
+        if rest.len() < bindings.len() && bindings.iter().any(|b| b.weight < 1.0) {
+            return Err(mismatch(format!(
+                "{} rest positions for {} bindings (influence zones blend towards the rest: one a vertex)",
+                rest.len(),
+                bindings.len()
+            )));
         }
         if let Some(b) = bindings.iter().find(|b| b.curve as usize >= rig.curves.len()) {
             return Err(mismatch(format!(

@@ -121,7 +121,13 @@ pub fn gpu(test: &str) -> Option<&'static axdeform::gpu::GpuContext> {
             if std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1") {
                 panic!("{test}: AXDEFORM_REQUIRE_GPU=1 but no GPU adapter: {e}");
             }
-            eprintln!("skipping {test}: no GPU adapter ({e})");
+            // Written to the process's stderr, not through `eprintln!`: libtest captures the
+            // macros' output of passing tests, and a skip must be seen in a plain `cargo test`.
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
+                "SKIPPED {test}: no GPU adapter ({e}); AXDEFORM_REQUIRE_GPU=1 makes this a failure"
+            );
             None
         }
     }
@@ -152,4 +158,13 @@ pub fn assert_close(what: &str, cpu: &[DVec3], gpu: &[[f32; 3]], tolerance: f64)
         }
         panic!("{msg}");
     }
+}
+
+/// Detection of `mesh` posed by `rig_json`, through the library on the CPU path: what a report
+/// of `deform --detect` must say, computed without the command line.
+pub fn library_detection(mesh: &axdeform::mesh::Mesh, rig_json: &str) -> axdeform::detect::Detection {
+    let scene = axdeform::BoundScene::bind(rig(rig_json), mesh.positions.clone());
+    let (_, tables) = scene.pose(&scene.rig).unwrap();
+    let positions = scene.deform_cpu(&tables);
+    axdeform::detect::Detector::of_scene(&scene, &mesh.triangles).detect_cpu(&scene.bindings, &tables, &positions)
 }
