@@ -213,9 +213,10 @@ fn chunked_dispatch_matches_cpu() {
         "twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":300}]}}]}"#;
     let scene = BoundScene::bind(rig(json), shapes::tube(0.0, 4.0, 0.3, 400, 64).positions);
     let engine = GpuEngine::with_chunk_limit(ctx, &scene.rig, &scene.bindings, &scene.rest_positions, 1000).unwrap();
-    // 25,602 vertices in chunks of at most 1000: 25 full ones and a last of 602.
+    // 25,602 vertices in chunks of at most 1000, rounded down to whole 64-vertex workgroups
+    // (so each chunk's part of the output buffers is 256-byte aligned): 26 of 960 and one of 642.
     assert_eq!(scene.bindings.len(), 25_602);
-    assert_eq!(engine.chunk_count(), 26, "chunks of at most the limit, the last one partial");
+    assert_eq!(engine.chunk_count(), 27, "chunks of 960 vertices, the last one partial");
     check_scene("chunks of 1000", ctx, &scene, Some(1000));
 }
 

@@ -15,7 +15,7 @@ use std::sync::OnceLock;
 use glam::DVec3;
 
 use super::context::GpuContext;
-use super::pipelines::Stage;
+use super::pipelines::{Part, Stage};
 use super::types::*;
 use crate::bind::Binding;
 use crate::detect::broad::BroadPhase;
@@ -43,10 +43,9 @@ pub use crate::limits::MAX_KEYS;
 struct Chunk {
     start: usize,
     len: usize,
-    deformed: wgpu::Buffer,
+    /// The chunk's whole quads (`len` rounded up to [`QUAD`]): what its passes may write.
+    padded: usize,
     bind_group: wgpu::BindGroup,
-    /// One u32 a vertex from the detect pass (bit 0: fold, bit 1: overlap).
-    flags: wgpu::Buffer,
     detect_params: wgpu::Buffer,
     /// The detect parameters as uploaded (the work list part changes per pose).
     detect_values: GpuDetectParams,
@@ -159,6 +158,11 @@ pub struct GpuEngine {
     scan_bg: wgpu::BindGroup,
     spans_bg: wgpu::BindGroup,
     chunks: Vec<Chunk>,
+    /// The posed positions of every vertex, mesh order, 3 × f32 each, tightly packed (12 bytes a
+    /// vertex; [`GpuEngine::positions`]).
+    positions: wgpu::Buffer,
+    /// The detect flags of every vertex, mesh order, one u32 each ([`GpuEngine::flags`]).
+    flags: wgpu::Buffer,
     /// Sections, caps and the pose's broad phase (`detect_data` in `wgsl/shared/detect_bindings.wgsl`).
     detect_data: wgpu::Buffer,
     detect_layout: DetectLayout,
@@ -233,7 +237,9 @@ impl GpuEngine {
                 rig.curves.len()
             )));
         }
-        let max_chunk = max_chunk.max(WG_SIZE as usize);
+        // Whole workgroups a chunk: so every chunk's part of the output buffers starts on a
+        // 256-byte boundary (64 vertices × 4 or 12 bytes), and dispatches cover it exactly.
+        let max_chunk = (max_chunk / WG_SIZE as usize * WG_SIZE as usize).max(WG_SIZE as usize);
         ctx.alive()?;
         ctx.checked("uploading the scene", || {
             let p = ctx.pipelines();
@@ -271,6 +277,27 @@ impl GpuEngine {
             let candidates = offsets + segments + 1;
             let layout = DetectLayout { caps, spheres, offsets, candidates, capacity: candidates + 64 * segments };
             let detect_data = zeroed(ctx, "axdeform.detect_data", (layout.capacity * 4) as u64);
+            // One output buffer of each kind for the whole mesh, chunk after chunk: every chunk
+            // but the last holds a multiple of 64 vertices, so each starts on a 256-byte boundary
+            // (a storage binding's offset alignment) and the buffers hold the mesh in order,
+            // ready to draw from with the mesh's own index buffer.
+            let n = bindings.len();
+            let last_start = n.saturating_sub(1) / max_chunk * max_chunk;
+            let total = last_start + (n - last_start).next_multiple_of(QUAD);
+            let outputs = wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::VERTEX
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST;
+            let output = |label: &str, bytes: usize| {
+                ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: ((total * bytes) as u64).max(16),
+                    usage: outputs,
+                    mapped_at_creation: false,
+                })
+            };
+            let positions = output("axdeform.positions", 12);
+            let flags = output("axdeform.flags", 4);
             let mut chunks = Vec::new();
             let mut start = 0;
             while start < bindings.len() {
@@ -311,12 +338,21 @@ impl GpuEngine {
                 } else {
                     zeroed(ctx, "axdeform.rest (unused)", 16)
                 };
-                let deformed = zeroed(ctx, "axdeform.deformed", (padded * 12) as u64);
-                let flags = zeroed(ctx, "axdeform.flags", (padded * 4) as u64);
+                let deformed = Part::Range(&positions, (start * 12) as u64, (padded * 12) as u64);
+                let chunk_flags = Part::Range(&flags, (start * 4) as u64, (padded * 4) as u64);
                 let stragglers = quad_stragglers(&gpu, k as u32);
-                let bind_group = p
-                    .deform(carried, stragglers.is_some())
-                    .bind(&ctx.device, &[&params, &headers, &spans, &bind_buf, &rest_buf, &deformed, &flags]);
+                let bind_group = p.deform(carried, stragglers.is_some()).bind_parts(
+                    &ctx.device,
+                    &[
+                        Part::Whole(&params),
+                        Part::Whole(&headers),
+                        Part::Whole(&spans),
+                        Part::Whole(&bind_buf),
+                        Part::Whole(&rest_buf),
+                        deformed,
+                        chunk_flags,
+                    ],
+                );
                 let detect = rig.detect;
                 let detect_values = GpuDetectParams {
                     vertex_count: len as u32,
@@ -338,16 +374,25 @@ impl GpuEngine {
                     bytemuck::bytes_of(&detect_values),
                     wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 );
-                let detect_group = p.detect_overlap.bind(
+                let detect_group = p.detect_overlap.bind_parts(
                     &ctx.device,
-                    &[&detect_params, &headers, &samples, &keys, &states, &bind_buf, &deformed, &detect_data, &flags],
+                    &[
+                        Part::Whole(&detect_params),
+                        Part::Whole(&headers),
+                        Part::Whole(&samples),
+                        Part::Whole(&keys),
+                        Part::Whole(&states),
+                        Part::Whole(&bind_buf),
+                        deformed,
+                        Part::Whole(&detect_data),
+                        chunk_flags,
+                    ],
                 );
                 chunks.push(Chunk {
                     start,
                     len,
-                    deformed,
+                    padded,
                     bind_group,
-                    flags,
                     detect_params,
                     detect_values,
                     detect_group,
@@ -377,6 +422,8 @@ impl GpuEngine {
                 scan_bg,
                 spans_bg,
                 chunks,
+                positions,
+                flags,
                 detect_data,
                 detect_layout: layout,
                 keyed_spans: RefCell::new(None),
@@ -459,18 +506,18 @@ impl GpuEngine {
                 self.ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&values));
                 let list = zeroed(&self.ctx, "axdeform.listed", (vertices.len() * size_of::<GpuListedVertex>()) as u64);
                 self.ctx.queue.write_buffer(&list, 0, bytemuck::cast_slice(&vertices));
-                let bind_group = p.deform_listed.bind(
+                let bind_group = p.deform_listed.bind_parts(
                     &self.ctx.device,
                     &[
-                        &params,
-                        &self.headers,
-                        &self.samples,
-                        &self.keys,
-                        &self.states,
-                        &list,
-                        &chunk.rest,
-                        &chunk.deformed,
-                        &chunk.flags,
+                        Part::Whole(&params),
+                        Part::Whole(&self.headers),
+                        Part::Whole(&self.samples),
+                        Part::Whole(&self.keys),
+                        Part::Whole(&self.states),
+                        Part::Whole(&list),
+                        Part::Whole(&chunk.rest),
+                        self.chunk_positions(chunk),
+                        self.chunk_flags(chunk),
                     ],
                 );
                 ListedPass { count: vertices.len() as u32, params, bind_group, _vertices: list }
@@ -485,27 +532,35 @@ impl GpuEngine {
         let layout = self.detect_layout;
         let work_offset = layout.candidates + broad.candidates.len();
         let needed = work_offset + work.len();
-        self.ctx.checked("uploading detection data", || {
+        let ctx = self.ctx.clone();
+        ctx.checked("uploading detection data", || {
             if needed > layout.capacity {
                 let capacity = needed + needed / 2;
                 self.detect_data = zeroed(&self.ctx, "axdeform.detect_data", (capacity * 4) as u64);
                 self.detect_layout.capacity = capacity;
                 let p = self.ctx.pipelines();
-                for chunk in &mut self.chunks {
-                    chunk.detect_group = p.detect_overlap.bind(
-                        &self.ctx.device,
-                        &[
-                            &chunk.detect_params,
-                            &self.headers,
-                            &self.samples,
-                            &self.keys,
-                            &self.states,
-                            &chunk.bindings,
-                            &chunk.deformed,
-                            &self.detect_data,
-                            &chunk.flags,
-                        ],
-                    );
+                let groups: Vec<wgpu::BindGroup> = self
+                    .chunks
+                    .iter()
+                    .map(|chunk| {
+                        p.detect_overlap.bind_parts(
+                            &self.ctx.device,
+                            &[
+                                Part::Whole(&chunk.detect_params),
+                                Part::Whole(&self.headers),
+                                Part::Whole(&self.samples),
+                                Part::Whole(&self.keys),
+                                Part::Whole(&self.states),
+                                Part::Whole(&chunk.bindings),
+                                self.chunk_positions(chunk),
+                                Part::Whole(&self.detect_data),
+                                self.chunk_flags(chunk),
+                            ],
+                        )
+                    })
+                    .collect();
+                for (chunk, group) in self.chunks.iter_mut().zip(groups) {
+                    chunk.detect_group = group;
                 }
             }
             let mut head: Vec<f32> = sections.radii.iter().map(|&r| r as f32).collect();
@@ -656,7 +711,12 @@ impl GpuEngine {
             let groups = self
                 .chunks
                 .iter()
-                .map(|c| stage.bind(&self.ctx.device, &[&c.deform_params, &c.bindings, &c.deformed]))
+                .map(|c| {
+                    stage.bind_parts(
+                        &self.ctx.device,
+                        &[Part::Whole(&c.deform_params), Part::Whole(&c.bindings), self.chunk_positions(c)],
+                    )
+                })
                 .collect();
             (stage, groups)
         });
@@ -684,22 +744,46 @@ impl GpuEngine {
         }
     }
 
-    /// Reads one per-vertex buffer of every chunk back into mesh order.
-    fn read_per_vertex<T: bytemuck::Pod + Default>(
-        &self,
-        buffer: impl Fn(&Chunk) -> &wgpu::Buffer,
-    ) -> Result<Vec<T>, Error> {
-        let mut out = vec![T::default(); self.vertex_count];
-        for chunk in &self.chunks {
-            let bytes = self.read_buffer(buffer(chunk), (chunk.len * size_of::<T>()) as u64)?;
-            out[chunk.start..chunk.start + chunk.len].copy_from_slice(bytemuck::cast_slice(&bytes));
+    /// Reads the first `vertex_count` elements of an output buffer (mesh order).
+    fn read_per_vertex<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer) -> Result<Vec<T>, Error> {
+        if self.vertex_count == 0 {
+            return Ok(Vec::new());
         }
-        Ok(out)
+        let bytes = self.read_buffer(buffer, (self.vertex_count * size_of::<T>()) as u64)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    /// A chunk's part of the positions buffer.
+    fn chunk_positions(&self, c: &Chunk) -> Part<'_> {
+        Part::Range(&self.positions, (c.start * 12) as u64, (c.padded * 12) as u64)
+    }
+
+    /// A chunk's part of the flags buffer.
+    fn chunk_flags(&self, c: &Chunk) -> Part<'_> {
+        Part::Range(&self.flags, (c.start * 4) as u64, (c.padded * 4) as u64)
+    }
+
+    /// The posed positions: vertex i at bytes 12·i..12·i+12 as three f32 (x, y, z), in mesh order,
+    /// whatever the chunking (chunks write consecutive ranges of this one buffer). Usage:
+    /// `VERTEX | STORAGE | COPY_SRC | COPY_DST`; bind it as a vertex buffer (stride 12,
+    /// `Float32x3`) with the mesh's own index buffer, or read it as storage. It holds the last
+    /// pose whose commands have completed; a few padding vertices may follow the mesh.
+    #[must_use]
+    pub fn positions(&self) -> &wgpu::Buffer {
+        &self.positions
+    }
+
+    /// The detect flags: vertex i's u32 at bytes 4·i (bit 0 fold, bit 1 overlap,
+    /// `FLAG_*` in `src/detect/mod.rs`), mesh order, written when detection is on. Usage as
+    /// [`GpuEngine::positions`] (`Uint32` vertex attribute).
+    #[must_use]
+    pub fn flags(&self) -> &wgpu::Buffer {
+        &self.flags
     }
 
     /// The detect pass's flags of every vertex, in mesh order (`FLAG_*` in `src/detect/mod.rs`).
     pub fn read_flags(&self) -> Result<Vec<u32>, Error> {
-        self.read_per_vertex(|c| &c.flags)
+        self.read_per_vertex(&self.flags)
     }
 
     /// Uploads a pose and runs frames and deform, waiting for the GPU.
@@ -747,7 +831,7 @@ impl GpuEngine {
 
     /// The deformed positions of every vertex, in mesh order.
     pub fn read_positions(&self) -> Result<Vec<[f32; 3]>, Error> {
-        self.read_per_vertex(|c| &c.deformed)
+        self.read_per_vertex(&self.positions)
     }
 
     /// The posed tables' spans, `samples_per_curve` per curve (the last of each unused).

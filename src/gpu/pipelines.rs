@@ -11,6 +11,15 @@ pub enum Slot {
     ReadWrite,
 }
 
+/// What a binding of a bind group points at: a whole buffer, or a byte range of one (a chunk's
+/// part of the engine's output buffers).
+#[derive(Clone, Copy, Debug)]
+pub enum Part<'a> {
+    Whole(&'a wgpu::Buffer),
+    /// (buffer, offset, size) in bytes.
+    Range(&'a wgpu::Buffer, u64, u64),
+}
+
 /// One compute stage: its pipeline and the layout of its bind group 0.
 pub struct Stage {
     pub pipeline: wgpu::ComputePipeline,
@@ -166,10 +175,27 @@ impl Stage {
     /// A bind group over `buffers`, in slot order.
     #[must_use]
     pub fn bind(&self, device: &wgpu::Device, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
-        let entries: Vec<wgpu::BindGroupEntry> = buffers
+        let parts: Vec<Part<'_>> = buffers.iter().map(|&b| Part::Whole(b)).collect();
+        self.bind_parts(device, &parts)
+    }
+
+    /// A bind group over whole buffers and byte ranges of buffers, in slot order.
+    #[must_use]
+    pub fn bind_parts(&self, device: &wgpu::Device, parts: &[Part<'_>]) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = parts
             .iter()
             .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .map(|(i, p)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: match *p {
+                    Part::Whole(b) => b.as_entire_binding(),
+                    Part::Range(b, offset, size) => wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: b,
+                        offset,
+                        size: wgpu::BufferSize::new(size),
+                    }),
+                },
+            })
             .collect();
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(self.label),
