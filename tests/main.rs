@@ -8,6 +8,7 @@ mod degenerate;
 mod demo;
 mod detect_global;
 mod detect_local;
+mod engine;
 mod fuzz_parsers;
 mod gpu;
 mod gpu_availability;

@@ -213,21 +213,16 @@ fn mismatched_engine_calls_are_errors_not_panics() {
     assert!(e.to_string().contains("10 rest positions for"), "{e}");
     let rig = crate::common::rig(ROD);
     let scene = axdeform::BoundScene::bind(rig.clone(), mesh.positions.clone());
-    // A pose of a larger rig than the engine was built for.
     let engine = axdeform::gpu::GpuEngine::new(ctx, &rig, &scene.bindings, &scene.rest_positions).unwrap();
-    let bigger = crate::common::rig(
-        r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0],[5,0,0],[6,0,0]]}]}"#,
-    );
-    let posed =
-        axdeform::frames::hierarchy::resolve(&bigger, &axdeform::frames::hierarchy::rest_tables(&bigger)).unwrap();
-    let e = engine.pose(&posed).unwrap_err().to_string();
-    assert!(e.contains("GpuEngine::upload_pose") && e.contains("a rig of other curves"), "{e}");
-    let two = crate::common::rig(
-        &ROD.replace(r#"}]}"#, r#"},{"name":"b","control_points":[[0,1,0],[1,1,0],[2,1,0],[3,1,0]]}]}"#),
-    );
+    // A pose of another rig: more curves than the engine's bindings know, or another sample count.
+    let two = crate::common::rig(&ROD.replace(r#"}]}"#, r#"},{"name":"b","control_points":[[0,1,0],[1,1,0],[2,1,0],[3,1,0]]}]}"#));
     let posed = axdeform::frames::hierarchy::resolve(&two, &axdeform::frames::hierarchy::rest_tables(&two)).unwrap();
     let e = engine.pose(&posed).unwrap_err().to_string();
-    assert!(e.contains("a pose of 2 curves for an engine of 1"), "{e}");
+    assert!(e.contains("GpuEngine::upload_pose: a pose of 2 curves for an engine of 1"), "{e}");
+    let fewer = crate::common::rig(&ROD.replace(r#"{"version":1,"#, r#"{"version":1,"samples_per_curve":64,"#));
+    let posed = axdeform::frames::hierarchy::resolve(&fewer, &axdeform::frames::hierarchy::rest_tables(&fewer)).unwrap();
+    let e = engine.pose(&posed).unwrap_err().to_string();
+    assert!(e.contains("the pose has 64 samples a curve; the engine was built for 1024"), "{e}");
     // The engine still works after refusing.
     engine.pose(&axdeform::frames::hierarchy::resolve(&rig, &scene.rest_tables).unwrap()).unwrap();
 }

@@ -28,6 +28,8 @@ pub struct PosedCurve {
     pub twist: Keys,
     /// Scale keys: the curve's own and its handles'.
     pub scale: Keys,
+    /// The LCF samples the curve is tabled with (the rig's `samples_per_curve`).
+    pub samples: usize,
 }
 
 /// A curve whose handles cannot be met in this pose.
@@ -113,7 +115,7 @@ fn walk(
         } else {
             (c.twist.clone(), c.scale.clone())
         };
-        let pc = PosedCurve { spline, settings, twist, scale };
+        let pc = PosedCurve { spline, settings, twist, scale, samples: rig.samples_per_curve };
         if all_tables || is_parent[i] {
             tables[i] = Some(FrameTable::build(&pc.spline, rig.samples_per_curve, pc.settings, &pc.twist, &pc.scale));
         }

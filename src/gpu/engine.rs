@@ -9,7 +9,7 @@
 //! 24 bytes each) are split into chunks with their own buffers and bind groups; each chunk is
 //! dispatched in two dimensions past 65,535 workgroups.
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::sync::OnceLock;
 
 use glam::DVec3;
@@ -45,7 +45,9 @@ struct Chunk {
     len: usize,
     /// The chunk's whole quads (`len` rounded up to [`QUAD`]): what its passes may write.
     padded: usize,
-    bind_group: wgpu::BindGroup,
+    /// The deform pass's bind group, built for each `CARRIED_FRAMES` build (index: carried), so a
+    /// pose that switches a curve's frame method switches the build without rebinding.
+    bind_groups: [wgpu::BindGroup; 2],
     detect_params: wgpu::Buffer,
     /// The detect parameters as uploaded (the work list part changes per pose).
     detect_values: GpuDetectParams,
@@ -147,14 +149,17 @@ pub struct GpuEngine {
     samples_per_curve: usize,
     vertex_count: usize,
     headers: wgpu::Buffer,
-    ctrl: wgpu::Buffer,
-    knots: wgpu::Buffer,
+    /// Control points and knots of the pose: grown when a pose has more than the last.
+    ctrl: RefCell<wgpu::Buffer>,
+    knots: RefCell<wgpu::Buffer>,
     samples: wgpu::Buffer,
     /// One `GpuSpan` per sample (the last of each curve unused): what the deform pass reads.
     spans: wgpu::Buffer,
     keys: wgpu::Buffer,
     states: wgpu::Buffer,
-    frames_bg: wgpu::BindGroup,
+    /// The frames pass's bind group (rebuilt when a pose outgrows `ctrl` or `knots`).
+    frames_bg: RefCell<wgpu::BindGroup>,
+    frames_params: wgpu::Buffer,
     scan_bg: wgpu::BindGroup,
     spans_bg: wgpu::BindGroup,
     chunks: Vec<Chunk>,
@@ -169,13 +174,13 @@ pub struct GpuEngine {
     /// The spans (curve·K + k) whose interval holds a key in the pose last uploaded, which the
     /// chunks' listed passes were built for (None: not built yet).
     keyed_spans: RefCell<Option<Vec<u32>>>,
-    /// Whether a curve carries its frames (Frenet, rotation-minimizing): picks the deform stage.
-    carried: bool,
+    /// Whether a curve of the pose last uploaded carries its frames (Frenet,
+    /// rotation-minimizing): picks the deform build.
+    carried: Cell<bool>,
     /// The memory-floor pass and its bind group per chunk, built on first use (benchmarks).
     floor: OnceLock<(Stage, Vec<wgpu::BindGroup>)>,
     /// Whether the overlap pass runs (the rig's global test, winding criterion).
     overlap_enabled: bool,
-    _frames_params: wgpu::Buffer,
 }
 
 fn storage(ctx: &GpuContext, label: &str, contents: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -341,18 +346,20 @@ impl GpuEngine {
                 let deformed = Part::Range(&positions, (start * 12) as u64, (padded * 12) as u64);
                 let chunk_flags = Part::Range(&flags, (start * 4) as u64, (padded * 4) as u64);
                 let stragglers = quad_stragglers(&gpu, k as u32);
-                let bind_group = p.deform(carried, stragglers.is_some()).bind_parts(
-                    &ctx.device,
-                    &[
-                        Part::Whole(&params),
-                        Part::Whole(&headers),
-                        Part::Whole(&spans),
-                        Part::Whole(&bind_buf),
-                        Part::Whole(&rest_buf),
-                        deformed,
-                        chunk_flags,
-                    ],
-                );
+                let bind_groups = [false, true].map(|carried| {
+                    p.deform(carried, stragglers.is_some()).bind_parts(
+                        &ctx.device,
+                        &[
+                            Part::Whole(&params),
+                            Part::Whole(&headers),
+                            Part::Whole(&spans),
+                            Part::Whole(&bind_buf),
+                            Part::Whole(&rest_buf),
+                            deformed,
+                            chunk_flags,
+                        ],
+                    )
+                });
                 let detect = rig.detect;
                 let detect_values = GpuDetectParams {
                     vertex_count: len as u32,
@@ -392,7 +399,7 @@ impl GpuEngine {
                     start,
                     len,
                     padded,
-                    bind_group,
+                    bind_groups,
                     detect_params,
                     detect_values,
                     detect_group,
@@ -412,13 +419,14 @@ impl GpuEngine {
                 samples_per_curve: k,
                 vertex_count: bindings.len(),
                 headers,
-                ctrl,
-                knots,
+                ctrl: RefCell::new(ctrl),
+                knots: RefCell::new(knots),
                 samples,
                 spans,
                 keys,
                 states,
-                frames_bg,
+                frames_bg: RefCell::new(frames_bg),
+                frames_params,
                 scan_bg,
                 spans_bg,
                 chunks,
@@ -427,10 +435,9 @@ impl GpuEngine {
                 detect_data,
                 detect_layout: layout,
                 keyed_spans: RefCell::new(None),
-                carried,
+                carried: Cell::new(carried),
                 floor: OnceLock::new(),
                 overlap_enabled: rig.detect.global && rig.detect.global_criterion == GlobalCriterion::Winding,
-                _frames_params: frames_params,
             })
         })
     }
@@ -448,15 +455,31 @@ impl GpuEngine {
         if posed.len() != self.curve_count {
             return Err(mismatch(format!("a pose of {} curves for an engine of {}", posed.len(), self.curve_count)));
         }
-        let ctrl: usize = posed.iter().map(|c| c.spline.len()).sum();
-        let knots: usize = posed.iter().map(|c| c.spline.knots.len()).sum();
-        if (ctrl * 16) as u64 > self.ctrl.size() || (knots * 4) as u64 > self.knots.size() {
+        if let Some(c) = posed.iter().find(|c| c.samples != self.samples_per_curve) {
             return Err(mismatch(format!(
-                "the pose has {ctrl} control points and {knots} knots; the engine was built for {} and {} (a rig of other curves)",
-                self.ctrl.size() / 16,
-                self.knots.size() / 4
+                "the pose has {} samples a curve; the engine was built for {} (samples_per_curve is fixed per engine)",
+                c.samples, self.samples_per_curve
             )));
         }
+        // More control points or knots than any pose before (a curve given more points, a higher
+        // degree): the buffers grow and the frames pass is rebound.
+        let ctrl: usize = posed.iter().map(|c| c.spline.len()).sum();
+        let knots: usize = posed.iter().map(|c| c.spline.knots.len()).sum();
+        if (ctrl * 16) as u64 > self.ctrl.borrow().size() || (knots * 4) as u64 > self.knots.borrow().size() {
+            let grow = |label: &str, bytes: u64, old: &RefCell<wgpu::Buffer>| {
+                if bytes > old.borrow().size() {
+                    *old.borrow_mut() = zeroed(&self.ctx, label, bytes.next_multiple_of(256));
+                }
+            };
+            grow("axdeform.ctrl", (ctrl * 16) as u64, &self.ctrl);
+            grow("axdeform.knots", (knots * 4) as u64, &self.knots);
+            *self.frames_bg.borrow_mut() = self.ctx.pipelines().frames.bind(
+                &self.ctx.device,
+                &[&self.frames_params, &self.headers, &self.ctrl.borrow(), &self.knots.borrow(), &self.samples],
+            );
+        }
+        // Another frame method: the deform build follows the pose.
+        self.carried.set(posed.iter().any(|c| c.settings.method != FrameMethod::NormalProjection));
         for (i, c) in posed.iter().enumerate() {
             if c.twist.keys.len() > MAX_KEYS || c.scale.keys.len() > MAX_KEYS {
                 return Err(Error::Gpu(format!("curve {i} has more than {MAX_KEYS} keys")));
@@ -465,8 +488,8 @@ impl GpuEngine {
         let up = CurveUpload::new(posed, self.samples_per_curve);
         let q = &self.ctx.queue;
         q.write_buffer(&self.headers, 0, bytemuck::cast_slice(&up.headers));
-        q.write_buffer(&self.ctrl, 0, bytemuck::cast_slice(&up.ctrl));
-        q.write_buffer(&self.knots, 0, bytemuck::cast_slice(&up.knots));
+        q.write_buffer(&self.ctrl.borrow(), 0, bytemuck::cast_slice(&up.ctrl));
+        q.write_buffer(&self.knots.borrow(), 0, bytemuck::cast_slice(&up.knots));
         q.write_buffer(&self.keys, 0, bytemuck::cast_slice(&up.keys));
         let spans = keyed_spans(posed, self.samples_per_curve);
         if self.keyed_spans.borrow().as_ref() != Some(&spans) {
@@ -628,7 +651,7 @@ impl GpuEngine {
             timestamp_writes: None,
         });
         pass.set_pipeline(&p.frames.pipeline);
-        pass.set_bind_group(0, &self.frames_bg, &[]);
+        pass.set_bind_group(0, &*self.frames_bg.borrow(), &[]);
         pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
         pass.set_pipeline(&p.frames_scan.pipeline);
         pass.set_bind_group(0, &self.scan_bg, &[]);
@@ -673,7 +696,8 @@ impl GpuEngine {
         let p = self.ctx.pipelines();
         self.encode_per_quad(encoder, |i| {
             let chunk = &self.chunks[i];
-            (p.deform(self.carried, chunk.stragglers.is_some()), &chunk.bind_group)
+            let carried = self.carried.get();
+            (p.deform(carried, chunk.stragglers.is_some()), &chunk.bind_groups[usize::from(carried)])
         });
         if self.chunks.iter().all(|c| c.listed.borrow().is_none()) {
             return;
