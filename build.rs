@@ -50,6 +50,7 @@ const STAGES: &[(&str, &[&str])] = &[
             "detect_overlap.wgsl",
         ],
     ),
+    ("NORMALS", &["shared/types.wgsl", "shared/dispatch.wgsl", "normals.wgsl"]),
     ("MEMORY_FLOOR", &["shared/types.wgsl", "shared/dispatch.wgsl", "shared/quads.wgsl", "memory_floor.wgsl"]),
     ("RENDER", &["render.wgsl"]),
 ];

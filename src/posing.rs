@@ -102,6 +102,9 @@ pub struct Posed {
     pub backend: String,
     pub adapter: Option<String>,
     pub positions: Vec<DVec3>,
+    /// The posed surface's area-weighted vertex normals, from the same path as the positions
+    /// (the GPU's normals pass, or `Mesh::vertex_normals` on the CPU).
+    pub normals: Vec<DVec3>,
     /// Detection, when a detector was given.
     pub detection: Option<Detection>,
 }
@@ -112,6 +115,7 @@ pub fn pose_on(
     backend: Backend,
     ctx: Option<&GpuContext>,
     scene: &BoundScene,
+    triangles: &[[u32; 3]],
     detector: Option<&Detector>,
     timings: &mut BTreeMap<String, f64>,
     notes: &mut Vec<String>,
@@ -122,11 +126,8 @@ pub fn pose_on(
         backend,
         ctx,
         notes,
-        |ctx| {
-            let (positions, detection) = pose_gpu(ctx, scene, detector, &mut gpu_timings, &mut gpu_notes)?;
-            Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, detection })
-        },
-        || pose_cpu(scene, detector, timings),
+        |ctx| pose_gpu(ctx, scene, triangles, detector, &mut gpu_timings, &mut gpu_notes),
+        || pose_cpu(scene, triangles, detector, timings),
     )?;
     if done.backend == "gpu" {
         timings.extend(gpu_timings);
@@ -137,6 +138,7 @@ pub fn pose_on(
 
 fn pose_cpu(
     scene: &BoundScene,
+    triangles: &[[u32; 3]],
     detector: Option<&Detector>,
     timings: &mut BTreeMap<String, f64>,
 ) -> Result<Posed, Error> {
@@ -164,18 +166,31 @@ fn pose_cpu(
         timings.insert("detect".to_owned(), ms(clock));
         found
     });
-    Ok(Posed { backend: "cpu".to_owned(), adapter: None, positions, detection })
+    let clock = Instant::now();
+    let normals = crate::mesh::Mesh { positions: positions.clone(), triangles: triangles.to_vec() }.vertex_normals();
+    timings.insert("normals".to_owned(), ms(clock));
+    Ok(Posed { backend: "cpu".to_owned(), adapter: None, positions, normals, detection })
 }
 
 fn pose_gpu(
     ctx: &GpuContext,
     scene: &BoundScene,
+    triangles: &[[u32; 3]],
     detector: Option<&Detector>,
     timings: &mut BTreeMap<String, f64>,
     notes: &mut Vec<String>,
-) -> Result<(Vec<DVec3>, Option<Detection>), Error> {
+) -> Result<Posed, Error> {
     let clock = Instant::now();
     let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    // Normals on the GPU where the mesh fits one storage binding (else from the CPU, said).
+    let gpu_normals = match engine.set_faces(triangles) {
+        Ok(()) => true,
+        Err(e @ Error::Usage { .. }) => {
+            notes.push(format!("{e}"));
+            false
+        }
+        Err(e) => return Err(e),
+    };
     // With detection the deform pass writes the fold bits as it goes.
     engine.set_detection(detector.is_some(), &scene.rig);
     fault_point(ctx);
@@ -190,6 +205,11 @@ fn pose_gpu(
     let clock = Instant::now();
     ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
     timings.insert("deform".to_owned(), ms(clock));
+    if gpu_normals {
+        let clock = Instant::now();
+        ctx.checked("normals", || engine.run(|e| engine.encode_normals(e)))?;
+        timings.insert("normals".to_owned(), ms(clock));
+    }
     let mut flags = None;
     let mut broad_tables = None;
     if let Some(d) = detector {
@@ -207,6 +227,11 @@ fn pose_gpu(
     let clock = Instant::now();
     let out = engine.read_positions()?;
     let positions: Vec<DVec3> = out.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect();
+    let normals: Vec<DVec3> = if gpu_normals {
+        engine.read_normals()?.iter().map(|n| DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64)).collect()
+    } else {
+        crate::mesh::Mesh { positions: positions.clone(), triangles: triangles.to_vec() }.vertex_normals()
+    };
     timings.insert("readback".to_owned(), ms(clock));
     let detection = match (detector, flags, broad_tables) {
         (Some(d), Some(mut flags), Some((broad, tables))) => {
@@ -224,7 +249,7 @@ fn pose_gpu(
         }
         _ => None,
     };
-    Ok((positions, detection))
+    Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, normals, detection })
 }
 
 fn ms(since: Instant) -> f64 {

@@ -13,7 +13,9 @@ use crate::common::{assert_close, gpu, rig};
 fn one_engine_follows_poses_that_change_anything_the_rig_can() {
     let Some(ctx) = gpu("one_engine_follows_poses_that_change_anything_the_rig_can") else { return };
     let mesh = shapes::tube(-0.1, 3.1, 0.25, 60, 12);
-    let base = rig(r#"{"version":1,"samples_per_curve":512,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#);
+    let base = rig(
+        r#"{"version":1,"samples_per_curve":512,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#,
+    );
     let scene = BoundScene::bind(base.clone(), mesh.positions.clone());
     let engine = GpuEngine::new(ctx, &base, &scene.bindings, &scene.rest_positions).unwrap();
     // Each pose is a rig value of the same curve with something else changed: more control
@@ -33,8 +35,120 @@ fn one_engine_follows_poses_that_change_anything_the_rig_can() {
         let pose = rig(&format!(r#"{{"version":1,"samples_per_curve":512,"curves":[{{"name":"rod",{curve}}}]}}"#));
         let (_, tables) = scene.pose(&pose).unwrap();
         let cpu = scene.deform_cpu(&tables);
-        engine.pose(&hierarchy::resolve(&pose, &scene.rest_tables).unwrap()).unwrap_or_else(|e| panic!("pose {i}: {e}"));
+        engine
+            .pose(&hierarchy::resolve(&pose, &scene.rest_tables).unwrap())
+            .unwrap_or_else(|e| panic!("pose {i}: {e}"));
         let got = engine.read_positions().unwrap();
         assert_close(&format!("pose {i}: {curve}"), &cpu, &got, 1e-5 * bbox_diagonal(&cpu));
+    }
+}
+
+/// Angle in radians between two directions (π/2 where either is zero).
+fn angle(a: glam::DVec3, b: glam::DVec3) -> f64 {
+    if a.length() == 0.0 || b.length() == 0.0 {
+        return std::f64::consts::FRAC_PI_2;
+    }
+    a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos()
+}
+
+fn v3(p: [f32; 3]) -> glam::DVec3 {
+    glam::DVec3::new(p[0].into(), p[1].into(), p[2].into())
+}
+
+#[test]
+fn gpu_normals_equal_the_cpus_on_smooth_surfaces() {
+    let Some(ctx) = gpu("gpu_normals_equal_the_cpus_on_smooth_surfaces") else { return };
+    let tube = shapes::tube(0.0, 4.0, 0.3, 120, 24);
+    let torus = shapes::torus(2.0, 0.4, 96, 16);
+    let rods = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+        "pose":{"control_points":[[0,0,0],[1,0.8,0],[2,0,0.8],[3,-0.6,0],[4,0,0]]},
+        "twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":200}]},"scale":{"keys":[{"t":0,"value":1},{"t":1,"value":0.6}]}}]}"#;
+    let ring = format!(
+        r#"{{"version":1,"curves":[{{"name":"ring","closed":true,"through_points":{},"pose":{{"through_points":{}}},
+        "twist":{{"interpolation":"cubic","keys":[{{"t":0,"degrees":0}},{{"t":0.5,"degrees":180}}]}}}}]}}"#,
+        crate::common::points_json(&crate::common::circle_points(12, 2.0)),
+        crate::common::points_json(
+            &crate::common::circle_points(12, 2.0)
+                .iter()
+                .enumerate()
+                .map(|(i, p)| *p + glam::DVec3::Y * (0.3 * (i as f64).sin()))
+                .collect::<Vec<_>>()
+        ),
+    );
+    for (name, mesh, json) in [("tube", tube, rods.to_owned()), ("torus", torus, ring)] {
+        let scene = BoundScene::bind(rig(&json), mesh.positions.clone());
+        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        engine.set_faces(&mesh.triangles).unwrap();
+        engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
+        let gpu_normals = engine.read_normals().unwrap();
+        let gpu_positions: Vec<glam::DVec3> = engine.read_positions().unwrap().into_iter().map(v3).collect();
+        // The pass itself: the CPU's normals of the very positions the GPU posed.
+        let same_input = axdeform::mesh::Mesh { positions: gpu_positions, triangles: mesh.triangles.clone() };
+        // The contract: the CPU reference's normals of its own (f64) pose.
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
+        let reference =
+            axdeform::mesh::Mesh { positions: scene.deform_cpu(&tables), triangles: mesh.triangles.clone() };
+        for (what, cpu) in [("same positions", same_input.vertex_normals()), ("CPU pose", reference.vertex_normals())] {
+            let worst = cpu.iter().zip(&gpu_normals).map(|(c, g)| angle(*c, v3(*g))).fold(0.0, f64::max);
+            assert!(worst < 1e-4, "{name}, {what}: normals differ by up to {worst:e} rad");
+        }
+        // Unit length, and pointing out of the tube/torus (the faces' winding).
+        assert!(gpu_normals.iter().all(|n| (v3(*n).length() - 1.0).abs() < 1e-5), "{name}: unit normals");
+    }
+    // A triangle naming a vertex past the mesh is refused.
+    let scene = BoundScene::bind(rig(rods), shapes::tube(0.0, 4.0, 0.3, 4, 4).positions);
+    let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    let e = engine.set_faces(&[[0, 1, 999]]).unwrap_err().to_string();
+    assert!(e.contains("GpuEngine::set_faces: triangle [0, 1, 999] names a vertex past the engine's 18"), "{e}");
+    assert!(engine.read_normals().is_err(), "no normals before faces");
+}
+
+#[test]
+fn an_app_owns_its_engine_on_its_own_device_and_poses_without_waiting() {
+    if gpu("an_app_owns_its_engine_on_its_own_device_and_poses_without_waiting").is_none() {
+        return;
+    }
+    // The app opens the device itself (as a window would) and hands axdeform clones of it.
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())).unwrap();
+    let (device, queue) = pollster::block_on(
+        adapter.request_device(&wgpu::DeviceDescriptor { required_limits: adapter.limits(), ..Default::default() }),
+    )
+    .unwrap();
+    struct App {
+        engine: GpuEngine,
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        scene: BoundScene,
+    }
+    let ctx = axdeform::gpu::GpuContext::from_device(device.clone(), queue.clone(), adapter.get_info());
+    let mesh = shapes::tube(0.0, 3.0, 0.25, 40, 12);
+    let scene = BoundScene::bind(
+        rig(r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#),
+        mesh.positions.clone(),
+    );
+    let mut engine = GpuEngine::new(&ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    engine.set_faces(&mesh.triangles).unwrap();
+    drop(ctx); // the engine keeps its own handle
+    let mut app = App { engine, device, queue, scene };
+    for frame in 0..4 {
+        // Move a handle, record the pose into the app's own encoder, submit, read back later.
+        let lift = 0.2 * frame as f64;
+        app.scene.rig.curves[0].handles =
+            vec![axdeform::frames::Handle::at(0.5).position(glam::DVec3::new(1.5, lift, 0.0))];
+        let posed = hierarchy::resolve(&app.scene.rig, &app.scene.rest_tables).unwrap();
+        let mut encoder = app.device.create_command_encoder(&Default::default());
+        app.engine.encode_pose(&mut encoder, &posed).unwrap();
+        app.queue.submit([encoder.finish()]);
+        let pending = app.engine.read_positions_async();
+        let got = loop {
+            if let Some(r) = pending.poll() {
+                break r.unwrap();
+            }
+            std::thread::yield_now();
+        };
+        let (_, tables) = app.scene.pose(&app.scene.rig).unwrap();
+        let cpu = app.scene.deform_cpu(&tables);
+        assert_close(&format!("frame {frame}"), &cpu, &got, 1e-5 * bbox_diagonal(&cpu));
     }
 }

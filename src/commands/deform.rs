@@ -67,7 +67,9 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
         None => None,
     };
     let detector = args.detect.then(|| Detector::of_scene(&scene, &rest.triangles));
-    let done = pose_on(args.backend, ctx.as_ref(), &scene, detector.as_ref(), &mut timings, &mut notes)?;
+    let done =
+        pose_on(args.backend, ctx.as_ref(), &scene, &rest.triangles, detector.as_ref(), &mut timings, &mut notes)?;
+    let normals = done.normals;
     let out_mesh = Mesh { positions: done.positions, triangles: rest.triangles.clone() };
     if let Some(vertex) = out_mesh.positions.iter().position(|v| !v.is_finite()) {
         return Err(Error::NonFinite { backend: done.backend, vertex });
@@ -86,7 +88,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     report.detection = detection;
     // All outputs or none: each is written to a temporary file, and they are renamed together.
     let mut outputs = crate::output::Outputs::new();
-    mesh::stage_mesh(&mut outputs, &args.out, &out_mesh, colors.as_deref())?;
+    mesh::stage_mesh_with_normals(&mut outputs, &args.out, &out_mesh, &normals, colors.as_deref())?;
     if let (Some(png), Some(ctx)) = (&args.png, &picture) {
         super::demo::stage_scene_png(&mut outputs, ctx, &scene, &out_mesh, colors.as_deref(), None, png)?;
     }

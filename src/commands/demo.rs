@@ -232,13 +232,15 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let detector = Detector::of_scene(&scene, &s.mesh.triangles);
         let mut timings = std::collections::BTreeMap::new();
         let mut notes = opening.clone();
-        let done = pose_on(backend, ctx.as_ref(), &scene, Some(&detector), &mut timings, &mut notes)?;
+        let done =
+            pose_on(backend, ctx.as_ref(), &scene, &s.mesh.triangles, Some(&detector), &mut timings, &mut notes)?;
         let found = done.detection.clone().unwrap_or_default();
         let colors = super::report::detection_colors(done.positions.len(), &found);
         let (backend_name, adapter) = (done.backend, done.adapter);
+        let normals = done.normals;
         let posed = Mesh { positions: done.positions, triangles: s.mesh.triangles.clone() };
         let mesh_path: PathBuf = out.join(format!("{}.ply", s.name));
-        mesh::stage_mesh(&mut outputs, &mesh_path, &posed, Some(&colors))?;
+        mesh::stage_mesh_with_normals(&mut outputs, &mesh_path, &posed, &normals, Some(&colors))?;
         if let Some(ctx) = ctx.as_ref().or(picture_ctx.as_ref()).filter(|_| pictures) {
             let clock = Instant::now();
             let png = out.join(format!("{}.png", s.name));

@@ -75,6 +75,74 @@ struct ListedPass {
     _vertices: wgpu::Buffer,
 }
 
+/// A read-back in flight ([`GpuEngine::read_positions_async`]): nothing blocks; poll it.
+pub struct PendingRead<T> {
+    ctx: GpuContext,
+    staging: wgpu::Buffer,
+    count: usize,
+    state: std::sync::Arc<std::sync::Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>,
+    _t: std::marker::PhantomData<T>,
+}
+
+impl<T: bytemuck::Pod> PendingRead<T> {
+    /// Polls the device once without blocking: `None` while the copy is in flight, then the
+    /// values (mesh order), or the error that ended the read (a lost device, say).
+    pub fn poll(&self) -> Option<Result<Vec<T>, Error>> {
+        if self.ctx.is_lost() {
+            return Some(Err(Error::Gpu(format!("device lost on {}", self.ctx.adapter_name()))));
+        }
+        let _ = self.ctx.device.poll(wgpu::PollType::Poll);
+        let state = self.state.lock().expect("read-back state").clone()?;
+        Some(match state {
+            Err(e) => Err(Error::Gpu(format!("mapping the read-back buffer: {e}"))),
+            Ok(()) => {
+                let bytes = match self.staging.get_mapped_range(..) {
+                    Ok(view) => view.to_vec(),
+                    Err(e) => return Some(Err(Error::Gpu(format!("mapping: {e}")))),
+                };
+                self.staging.unmap();
+                Ok(bytemuck::pod_collect_to_vec::<u8, T>(&bytes)[..self.count].to_vec())
+            }
+        })
+    }
+}
+
+/// The normals pass (`wgsl/normals.wgsl`) and what it reads: the faces around each vertex.
+struct NormalsPass {
+    /// 3 × f32 a vertex, mesh order (the positions' layout).
+    normals: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    _params: wgpu::Buffer,
+    _offsets: wgpu::Buffer,
+    _ring: wgpu::Buffer,
+}
+
+/// The faces around each vertex, CSR: `offsets[v]..offsets[v + 1]` index `ring`, which holds the
+/// other two corners of each face on v in the face's winding order (so every corner's cross
+/// product points the face's way).
+#[must_use]
+pub fn vertex_rings(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let mut offsets = vec![0u32; vertex_count + 1];
+    for t in triangles {
+        for &v in t {
+            offsets[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..vertex_count {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut fill = offsets.clone();
+    let mut ring = vec![[0u32; 2]; triangles.len() * 3];
+    for t in triangles {
+        for c in 0..3 {
+            let v = t[c] as usize;
+            ring[fill[v] as usize] = [t[(c + 1) % 3], t[(c + 2) % 3]];
+            fill[v] += 1;
+        }
+    }
+    (offsets, ring)
+}
+
 /// The span (curve·K + k) the deform pass reads for a vertex: `span_of` in
 /// `wgsl/shared/span_lcf.wgsl`, in the same f32 arithmetic.
 fn span_index(b: &GpuBinding, k: u32) -> u32 {
@@ -168,6 +236,8 @@ pub struct GpuEngine {
     positions: wgpu::Buffer,
     /// The detect flags of every vertex, mesh order, one u32 each ([`GpuEngine::flags`]).
     flags: wgpu::Buffer,
+    /// The normals pass, once the engine has the mesh's faces ([`GpuEngine::set_faces`]).
+    normals: Option<NormalsPass>,
     /// Sections, caps and the pose's broad phase (`detect_data` in `wgsl/shared/detect_bindings.wgsl`).
     detect_data: wgpu::Buffer,
     detect_layout: DetectLayout,
@@ -432,6 +502,7 @@ impl GpuEngine {
                 chunks,
                 positions,
                 flags,
+                normals: None,
                 detect_data,
                 detect_layout: layout,
                 keyed_spans: RefCell::new(None),
@@ -496,6 +567,105 @@ impl GpuEngine {
             self.build_listed(&spans);
             *self.keyed_spans.borrow_mut() = Some(spans);
         }
+        Ok(())
+    }
+
+    /// Gives the engine the mesh's triangles (once per rest state, like the bindings): uploads the
+    /// faces around each vertex, so [`GpuEngine::encode_normals`] can compute the posed
+    /// surface's normals on the GPU. The normals pass reads the positions buffer whole, so the
+    /// mesh must fit one storage binding (lavapipe: 128 MiB, 11 M vertices); larger meshes are
+    /// an error here, and their normals come from the CPU.
+    pub fn set_faces(&mut self, triangles: &[[u32; 3]]) -> Result<(), Error> {
+        let n = self.vertex_count;
+        if let Some(t) = triangles.iter().find(|t| t.iter().any(|&v| v as usize >= n)) {
+            return Err(Error::Usage {
+                place: "GpuEngine::set_faces".into(),
+                message: format!("triangle {t:?} names a vertex past the engine's {n}"),
+            });
+        }
+        let limit = self.ctx.limits.max_storage_buffer_binding_size;
+        if self.positions.size() > limit {
+            return Err(Error::Usage {
+                place: "GpuEngine::set_faces".into(),
+                message: format!(
+                    "{n} vertices' positions ({} bytes) exceed one storage binding ({limit} bytes): normals of this mesh come from the CPU",
+                    self.positions.size()
+                ),
+            });
+        }
+        let (offsets, ring) = vertex_rings(n, triangles);
+        let ctx = self.ctx.clone();
+        let pass = ctx.checked("uploading the faces", || {
+            let usage = wgpu::BufferUsages::STORAGE;
+            let params = ctx.buffer_with(
+                "axdeform.normals_params",
+                bytemuck::bytes_of(&GpuNormalsParams { vertex_count: n as u32, _pad0: 0, _pad1: 0, _pad2: 0 }),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let offsets = ctx.buffer_with("axdeform.ring_offsets", bytemuck::cast_slice(&offsets), usage);
+            let ring_buf = if ring.is_empty() {
+                zeroed(&ctx, "axdeform.ring", 16)
+            } else {
+                ctx.buffer_with("axdeform.ring", bytemuck::cast_slice(&ring), usage)
+            };
+            let normals = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("axdeform.normals"),
+                size: self.positions.size(),
+                usage: self.positions.usage(),
+                mapped_at_creation: false,
+            });
+            let bind_group =
+                ctx.pipelines().normals.bind(&ctx.device, &[&params, &self.positions, &offsets, &ring_buf, &normals]);
+            Ok(NormalsPass { normals, bind_group, _params: params, _offsets: offsets, _ring: ring_buf })
+        })?;
+        self.normals = Some(pass);
+        Ok(())
+    }
+
+    /// Records the normals pass (after a deform pass): the posed surface's area-weighted vertex
+    /// normals into [`GpuEngine::normals`]. Nothing before [`GpuEngine::set_faces`].
+    pub fn encode_normals(&self, encoder: &mut wgpu::CommandEncoder) {
+        let Some(pass_data) = &self.normals else { return };
+        if self.vertex_count == 0 {
+            return;
+        }
+        let p = self.ctx.pipelines();
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(p.normals.label), timestamp_writes: None });
+        pass.set_pipeline(&p.normals.pipeline);
+        pass.set_bind_group(0, &pass_data.bind_group, &[]);
+        self.dispatch(&mut pass, self.vertex_count as u32);
+    }
+
+    /// The posed normals: vertex i's unit normal at bytes 12·i as three f32, mesh order (the
+    /// positions' layout and usage; zero where no face around the vertex has area). None before
+    /// [`GpuEngine::set_faces`].
+    #[must_use]
+    pub fn normals(&self) -> Option<&wgpu::Buffer> {
+        self.normals.as_ref().map(|n| &n.normals)
+    }
+
+    /// The posed normals of every vertex, in mesh order (blocking).
+    pub fn read_normals(&self) -> Result<Vec<[f32; 3]>, Error> {
+        let buffer = self.normals().ok_or_else(|| Error::Usage {
+            place: "GpuEngine::read_normals".into(),
+            message: "no faces given: call set_faces first".into(),
+        })?;
+        self.read_per_vertex(buffer)
+    }
+
+    /// Uploads a pose and records its passes into the caller's encoder — frames, deform, and the
+    /// normals once the engine has faces — without waiting: the pose's positions (and normals)
+    /// are in [`GpuEngine::positions`] when the caller's command buffer has run. Per pose the CPU
+    /// writes only per-curve data (control points, knots, keys: [`GpuEngine::upload_pose`]) and,
+    /// when a key's interval changes, the listed pass's vertex list. Detection needs more CPU per
+    /// pose (the broad phase over curve samples, then [`GpuEngine::upload_detection`] and
+    /// [`GpuEngine::encode_detect`]), none of it per vertex unless something is flagged.
+    pub fn encode_pose(&self, encoder: &mut wgpu::CommandEncoder, posed: &[PosedCurve]) -> Result<(), Error> {
+        self.upload_pose(posed)?;
+        self.encode_frames(encoder);
+        self.encode_deform(encoder);
+        self.encode_normals(encoder);
         Ok(())
     }
 
@@ -774,7 +944,7 @@ impl GpuEngine {
             return Ok(Vec::new());
         }
         let bytes = self.read_buffer(buffer, (self.vertex_count * size_of::<T>()) as u64)?;
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
     /// A chunk's part of the positions buffer.
@@ -810,15 +980,50 @@ impl GpuEngine {
         self.read_per_vertex(&self.flags)
     }
 
-    /// Uploads a pose and runs frames and deform, waiting for the GPU.
+    /// Uploads a pose and runs its passes ([`GpuEngine::encode_pose`]), waiting for the GPU: the
+    /// CLI's and the tests' way; an app records [`GpuEngine::encode_pose`] into its own frame.
     pub fn pose(&self, posed: &[PosedCurve]) -> Result<(), Error> {
         self.ctx.checked("posing", || {
-            self.upload_pose(posed)?;
-            self.run(|e| {
-                self.encode_frames(e);
-                self.encode_deform(e);
-            })
+            let mut encoder = self
+                .ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("axdeform.pose") });
+            self.encode_pose(&mut encoder, posed)?;
+            self.ctx.queue.submit([encoder.finish()]);
+            self.ctx.wait()
         })
+    }
+
+    /// Starts reading the posed positions back without waiting: records a copy into a staging
+    /// buffer, submits it, and asks for the mapping. Poll the returned [`PendingRead`] (it polls
+    /// the device without blocking) once a frame; it yields the positions, in mesh order, when the
+    /// GPU has got there.
+    pub fn read_positions_async(&self) -> PendingRead<[f32; 3]> {
+        self.read_async(&self.positions)
+    }
+
+    /// [`GpuEngine::read_positions_async`] for the detect flags.
+    pub fn read_flags_async(&self) -> PendingRead<u32> {
+        self.read_async(&self.flags)
+    }
+
+    fn read_async<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer) -> PendingRead<T> {
+        let size = ((self.vertex_count * size_of::<T>()) as u64).max(4);
+        let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("axdeform.readback_async"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
+        self.ctx.queue.submit([encoder.finish()]);
+        let state = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let done = state.clone();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            *done.lock().expect("read-back state") = Some(r);
+        });
+        PendingRead { ctx: self.ctx.clone(), staging, count: self.vertex_count, state, _t: std::marker::PhantomData }
     }
 
     /// Records with `f`, submits, and waits.
@@ -862,20 +1067,20 @@ impl GpuEngine {
     pub fn read_spans(&self) -> Result<Vec<GpuSpan>, Error> {
         let bytes =
             self.read_buffer(&self.spans, (self.curve_count * self.samples_per_curve * size_of::<GpuSpan>()) as u64)?;
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
     /// The posed LCF tables, `samples_per_curve` samples per curve.
     pub fn read_samples(&self) -> Result<Vec<GpuSample>, Error> {
         let bytes = self
             .read_buffer(&self.samples, (self.curve_count * self.samples_per_curve * size_of::<GpuSample>()) as u64)?;
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
     /// Per-curve arc length and RMF closing angle.
     pub fn read_states(&self) -> Result<Vec<GpuCurveState>, Error> {
         let bytes = self.read_buffer(&self.states, (self.curve_count * size_of::<GpuCurveState>()) as u64)?;
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 }
 

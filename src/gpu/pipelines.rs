@@ -36,6 +36,7 @@ pub struct Pipelines {
     deform: [[Stage; 2]; 2],
     pub deform_listed: Stage,
     pub detect_overlap: Stage,
+    pub normals: Stage,
 }
 
 /// Bindings of `wgsl/frames.wgsl`: params, curves, ctrl, knots, samples.
@@ -60,6 +61,9 @@ pub const LISTED_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
     Slot::ReadWrite,
 ];
+
+/// Bindings of `wgsl/normals.wgsl`: params, positions, offsets, ring, normals.
+pub const NORMALS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
 
 /// Bindings of `wgsl/memory_floor.wgsl` (benchmarks only): params, bindings, deformed.
 pub const FLOOR_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadWrite];
@@ -103,6 +107,7 @@ impl Pipelines {
             }),
             deform_listed: Stage::new(device, "axdeform.deform_listed", shaders::DEFORM_LISTED, LISTED_SLOTS),
             detect_overlap: Stage::new(device, "axdeform.detect_overlap", shaders::DETECT_OVERLAP, DETECT_SLOTS),
+            normals: Stage::new(device, "axdeform.normals", shaders::NORMALS, NORMALS_SLOTS),
         }
     }
 

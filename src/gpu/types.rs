@@ -167,6 +167,16 @@ const _: () = assert!(size_of::<GpuBinding>() == 24);
 const _: () = assert!(size_of::<GpuFramesParams>() == 16);
 const _: () = assert!(size_of::<GpuDeformParams>() == 16);
 
+/// Mirrors `NormalsParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuNormalsParams {
+    pub vertex_count: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
 impl GpuBinding {
     /// The binding as the GPU reads it, t wrapped into [0, 1) on a closed curve (the deform pass
     /// finds the vertex's span from t by clamping).

@@ -130,11 +130,22 @@ pub fn stage_mesh(
     mesh: &Mesh,
     colors: Option<&[[f32; 3]]>,
 ) -> Result<(), Error> {
+    stage_mesh_with_normals(outputs, path, mesh, &mesh.vertex_normals(), colors)
+}
+
+/// [`stage_mesh`] with the normals given (the posing path's own: the GPU's normals pass when
+/// the GPU posed), one a vertex.
+pub fn stage_mesh_with_normals(
+    outputs: &mut crate::output::Outputs,
+    path: &Path,
+    mesh: &Mesh,
+    normals: &[DVec3],
+    colors: Option<&[[f32; 3]]>,
+) -> Result<(), Error> {
     check_output_path(path)?;
-    let normals = mesh.vertex_normals();
     let ext = extension(path);
     outputs.stage(path, |w| {
-        if ext == "obj" { obj::write_obj(w, mesh, &normals, colors) } else { ply::write_ply(w, mesh, &normals, colors) }
+        if ext == "obj" { obj::write_obj(w, mesh, normals, colors) } else { ply::write_ply(w, mesh, normals, colors) }
     })
 }
 

@@ -166,3 +166,11 @@ const VANISH: f32 = 1e-9;
 // Relative |c' × c''| below which a curve counts as straight (Frenet, principal normal): chosen
 // above f32 rounding so both backends agree (`STRAIGHT` in `src/frames/methods.rs`).
 const STRAIGHT: f32 = 1e-5;
+
+// Parameters of the normals pass (wgsl/normals.wgsl).
+struct NormalsParams {
+    vertex_count: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
