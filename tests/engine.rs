@@ -152,3 +152,31 @@ fn an_app_owns_its_engine_on_its_own_device_and_poses_without_waiting() {
         assert_close(&format!("frame {frame}"), &cpu, &got, 1e-5 * bbox_diagonal(&cpu));
     }
 }
+
+/// `examples/embed.rs` as a user runs it: its own device, poses drawn from the engine's buffers
+/// into an offscreen texture, the last frame written as a PNG (headless, on lavapipe in CI).
+#[test]
+fn the_embed_example_draws_from_the_engines_buffers() {
+    if gpu("the_embed_example_draws_from_the_engines_buffers").is_none() {
+        return;
+    }
+    // `cargo test` builds the examples beside the test binaries (target/<profile>/examples).
+    let exe = std::env::current_exe().unwrap();
+    let example = exe.parent().and_then(|d| d.parent()).unwrap().join("examples").join("embed");
+    assert!(example.exists(), "{} was not built (cargo test builds examples)", example.display());
+    let out = crate::common::scratch("embed_example").join("embed.png");
+    let o =
+        std::process::Command::new(&example).arg(&out).env("XDG_RUNTIME_DIR", std::env::temp_dir()).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let pixels = &buf[..info.buffer_size()];
+    // The shaded tube is blue on white: count it, and check it is lit (not one flat colour).
+    let blue: Vec<&[u8]> = pixels.chunks(4).filter(|p| p[2] > 120 && p[2] as u32 > p[0] as u32 + 40).collect();
+    let share = blue.len() as f64 / (pixels.len() / 4) as f64;
+    assert!((0.03..0.6).contains(&share), "the tube covers {:.1}% of the picture", share * 100.0);
+    let (lo, hi) = blue.iter().fold((255, 0), |(lo, hi), p| (lo.min(p[2]), hi.max(p[2])));
+    assert!(hi - lo > 40, "shaded by its normals: blue from {lo} to {hi}");
+}
