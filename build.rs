@@ -53,6 +53,7 @@ const STAGES: &[(&str, &[&str])] = &[
     ("NORMALS", &["shared/types.wgsl", "shared/dispatch.wgsl", "normals.wgsl"]),
     ("MEMORY_FLOOR", &["shared/types.wgsl", "shared/dispatch.wgsl", "shared/quads.wgsl", "memory_floor.wgsl"]),
     ("RENDER", &["render.wgsl"]),
+    ("DRAW", &["draw.wgsl"]),
 ];
 
 fn main() {

@@ -353,3 +353,173 @@ pub fn stage_png(
         writer.finish().map_err(std::io::Error::other)
     })
 }
+
+/// Draws a mesh straight from GPU buffers — an engine's positions and normals (3 × f32 a vertex,
+/// `GpuEngine::positions`, `GpuEngine::normals`) — into an offscreen colour and depth target,
+/// with the mesh's own triangles as the index buffer: what an app's frame does, and the `draw`
+/// stage `axdeform bench` times. Nothing is read back.
+pub struct BufferDraw {
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    _camera: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+    _color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    _depth: wgpu::Texture,
+    depth_view: wgpu::TextureView,
+}
+
+impl BufferDraw {
+    /// A target of `width` × `height` framing the box `framing` (lo, hi) as [`render_rgba`] does.
+    #[must_use]
+    pub fn new(ctx: &GpuContext, triangles: &[[u32; 3]], framing: (DVec3, DVec3), width: u32, height: u32) -> Self {
+        let device = &ctx.device;
+        let (lo, hi) = framing;
+        let centre = ((lo + hi) * 0.5).as_vec3();
+        let radius = (((hi - lo).length() * 0.5) as f32).max(1e-6);
+        let fov = 40f32.to_radians();
+        let fit = (fov * 0.5).tan().min((fov * 0.5).tan() * width as f32 / height as f32);
+        let distance = radius / fit * 1.05;
+        let dir = Vec3::new(0.55, 0.45, 1.0).normalize();
+        let view = glam::camera::rh::view::look_at_mat4(centre + dir * distance, centre, Vec3::Y);
+        let proj = glam::camera::rh::proj::directx::perspective(
+            fov,
+            width as f32 / height as f32,
+            distance * 0.05,
+            distance * 4.0,
+        );
+        let light = Vec3::new(0.3, 0.8, 0.5).normalize();
+        let mut camera = (proj * view).to_cols_array().to_vec();
+        camera.extend([light.x, light.y, light.z, 0.0]);
+        let camera_buf =
+            ctx.buffer_with("axdeform.draw.camera", bytemuck::cast_slice(&camera), wgpu::BufferUsages::UNIFORM);
+        let flat: Vec<u32> = triangles.iter().flatten().copied().collect();
+        let indices = ctx.buffer_with(
+            "axdeform.draw.indices",
+            if flat.is_empty() { &[0u8; 12] } else { bytemuck::cast_slice(&flat) },
+            wgpu::BufferUsages::INDEX,
+        );
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("axdeform.draw"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("axdeform.draw"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: camera_buf.as_entire_binding() }],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("axdeform.draw"),
+            source: wgpu::ShaderSource::Wgsl(shaders::DRAW.into()),
+        });
+        let (color_format, depth_format) = (wgpu::TextureFormat::Rgba8UnormSrgb, wgpu::TextureFormat::Depth32Float);
+        let position = wgpu::vertex_attr_array![0 => Float32x3];
+        let normal = wgpu::vertex_attr_array![1 => Float32x3];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("axdeform.draw"),
+            layout: Some(&device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("axdeform.draw"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            })),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[
+                    Some(wgpu::VertexBufferLayout {
+                        array_stride: 12,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &position,
+                    }),
+                    Some(wgpu::VertexBufferLayout {
+                        array_stride: 12,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &normal,
+                    }),
+                ],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: depth_format,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(color_format.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let target = |format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("axdeform.draw.target"),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = target(color_format, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+        let depth = target(depth_format, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let (color_view, depth_view) = (color.create_view(&Default::default()), depth.create_view(&Default::default()));
+        Self {
+            pipeline,
+            bind_group,
+            _camera: camera_buf,
+            indices,
+            index_count: flat.len() as u32,
+            _color: color,
+            color_view,
+            _depth: depth,
+            depth_view,
+        }
+    }
+
+    /// Records the draw of the mesh whose positions and normals are in these buffers.
+    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder, positions: &wgpu::Buffer, normals: &wgpu::Buffer) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("axdeform.draw"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::WHITE), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth_view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_vertex_buffer(0, positions.slice(..));
+        pass.set_vertex_buffer(1, normals.slice(..));
+        pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..self.index_count, 0, 0..1);
+    }
+}

@@ -215,23 +215,31 @@ fn meshes_too_large_for_memory_are_refused() {
 
 #[test]
 fn bench_json_has_the_contract_fields() {
-    let o = axdeform()
-        .args(["bench", "--vertices", "20000", "--frames", "3", "--backend", "cpu", "--json"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(r["backend"], "cpu");
-    assert_eq!(r["frames"], 3);
-    assert!(r["vertices"].as_u64().unwrap() >= 19_000);
-    for stage in ["bind", "frames", "deform", "detect"] {
-        assert!(r["stages"][stage]["ms"].as_f64().unwrap() > 0.0, "{stage}");
-        assert!(r["stages"][stage]["vertices_per_s"].as_f64().unwrap() > 0.0, "{stage}");
+    let with_gpu = crate::common::gpu("bench_json_has_the_contract_fields").is_some();
+    for backend in if with_gpu { vec!["cpu", "gpu"] } else { vec!["cpu"] } {
+        let o = axdeform()
+            .args(["bench", "--vertices", "20000", "--frames", "3", "--backend", backend, "--json"])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(r["backend"], backend);
+        assert_eq!(r["frames"], 3);
+        assert!(r["vertices"].as_u64().unwrap() >= 19_000);
+        let mut stages = vec!["bind", "frames", "deform", "detect", "normals"];
+        if backend == "gpu" {
+            stages.extend(["upload", "readback", "draw"]);
+        }
+        for stage in stages {
+            assert!(r["stages"][stage]["ms"].as_f64().unwrap() > 0.0, "{backend} {stage}");
+            assert!(r["stages"][stage]["vertices_per_s"].as_f64().unwrap() > 0.0, "{backend} {stage}");
+        }
+        for key in ["pose_ms", "frame_ms", "frame_ms_with_detection", "bandwidth_gbs", "ceiling_vertices_per_s"] {
+            assert!(r[key].as_f64().unwrap() > 0.0, "{backend} {key}");
+        }
+        assert!(r["ceiling_source"].as_str().unwrap().contains("copy"), "{}", r["ceiling_source"]);
+        assert_eq!(r["bytes_per_vertex"], 40, "binding read, position and detect flags written");
     }
-    for key in ["pose_ms", "bandwidth_gbs", "ceiling_vertices_per_s"] {
-        assert!(r[key].as_f64().unwrap() > 0.0, "{key}");
-    }
-    assert_eq!(r["bytes_per_vertex"], 40, "binding read, position and detect flags written");
     let bad = run(&["bench", "--vertices", "3"]);
     assert_eq!(bad.0, 2, "{}", bad.1);
 }

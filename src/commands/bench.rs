@@ -40,10 +40,20 @@ pub struct BenchReport {
     pub stages: BTreeMap<String, StageTime>,
     /// Median of frames + deform + detect per new pose.
     pub pose_ms: f64,
+    /// Median of one real-time frame with no read-back: pose (frames + deform) + normals + draw,
+    /// detection off, recorded into one command buffer and waited for. The CPU path has no draw:
+    /// its frame is frames + deform + normals.
+    pub frame_ms: f64,
+    /// The same frame with detection on (its flags are read back: the CPU finishes detection).
+    pub frame_ms_with_detection: f64,
     pub bytes_per_vertex: u64,
     /// Copy bandwidth measured in this run (read + write bytes per second / 1e9).
     pub bandwidth_gbs: f64,
     pub ceiling_vertices_per_s: f64,
+    /// What the ceiling's bandwidth is: the host's copy bandwidth with every core busy (the CPU
+    /// path, and software adapters such as lavapipe, which run on the host's cores), or the
+    /// device's buffer-to-buffer copy (hardware GPUs).
+    pub ceiling_source: String,
     pub notes: Vec<String>,
 }
 
@@ -71,15 +81,18 @@ fn stage(ms: f64, vertices: usize) -> StageTime {
     StageTime { ms, vertices_per_s: if ms > 0.0 { vertices as f64 / (ms * 1e-3) } else { 0.0 } }
 }
 
-/// Host memory copy bandwidth: the best of a few 256 MiB copies, counting bytes read + written.
+/// Host memory copy bandwidth with every core busy: the best of a few 256 MiB copies split
+/// across the rayon pool, counting bytes read + written.
 fn host_bandwidth_gbs() -> f64 {
+    use rayon::prelude::*;
     let n = 32 << 20; // 32 Mi f64 = 256 MiB
     let src = vec![1.0f64; n];
     let mut dst = vec![0.0f64; n];
+    let piece = n.div_ceil(rayon::current_num_threads().max(1) * 4);
     let mut best = f64::INFINITY;
     for _ in 0..4 {
         let clock = Instant::now();
-        dst.copy_from_slice(&src);
+        dst.par_chunks_mut(piece).zip(src.par_chunks(piece)).for_each(|(d, s)| d.copy_from_slice(s));
         best = best.min(clock.elapsed().as_secs_f64());
         std::hint::black_box(&dst);
     }
@@ -137,8 +150,8 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         backend,
         ctx.as_ref(),
         &mut notes,
-        |ctx| bench_gpu(ctx, &scene, &detector, frames),
-        || bench_cpu(&scene, &detector, frames),
+        |ctx| bench_gpu(ctx, &scene, &mesh.triangles, &detector, frames),
+        || bench_cpu(&scene, &mesh.triangles, &detector, frames),
     )?;
     let Timed {
         t_frames,
@@ -146,10 +159,15 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         t_detect,
         t_pose,
         t_readback,
+        t_normals,
+        t_draw,
+        t_frame,
+        t_frame_detect,
         upload_ms,
         backend: backend_name,
         adapter,
         bandwidth,
+        ceiling_source,
     } = timed;
     if let Some(ms) = upload_ms {
         stages.insert("upload".to_owned(), stage(ms, n));
@@ -159,6 +177,10 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
     stages.insert("detect".to_owned(), stage(median(t_detect), n));
     if !t_readback.is_empty() {
         stages.insert("readback".to_owned(), stage(median(t_readback), n));
+    }
+    stages.insert("normals".to_owned(), stage(median(t_normals), n));
+    if !t_draw.is_empty() {
+        stages.insert("draw".to_owned(), stage(median(t_draw), n));
     }
     notes.push(
         "detection on: deform also writes the fold bit; detect = broad phase (CPU, per curve sample) + the overlap pass over busy segments' vertices + flags back + face passes on what was flagged"
@@ -172,9 +194,12 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         frames,
         stages,
         pose_ms: median(t_pose),
+        frame_ms: median(t_frame),
+        frame_ms_with_detection: median(t_frame_detect),
         bytes_per_vertex: DEFORM_BYTES_PER_VERTEX,
         bandwidth_gbs: bandwidth,
         ceiling_vertices_per_s: ceiling,
+        ceiling_source,
         notes,
     })
 }
@@ -186,24 +211,47 @@ struct Timed {
     t_detect: Vec<f64>,
     t_pose: Vec<f64>,
     t_readback: Vec<f64>,
+    t_normals: Vec<f64>,
+    t_draw: Vec<f64>,
+    t_frame: Vec<f64>,
+    t_frame_detect: Vec<f64>,
     upload_ms: Option<f64>,
     backend: String,
     adapter: Option<String>,
     bandwidth: f64,
+    ceiling_source: String,
 }
 
-fn bench_gpu(ctx: &GpuContext, scene: &BoundScene, detector: &Detector, frames: usize) -> Result<Timed, Error> {
+fn bench_gpu(
+    ctx: &GpuContext,
+    scene: &BoundScene,
+    triangles: &[[u32; 3]],
+    detector: &Detector,
+    frames: usize,
+) -> Result<Timed, Error> {
     let (mut t_frames, mut t_deform, mut t_pose, mut t_readback) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut t_detect = Vec::new();
     // Shader compilation is start-up, not upload.
     ctx.pipelines();
     let clock = Instant::now();
     let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    engine.set_faces(triangles)?;
     // Detection on: the deform pass writes the fold bits (timed as deform).
     engine.set_detection(true, &scene.rig);
     let upload_ms = clock.elapsed().as_secs_f64() * 1e3;
+    // The draw an app's frame does: the posed mesh from the engine's buffers, offscreen, framed
+    // on the rest mesh with a margin for the motion.
+    let (lo, hi) = scene
+        .rest_positions
+        .iter()
+        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let margin = DVec3::splat(0.5 * (hi - lo).length());
+    let draw = crate::render::BufferDraw::new(ctx, triangles, (lo - margin, hi + margin), 800, 600);
+    let normals = engine.normals().expect("faces were given").clone();
+    let (mut t_normals, mut t_draw, mut t_frame, mut t_frame_detect) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     // Warm-up: the first dispatch of each pipeline compiles it (lavapipe JITs there).
     engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables)?)?;
+    engine.run(|e| draw.encode(e, engine.positions(), &normals))?;
     {
         let (_, tables) = scene.pose(&scene.rig)?;
         let broad = detector.broad_phase(&tables);
@@ -247,27 +295,85 @@ fn bench_gpu(ctx: &GpuContext, scene: &BoundScene, detector: &Detector, frames: 
             std::hint::black_box(detector.finish(&flags, &p));
         }
         d += clock.elapsed().as_secs_f64() * 1e3;
+        let clock = Instant::now();
+        ctx.checked("normals", || engine.run(|e| engine.encode_normals(e)))?;
+        t_normals.push(clock.elapsed().as_secs_f64() * 1e3);
+        let clock = Instant::now();
+        ctx.checked("draw", || engine.run(|e| draw.encode(e, engine.positions(), &normals)))?;
+        t_draw.push(clock.elapsed().as_secs_f64() * 1e3);
         t_frames.push(a);
         t_deform.push(b);
         t_detect.push(d);
         t_pose.push(a + b + d);
     }
+    // Real-time frames: each pose recorded with its normals and its draw into one command
+    // buffer, submitted and waited for, nothing read back (detection off), then with detection
+    // (its flags back, for the CPU's finish).
+    for detect in [false, true] {
+        engine.set_detection(detect, &scene.rig);
+        for f in 0..frames {
+            let posed_rig = rig(f + 1);
+            let clock = Instant::now();
+            let posed = hierarchy::resolve(&posed_rig, &scene.rest_tables)?;
+            if detect {
+                let (_, tables) = scene.pose(&posed_rig)?;
+                let broad = detector.broad_phase(&tables);
+                engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad))?;
+            }
+            ctx.checked("frame", || {
+                let mut encoder = ctx.device.create_command_encoder(&Default::default());
+                engine.encode_pose(&mut encoder, &posed)?;
+                if detect {
+                    engine.encode_detect(&mut encoder);
+                }
+                draw.encode(&mut encoder, engine.positions(), &normals);
+                ctx.queue.submit([encoder.finish()]);
+                ctx.wait()
+            })?;
+            if detect {
+                let flags = engine.read_flags()?;
+                if flags.iter().any(|&f| f != 0) {
+                    let p: Vec<DVec3> = engine
+                        .read_positions()?
+                        .iter()
+                        .map(|q| DVec3::new(q[0].into(), q[1].into(), q[2].into()))
+                        .collect();
+                    std::hint::black_box(detector.finish(&flags, &p));
+                }
+            }
+            let ms = clock.elapsed().as_secs_f64() * 1e3;
+            if detect { t_frame_detect.push(ms) } else { t_frame.push(ms) }
+        }
+    }
+    // A software adapter runs on the host's cores: its ceiling is the host's, all cores busy.
+    let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
+    let (bandwidth, ceiling_source) = if software {
+        (host_bandwidth_gbs(), "host copy, all cores (software adapter on the host's cores)".to_owned())
+    } else {
+        (device_bandwidth_gbs(ctx)?, "device buffer-to-buffer copy".to_owned())
+    };
     Ok(Timed {
         t_frames,
         t_deform,
         t_detect,
         t_pose,
         t_readback,
+        t_normals,
+        t_draw,
+        t_frame,
+        t_frame_detect,
         upload_ms: Some(upload_ms),
         backend: "gpu".to_owned(),
         adapter: Some(ctx.adapter_name()),
-        bandwidth: device_bandwidth_gbs(ctx)?,
+        bandwidth,
+        ceiling_source,
     })
 }
 
-fn bench_cpu(scene: &BoundScene, detector: &Detector, frames: usize) -> Result<Timed, Error> {
+fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, frames: usize) -> Result<Timed, Error> {
     let (mut t_frames, mut t_deform, mut t_pose) = (Vec::new(), Vec::new(), Vec::new());
-    let mut t_detect = Vec::new();
+    let (mut t_detect, mut t_normals, mut t_frame, mut t_frame_detect) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for f in 0..frames {
         let posed_rig = rig(f + 1);
         let clock = Instant::now();
@@ -285,10 +391,17 @@ fn bench_cpu(scene: &BoundScene, detector: &Detector, frames: usize) -> Result<T
         let clock = Instant::now();
         std::hint::black_box(detector.detect_cpu_measured(&scene.bindings, &tables, &out, Some(&measures)));
         let d = clock.elapsed().as_secs_f64() * 1e3;
+        let clock = Instant::now();
+        std::hint::black_box(crate::mesh::Mesh { positions: out, triangles: triangles.to_vec() }.vertex_normals());
+        let n = clock.elapsed().as_secs_f64() * 1e3;
         t_frames.push(a);
         t_deform.push(b);
         t_detect.push(d);
+        t_normals.push(n);
         t_pose.push(a + b + d);
+        // No draw on the CPU path: its frame is the pose and the normals.
+        t_frame.push(a + b + n);
+        t_frame_detect.push(a + b + n + d);
     }
     Ok(Timed {
         t_frames,
@@ -296,10 +409,15 @@ fn bench_cpu(scene: &BoundScene, detector: &Detector, frames: usize) -> Result<T
         t_detect,
         t_pose,
         t_readback: Vec::new(),
+        t_normals,
+        t_draw: Vec::new(),
+        t_frame,
+        t_frame_detect,
         upload_ms: None,
         backend: "cpu".to_owned(),
         adapter: None,
         bandwidth: host_bandwidth_gbs(),
+        ceiling_source: "host copy, all cores".to_owned(),
     })
 }
 
@@ -326,8 +444,14 @@ pub fn table(r: &BenchReport) -> String {
         t += &format!("{name:<10} {:>10.2} {:>14.3e} {share:>12}\n", s.ms, s.vertices_per_s);
     }
     t += &format!(
-        "pose (frames + deform + detect) {:.2} ms; bandwidth {:.1} GB/s; {} bytes/vertex → ceiling {:.3e} vertices/s\n",
-        r.pose_ms, r.bandwidth_gbs, r.bytes_per_vertex, r.ceiling_vertices_per_s
+        "pose (frames + deform + detect) {:.2} ms; frame (pose + normals + draw, no read-back) {:.2} ms, with detection {:.2} ms\nbandwidth {:.1} GB/s ({}); {} bytes/vertex → ceiling {:.3e} vertices/s\n",
+        r.pose_ms,
+        r.frame_ms,
+        r.frame_ms_with_detection,
+        r.bandwidth_gbs,
+        r.ceiling_source,
+        r.bytes_per_vertex,
+        r.ceiling_vertices_per_s
     );
     for n in &r.notes {
         t += &format!("note: {n}\n");
