@@ -107,3 +107,68 @@ fn gpu_layouts_match_wgsl() {
         assert_eq!(w.2, members, "{name}: member names and offsets");
     }
 }
+
+/// Every constant the WGSL shares with Rust has one value: each stage's assembled source (as
+/// `build.rs` builds it) is read through naga and its `const` declarations are compared with the
+/// Rust constants they mirror. A shader or a Rust constant changed alone fails here.
+#[test]
+fn wgsl_constants_agree_with_rust() {
+    use axdeform::frames::{FrameMethod, Interpolation};
+    use axdeform::gpu::{engine, shaders};
+    use axdeform::rig::LocalCriterion;
+    let expected: Vec<(&str, f64)> = vec![
+        ("WG_SIZE", engine::WG_SIZE.into()),
+        ("SCAN_WG", engine::SCAN_WG.into()),
+        ("MAX_KEYS", axdeform::limits::MAX_KEYS as f64),
+        ("MAX_DEGREE", axdeform::curve::MAX_DEGREE as f64),
+        ("KNOTS", axdeform::detect::sections::KNOTS as f64),
+        ("FLAG_FOLD", axdeform::detect::FLAG_FOLD.into()),
+        ("FLAG_OVERLAP", axdeform::detect::FLAG_OVERLAP.into()),
+        ("FLAGS_NONE", engine::FLAGS_NONE.into()),
+        ("FLAGS_FOLD", engine::FLAGS_FOLD.into()),
+        ("FLAGS_CLEAR", engine::FLAGS_CLEAR.into()),
+        ("METHOD_NORMAL_PROJECTION", FrameMethod::NormalProjection.gpu_id().into()),
+        ("METHOD_FRENET", FrameMethod::Frenet.gpu_id().into()),
+        ("METHOD_ROTATION_MINIMIZING", FrameMethod::RotationMinimizing.gpu_id().into()),
+        ("INTERP_LINEAR", Interpolation::Linear.gpu_id().into()),
+        ("INTERP_COSINE", Interpolation::Cosine.gpu_id().into()),
+        ("INTERP_CUBIC", Interpolation::Cubic.gpu_id().into()),
+        ("CRITERION_PRINCIPAL_NORMAL", LocalCriterion::PrincipalNormal.gpu_id().into()),
+        ("CRITERION_CONSERVATIVE", LocalCriterion::Conservative.gpu_id().into()),
+        ("INSIDE_MARGIN", axdeform::detect::winding::INSIDE_MARGIN),
+        ("VANISH", axdeform::frames::methods::VANISH),
+        ("STRAIGHT", axdeform::frames::methods::STRAIGHT),
+    ];
+    let stages = [
+        ("FRAMES", shaders::FRAMES),
+        ("FRAMES_SCAN", shaders::FRAMES_SCAN),
+        ("FRAMES_SPANS", shaders::FRAMES_SPANS),
+        ("DEFORM", shaders::DEFORM),
+        ("DEFORM_LISTED", shaders::DEFORM_LISTED),
+        ("DETECT_OVERLAP", shaders::DETECT_OVERLAP),
+        ("NORMALS", shaders::NORMALS),
+        ("MEMORY_FLOOR", shaders::MEMORY_FLOOR),
+    ];
+    let mut seen = std::collections::BTreeSet::new();
+    for (stage, source) in stages {
+        let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{stage}: {e}"));
+        for (_, c) in module.constants.iter() {
+            let Some(name) = c.name.as_deref() else { continue };
+            let Some(&(_, want)) = expected.iter().find(|e| e.0 == name) else { continue };
+            let got = match module.global_expressions[c.init] {
+                naga::Expression::Literal(naga::Literal::U32(v)) => f64::from(v),
+                naga::Expression::Literal(naga::Literal::I32(v)) => f64::from(v),
+                naga::Expression::Literal(naga::Literal::F32(v)) => f64::from(v),
+                naga::Expression::Literal(naga::Literal::AbstractInt(v)) => v as f64,
+                naga::Expression::Literal(naga::Literal::AbstractFloat(v)) => v,
+                ref other => panic!("{stage}: {name} is not a literal: {other:?}"),
+            };
+            let tolerance = if want.fract() == 0.0 { 0.0 } else { want.abs() * 1e-6 };
+            assert!((got - want).abs() <= tolerance, "{stage}: WGSL {name} = {got}, Rust says {want}");
+            seen.insert(name.to_owned());
+        }
+    }
+    for (name, _) in &expected {
+        assert!(seen.contains(*name), "no shader declares {name} any more: drop it here or restore it");
+    }
+}

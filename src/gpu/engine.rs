@@ -27,16 +27,17 @@ use crate::rig::{GlobalCriterion, Rig};
 
 /// Workgroup size of every stage (`WG_SIZE` in the WGSL files).
 pub const WG_SIZE: u32 = 64;
-/// `flags_mode` of the deform pass (`FLAGS_*` in `wgsl/deform.wgsl`).
-const FLAGS_NONE: u32 = 0;
-const FLAGS_FOLD: u32 = 1;
-const FLAGS_CLEAR: u32 = 2;
+/// `flags_mode` of the deform pass (`FLAGS_*` in `wgsl/deform.wgsl`; `tests/gpu_layout.rs`
+/// checks every constant the WGSL shares with Rust).
+pub const FLAGS_NONE: u32 = 0;
+pub const FLAGS_FOLD: u32 = 1;
+pub const FLAGS_CLEAR: u32 = 2;
 /// Vertices per invocation of the deform pass and its memory floor (`wgsl/shared/quads.wgsl`).
 const QUAD: usize = 4;
 
 /// Curves per workgroup of the frames scan (`SCAN_WG` in `wgsl/frames_scan.wgsl`: its spline
 /// solve keeps a row of workgroup memory per curve).
-const SCAN_WG: u32 = 4;
+pub const SCAN_WG: u32 = 4;
 
 pub use crate::limits::MAX_KEYS;
 
