@@ -11,6 +11,10 @@ use crate::frames::FrameTable;
 use crate::gpu::{GpuContext, shaders};
 use crate::mesh::Mesh;
 
+/// Colour of vertices where only the local fold condition holds (DESIGN.md §4).
+pub const FOLD: [f32; 3] = [1.0, 0.55, 0.0];
+/// Colour of vertices in self-intersecting regions (the thesis's figures).
+pub const FLAGGED: [f32; 3] = [0.9, 0.05, 0.05];
 /// Colour of unflagged surface.
 pub const SURFACE: [f32; 3] = [0.72, 0.76, 0.82];
 /// Background.
@@ -522,4 +526,33 @@ impl BufferDraw {
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..self.index_count, 0, 0..1);
     }
+}
+
+/// What a picture of a posed scene draws besides the mesh: its posed axial curves, a few LCF
+/// axes and a glyph at every LCF handle.
+pub fn scene_lines(scene: &crate::scene::BoundScene, posed: &Mesh) -> Result<Vec<Line>, Error> {
+    let (_, tables) = scene.pose(&scene.rig)?;
+    let axis = 0.08 * posed.bbox_diagonal();
+    let mut lines: Vec<_> = tables.iter().flat_map(|t| curve_lines(t, 5, axis)).collect();
+    for (c, table) in scene.rig.curves.iter().zip(&tables) {
+        for h in &c.handles {
+            lines.extend(handle_lines(table, h.t, 2.0 * axis));
+        }
+    }
+    Ok(lines)
+}
+
+/// Stages a picture of a posed scene (mesh, [`scene_lines`]) as one of a run's outputs, framed
+/// on `framing` or on the picture's own bounds.
+pub fn stage_scene_png(
+    outputs: &mut crate::output::Outputs,
+    ctx: &GpuContext,
+    scene: &crate::scene::BoundScene,
+    posed: &Mesh,
+    colors: Option<&[[f32; 3]]>,
+    framing: Option<(DVec3, DVec3)>,
+    path: &Path,
+) -> Result<(), Error> {
+    let lines = scene_lines(scene, posed)?;
+    stage_png(outputs, ctx, posed, colors, &lines, framing, path)
 }

@@ -105,7 +105,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             mesh::stage_mesh(&mut outputs, &path, &posed, None)?;
             if picture.is_some() {
                 let scene = BoundScene { rig: poses[i].clone(), ..base.clone_rest() };
-                let (lo, hi) = crate::render::bounds(&posed, &super::demo::scene_lines(&scene, &posed)?);
+                let (lo, hi) = crate::render::bounds(&posed, &crate::render::scene_lines(&scene, &posed)?);
                 framing = (framing.0.min(lo), framing.1.max(hi));
             }
             written.push(path);
@@ -116,7 +116,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
                 let posed = place(i)?;
                 let scene = BoundScene { rig: poses[i].clone(), ..base.clone_rest() };
                 let png = path.with_extension("png");
-                super::demo::stage_scene_png(&mut outputs, ctx, &scene, &posed, None, Some(framing), &png)?;
+                crate::render::stage_scene_png(&mut outputs, ctx, &scene, &posed, None, Some(framing), &png)?;
                 bar.inc(1);
             }
         }

@@ -28,10 +28,7 @@ pub struct DeformArgs {
     pub detect: bool,
 }
 
-/// Colour of vertices where only the local fold condition holds (DESIGN.md §4).
-pub const FOLD: [f32; 3] = [1.0, 0.55, 0.0];
-/// Colour of vertices in self-intersecting regions (the thesis's figures).
-pub const FLAGGED: [f32; 3] = [0.9, 0.05, 0.05];
+pub use crate::render::{FLAGGED, FOLD};
 
 /// What a deform run produced.
 pub struct DeformOutcome {
@@ -90,7 +87,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let mut outputs = crate::output::Outputs::new();
     mesh::stage_mesh_with_normals(&mut outputs, &args.out, &out_mesh, &normals, colors.as_deref())?;
     if let (Some(png), Some(ctx)) = (&args.png, &picture) {
-        super::demo::stage_scene_png(&mut outputs, ctx, &scene, &out_mesh, colors.as_deref(), None, png)?;
+        crate::render::stage_scene_png(&mut outputs, ctx, &scene, &out_mesh, colors.as_deref(), None, png)?;
     }
     if let Some(path) = &args.report {
         report.stage(&mut outputs, path)?;

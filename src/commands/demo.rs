@@ -172,35 +172,6 @@ const RING: &str = r#"{"version":1,"curves":[{"name":"ring","closed":true,
   "pose":{"through_points":[[2.2,0,0],[1.414,0.5,1.414],[0,0,1.8],[-1.414,-0.5,1.414],[-2.2,0,0],[-1.414,0.5,-1.414],[0,0,-1.8],[1.414,-0.5,-1.414]]},
   "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180}]}}]}"#;
 
-/// What a picture of a posed scene draws besides the mesh: its posed axial curves, a few LCF
-/// axes and a glyph at every LCF handle.
-pub fn scene_lines(scene: &BoundScene, posed: &Mesh) -> Result<Vec<crate::render::Line>, Error> {
-    let (_, tables) = scene.pose(&scene.rig)?;
-    let axis = 0.08 * posed.bbox_diagonal();
-    let mut lines: Vec<_> = tables.iter().flat_map(|t| crate::render::curve_lines(t, 5, axis)).collect();
-    for (c, table) in scene.rig.curves.iter().zip(&tables) {
-        for h in &c.handles {
-            lines.extend(crate::render::handle_lines(table, h.t, 2.0 * axis));
-        }
-    }
-    Ok(lines)
-}
-
-/// Stages a picture of a posed scene (mesh, [`scene_lines`]) as one of a run's outputs, framed
-/// on `framing` or on the picture's own bounds.
-pub fn stage_scene_png(
-    outputs: &mut crate::output::Outputs,
-    ctx: &crate::gpu::GpuContext,
-    scene: &BoundScene,
-    posed: &Mesh,
-    colors: Option<&[[f32; 3]]>,
-    framing: Option<(DVec3, DVec3)>,
-    path: &Path,
-) -> Result<(), Error> {
-    let lines = scene_lines(scene, posed)?;
-    crate::render::stage_png(outputs, ctx, posed, colors, &lines, framing, path)
-}
-
 /// Runs every scene, writing `DIR/<scene>.ply`, `DIR/<scene>.json` and, where a GPU adapter
 /// exists (lavapipe counts), `DIR/<scene>.png`.
 pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
@@ -244,7 +215,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         if let Some(ctx) = ctx.as_ref().or(picture_ctx.as_ref()).filter(|_| pictures) {
             let clock = Instant::now();
             let png = out.join(format!("{}.png", s.name));
-            match stage_scene_png(&mut outputs, ctx, &scene, &posed, Some(&colors), None, &png) {
+            match crate::render::stage_scene_png(&mut outputs, ctx, &scene, &posed, Some(&colors), None, &png) {
                 Ok(()) => {
                     timings.insert("render".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
                 }

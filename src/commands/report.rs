@@ -33,10 +33,10 @@ pub struct Report {
 pub fn detection_colors(vertices: usize, found: &Detection) -> Vec<[f32; 3]> {
     let mut c = vec![crate::render::SURFACE; vertices];
     for &i in &found.folds {
-        c[i as usize] = super::deform::FOLD;
+        c[i as usize] = crate::render::FOLD;
     }
     for &i in &found.flagged {
-        c[i as usize] = super::deform::FLAGGED;
+        c[i as usize] = crate::render::FLAGGED;
     }
     c
 }

@@ -1,0 +1,127 @@
+//! How vertices map onto the GPU's records: the span a vertex reads, which vertices straddle
+//! their quad's span, which spans hold keys, and the faces around each vertex.
+
+use super::*;
+
+/// The faces around each vertex, CSR: `offsets[v]..offsets[v + 1]` index `ring`, which holds the
+/// other two corners of each face on v in the face's winding order (so every corner's cross
+/// product points the face's way).
+#[must_use]
+pub fn vertex_rings(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let mut offsets = vec![0u32; vertex_count + 1];
+    for t in triangles {
+        for &v in t {
+            offsets[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..vertex_count {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut fill = offsets.clone();
+    let mut ring = vec![[0u32; 2]; triangles.len() * 3];
+    for t in triangles {
+        for c in 0..3 {
+            let v = t[c] as usize;
+            ring[fill[v] as usize] = [t[(c + 1) % 3], t[(c + 2) % 3]];
+            fill[v] += 1;
+        }
+    }
+    (offsets, ring)
+}
+
+/// The span (curve·K + k) the deform pass reads for a vertex: `span_of` in
+/// `wgsl/shared/span_lcf.wgsl`, in the same f32 arithmetic.
+pub(super) fn span_index(b: &GpuBinding, k: u32) -> u32 {
+    let x = b.t.clamp(0.0, 1.0) * (k - 1) as f32;
+    b.curve * k + (x.floor() as u32).min(k - 2)
+}
+
+/// A chunk uses the one-span build of the deform pass when at most one in this many of its
+/// vertices lie outside their quad's span: on lavapipe each of those costs the listed pass three
+/// to five quad-pass vertices, and the build saves about a quarter of the pass (BENCHMARKS.md),
+/// so it pays up to about one in 16.
+pub(super) const STRAGGLER_SHARE: usize = 64;
+
+/// The vertices (indices in `bindings`, ascending) that the one-span build of the deform pass
+/// would place from another vertex's span: those of each quad (`wgsl/shared/quads.wgsl`) whose
+/// span differs from the span of the quad's first vertex. None where they are more than one in
+/// [`STRAGGLER_SHARE`] of the vertices (the span-sharing build is then cheaper).
+pub(super) fn quad_stragglers(bindings: &[GpuBinding], k: u32) -> Option<Vec<u32>> {
+    let mut stragglers = Vec::new();
+    for (q, quad) in bindings.chunks(QUAD).enumerate() {
+        let first = span_index(&quad[0], k);
+        for (i, b) in quad.iter().enumerate().skip(1) {
+            if span_index(b, k) != first {
+                stragglers.push((q * QUAD + i) as u32);
+            }
+        }
+        if stragglers.len() * STRAGGLER_SHARE > bindings.len() {
+            return None;
+        }
+    }
+    Some(stragglers)
+}
+
+/// The spans whose interval holds a twist or scale key of the pose (sorted; handles' keys
+/// included), and their neighbours, so rounding at an interval's end cannot leave one out: those
+/// vertices take θ and scale from the keys (`wgsl/deform_listed.wgsl`). A set of fewer than two
+/// keys is constant: no kink.
+pub(super) fn keyed_spans(posed: &[PosedCurve], k: usize) -> Vec<u32> {
+    let intervals = (k - 1) as i64;
+    let mut spans = Vec::new();
+    for (ci, c) in posed.iter().enumerate() {
+        for keys in [&c.twist, &c.scale].into_iter().filter(|keys| keys.keys.len() >= 2) {
+            for &(t, _) in &keys.keys {
+                let at = (t * intervals as f64).floor() as i64;
+                for j in at - 1..=at + 1 {
+                    let j = if c.spline.closed { j.rem_euclid(intervals) } else { j.clamp(0, intervals - 1) };
+                    spans.push((ci * k) as u32 + j as u32);
+                }
+            }
+        }
+    }
+    spans.sort_unstable();
+    spans.dedup();
+    spans
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bindings on curve `curve` at t, K = 5 samples (spans a quarter of t long).
+    fn at(curve: u32, t: f32) -> GpuBinding {
+        GpuBinding { curve, t, u: 0.0, v: 0.0, w: 0.0, weight: 1.0 }
+    }
+
+    #[test]
+    fn stragglers_are_the_vertices_outside_their_quads_first_span() {
+        let k = 5;
+        // 512 vertices: up to 8 stragglers take the one-span build.
+        let mut b = vec![at(0, 0.1); 512];
+        assert_eq!(quad_stragglers(&b, k), Some(vec![]));
+        // Same span, other s: no straggler; the next span, or another curve: stragglers.
+        b[1] = at(0, 0.2);
+        b[6] = at(0, 0.3);
+        b[3] = at(1, 0.1);
+        assert_eq!(quad_stragglers(&b, k), Some(vec![3, 6]));
+        // A quad's first vertex sets its span, whatever the others share.
+        b[4] = at(0, 0.9);
+        assert_eq!(quad_stragglers(&b, k), Some(vec![3, 5, 6, 7]));
+        // The last, partial quad counts too.
+        b.extend([at(0, 0.1), at(0, 0.6)]);
+        assert_eq!(quad_stragglers(&b, k), Some(vec![3, 5, 6, 7, 513]));
+    }
+
+    #[test]
+    fn more_than_one_straggler_in_64_takes_the_span_sharing_build() {
+        let k = 5;
+        let mut b = vec![at(0, 0.1); 256];
+        for q in 0..4 {
+            b[4 * q + 1] = at(0, 0.6);
+        }
+        assert_eq!(quad_stragglers(&b, k).map(|s| s.len()), Some(4), "4 in 256: one in 64");
+        b[4 * 60 + 2] = at(0, 0.6);
+        assert_eq!(quad_stragglers(&b, k), None, "5 in 256");
+    }
+}

@@ -1,0 +1,177 @@
+//! Recording the per-pose passes into a command encoder (frames, deform and its listed pass,
+//! normals, overlap, memory floor), and the blocking conveniences built on them.
+
+use super::*;
+
+impl GpuEngine {
+    /// Records the normals pass (after a deform pass): the posed surface's area-weighted vertex
+    /// normals into [`GpuEngine::normals`]. Nothing before [`GpuEngine::set_faces`].
+    pub fn encode_normals(&self, encoder: &mut wgpu::CommandEncoder) {
+        let Some(pass_data) = &self.normals else { return };
+        if self.vertex_count == 0 {
+            return;
+        }
+        let p = self.ctx.pipelines();
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(p.normals.label), timestamp_writes: None });
+        pass.set_pipeline(&p.normals.pipeline);
+        pass.set_bind_group(0, &pass_data.bind_group, &[]);
+        self.dispatch(&mut pass, self.vertex_count as u32);
+    }
+
+    /// Uploads a pose and records its passes into the caller's encoder — frames, deform, and the
+    /// normals once the engine has faces — without waiting: the pose's positions (and normals)
+    /// are in [`GpuEngine::positions`] when the caller's command buffer has run. Per pose the CPU
+    /// writes only per-curve data (control points, knots, keys: [`GpuEngine::upload_pose`]) and,
+    /// when a key's interval changes, the listed pass's vertex list. Detection needs more CPU per
+    /// pose (the broad phase over curve samples, then [`GpuEngine::upload_detection`] and
+    /// [`GpuEngine::encode_detect`]), none of it per vertex unless something is flagged.
+    pub fn encode_pose(&self, encoder: &mut wgpu::CommandEncoder, posed: &[PosedCurve]) -> Result<(), Error> {
+        self.upload_pose(posed)?;
+        self.encode_frames(encoder);
+        self.encode_deform(encoder);
+        self.encode_normals(encoder);
+        Ok(())
+    }
+
+    /// Records the frames pass, the scan and the spans pass.
+    pub fn encode_frames(&self, encoder: &mut wgpu::CommandEncoder) {
+        let p = self.ctx.pipelines();
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("axdeform.frames"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&p.frames.pipeline);
+        pass.set_bind_group(0, &*self.frames_bg.borrow(), &[]);
+        pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
+        pass.set_pipeline(&p.frames_scan.pipeline);
+        pass.set_bind_group(0, &self.scan_bg, &[]);
+        pass.dispatch_workgroups((self.curve_count as u32).div_ceil(SCAN_WG), 1, 1);
+        pass.set_pipeline(&p.frames_spans.pipeline);
+        pass.set_bind_group(0, &self.spans_bg, &[]);
+        pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
+    }
+
+    /// Records one full-mesh stage over every chunk, a quad of vertices per invocation, chunk i
+    /// with the build of the stage and the bind group `pick(i)` gives.
+    fn encode_per_quad<'a>(
+        &'a self,
+        encoder: &mut wgpu::CommandEncoder,
+        pick: impl Fn(usize) -> (&'a Stage, &'a wgpu::BindGroup),
+    ) {
+        if self.chunks.is_empty() {
+            return;
+        }
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(pick(0).0.label), timestamp_writes: None });
+        for (i, chunk) in self.chunks.iter().enumerate() {
+            let (stage, group) = pick(i);
+            pass.set_pipeline(&stage.pipeline);
+            pass.set_bind_group(0, group, &[]);
+            self.dispatch(&mut pass, chunk.len.div_ceil(QUAD) as u32);
+        }
+    }
+
+    /// Dispatches `invocations` invocations of the bound stage, in two dimensions past the
+    /// per-dimension workgroup limit (`invocation_index` in `wgsl/shared/dispatch.wgsl`).
+    fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, invocations: u32) {
+        let groups = invocations.div_ceil(WG_SIZE);
+        let x = groups.min(self.ctx.limits.max_compute_workgroups_per_dimension);
+        pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+    }
+
+    /// Records the deform pass over every chunk (each in its build: one span per quad or
+    /// shared), then the listed pass over the chunks' vertices in intervals that hold a key and
+    /// their stragglers (none: no listed pass).
+    pub fn encode_deform(&self, encoder: &mut wgpu::CommandEncoder) {
+        let p = self.ctx.pipelines();
+        self.encode_per_quad(encoder, |i| {
+            let chunk = &self.chunks[i];
+            let carried = self.carried.get();
+            (p.deform(carried, chunk.stragglers.is_some()), &chunk.bind_groups[usize::from(carried)])
+        });
+        if self.chunks.iter().all(|c| c.listed.borrow().is_none()) {
+            return;
+        }
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(p.deform_listed.label),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&p.deform_listed.pipeline);
+        for chunk in &self.chunks {
+            if let Some(listed) = &*chunk.listed.borrow() {
+                pass.set_bind_group(0, &listed.bind_group, &[]);
+                self.dispatch(&mut pass, listed.count);
+            }
+        }
+    }
+
+    /// Records the memory-floor pass over every chunk (`wgsl/memory_floor.wgsl`): the deform
+    /// pass's reads and writes without its math, for benchmarks. Overwrites the positions.
+    pub fn encode_memory_floor(&self, encoder: &mut wgpu::CommandEncoder) {
+        let (stage, groups) = self.floor.get_or_init(|| {
+            let stage = Stage::new(
+                &self.ctx.device,
+                "axdeform.memory_floor",
+                crate::gpu::shaders::MEMORY_FLOOR,
+                crate::gpu::pipelines::FLOOR_SLOTS,
+            );
+            let groups = self
+                .chunks
+                .iter()
+                .map(|c| {
+                    stage.bind_parts(
+                        &self.ctx.device,
+                        &[Part::Whole(&c.deform_params), Part::Whole(&c.bindings), self.chunk_positions(c)],
+                    )
+                })
+                .collect();
+            (stage, groups)
+        });
+        self.encode_per_quad(encoder, |i| (stage, &groups[i]));
+    }
+
+    /// Records the overlap pass over each chunk's work list (after a deform pass with detection
+    /// on, which wrote the fold bits: it reads the deformed positions and the flags, and the broad
+    /// phase from [`GpuEngine::upload_detection`]). Nothing when no segment is busy.
+    pub fn encode_detect(&self, encoder: &mut wgpu::CommandEncoder) {
+        let p = self.ctx.pipelines();
+        if !self.overlap_enabled || self.chunks.iter().all(|c| c.detect_values.work_count == 0) {
+            return;
+        }
+        // Its own compute pass, over each chunk's work list only: it reads and updates the flags
+        // the deform pass wrote.
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(p.detect_overlap.label),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&p.detect_overlap.pipeline);
+        for chunk in self.chunks.iter().filter(|c| c.detect_values.work_count > 0) {
+            pass.set_bind_group(0, &chunk.detect_group, &[]);
+            self.dispatch(&mut pass, chunk.detect_values.work_count);
+        }
+    }
+
+    /// Uploads a pose and runs its passes ([`GpuEngine::encode_pose`]), waiting for the GPU: the
+    /// CLI's and the tests' way; an app records [`GpuEngine::encode_pose`] into its own frame.
+    pub fn pose(&self, posed: &[PosedCurve]) -> Result<(), Error> {
+        self.ctx.checked("posing", || {
+            let mut encoder = self
+                .ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("axdeform.pose") });
+            self.encode_pose(&mut encoder, posed)?;
+            self.ctx.queue.submit([encoder.finish()]);
+            self.ctx.wait()
+        })
+    }
+
+    /// Records with `f`, submits, and waits.
+    pub fn run(&self, f: impl FnOnce(&mut wgpu::CommandEncoder)) -> Result<(), Error> {
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("axdeform") });
+        f(&mut encoder);
+        self.ctx.queue.submit([encoder.finish()]);
+        self.ctx.wait()
+    }
+}

@@ -1,0 +1,141 @@
+//! Reading the engine's buffers back: blocking (the CLI, the tests) and not ([`PendingRead`],
+//! for apps).
+
+use super::*;
+
+/// A read-back in flight ([`GpuEngine::read_positions_async`]): nothing blocks; poll it.
+pub struct PendingRead<T> {
+    ctx: GpuContext,
+    staging: wgpu::Buffer,
+    count: usize,
+    state: std::sync::Arc<std::sync::Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>,
+    _t: std::marker::PhantomData<T>,
+}
+
+impl<T: bytemuck::Pod> PendingRead<T> {
+    /// Polls the device once without blocking: `None` while the copy is in flight, then the
+    /// values (mesh order), or the error that ended the read (a lost device, say).
+    pub fn poll(&self) -> Option<Result<Vec<T>, Error>> {
+        if self.ctx.is_lost() {
+            return Some(Err(Error::Gpu(format!("device lost on {}", self.ctx.adapter_name()))));
+        }
+        let _ = self.ctx.device.poll(wgpu::PollType::Poll);
+        let state = self.state.lock().expect("read-back state").clone()?;
+        Some(match state {
+            Err(e) => Err(Error::Gpu(format!("mapping the read-back buffer: {e}"))),
+            Ok(()) => {
+                let bytes = match self.staging.get_mapped_range(..) {
+                    Ok(view) => view.to_vec(),
+                    Err(e) => return Some(Err(Error::Gpu(format!("mapping: {e}")))),
+                };
+                self.staging.unmap();
+                Ok(bytemuck::pod_collect_to_vec::<u8, T>(&bytes)[..self.count].to_vec())
+            }
+        })
+    }
+}
+
+impl GpuEngine {
+    /// The posed normals of every vertex, in mesh order (blocking).
+    pub fn read_normals(&self) -> Result<Vec<[f32; 3]>, Error> {
+        let buffer = self.normals().ok_or_else(|| Error::Usage {
+            place: "GpuEngine::read_normals".into(),
+            message: "no faces given: call set_faces first".into(),
+        })?;
+        self.read_per_vertex(buffer)
+    }
+
+    /// Reads the first `vertex_count` elements of an output buffer (mesh order).
+    fn read_per_vertex<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer) -> Result<Vec<T>, Error> {
+        if self.vertex_count == 0 {
+            return Ok(Vec::new());
+        }
+        let bytes = self.read_buffer(buffer, (self.vertex_count * size_of::<T>()) as u64)?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
+
+    /// The detect pass's flags of every vertex, in mesh order (`FLAG_*` in `src/detect/mod.rs`).
+    pub fn read_flags(&self) -> Result<Vec<u32>, Error> {
+        self.read_per_vertex(&self.flags)
+    }
+
+    /// Starts reading the posed positions back without waiting: records a copy into a staging
+    /// buffer, submits it, and asks for the mapping. Poll the returned [`PendingRead`] (it polls
+    /// the device without blocking) once a frame; it yields the positions, in mesh order, when the
+    /// GPU has got there.
+    pub fn read_positions_async(&self) -> PendingRead<[f32; 3]> {
+        self.read_async(&self.positions)
+    }
+
+    /// [`GpuEngine::read_positions_async`] for the detect flags.
+    pub fn read_flags_async(&self) -> PendingRead<u32> {
+        self.read_async(&self.flags)
+    }
+
+    fn read_async<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer) -> PendingRead<T> {
+        let size = ((self.vertex_count * size_of::<T>()) as u64).max(4);
+        let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("axdeform.readback_async"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
+        self.ctx.queue.submit([encoder.finish()]);
+        let state = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let done = state.clone();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            *done.lock().expect("read-back state") = Some(r);
+        });
+        PendingRead { ctx: self.ctx.clone(), staging, count: self.vertex_count, state, _t: std::marker::PhantomData }
+    }
+
+    fn read_buffer(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, Error> {
+        self.ctx.checked("reading back", || {
+            let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("axdeform.readback"),
+                size,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.run(|e| e.copy_buffer_to_buffer(buffer, 0, &staging, 0, size))?;
+            let (tx, rx) = std::sync::mpsc::channel();
+            staging.map_async(wgpu::MapMode::Read, .., move |r| {
+                let _ = tx.send(r);
+            });
+            self.ctx.wait()?;
+            rx.recv()
+                .map_err(|_| Error::Gpu("readback never completed".into()))?
+                .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
+            let bytes = staging.get_mapped_range(..).map_err(|e| Error::Gpu(format!("mapping: {e}")))?.to_vec();
+            staging.unmap();
+            Ok(bytes)
+        })
+    }
+
+    /// The deformed positions of every vertex, in mesh order.
+    pub fn read_positions(&self) -> Result<Vec<[f32; 3]>, Error> {
+        self.read_per_vertex(&self.positions)
+    }
+
+    /// The posed tables' spans, `samples_per_curve` per curve (the last of each unused).
+    pub fn read_spans(&self) -> Result<Vec<GpuSpan>, Error> {
+        let bytes =
+            self.read_buffer(&self.spans, (self.curve_count * self.samples_per_curve * size_of::<GpuSpan>()) as u64)?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
+
+    /// The posed LCF tables, `samples_per_curve` samples per curve.
+    pub fn read_samples(&self) -> Result<Vec<GpuSample>, Error> {
+        let bytes = self
+            .read_buffer(&self.samples, (self.curve_count * self.samples_per_curve * size_of::<GpuSample>()) as u64)?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
+
+    /// Per-curve arc length and RMF closing angle.
+    pub fn read_states(&self) -> Result<Vec<GpuCurveState>, Error> {
+        let bytes = self.read_buffer(&self.states, (self.curve_count * size_of::<GpuCurveState>()) as u64)?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
+}

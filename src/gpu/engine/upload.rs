@@ -1,0 +1,264 @@
+//! What the CPU writes to the engine: each pose's curves and keys (bytes per curve), the faces
+//! around each vertex (once), the listed pass's vertex lists (when the keys' intervals move) and
+//! the detection data (per pose, per curve segment).
+
+use super::*;
+
+/// The normals pass (`wgsl/normals.wgsl`) and what it reads: the faces around each vertex.
+pub(super) struct NormalsPass {
+    /// 3 × f32 a vertex, mesh order (the positions' layout).
+    pub(super) normals: wgpu::Buffer,
+    pub(super) bind_group: wgpu::BindGroup,
+    _params: wgpu::Buffer,
+    _offsets: wgpu::Buffer,
+    _ring: wgpu::Buffer,
+}
+
+impl GpuEngine {
+    /// Writes a pose: the posed curves (after handles and hierarchy, `frames::hierarchy::resolve`)
+    /// with their key sets.
+    pub fn upload_pose(&self, posed: &[PosedCurve]) -> Result<(), Error> {
+        let mismatch = |message: String| Error::Usage { place: "GpuEngine::upload_pose".into(), message };
+        if posed.len() != self.curve_count {
+            return Err(mismatch(format!("a pose of {} curves for an engine of {}", posed.len(), self.curve_count)));
+        }
+        if let Some(c) = posed.iter().find(|c| c.samples != self.samples_per_curve) {
+            return Err(mismatch(format!(
+                "the pose has {} samples a curve; the engine was built for {} (samples_per_curve is fixed per engine)",
+                c.samples, self.samples_per_curve
+            )));
+        }
+        // More control points or knots than any pose before (a curve given more points, a higher
+        // degree): the buffers grow and the frames pass is rebound.
+        let ctrl: usize = posed.iter().map(|c| c.spline.len()).sum();
+        let knots: usize = posed.iter().map(|c| c.spline.knots.len()).sum();
+        if (ctrl * 16) as u64 > self.ctrl.borrow().size() || (knots * 4) as u64 > self.knots.borrow().size() {
+            let grow = |label: &str, bytes: u64, old: &RefCell<wgpu::Buffer>| {
+                if bytes > old.borrow().size() {
+                    *old.borrow_mut() = zeroed(&self.ctx, label, bytes.next_multiple_of(256));
+                }
+            };
+            grow("axdeform.ctrl", (ctrl * 16) as u64, &self.ctrl);
+            grow("axdeform.knots", (knots * 4) as u64, &self.knots);
+            *self.frames_bg.borrow_mut() = self.ctx.pipelines().frames.bind(
+                &self.ctx.device,
+                &[&self.frames_params, &self.headers, &self.ctrl.borrow(), &self.knots.borrow(), &self.samples],
+            );
+        }
+        // Another frame method: the deform build follows the pose.
+        self.carried.set(posed.iter().any(|c| c.settings.method != FrameMethod::NormalProjection));
+        for (i, c) in posed.iter().enumerate() {
+            if c.twist.keys.len() > MAX_KEYS || c.scale.keys.len() > MAX_KEYS {
+                return Err(Error::Gpu(format!("curve {i} has more than {MAX_KEYS} keys")));
+            }
+        }
+        let up = CurveUpload::new(posed, self.samples_per_curve);
+        let q = &self.ctx.queue;
+        q.write_buffer(&self.headers, 0, bytemuck::cast_slice(&up.headers));
+        q.write_buffer(&self.ctrl.borrow(), 0, bytemuck::cast_slice(&up.ctrl));
+        q.write_buffer(&self.knots.borrow(), 0, bytemuck::cast_slice(&up.knots));
+        q.write_buffer(&self.keys, 0, bytemuck::cast_slice(&up.keys));
+        let spans = keyed_spans(posed, self.samples_per_curve);
+        if self.keyed_spans.borrow().as_ref() != Some(&spans) {
+            self.build_listed(&spans);
+            *self.keyed_spans.borrow_mut() = Some(spans);
+        }
+        Ok(())
+    }
+
+    /// Gives the engine the mesh's triangles (once per rest state, like the bindings): uploads the
+    /// faces around each vertex, so [`GpuEngine::encode_normals`] can compute the posed
+    /// surface's normals on the GPU. The normals pass reads the positions buffer whole, so the
+    /// mesh must fit one storage binding (lavapipe: 128 MiB, 11 M vertices); larger meshes are
+    /// an error here, and their normals come from the CPU.
+    pub fn set_faces(&mut self, triangles: &[[u32; 3]]) -> Result<(), Error> {
+        let n = self.vertex_count;
+        if let Some(t) = triangles.iter().find(|t| t.iter().any(|&v| v as usize >= n)) {
+            return Err(Error::Usage {
+                place: "GpuEngine::set_faces".into(),
+                message: format!("triangle {t:?} names a vertex past the engine's {n}"),
+            });
+        }
+        let limit = self.ctx.limits.max_storage_buffer_binding_size;
+        if self.positions.size() > limit {
+            return Err(Error::Usage {
+                place: "GpuEngine::set_faces".into(),
+                message: format!(
+                    "{n} vertices' positions ({} bytes) exceed one storage binding ({limit} bytes): normals of this mesh come from the CPU",
+                    self.positions.size()
+                ),
+            });
+        }
+        let (offsets, ring) = vertex_rings(n, triangles);
+        let ctx = self.ctx.clone();
+        let pass = ctx.checked("uploading the faces", || {
+            let usage = wgpu::BufferUsages::STORAGE;
+            let params = ctx.buffer_with(
+                "axdeform.normals_params",
+                bytemuck::bytes_of(&GpuNormalsParams { vertex_count: n as u32, _pad0: 0, _pad1: 0, _pad2: 0 }),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let offsets = ctx.buffer_with("axdeform.ring_offsets", bytemuck::cast_slice(&offsets), usage);
+            let ring_buf = if ring.is_empty() {
+                zeroed(&ctx, "axdeform.ring", 16)
+            } else {
+                ctx.buffer_with("axdeform.ring", bytemuck::cast_slice(&ring), usage)
+            };
+            let normals = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("axdeform.normals"),
+                size: self.positions.size(),
+                usage: self.positions.usage(),
+                mapped_at_creation: false,
+            });
+            let bind_group =
+                ctx.pipelines().normals.bind(&ctx.device, &[&params, &self.positions, &offsets, &ring_buf, &normals]);
+            Ok(NormalsPass { normals, bind_group, _params: params, _offsets: offsets, _ring: ring_buf })
+        })?;
+        self.normals = Some(pass);
+        Ok(())
+    }
+
+    /// Lists each chunk's vertices in the keyed intervals `spans` and its stragglers, and builds
+    /// its listed pass.
+    fn build_listed(&self, spans: &[u32]) {
+        let p = self.ctx.pipelines();
+        let k = self.samples_per_curve as u32;
+        for chunk in &self.chunks {
+            let mut stragglers = chunk.stragglers.iter().flatten().copied().peekable();
+            let vertices: Vec<GpuListedVertex> = chunk
+                .gpu_bindings
+                .iter()
+                .enumerate()
+                .filter(|&(i, b)| {
+                    let straggler = stragglers.next_if_eq(&(i as u32)).is_some();
+                    straggler || spans.binary_search(&span_index(b, k)).is_ok()
+                })
+                .map(|(i, b)| GpuListedVertex { index: i as u32, binding: *b })
+                .collect();
+            *chunk.listed.borrow_mut() = (!vertices.is_empty()).then(|| {
+                let values = GpuDeformParams { vertex_count: vertices.len() as u32, ..chunk.deform_values };
+                // Written through the queue, not mapped at creation: this runs per pose, where a
+                // lost device must surface as an error from the next submission, not a panic.
+                let params = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("axdeform.listed_params"),
+                    size: size_of::<GpuDeformParams>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                self.ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&values));
+                let list = zeroed(&self.ctx, "axdeform.listed", (vertices.len() * size_of::<GpuListedVertex>()) as u64);
+                self.ctx.queue.write_buffer(&list, 0, bytemuck::cast_slice(&vertices));
+                let bind_group = p.deform_listed.bind_parts(
+                    &self.ctx.device,
+                    &[
+                        Part::Whole(&params),
+                        Part::Whole(&self.headers),
+                        Part::Whole(&self.samples),
+                        Part::Whole(&self.keys),
+                        Part::Whole(&self.states),
+                        Part::Whole(&list),
+                        Part::Whole(&chunk.rest),
+                        self.chunk_positions(chunk),
+                        self.chunk_flags(chunk),
+                    ],
+                );
+                ListedPass { count: vertices.len() as u32, params, bind_group, _vertices: list }
+            });
+        }
+    }
+
+    /// Writes the detect pass's data: the sections (fixed per scene, cheap enough to rewrite) and
+    /// this pose's broad phase. Grows the buffer, and rebuilds the detect bind groups, when the
+    /// candidate lists outgrow it.
+    pub fn upload_detection(&mut self, sections: &Sections, broad: &BroadPhase, work: &[u32]) -> Result<(), Error> {
+        let layout = self.detect_layout;
+        let work_offset = layout.candidates + broad.candidates.len();
+        let needed = work_offset + work.len();
+        let ctx = self.ctx.clone();
+        ctx.checked("uploading detection data", || {
+            if needed > layout.capacity {
+                let capacity = needed + needed / 2;
+                self.detect_data = zeroed(&self.ctx, "axdeform.detect_data", (capacity * 4) as u64);
+                self.detect_layout.capacity = capacity;
+                let p = self.ctx.pipelines();
+                let groups: Vec<wgpu::BindGroup> = self
+                    .chunks
+                    .iter()
+                    .map(|chunk| {
+                        p.detect_overlap.bind_parts(
+                            &self.ctx.device,
+                            &[
+                                Part::Whole(&chunk.detect_params),
+                                Part::Whole(&self.headers),
+                                Part::Whole(&self.samples),
+                                Part::Whole(&self.keys),
+                                Part::Whole(&self.states),
+                                Part::Whole(&chunk.bindings),
+                                self.chunk_positions(chunk),
+                                Part::Whole(&self.detect_data),
+                                self.chunk_flags(chunk),
+                            ],
+                        )
+                    })
+                    .collect();
+                for (chunk, group) in self.chunks.iter_mut().zip(groups) {
+                    chunk.detect_group = group;
+                }
+            }
+            let mut head: Vec<f32> = sections.radii.iter().map(|&r| r as f32).collect();
+            head.extend(sections.caps.iter().flat_map(|c| [c[0] as f32, c[1] as f32]));
+            // Radii rounded up so f32 never shrinks a sphere below the CPU's.
+            head.extend(
+                broad
+                    .spheres
+                    .iter()
+                    .flat_map(|(c, r)| [c.x as f32, c.y as f32, c.z as f32, (*r * (1.0 + 1e-6)) as f32]),
+            );
+            let q = &self.ctx.queue;
+            q.write_buffer(&self.detect_data, 0, bytemuck::cast_slice(&head));
+            q.write_buffer(&self.detect_data, (layout.offsets * 4) as u64, bytemuck::cast_slice(&broad.offsets));
+            if !broad.candidates.is_empty() {
+                q.write_buffer(
+                    &self.detect_data,
+                    (layout.candidates * 4) as u64,
+                    bytemuck::cast_slice(&broad.candidates),
+                );
+            }
+            // Each chunk's part of the (sorted, global) work list, made chunk-local.
+            let mut at = work_offset;
+            for chunk in &mut self.chunks {
+                let lo = work.partition_point(|&v| (v as usize) < chunk.start);
+                let hi = work.partition_point(|&v| (v as usize) < chunk.start + chunk.len);
+                let local: Vec<u32> = work[lo..hi].iter().map(|&v| v - chunk.start as u32).collect();
+                if !local.is_empty() {
+                    q.write_buffer(&self.detect_data, (at * 4) as u64, bytemuck::cast_slice(&local));
+                }
+                chunk.detect_values.work_offset = at as u32;
+                chunk.detect_values.work_count = local.len() as u32;
+                q.write_buffer(&chunk.detect_params, 0, bytemuck::bytes_of(&chunk.detect_values));
+                at += local.len();
+            }
+            Ok(())
+        })
+    }
+
+    /// Turns detection on or off for the following poses: on, the deform pass also writes each
+    /// vertex's detect flags (the fold bit where the rig's local test is on, else zero) for the
+    /// overlap pass and [`GpuEngine::read_flags`]. Off (the default), it writes only positions.
+    pub fn set_detection(&mut self, on: bool, rig: &Rig) {
+        let mode = match (on, rig.detect.local) {
+            (false, _) => FLAGS_NONE,
+            (true, true) => FLAGS_FOLD,
+            (true, false) => FLAGS_CLEAR,
+        };
+        for chunk in &mut self.chunks {
+            chunk.deform_values.flags_mode = mode;
+            chunk.deform_values.criterion = rig.detect.local_criterion.gpu_id();
+            self.ctx.queue.write_buffer(&chunk.deform_params, 0, bytemuck::bytes_of(&chunk.deform_values));
+            if let Some(listed) = &*chunk.listed.borrow() {
+                let values = GpuDeformParams { vertex_count: listed.count, ..chunk.deform_values };
+                self.ctx.queue.write_buffer(&listed.params, 0, bytemuck::bytes_of(&values));
+            }
+        }
+    }
+}
