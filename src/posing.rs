@@ -167,7 +167,7 @@ fn pose_cpu(
         found
     });
     let clock = Instant::now();
-    let normals = crate::mesh::Mesh { positions: positions.clone(), triangles: triangles.to_vec() }.vertex_normals();
+    let normals = cpu_normals(&positions, triangles);
     timings.insert("normals".to_owned(), ms(clock));
     Ok(Posed { backend: "cpu".to_owned(), adapter: None, positions, normals, detection })
 }
@@ -230,7 +230,7 @@ fn pose_gpu(
     let normals: Vec<DVec3> = if gpu_normals {
         engine.read_normals()?.iter().map(|n| DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64)).collect()
     } else {
-        crate::mesh::Mesh { positions: positions.clone(), triangles: triangles.to_vec() }.vertex_normals()
+        cpu_normals(&positions, triangles)
     };
     timings.insert("readback".to_owned(), ms(clock));
     let detection = match (detector, flags, broad_tables) {
@@ -250,6 +250,11 @@ fn pose_gpu(
         _ => None,
     };
     Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, normals, detection })
+}
+
+/// The CPU path's normals: the area-weighted vertex normals of the posed mesh.
+fn cpu_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
+    crate::mesh::Mesh { positions: positions.to_vec(), triangles: triangles.to_vec() }.vertex_normals()
 }
 
 fn ms(since: Instant) -> f64 {

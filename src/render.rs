@@ -92,6 +92,84 @@ struct Camera {
     light: [f32; 4],
 }
 
+/// The camera every picture takes: looking at the box's centre from above and to the side, far
+/// enough that its bounding sphere fits the narrower field of view; a light with it.
+fn framing_camera(framing: (DVec3, DVec3), width: u32, height: u32) -> Camera {
+    let (lo, hi) = framing;
+    let centre = ((lo + hi) * 0.5).as_vec3();
+    let radius = (((hi - lo).length() * 0.5) as f32).max(1e-6);
+    let fov = 40f32.to_radians();
+    let aspect = width as f32 / height as f32;
+    let fit = (fov * 0.5).tan().min((fov * 0.5).tan() * aspect);
+    let distance = radius / fit * 1.05;
+    let dir = Vec3::new(0.55, 0.45, 1.0).normalize();
+    let view = glam::camera::rh::view::look_at_mat4(centre + dir * distance, centre, Vec3::Y);
+    // WebGPU's clip space: z in [0, 1], y up.
+    let proj = glam::camera::rh::proj::directx::perspective(fov, aspect, distance * 0.05, distance * 4.0);
+    Camera {
+        view_proj: (proj * view).to_cols_array(),
+        light: Vec3::new(0.4, 0.8, 0.6).normalize().extend(0.0).to_array(),
+    }
+}
+
+/// The camera as a uniform: its buffer, the bind-group layout of group 0 and the group.
+fn camera_binding(
+    ctx: &GpuContext,
+    label: &str,
+    camera: &Camera,
+) -> (wgpu::Buffer, wgpu::BindGroupLayout, wgpu::BindGroup) {
+    let buffer = ctx.buffer_with(label, bytemuck::bytes_of(camera), wgpu::BufferUsages::UNIFORM);
+    let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout: &layout,
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+    });
+    (buffer, layout, group)
+}
+
+/// Colour (sRGB, copyable) and depth textures of one picture, with their views.
+struct Targets {
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    _depth: wgpu::Texture,
+    depth_view: wgpu::TextureView,
+}
+
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+fn targets(device: &wgpu::Device, width: u32, height: u32) -> Targets {
+    let target = |format, usage| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("axdeform.render.target"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+    };
+    let color = target(COLOR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+    let depth = target(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+    let (color_view, depth_view) = (color.create_view(&Default::default()), depth.create_view(&Default::default()));
+    Targets { color, color_view, _depth: depth, depth_view }
+}
+
 fn v3(p: DVec3) -> [f32; 3] {
     [p.x as f32, p.y as f32, p.z as f32]
 }
@@ -132,25 +210,8 @@ pub fn render_rgba(
             .iter()
             .flat_map(|l| [l.a, l.b].map(|p| Vertex { position: v3(p), normal: [0.0, 0.0, 1.0], color: l.color }))
             .collect();
-        // Camera: look at the bounding box's centre from above and to the side, far enough that
-        // its bounding sphere fits the narrower field of view.
-        let (lo, hi) = framing.unwrap_or_else(|| bounds(mesh, lines));
-        let centre = ((lo + hi) * 0.5).as_vec3();
-        let radius = (((hi - lo).length() * 0.5) as f32).max(1e-6);
-        let fov = 40f32.to_radians();
-        let aspect = width as f32 / height as f32;
-        let fit = (fov * 0.5).tan().min((fov * 0.5).tan() * aspect);
-        let distance = radius / fit * 1.05;
-        let dir = Vec3::new(0.55, 0.45, 1.0).normalize();
-        let view = glam::camera::rh::view::look_at_mat4(centre + dir * distance, centre, Vec3::Y);
-        // WebGPU's clip space: z in [0, 1], y up.
-        let proj = glam::camera::rh::proj::directx::perspective(fov, aspect, distance * 0.05, distance * 4.0);
-        let camera = Camera {
-            view_proj: (proj * view).to_cols_array(),
-            light: Vec3::new(0.4, 0.8, 0.6).normalize().extend(0.0).to_array(),
-        };
-        let cam_buf =
-            ctx.buffer_with("axdeform.render.camera", bytemuck::bytes_of(&camera), wgpu::BufferUsages::UNIFORM);
+        let camera = framing_camera(framing.unwrap_or_else(|| bounds(mesh, lines)), width, height);
+        let (_camera_buf, layout, bind_group) = camera_binding(ctx, "axdeform.render.camera", &camera);
         let vbuf = |label, data: &[Vertex]| {
             ctx.buffer_with(
                 label,
@@ -165,24 +226,6 @@ pub fn render_rgba(
             if indices.is_empty() { &[0u8; 12] } else { bytemuck::cast_slice(&indices) },
             wgpu::BufferUsages::INDEX,
         );
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("axdeform.render"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("axdeform.render"),
-            layout: &layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: cam_buf.as_entire_binding() }],
-        });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("axdeform.render"),
             bind_group_layouts: &[Some(&layout)],
@@ -192,8 +235,7 @@ pub fn render_rgba(
             label: Some("axdeform.render"),
             source: wgpu::ShaderSource::Wgsl(shaders::RENDER.into()),
         });
-        let color_format = wgpu::TextureFormat::Rgba8UnormSrgb;
-        let depth_format = wgpu::TextureFormat::Depth32Float;
+        let (color_format, depth_format) = (COLOR_FORMAT, DEPTH_FORMAT);
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
         // Lines are drawn over the surface (depth test off) so curves inside closed bodies show.
         let pipeline = |topology, fragment: &str, depth_compare| {
@@ -232,22 +274,7 @@ pub fn render_rgba(
         let surface = pipeline(wgpu::PrimitiveTopology::TriangleList, "fs_surface", wgpu::CompareFunction::LessEqual);
         let line_pipe = pipeline(wgpu::PrimitiveTopology::LineList, "fs_line", wgpu::CompareFunction::Always);
         let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
-        let target = |format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("axdeform.render.target"),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let color = target(color_format, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
-        let depth = target(depth_format, wgpu::TextureUsages::RENDER_ATTACHMENT);
-        let color_view = color.create_view(&Default::default());
-        let depth_view = depth.create_view(&Default::default());
+        let Targets { color, color_view, depth_view, .. } = targets(device, width, height);
         let mut encoder = device.create_command_encoder(&Default::default());
         {
             let bg = BACKGROUND.map(|c| (c as f64 / 255.0).powf(2.2));
@@ -368,10 +395,7 @@ pub struct BufferDraw {
     _camera: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
-    _color: wgpu::Texture,
-    color_view: wgpu::TextureView,
-    _depth: wgpu::Texture,
-    depth_view: wgpu::TextureView,
+    targets: Targets,
 }
 
 impl BufferDraw {
@@ -379,54 +403,19 @@ impl BufferDraw {
     #[must_use]
     pub fn new(ctx: &GpuContext, triangles: &[[u32; 3]], framing: (DVec3, DVec3), width: u32, height: u32) -> Self {
         let device = &ctx.device;
-        let (lo, hi) = framing;
-        let centre = ((lo + hi) * 0.5).as_vec3();
-        let radius = (((hi - lo).length() * 0.5) as f32).max(1e-6);
-        let fov = 40f32.to_radians();
-        let fit = (fov * 0.5).tan().min((fov * 0.5).tan() * width as f32 / height as f32);
-        let distance = radius / fit * 1.05;
-        let dir = Vec3::new(0.55, 0.45, 1.0).normalize();
-        let view = glam::camera::rh::view::look_at_mat4(centre + dir * distance, centre, Vec3::Y);
-        let proj = glam::camera::rh::proj::directx::perspective(
-            fov,
-            width as f32 / height as f32,
-            distance * 0.05,
-            distance * 4.0,
-        );
-        let light = Vec3::new(0.3, 0.8, 0.5).normalize();
-        let mut camera = (proj * view).to_cols_array().to_vec();
-        camera.extend([light.x, light.y, light.z, 0.0]);
-        let camera_buf =
-            ctx.buffer_with("axdeform.draw.camera", bytemuck::cast_slice(&camera), wgpu::BufferUsages::UNIFORM);
+        let (camera_buf, layout, bind_group) =
+            camera_binding(ctx, "axdeform.draw.camera", &framing_camera(framing, width, height));
         let flat: Vec<u32> = triangles.iter().flatten().copied().collect();
         let indices = ctx.buffer_with(
             "axdeform.draw.indices",
             if flat.is_empty() { &[0u8; 12] } else { bytemuck::cast_slice(&flat) },
             wgpu::BufferUsages::INDEX,
         );
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("axdeform.draw"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("axdeform.draw"),
-            layout: &layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: camera_buf.as_entire_binding() }],
-        });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("axdeform.draw"),
             source: wgpu::ShaderSource::Wgsl(shaders::DRAW.into()),
         });
-        let (color_format, depth_format) = (wgpu::TextureFormat::Rgba8UnormSrgb, wgpu::TextureFormat::Depth32Float);
+        let (color_format, depth_format) = (COLOR_FORMAT, DEPTH_FORMAT);
         let position = wgpu::vertex_attr_array![0 => Float32x3];
         let normal = wgpu::vertex_attr_array![1 => Float32x3];
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -471,33 +460,8 @@ impl BufferDraw {
             multiview_mask: None,
             cache: None,
         });
-        let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
-        let target = |format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("axdeform.draw.target"),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let color = target(color_format, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
-        let depth = target(depth_format, wgpu::TextureUsages::RENDER_ATTACHMENT);
-        let (color_view, depth_view) = (color.create_view(&Default::default()), depth.create_view(&Default::default()));
-        Self {
-            pipeline,
-            bind_group,
-            _camera: camera_buf,
-            indices,
-            index_count: flat.len() as u32,
-            _color: color,
-            color_view,
-            _depth: depth,
-            depth_view,
-        }
+        let targets = targets(device, width, height);
+        Self { pipeline, bind_group, _camera: camera_buf, indices, index_count: flat.len() as u32, targets }
     }
 
     /// Records the draw of the mesh whose positions and normals are in these buffers.
@@ -505,13 +469,13 @@ impl BufferDraw {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("axdeform.draw"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &self.color_view,
+                view: &self.targets.color_view,
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::WHITE), store: wgpu::StoreOp::Store },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.depth_view,
+                view: &self.targets.depth_view,
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),
