@@ -12,7 +12,7 @@ struct SpanAt {
 }
 
 // The span of a vertex at t on curve ci, K samples per curve (`span_index` in
-// `src/gpu/engine.rs`). t is bound in [0, 1] (wrapped on closed curves, where t = 1 and t = 0
+// `src/gpu/engine/layout.rs`). t is bound in [0, 1] (wrapped on closed curves, where t = 1 and t = 0
 // give the same LCF).
 fn span_of(ci: u32, t: f32, count: u32) -> SpanAt {
     let x = clamp(t, 0.0, 1.0) * f32(count - 1u);
