@@ -8,8 +8,8 @@ use axdeform::BoundScene;
 use axdeform::bind::Binder;
 use axdeform::curve::BSpline;
 use axdeform::detect::Detector;
-use axdeform::frames::hierarchy;
 use axdeform::gpu::{GpuContext, GpuEngine};
+use axdeform::pose::hierarchy;
 use axdeform::rig::parse_rig;
 use axdeform::shapes;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -137,7 +137,7 @@ fn gpu(c: &mut Criterion) {
 /// tangent each: 32 constraint rows), beside the same curve resolved without handles; and with
 /// an `x` on every handle too, which adds a key-free table of the solved curve (1024 samples).
 fn handles(c: &mut Criterion) {
-    use axdeform::frames::Handle;
+    use axdeform::rig::Handle;
     use glam::DVec3;
     let points: Vec<String> = (0..64).map(|i| format!("[{},0,0]", i as f64 / 16.0)).collect();
     let json = format!(

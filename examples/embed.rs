@@ -9,9 +9,10 @@
 use std::error::Error;
 
 use axdeform::BoundScene;
-use axdeform::frames::{Handle, hierarchy};
 use axdeform::glam::{DVec3, Vec3};
 use axdeform::gpu::{GpuContext, GpuEngine};
+use axdeform::pose::hierarchy;
+use axdeform::rig::Handle;
 use axdeform::rig::parse_rig;
 
 const WIDTH: u32 = 640;

@@ -23,6 +23,7 @@ pub mod gpu;
 pub mod limits;
 pub mod mesh;
 pub mod output;
+pub mod pose;
 pub mod posing;
 pub mod render;
 pub mod rig;

@@ -12,8 +12,8 @@ use glam::DVec3;
 
 use crate::detect::{Detection, Detector};
 use crate::error::Error;
-use crate::frames::hierarchy;
 use crate::gpu::{GpuContext, GpuEngine};
+use crate::pose::hierarchy;
 use crate::rig::GlobalCriterion;
 use crate::scene::BoundScene;
 

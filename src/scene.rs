@@ -5,7 +5,7 @@ use glam::DVec3;
 use crate::bind::{BindStats, Binder, Binding};
 use crate::curve::BSpline;
 use crate::frames::FrameTable;
-use crate::frames::hierarchy::{self, PosedCurve};
+use crate::pose::hierarchy::{self, PosedCurve};
 use crate::rig::Rig;
 
 /// The rest state: rig, rest LCF tables and every vertex's axial coordinates.
@@ -52,5 +52,14 @@ impl BoundScene {
     #[must_use]
     pub fn deform_cpu(&self, tables: &[FrameTable]) -> Vec<DVec3> {
         crate::deform::deform(&self.bindings, &self.rest_positions, tables)
+    }
+}
+
+impl crate::detect::Detector {
+    /// [`crate::detect::Detector::new`] for a bound scene with its rig's detection settings
+    /// (defined here, beside the scene, so that `detect` needs nothing above it).
+    #[must_use]
+    pub fn of_scene(scene: &BoundScene, triangles: &[[u32; 3]]) -> Self {
+        Self::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, triangles)
     }
 }

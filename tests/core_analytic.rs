@@ -294,11 +294,11 @@ fn frames_near_up_are_warned_about() {
     let r = rig(json);
     let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
     let (posed, tables) = scene.pose(&r).unwrap();
-    let w = axdeform::frames::hierarchy::frame_warnings(&r, &posed, &tables);
+    let w = axdeform::pose::hierarchy::frame_warnings(&r, &posed, &tables);
     assert_eq!(w.len(), 1, "{w:?}");
     assert!(w[0].starts_with("curve `riser`: the tangent comes within"), "{w:?}");
     // With another up, no warning.
     let fixed = rig(&json.replace(r#"[0.5,5,0]]}"#, r#"[0.5,5,0]],"frames":{"up":[0,0,1]}}"#));
     let (posed, tables) = scene.pose(&fixed).unwrap();
-    assert!(axdeform::frames::hierarchy::frame_warnings(&fixed, &posed, &tables).is_empty());
+    assert!(axdeform::pose::hierarchy::frame_warnings(&fixed, &posed, &tables).is_empty());
 }

@@ -72,7 +72,7 @@ fn gpu_flags(
     broad: &axdeform::detect::broad::BroadPhase,
 ) -> Vec<u32> {
     engine.set_detection(true, &scene.rig);
-    engine.upload_pose(&axdeform::frames::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
+    engine.upload_pose(&axdeform::pose::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
     engine.upload_detection(&detector.sections, broad, &detector.work_list(broad)).unwrap();
     engine
         .run(|e| {

@@ -189,7 +189,7 @@ fn gpu_fold_flags_match_cpu() {
             r.detect.local_criterion = criterion;
             let mut engine = axdeform::gpu::GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
             engine.set_detection(true, &r);
-            let posed = axdeform::frames::hierarchy::resolve(&r, &scene.rest_tables).unwrap();
+            let posed = axdeform::pose::hierarchy::resolve(&r, &scene.rest_tables).unwrap();
             ctx.checked("detect", || {
                 engine.upload_pose(&posed)?;
                 engine.run(|e| {

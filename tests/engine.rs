@@ -2,9 +2,9 @@
 //! can change, output buffers in mesh order, normals on the GPU, read-backs blocking and not.
 
 use axdeform::BoundScene;
-use axdeform::frames::hierarchy;
 use axdeform::gpu::GpuEngine;
 use axdeform::mesh::bbox_diagonal;
+use axdeform::pose::hierarchy;
 use axdeform::shapes;
 
 use crate::common::{assert_close, gpu, rig};
@@ -135,7 +135,7 @@ fn an_app_owns_its_engine_on_its_own_device_and_poses_without_waiting() {
         // Move a handle, record the pose into the app's own encoder, submit, read back later.
         let lift = 0.2 * frame as f64;
         app.scene.rig.curves[0].handles =
-            vec![axdeform::frames::Handle::at(0.5).position(glam::DVec3::new(1.5, lift, 0.0))];
+            vec![axdeform::rig::Handle::at(0.5).position(glam::DVec3::new(1.5, lift, 0.0))];
         let posed = hierarchy::resolve(&app.scene.rig, &app.scene.rest_tables).unwrap();
         let mut encoder = app.device.create_command_encoder(&Default::default());
         app.engine.encode_pose(&mut encoder, &posed).unwrap();

@@ -2,9 +2,9 @@
 
 use axdeform::BoundScene;
 use axdeform::bind::Binding;
-use axdeform::frames::hierarchy;
 use axdeform::gpu::GpuEngine;
 use axdeform::mesh::bbox_diagonal;
+use axdeform::pose::hierarchy;
 use axdeform::shapes;
 use glam::DVec3;
 
@@ -90,7 +90,7 @@ fn gpu_matches_cpu_on_random_rigs_with_handles() {
         json = json.replace("\"frames\":", &format!("{}\"frames\":", random_handles(&mut rng, 4.0)));
         // More constraints than a low-degree curve's points can take is refused at load (its own
         // test); such draws are skipped, and most must run.
-        let Ok(r) = axdeform::rig::parse_rig(std::path::Path::new("random.json"), &json) else {
+        let Ok(r) = axdeform::pose::parse_rig(std::path::Path::new("random.json"), &json) else {
             refused += 1;
             continue;
         };

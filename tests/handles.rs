@@ -7,8 +7,9 @@ use std::path::Path;
 use axdeform::BoundScene;
 use axdeform::curve::BSpline;
 use axdeform::curve::constrained::{Constraint, minimal_norm_change};
-use axdeform::frames::hierarchy::{self, PosedCurve};
-use axdeform::frames::{FrameTable, Handle};
+use axdeform::frames::FrameTable;
+use axdeform::pose::hierarchy::{self, PosedCurve};
+use axdeform::rig::Handle;
 use axdeform::rig::{Rig, parse_rig};
 use axdeform::{mesh, shapes};
 use glam::DVec3;
@@ -475,7 +476,7 @@ fn the_shipped_handle_rigs_parse_and_meet_their_handles() {
                         c.name
                     );
                 }
-                if let Some(axdeform::frames::Turn::Twist(a)) = h.turn {
+                if let Some(axdeform::rig::Turn::Twist(a)) = h.turn {
                     assert!((table.lcf_at(h.t).theta - a).abs() < 1e-12, "{}: {h:?}", c.name);
                 }
             }

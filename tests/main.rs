@@ -14,6 +14,7 @@ mod gpu;
 mod gpu_availability;
 mod gpu_layout;
 mod handles;
+mod house;
 mod mesh_io;
 mod reliability;
 mod rig_errors;

@@ -218,16 +218,15 @@ fn mismatched_engine_calls_are_errors_not_panics() {
     let two = crate::common::rig(
         &ROD.replace(r#"}]}"#, r#"},{"name":"b","control_points":[[0,1,0],[1,1,0],[2,1,0],[3,1,0]]}]}"#),
     );
-    let posed = axdeform::frames::hierarchy::resolve(&two, &axdeform::frames::hierarchy::rest_tables(&two)).unwrap();
+    let posed = axdeform::pose::hierarchy::resolve(&two, &axdeform::pose::hierarchy::rest_tables(&two)).unwrap();
     let e = engine.pose(&posed).unwrap_err().to_string();
     assert!(e.contains("GpuEngine::upload_pose: a pose of 2 curves for an engine of 1"), "{e}");
     let fewer = crate::common::rig(&ROD.replace(r#"{"version":1,"#, r#"{"version":1,"samples_per_curve":64,"#));
-    let posed =
-        axdeform::frames::hierarchy::resolve(&fewer, &axdeform::frames::hierarchy::rest_tables(&fewer)).unwrap();
+    let posed = axdeform::pose::hierarchy::resolve(&fewer, &axdeform::pose::hierarchy::rest_tables(&fewer)).unwrap();
     let e = engine.pose(&posed).unwrap_err().to_string();
     assert!(e.contains("the pose has 64 samples a curve; the engine was built for 1024"), "{e}");
     // The engine still works after refusing.
-    engine.pose(&axdeform::frames::hierarchy::resolve(&rig, &scene.rest_tables).unwrap()).unwrap();
+    engine.pose(&axdeform::pose::hierarchy::resolve(&rig, &scene.rest_tables).unwrap()).unwrap();
 }
 
 #[test]

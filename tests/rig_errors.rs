@@ -217,10 +217,10 @@ fn the_design_example_parses() {
     assert_eq!((anim.fps, anim.keyframes.len()), (30.0, 2));
     // The handles hold in world space at the rig's own pose and at each keyframe (the child is
     // carried by `body` first).
-    let rest = axdeform::frames::hierarchy::rest_tables(&rig);
+    let rest = axdeform::pose::hierarchy::rest_tables(&rig);
     for (time, want) in [(None, [1.5, 0.8, 0.2]), (Some(1.0), [1.5, 1.2, 0.0]), (Some(0.5), [1.5, 1.0, 0.1])] {
         let r = time.map_or_else(|| rig.clone(), |t| rig.at_time(t).unwrap());
-        let posed = axdeform::frames::hierarchy::resolve(&r, &rest).unwrap();
+        let posed = axdeform::pose::hierarchy::resolve(&r, &rest).unwrap();
         let got = posed[1].spline.position(0.5);
         assert!((got - glam::DVec3::from_array(want)).length() < 1e-12, "time {time:?}: {got:?}");
     }

@@ -8,12 +8,12 @@ use glam::DVec3;
 
 use super::require_file;
 use crate::error::Error;
-use crate::frames::hierarchy;
 use crate::gpu::GpuEngine;
 use crate::mesh::{self, Mesh};
 use crate::output::Outputs;
+use crate::pose::hierarchy;
+use crate::pose::load_rig;
 use crate::posing::{fault_point, open_backend, picture_context, run_with_fallback};
-use crate::rig::load_rig;
 use crate::scene::BoundScene;
 
 /// Arguments of `animate`.

@@ -7,11 +7,11 @@ use super::report::Report;
 use super::{Backend, require_file};
 use crate::detect::Detector;
 use crate::error::Error;
-use crate::frames::hierarchy;
 use crate::mesh::{self, Mesh};
+use crate::pose::hierarchy;
+use crate::pose::load_rig;
 use crate::posing::picture_context;
 pub use crate::posing::{Posed, open_backend, pose_on};
-use crate::rig::load_rig;
 use crate::scene::BoundScene;
 
 /// Arguments of `deform`.

@@ -9,8 +9,8 @@ use serde::Serialize;
 
 use super::require_file;
 use crate::error::Error;
-use crate::frames::hierarchy;
-use crate::rig::load_rig;
+use crate::pose::hierarchy;
+use crate::pose::load_rig;
 
 /// Arguments of `lcf`.
 #[derive(Clone, Debug, Default)]

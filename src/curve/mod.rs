@@ -2,6 +2,7 @@
 //! LCF handles solve for.
 
 pub mod bspline;
+pub mod closest;
 pub mod constrained;
 
 pub use bspline::{BSpline, CurveDefectKind, CurvePoint, MAX_DEGREE};

@@ -141,12 +141,6 @@ impl Detector {
         work
     }
 
-    /// [`Detector::new`] for a bound scene with its rig's detection settings.
-    #[must_use]
-    pub fn of_scene(scene: &crate::scene::BoundScene, triangles: &[[u32; 3]]) -> Self {
-        Self::new(scene.rig.detect, &scene.bindings, &scene.rest_positions, &scene.rest_tables, triangles)
-    }
-
     /// The broad phase of one pose (from the posed CPU tables; shared by both backends).
     #[must_use]
     pub fn broad_phase(&self, tables: &[FrameTable]) -> BroadPhase {

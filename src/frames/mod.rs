@@ -1,13 +1,10 @@
 //! Stage 2, frames: the posed curves' local coordinate frames (thesis §3.3–3.6).
 
-pub mod handles;
 pub mod keys;
 pub mod methods;
 pub mod spans;
 pub mod table;
 
-pub use handles::{Handle, Turn};
 pub use keys::{Interpolation, KeyCurve, Keys};
 pub use methods::{Frame, FrameMethod, FrameSettings};
 pub use table::{FrameTable, Lcf};
-pub mod hierarchy;

@@ -5,8 +5,8 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::bind::Binding;
-use crate::frames::hierarchy::PosedCurve;
 use crate::frames::{Interpolation, Keys};
+use crate::pose::hierarchy::PosedCurve;
 
 /// Mirrors `Curve`.
 #[repr(C)]

@@ -1,13 +1,16 @@
 //! The rig file, version 1 (DESIGN.md §3, a contract): curves, their poses, frames, keys,
 //! influence zones, hierarchy, detection settings and animation keyframes.
 
+mod handle;
 pub mod json;
 mod parse;
+
+pub use handle::{Handle, Turn};
 
 use glam::DVec3;
 
 use crate::curve::BSpline;
-use crate::frames::{FrameSettings, Handle, Keys, Turn};
+use crate::frames::{FrameSettings, Keys};
 
 pub use parse::{load_rig, parse_rig};
 
@@ -80,7 +83,7 @@ pub struct CurveRig {
     pub influence: Option<Influence>,
     pub parent: Option<ParentLink>,
     /// LCF handles (DESIGN.md §2), solved into the pose and the key sets when the pose is
-    /// resolved (`frames::hierarchy`); set them on a rig value to move a frame without JSON.
+    /// resolved (`pose::hierarchy`); set them on a rig value to move a frame without JSON.
     pub handles: Vec<Handle>,
 }
 

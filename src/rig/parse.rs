@@ -7,7 +7,7 @@ use glam::DVec3;
 use super::json::{Child, Node, Object, parse_document};
 use super::*;
 use crate::error::Error;
-use crate::frames::{FrameMethod, Handle, Interpolation, Turn};
+use crate::frames::{FrameMethod, Interpolation};
 use crate::limits::MAX_KEYS;
 
 /// Reads and checks a rig file.
@@ -66,7 +66,7 @@ pub fn parse_rig(file: &Path, text: &str) -> Result<Rig, Error> {
             };
             let t = match t {
                 Some(t) => *t,
-                None => crate::bind::closest_point_on(&curves[j].rest, curves[i].rest.position(0.0)).0,
+                None => crate::curve::closest::closest_point_on(&curves[j].rest, curves[i].rest.position(0.0)).0,
             };
             curves[i].parent = Some(ParentLink { curve: j, t });
         }
@@ -94,41 +94,7 @@ pub fn parse_rig(file: &Path, text: &str) -> Result<Rig, Error> {
         Some(a) => Some(parse_animation(a.node(), &curves)?),
         None => None,
     };
-    let rig = Rig { samples_per_curve, curves, detect, animation };
-    check_handles_solve(file, &rig)?;
-    Ok(rig)
-}
-
-/// Solves the handles of the rig's own pose and of every keyframe that gives handles, so a
-/// handle that cannot be met is a load error naming its JSON path, not a failure mid-run.
-/// (Blends between keyframes are solved when they are posed; `animate` names the time.)
-fn check_handles_solve(file: &Path, rig: &Rig) -> Result<(), Error> {
-    let with_handles = |r: &Rig| r.curves.iter().any(|c| !c.handles.is_empty());
-    if !with_handles(rig) {
-        return Ok(());
-    }
-    let rest = crate::frames::hierarchy::rest_tables(rig);
-    let named = |place: String, message: String| Error::Rig { file: file.to_owned(), place, message };
-    crate::frames::hierarchy::resolve_handles(rig, &rest).map_err(|e| named(e.place(), e.error.message.clone()))?;
-    for (j, key) in rig.animation.iter().flat_map(|a| a.keyframes.iter().enumerate()) {
-        if !key.curves.iter().any(|(_, k)| k.handles.is_some()) {
-            continue;
-        }
-        let at = rig.at_time(key.time).map_err(|e| match e {
-            Error::Pose { place, message } => named(format!("{place} (at keyframe {j}, time {})", key.time), message),
-            other => other,
-        })?;
-        crate::frames::hierarchy::resolve_handles(&at, &rest).map_err(|e| {
-            let gives = key.curves.iter().any(|(ci, k)| *ci == e.curve && k.handles.is_some());
-            let place = if gives {
-                format!("animation.keyframes[{j}].curves.{}.{}", rig.curves[e.curve].name, e.error.place())
-            } else {
-                format!("{} (at keyframe {j}, time {})", e.place(), key.time)
-            };
-            named(place, e.error.message.clone())
-        })?;
-    }
-    Ok(())
+    Ok(Rig { samples_per_curve, curves, detect, animation })
 }
 
 fn kind_name(kind: PointKind) -> &'static str {

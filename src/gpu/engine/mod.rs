@@ -27,7 +27,7 @@ use crate::detect::broad::BroadPhase;
 use crate::detect::sections::{KNOTS, Sections};
 use crate::error::Error;
 use crate::frames::FrameMethod;
-use crate::frames::hierarchy::PosedCurve;
+use crate::pose::hierarchy::PosedCurve;
 use crate::rig::{GlobalCriterion, Rig};
 
 mod layout;

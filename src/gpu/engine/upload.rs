@@ -15,7 +15,7 @@ pub(super) struct NormalsPass {
 }
 
 impl GpuEngine {
-    /// Writes a pose: the posed curves (after handles and hierarchy, `frames::hierarchy::resolve`)
+    /// Writes a pose: the posed curves (after handles and hierarchy, `pose::hierarchy::resolve`)
     /// with their key sets.
     pub fn upload_pose(&self, posed: &[PosedCurve]) -> Result<(), Error> {
         let mismatch = |message: String| Error::Usage { place: "GpuEngine::upload_pose".into(), message };

@@ -22,68 +22,11 @@ use std::f64::consts::{PI, TAU};
 
 use glam::DVec3;
 
-use super::keys::{KeyCurve, Keys};
-use super::table::FrameTable;
 use crate::curve::BSpline;
 use crate::curve::constrained::{Constraint, minimal_norm_change};
+use crate::frames::{FrameTable, KeyCurve, Keys};
 use crate::limits::MAX_KEYS;
-
-/// How a handle turns its LCF about lz.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Turn {
-    /// lx(t) is this vector projected onto the normal plane, normalized (rig: `x`).
-    X(DVec3),
-    /// θ(t) in radians, multi-turn allowed (rig: `twist_degrees`).
-    Twist(f64),
-}
-
-/// One LCF handle. With only `t` it constrains nothing: a place to show (and later grab) an LCF.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct Handle {
-    /// Curve parameter, in [0, 1] ([0, 1) on closed curves).
-    pub t: f64,
-    /// c(t) must be here (world space, also on child curves).
-    pub position: Option<DVec3>,
-    /// lz(t) must point along this (not necessarily unit) direction.
-    pub tangent: Option<DVec3>,
-    pub turn: Option<Turn>,
-    /// s(t), the radial scale there.
-    pub scale: Option<f64>,
-}
-
-impl Handle {
-    /// A handle at t that constrains nothing yet.
-    #[must_use]
-    pub fn at(t: f64) -> Self {
-        Self { t, ..Self::default() }
-    }
-    #[must_use]
-    pub fn position(self, p: DVec3) -> Self {
-        Self { position: Some(p), ..self }
-    }
-    #[must_use]
-    pub fn tangent(self, d: DVec3) -> Self {
-        Self { tangent: Some(d), ..self }
-    }
-    #[must_use]
-    pub fn x(self, x: DVec3) -> Self {
-        Self { turn: Some(Turn::X(x)), ..self }
-    }
-    #[must_use]
-    pub fn twist_degrees(self, degrees: f64) -> Self {
-        Self { turn: Some(Turn::Twist(degrees.to_radians())), ..self }
-    }
-    #[must_use]
-    pub fn scale(self, s: f64) -> Self {
-        Self { scale: Some(s), ..self }
-    }
-
-    /// Whether the handle changes the curve's shape (not only its keys).
-    #[must_use]
-    pub fn moves_curve(&self) -> bool {
-        self.position.is_some() || self.tangent.is_some()
-    }
-}
+use crate::rig::{Handle, Turn};
 
 /// Why a curve's handles cannot be met: which handle, which of its keys (`None`: the handle as
 /// a whole), and what is wrong. The rig parser turns it into a JSON path
@@ -309,7 +252,7 @@ fn one_set(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frames::FrameSettings;
+    use crate::frames::{FrameSettings, Interpolation};
 
     fn rod() -> BSpline {
         let pts: Vec<DVec3> = (0..8).map(|i| DVec3::new(i as f64 * 0.5, 0.0, 0.0)).collect();
@@ -335,10 +278,8 @@ mod tests {
         let table = FrameTable::rest(&c, 256, settings);
         // Own keys give θ₀ = 3 turns + a bit at t = 0.5; the handle's key must land within half
         // a turn of it, and lx must point along x.
-        let own = Keys {
-            interpolation: super::super::Interpolation::Linear,
-            keys: vec![(0.0, 6.0 * PI + 0.1), (1.0, 6.0 * PI + 0.1)],
-        };
+        let own =
+            Keys { interpolation: Interpolation::Linear, keys: vec![(0.0, 6.0 * PI + 0.1), (1.0, 6.0 * PI + 0.1)] };
         let h = Handle::at(0.5).x(DVec3::new(0.0, 1.0, 1.0));
         let (twist, _) = merge_keys(&table, &own, &Keys::none(), &[h]).unwrap();
         let key = twist.keys[1];
@@ -351,7 +292,7 @@ mod tests {
     #[test]
     fn key_clashes_name_the_handle_and_what_it_meets() {
         let table = FrameTable::rest(&rod(), 64, FrameSettings::default());
-        let own = Keys { interpolation: super::super::Interpolation::Cosine, keys: vec![(0.5, 0.0)] };
+        let own = Keys { interpolation: Interpolation::Cosine, keys: vec![(0.5, 0.0)] };
         let err = merge_keys(&table, &own, &Keys::none(), &[Handle::at(0.25), Handle::at(0.5).twist_degrees(30.0)])
             .unwrap_err();
         assert_eq!(err.place(), "handles[1].twist_degrees");

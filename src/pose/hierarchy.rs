@@ -14,9 +14,9 @@
 //! consume: the solved spline and the key sets with the handles' keys merged in.
 
 use super::handles::{self, HandleError};
-use super::{FrameSettings, FrameTable, Keys};
 use crate::curve::BSpline;
 use crate::error::Error;
+use crate::frames::{FrameMethod, FrameSettings, FrameTable, Keys};
 use crate::rig::Rig;
 
 /// One curve as posed, before its frames are computed: what the GPU frames pass is given.
@@ -134,7 +134,7 @@ pub const NEAR_UP: f64 = 0.02;
 pub fn frame_warnings(rig: &Rig, posed: &[PosedCurve], tables: &[FrameTable]) -> Vec<String> {
     let mut out = Vec::new();
     for ((c, pc), table) in rig.curves.iter().zip(posed).zip(tables) {
-        if pc.settings.method != super::FrameMethod::NormalProjection {
+        if pc.settings.method != FrameMethod::NormalProjection {
             continue;
         }
         let up = pc.settings.up.normalize();

@@ -1,0 +1,61 @@
+//! An LCF handle as the rig holds it (DESIGN.md §2 "LCF handles", §3): a parameter of a curve
+//! and what the frame there must become. The solve that meets it is `crate::pose::handles`.
+
+use glam::DVec3;
+
+/// How a handle turns its LCF about lz.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Turn {
+    /// lx(t) is this vector projected onto the normal plane, normalized (rig: `x`).
+    X(DVec3),
+    /// θ(t) in radians, multi-turn allowed (rig: `twist_degrees`).
+    Twist(f64),
+}
+
+/// One LCF handle. With only `t` it constrains nothing: a place to show (and later grab) an LCF.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Handle {
+    /// Curve parameter, in [0, 1] ([0, 1) on closed curves).
+    pub t: f64,
+    /// c(t) must be here (world space, also on child curves).
+    pub position: Option<DVec3>,
+    /// lz(t) must point along this (not necessarily unit) direction.
+    pub tangent: Option<DVec3>,
+    pub turn: Option<Turn>,
+    /// s(t), the radial scale there.
+    pub scale: Option<f64>,
+}
+
+impl Handle {
+    /// A handle at t that constrains nothing yet.
+    #[must_use]
+    pub fn at(t: f64) -> Self {
+        Self { t, ..Self::default() }
+    }
+    #[must_use]
+    pub fn position(self, p: DVec3) -> Self {
+        Self { position: Some(p), ..self }
+    }
+    #[must_use]
+    pub fn tangent(self, d: DVec3) -> Self {
+        Self { tangent: Some(d), ..self }
+    }
+    #[must_use]
+    pub fn x(self, x: DVec3) -> Self {
+        Self { turn: Some(Turn::X(x)), ..self }
+    }
+    #[must_use]
+    pub fn twist_degrees(self, degrees: f64) -> Self {
+        Self { turn: Some(Turn::Twist(degrees.to_radians())), ..self }
+    }
+    #[must_use]
+    pub fn scale(self, s: f64) -> Self {
+        Self { scale: Some(s), ..self }
+    }
+
+    /// Whether the handle changes the curve's shape (not only its keys).
+    #[must_use]
+    pub fn moves_curve(&self) -> bool {
+        self.position.is_some() || self.tangent.is_some()
+    }
+}
