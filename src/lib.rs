@@ -14,6 +14,7 @@
 
 pub mod bind;
 pub mod commands;
+pub mod constants;
 pub mod curve;
 pub mod deform;
 pub mod detect;

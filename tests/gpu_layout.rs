@@ -108,9 +108,12 @@ fn gpu_layouts_match_wgsl() {
     }
 }
 
-/// Every constant the WGSL shares with Rust has one value: each stage's assembled source (as
-/// `build.rs` builds it) is read through naga and its `const` declarations are compared with the
-/// Rust constants they mirror. A shader or a Rust constant changed alone fails here.
+/// Every constant the WGSL shares with Rust has one value. They are defined once, in
+/// `src/constants.rs`, which `build.rs` turns into the prelude every compute stage starts with;
+/// here each stage's assembled source is read through naga and its constants are compared with
+/// the Rust constants the code uses (those derived from `src/constants.rs`, and the ids the
+/// enums hand the GPU), so a Rust constant written as a literal again, or a shader that stops
+/// taking the prelude, fails.
 #[test]
 fn wgsl_constants_agree_with_rust() {
     use axdeform::frames::{FrameMethod, Interpolation};

@@ -5,10 +5,7 @@
 // on an ordinary pose that list is empty and the pass is not dispatched.
 // Dilation and the exact face pass follow on the CPU.
 
-const WG_SIZE: u32 = 64u;
-const KNOTS: u32 = 16u;
 // `INSIDE_MARGIN` in src/detect/winding.rs.
-const INSIDE_MARGIN: f32 = 0.015;
 const TAU: f32 = 6.28318530717959;
 
 fn radius_knot(ci: u32, k: u32, j: u32) -> f32 {

@@ -8,7 +8,6 @@
 @group(0) @binding(3) var<storage, read> knots: array<f32>;
 @group(0) @binding(4) var<storage, read_write> samples: array<Sample>;
 
-const WG_SIZE: u32 = 64u;
 
 // 5-point Gauss–Legendre nodes and weights on [−1, 1].
 const GAUSS_X = array<f32, 5>(0.0, -0.5384693101056831, 0.5384693101056831, -0.906179845938664, 0.906179845938664);

@@ -11,7 +11,6 @@
 @group(0) @binding(4) var<storage, read_write> states: array<CurveState>;
 
 // Most keys per twist or scale set (the rig parser refuses more).
-const MAX_KEYS: u32 = 64u;
 
 fn sample_frame(i: u32) -> Frame {
     let s = samples[i];
@@ -34,7 +33,6 @@ fn carry_backward(i: u32) {
 // a run-time index into a local array to code over all its elements, and with 64-key arrays the
 // scan took 0.9 s to compile and about a third of the frames stage's time (BENCHMARKS.md).
 // 10 arrays × 64 keys × 4 rows: 10 KiB.
-const SCAN_WG: u32 = 4u;
 var<private> row: u32;
 // Key spacing and the chord slope after each key.
 var<workgroup> spline_h: array<array<f32, MAX_KEYS>, SCAN_WG>;

@@ -7,7 +7,6 @@
 @group(0) @binding(2) var<storage, read> samples: array<Sample>;
 @group(0) @binding(3) var<storage, read_write> spans: array<Span>;
 
-const WG_SIZE: u32 = 64u;
 
 // Power-basis coefficients of the cubic Hermite interpolant from v0 (slope m0 per unit s) to
 // v0 + delta (slope m1): c0..c3.

@@ -7,7 +7,6 @@
 @group(0) @binding(1) var<storage, read> bindings: array<vec4<u32>>;
 @group(0) @binding(2) var<storage, read_write> deformed: array<vec4<f32>>;
 
-const WG_SIZE: u32 = 64u;
 
 @compute @workgroup_size(WG_SIZE)
 fn main(

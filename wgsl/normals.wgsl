@@ -13,7 +13,6 @@
 // 3 × f32 a vertex, mesh order (the positions' layout).
 @group(0) @binding(4) var<storage, read_write> normals: array<f32>;
 
-const WG_SIZE: u32 = 64u;
 
 fn position(i: u32) -> vec3<f32> {
     return vec3<f32>(positions[3u * i], positions[3u * i + 1u], positions[3u * i + 2u]);

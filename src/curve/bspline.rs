@@ -7,7 +7,7 @@
 use glam::DVec3;
 
 /// Highest degree a curve may have (DESIGN.md §2).
-pub const MAX_DEGREE: usize = 5;
+pub const MAX_DEGREE: usize = crate::constants::MAX_DEGREE as usize;
 
 /// A B-spline curve in f64, with everything needed to evaluate it and its first two derivatives.
 #[derive(Clone, Debug, PartialEq)]

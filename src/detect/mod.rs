@@ -39,9 +39,9 @@ use sections::Sections;
 use surface::Adjacency;
 use winding::OverlapInput;
 
-/// Per-vertex flag bits written by the detect pass (`FLAG_*` in `wgsl/shared/detect_bindings.wgsl`).
-pub const FLAG_FOLD: u32 = 1;
-pub const FLAG_OVERLAP: u32 = 2;
+/// Per-vertex flag bits written by the detect pass (`src/constants.rs`, shared with the WGSL).
+pub const FLAG_FOLD: u32 = crate::constants::FLAG_FOLD;
+pub const FLAG_OVERLAP: u32 = crate::constants::FLAG_OVERLAP;
 /// CPU reference only: a decision in this vertex's test was within the documented margin.
 pub const FLAG_UNCERTAIN: u32 = 4;
 

@@ -21,7 +21,7 @@ use crate::bind::Binding;
 use crate::frames::FrameTable;
 
 /// Directions per section (DETECTION-NOTES.md: 16 worked).
-pub const KNOTS: usize = 16;
+pub const KNOTS: usize = crate::constants::KNOTS as usize;
 
 /// All sections of all curves.
 #[derive(Clone, Debug)]

@@ -33,7 +33,7 @@ use crate::frames::FrameTable;
 /// Sections are shrunk by this fraction for the inside test: material bound to a child curve
 /// near its joint sinks slightly into the parent's idealised tube and must not count
 /// (DETECTION-NOTES.md: 1–2 %).
-pub const INSIDE_MARGIN: f64 = 0.015;
+pub const INSIDE_MARGIN: f64 = crate::constants::INSIDE_MARGIN as f64;
 /// Relative distance to a decision (inside test, or the sign of f at a sample) within which the
 /// f32 GPU pass and this f64 reference may decide differently.
 pub const DECISION_MARGIN: f64 = 1e-4;

@@ -25,9 +25,9 @@ impl Interpolation {
     #[must_use]
     pub fn gpu_id(self) -> u32 {
         match self {
-            Self::Linear => 0,
-            Self::Cosine => 1,
-            Self::Cubic => 2,
+            Self::Linear => crate::constants::INTERP_LINEAR,
+            Self::Cosine => crate::constants::INTERP_COSINE,
+            Self::Cubic => crate::constants::INTERP_CUBIC,
         }
     }
 }

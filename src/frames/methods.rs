@@ -5,13 +5,13 @@ use glam::DVec3;
 use serde::Serialize;
 
 /// Below this relative size a projection counts as vanished (DESIGN.md §2).
-pub const VANISH: f64 = 1e-9;
+pub const VANISH: f64 = crate::constants::VANISH as f64;
 
 /// Below this relative size |c' × c''| / (|c'|·max(|c'|, |c''|)) a curve counts as straight for
 /// the Frenet frame and the principal normal. Looser than [`VANISH`] because the GPU computes the
 /// same cross product in f32, whose rounding on a straight part is ~1e-7: both backends must
 /// agree on where the Frenet frame is defined.
-pub const STRAIGHT: f64 = 1e-5;
+pub const STRAIGHT: f64 = crate::constants::STRAIGHT as f64;
 
 /// Which frame construction a curve uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -40,9 +40,9 @@ impl FrameMethod {
     #[must_use]
     pub fn gpu_id(self) -> u32 {
         match self {
-            Self::NormalProjection => 0,
-            Self::Frenet => 1,
-            Self::RotationMinimizing => 2,
+            Self::NormalProjection => crate::constants::METHOD_NORMAL_PROJECTION,
+            Self::Frenet => crate::constants::METHOD_FRENET,
+            Self::RotationMinimizing => crate::constants::METHOD_ROTATION_MINIMIZING,
         }
     }
 }

@@ -140,8 +140,8 @@ impl LocalCriterion {
     #[must_use]
     pub fn gpu_id(self) -> u32 {
         match self {
-            Self::PrincipalNormal => 0,
-            Self::Conservative => 1,
+            Self::PrincipalNormal => crate::constants::CRITERION_PRINCIPAL_NORMAL,
+            Self::Conservative => crate::constants::CRITERION_CONSERVATIVE,
         }
     }
 }

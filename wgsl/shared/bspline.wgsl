@@ -1,7 +1,6 @@
 // B-spline evaluation with first and second derivatives, twin of `src/curve/bspline.rs`
 // (Piegl & Tiller A2.1 and A2.3). Expects the including stage to bind `ctrl` and `knots`.
 
-const MAX_DEGREE: u32 = 5u;
 
 struct CurvePoint {
     position: vec3<f32>,

@@ -13,5 +13,3 @@
 @group(0) @binding(7) var<storage, read> detect_data: array<u32>;
 @group(0) @binding(8) var<storage, read_write> flags: array<u32>;
 
-const FLAG_FOLD: u32 = 1u;
-const FLAG_OVERLAP: u32 = 2u;

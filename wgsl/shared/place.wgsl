@@ -1,12 +1,7 @@
 // What both deform stages share: how a vertex is placed, and what they write to the flags.
 
-const WG_SIZE: u32 = 64u;
 // `flags_mode`: leave the flags alone (no detection), write the fold bit, or clear them (the
 // global test alone).
-const FLAGS_NONE: u32 = 0u;
-const FLAGS_FOLD: u32 = 1u;
-const FLAGS_CLEAR: u32 = 2u;
-const FLAG_FOLD: u32 = 1u;
 
 // A vertex bound by b at its LCF l (eq 4, 13), before the influence blend.
 fn at_lcf(b: Binding, l: Lcf) -> vec3<f32> {

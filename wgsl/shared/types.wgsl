@@ -149,23 +149,13 @@ struct DetectParams {
     _pad0: u32,
 }
 
-const CRITERION_PRINCIPAL_NORMAL: u32 = 0u;
-const CRITERION_CONSERVATIVE: u32 = 1u;
 
-const METHOD_NORMAL_PROJECTION: u32 = 0u;
-const METHOD_FRENET: u32 = 1u;
-const METHOD_ROTATION_MINIMIZING: u32 = 2u;
 
-const INTERP_LINEAR: u32 = 0u;
-const INTERP_COSINE: u32 = 1u;
-const INTERP_CUBIC: u32 = 2u;
 
 const PI: f32 = 3.14159265358979;
 // Relative size below which a projection or a curvature counts as vanished (DESIGN.md §2).
-const VANISH: f32 = 1e-9;
 // Relative |c' × c''| below which a curve counts as straight (Frenet, principal normal): chosen
 // above f32 rounding so both backends agree (`STRAIGHT` in `src/frames/methods.rs`).
-const STRAIGHT: f32 = 1e-5;
 
 // Parameters of the normals pass (wgsl/normals.wgsl).
 struct NormalsParams {

@@ -40,19 +40,19 @@ use layout::{keyed_spans, quad_stragglers, span_index};
 pub use readback::PendingRead;
 use upload::NormalsPass;
 
-/// Workgroup size of every stage (`WG_SIZE` in the WGSL files).
-pub const WG_SIZE: u32 = 64;
+/// Workgroup size of every stage (`src/constants.rs`, shared with the WGSL).
+pub const WG_SIZE: u32 = crate::constants::WG_SIZE;
 /// `flags_mode` of the deform pass (`FLAGS_*` in `wgsl/deform.wgsl`; `tests/gpu_layout.rs`
 /// checks every constant the WGSL shares with Rust).
-pub const FLAGS_NONE: u32 = 0;
-pub const FLAGS_FOLD: u32 = 1;
-pub const FLAGS_CLEAR: u32 = 2;
+pub const FLAGS_NONE: u32 = crate::constants::FLAGS_NONE;
+pub const FLAGS_FOLD: u32 = crate::constants::FLAGS_FOLD;
+pub const FLAGS_CLEAR: u32 = crate::constants::FLAGS_CLEAR;
 /// Vertices per invocation of the deform pass and its memory floor (`wgsl/shared/quads.wgsl`).
 const QUAD: usize = 4;
 
 /// Curves per workgroup of the frames scan (`SCAN_WG` in `wgsl/frames_scan.wgsl`: its spline
 /// solve keeps a row of workgroup memory per curve).
-pub const SCAN_WG: u32 = 4;
+pub const SCAN_WG: u32 = crate::constants::SCAN_WG;
 
 pub use crate::limits::MAX_KEYS;
 

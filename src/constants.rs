@@ -1,0 +1,41 @@
+// The constants the WGSL stages and Rust share, defined once. The crate compiles this file as
+// `crate::constants`; `build.rs` reads the same lines and writes each one into a WGSL
+// prelude that every compute stage starts with (`const NAME: u32 = 64u;`), so no shader
+// declares them itself. One `pub const NAME: u32|f32 = literal;` a line, nothing else.
+
+/// Invocations per workgroup of every per-vertex and per-sample stage.
+pub const WG_SIZE: u32 = 64;
+/// Curves per workgroup of the frames scan (its spline solve keeps a row of workgroup memory
+/// per curve).
+pub const SCAN_WG: u32 = 4;
+/// Most keys in one twist or scale set, handle keys included (`crate::limits::MAX_KEYS`).
+pub const MAX_KEYS: u32 = 64;
+/// Highest curve degree (`crate::curve::MAX_DEGREE`).
+pub const MAX_DEGREE: u32 = 5;
+/// Radii a cross-section stores (`crate::detect::sections::KNOTS`).
+pub const KNOTS: u32 = 16;
+/// Detect flag bits (`crate::detect::FLAG_*`).
+pub const FLAG_FOLD: u32 = 1;
+pub const FLAG_OVERLAP: u32 = 2;
+/// What the deform pass writes to the flags (`GpuDeformParams::flags_mode`).
+pub const FLAGS_NONE: u32 = 0;
+pub const FLAGS_FOLD: u32 = 1;
+pub const FLAGS_CLEAR: u32 = 2;
+/// Frame methods (`FrameMethod::gpu_id`).
+pub const METHOD_NORMAL_PROJECTION: u32 = 0;
+pub const METHOD_FRENET: u32 = 1;
+pub const METHOD_ROTATION_MINIMIZING: u32 = 2;
+/// Key interpolations (`Interpolation::gpu_id`).
+pub const INTERP_LINEAR: u32 = 0;
+pub const INTERP_COSINE: u32 = 1;
+pub const INTERP_CUBIC: u32 = 2;
+/// Local fold criteria (`LocalCriterion::gpu_id`).
+pub const CRITERION_PRINCIPAL_NORMAL: u32 = 0;
+pub const CRITERION_CONSERVATIVE: u32 = 1;
+/// Sections shrink by this share before an inside test (`crate::detect::winding::INSIDE_MARGIN`).
+pub const INSIDE_MARGIN: f32 = 0.015;
+/// Below this |up − (up·lz)·lz| / |up| the normal projection takes the fallback
+/// (`crate::frames::methods::VANISH`).
+pub const VANISH: f32 = 1e-9;
+/// Below this |c′ × c″| / |c′|³·|c′| a curve counts as straight (`crate::frames::methods::STRAIGHT`).
+pub const STRAIGHT: f32 = 1e-5;
