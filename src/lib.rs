@@ -5,12 +5,24 @@
 //! the docs are the thesis's). The pipeline, one module per stage:
 //!
 //! 1. [`bind`] — once per rest state, on the CPU: every vertex to axial coordinates (curve, t, u, v, w).
-//! 2. [`frames`] — per pose: each posed curve's LCF table (position, frame, arc length, curvature),
-//!    twist and scale keys, hierarchies.
-//! 3. [`deform`] — per pose: every vertex rebuilt from its axial coordinates.
+//! 2. [`pose`] — per pose, per curve: a rig's LCF handles solved into control points and keys,
+//!    its hierarchy carried.
+//! 3. [`frames`] — per pose: each posed curve's LCF table (position, frame, arc length, curvature),
+//!    twist and scale keys.
+//! 4. [`deform`] — per pose: every vertex rebuilt from its axial coordinates; then the normals
+//!    and [`detect`].
 //!
 //! Each stage has a CPU reference in f64 (the modules above) and a WGSL twin under `wgsl/` run by
-//! [`gpu`]; the CPU path is the judge of the GPU path.
+//! [`gpu`]; the CPU path is the judge of the GPU path. Below them: [`curve`] and [`mesh`]
+//! (geometry and files), [`constants`] and [`limits`] (the numbers Rust and WGSL share), [`rig`]
+//! (the rig value and its parser). Above them: [`scene`] (a rig bound to a mesh), [`posing`]
+//! (a scene posed on the chosen backend, with the one fallback rule), [`render`] (pictures, and
+//! draws straight from GPU buffers) and [`output`] (all-or-nothing files).
+//!
+//! An application embeds [`gpu::GpuEngine`] on its own device ([`gpu::GpuContext::from_device`];
+//! `examples/embed.rs`). [`commands`] is the `axdeform` command line's (each command a function
+//! the tests drive), [`scenes`] and [`shapes`] are the demo's and the tests' embedded scenes and
+//! generated meshes: public so the CLI, the benches and the tests share them, not a stable API.
 
 pub mod bind;
 pub mod commands;

@@ -350,7 +350,7 @@ impl BSpline {
 
     /// The row of the linear map from the distinct control points to c⁽ᵒʳᵈᵉʳ⁾(t) (order 0:
     /// position, 1: first derivative): `(point index, weight)` pairs, so that
-    /// c⁽ᵒʳᵈᵉʳ⁾(t) = Σ weight·P[index]. On a closed curve the repeated points fold onto the
+    /// c⁽ᵒʳᵈᵉʳ⁾(t) = `Σ weight·P[index]`. On a closed curve the repeated points fold onto the
     /// ones they repeat (a row near the seam reaches both ends of the list); indices are distinct.
     #[must_use]
     pub fn basis_row(&self, t: f64, order: usize) -> Vec<(usize, f64)> {

@@ -18,7 +18,7 @@ use glam::DVec3;
 /// as dependent (DESIGN.md §2: two positions at one t, more constraints than control points).
 pub const MAX_CONDITION: f64 = 1e12;
 
-/// One linear constraint Σ weight·P[index] = target.
+/// One linear constraint `Σ weight·P[index] = target`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Constraint {
     pub row: Vec<(usize, f64)>,

@@ -5,7 +5,7 @@
 //! vertices of intervals that hold a key and of quads that straddle spans — then an optional
 //! readback.
 //!
-//! The engine's parts: [`layout`] (which records a vertex reads), `upload` (what the CPU writes per
+//! The engine's parts: `layout` (which records a vertex reads), `upload` (what the CPU writes per
 //! pose and once), `passes` (what is recorded into an encoder), `readback` (blocking and
 //! asynchronous reads). Its output buffers — positions, normals, flags — hold the whole mesh in
 //! order whatever the chunking ([`GpuEngine::positions`]).
