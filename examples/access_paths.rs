@@ -1,7 +1,8 @@
 //! How fast the deform pass's bytes can move through each path WGSL offers, on whatever adapter
 //! wgpu picks (`WGPU_ADAPTER_NAME` as for `axdeform`): the evidence behind "Against the
 //! bandwidth ceiling" in BENCHMARKS.md. Each pass moves 1 M vertices' worth in quads (24 bytes
-//! read and 12 written a vertex) and does no math; the copy is a buffer-to-buffer copy of the
+//! read and 12 written a vertex; `compact_reads`: a 12-byte binding, what a compact layout would
+//! read) and does no math; the copy is a buffer-to-buffer copy of the
 //! bindings (its rate counts the bytes read and written). Uniform buffers, which lavapipe gathers
 //! from, are not a path here: a binding holds 64 KiB (`maxUniformBufferRange`), the bindings of
 //! 2,730 vertices.
@@ -91,7 +92,7 @@ fn main() {
     let copy_gbs = 2.0 * read as f64 / copy / 1e6;
     println!("{:<16} {:>8.2} ms  {:>6.1} GB/s (read + written: the ceiling)", "buffer copy", copy, copy_gbs);
     let groups = quads.div_ceil(64);
-    for entry in ["storage_reads", "texture_reads", "storage_writes", "texture_writes"] {
+    for entry in ["storage_reads", "compact_reads", "texture_reads", "storage_writes", "texture_writes"] {
         let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(entry),
             layout: None,
@@ -102,7 +103,9 @@ fn main() {
         });
         let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() }];
         entries.push(match entry {
-            "storage_reads" => wgpu::BindGroupEntry { binding: 1, resource: words_buf.as_entire_binding() },
+            "storage_reads" | "compact_reads" => {
+                wgpu::BindGroupEntry { binding: 1, resource: words_buf.as_entire_binding() }
+            }
             "texture_reads" => {
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&texels_view) }
             }
@@ -126,7 +129,11 @@ fn main() {
             let x = groups.min(ctx.limits.max_compute_workgroups_per_dimension);
             pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
         });
-        let bytes = if entry.ends_with("_reads") { read + written } else { written };
+        let bytes = match entry {
+            "compact_reads" => read / 2 + written,
+            e if e.ends_with("_reads") => read + written,
+            _ => written,
+        };
         let gbs = bytes as f64 / ms / 1e6;
         println!("{entry:<16} {ms:>8.2} ms  {gbs:>6.1} GB/s ({:.0} % of the copy's rate)", 100.0 * gbs / copy_gbs);
     }

@@ -43,6 +43,21 @@ fn storage_reads(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups)
     store(q, sum);
 }
 
+// A compact binding (t, u, v as f32: 12 bytes a vertex, the curve per chunk range, w and the
+// influence weight only for the few vertices that have them): three 16-byte reads a quad.
+@compute @workgroup_size(64)
+fn compact_reads(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let q = quad(wid, nwg, lid);
+    if q >= params.quads {
+        return;
+    }
+    var sum = vec4<u32>(0u);
+    for (var i = 0u; i < 3u; i++) {
+        sum += words[3u * q + i];
+    }
+    store(q, sum);
+}
+
 @compute @workgroup_size(64)
 fn texture_reads(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let q = quad(wid, nwg, lid);
