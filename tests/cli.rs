@@ -238,7 +238,10 @@ fn bench_json_has_the_contract_fields() {
             assert!(r[key].as_f64().unwrap() > 0.0, "{backend} {key}");
         }
         assert!(r["ceiling_source"].as_str().unwrap().contains("copy"), "{}", r["ceiling_source"]);
-        assert_eq!(r["bytes_per_vertex"], 40, "binding read, position and detect flags written");
+        // Binding read, position and detect flags written: 24 + 12 + 4 on the CPU path; the GPU
+        // reads the bench rod's compact bindings (t, u, v: 12 bytes).
+        let want = if backend == "gpu" { 28 } else { 40 };
+        assert_eq!(r["bytes_per_vertex"], want, "{backend}");
     }
     let bad = run(&["bench", "--vertices", "3"]);
     assert_eq!(bad.0, 2, "{}", bad.1);

@@ -497,3 +497,62 @@ fn quads_straddling_spans_are_placed_from_their_own_spans() {
     assert_eq!(engine.quad_layout(), vec![(false, 0)], "shuffled: the span-sharing build");
     check_scene("shuffled", ctx, &shuffled, None);
 }
+
+/// Compact bindings (t, u, v only) on one-curve chunks: the vertices past the curve's ends and in
+/// its influence zone are the listed pass's, placed from their full bindings. A tube that starts
+/// just before its curve (one ring past the end: w ≠ 0) and, in a second rig, an influence zone
+/// that reaches only the last rings; both must take the compact build and match the CPU. A
+/// two-curve mesh keeps the full bindings.
+#[test]
+fn compact_bindings_place_every_vertex_as_the_cpu_does() {
+    let Some(ctx) = gpu("compact_bindings_place_every_vertex_as_the_cpu_does") else { return };
+    let axis = r#""control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+        "pose":{"control_points":[[0,0,0],[1,0.7,0],[2,0,0.7],[3,-0.5,0],[4,0.3,0.4]]},
+        "twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":120}]}"#;
+    let mut past_end = shapes::tube(0.01, 4.0, 0.3, 400, 12);
+    past_end.positions[0].x = -0.05; // the start cap's centre lies before t = 0: w ≠ 0
+    for p in past_end.positions.iter_mut().skip(1).take(12) {
+        p.x = -0.03; // so does the first ring
+    }
+    // One ring pushed out to radius 0.42, into the influence zone of the second rig.
+    let mut bumped = shapes::tube(0.0, 4.0, 0.3, 400, 12).positions;
+    for p in bumped.iter_mut().skip(1 + 12 * 200).take(12) {
+        p.y *= 1.4;
+        p.z *= 1.4;
+    }
+    let cases = [
+        // No keys here: nothing near t = 0 is listed for a key, only for lying past the end.
+        (
+            "past the start",
+            past_end.positions.clone(),
+            format!(
+                r#"{{"version":1,"curves":[{{"name":"rod",{}}}]}}"#,
+                axis.split(",\n        \"twist\"").next().unwrap()
+            ),
+        ),
+        (
+            "influence zone",
+            bumped,
+            // The tube (radius 0.3) lies inside r_min; only the bumped ring reaches into the zone.
+            format!(r#"{{"version":1,"curves":[{{"name":"rod",{axis},"influence":{{"r_min":0.35,"r_max":0.5}}}}]}}"#),
+        ),
+    ];
+    for (what, positions, json) in cases {
+        let scene = BoundScene::bind(rig(&json), positions);
+        let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        let layout = engine.compact_layout();
+        assert!(layout.iter().all(|&(compact, _)| compact), "{what}: {layout:?}");
+        let specials: usize = layout.iter().map(|l| l.1).sum();
+        assert!(specials > 0, "{what}: some vertices are the listed pass's");
+        check_scene(what, ctx, &scene, None);
+    }
+    // Two curves in one chunk: full bindings.
+    let mut two = shapes::tube(0.0, 4.0, 0.3, 40, 12);
+    two.append(&shapes::tube(0.0, 4.0, 0.3, 40, 12), |p| p + DVec3::new(0.0, 3.0, 0.0));
+    let json = r#"{"version":1,"curves":[{"name":"a","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]]},
+        {"name":"b","control_points":[[0,3,0],[1,3,0],[2,3,0],[3,3,0],[4,3,0]],"pose":{"control_points":[[0,3,0],[1,3.5,0],[2,3,0.5],[3,3,0],[4,3,0]]}}]}"#;
+    let scene = BoundScene::bind(rig(json), two.positions);
+    let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    assert_eq!(engine.compact_layout(), vec![(false, 0)]);
+    check_scene("two curves", ctx, &scene, None);
+}

@@ -74,7 +74,20 @@ fn gpu_layouts_match_wgsl() {
         ("CurveState", rust_layout!(GpuCurveState, length, closing, _pad0, _pad1)),
         ("Binding", rust_layout!(GpuBinding, curve, t, u, v, w, weight)),
         ("FramesParams", rust_layout!(GpuFramesParams, curve_count, samples_per_curve, _pad0, _pad1)),
-        ("DeformParams", rust_layout!(GpuDeformParams, vertex_count, flags_mode, criterion, samples_per_curve)),
+        (
+            "DeformParams",
+            rust_layout!(
+                GpuDeformParams,
+                vertex_count,
+                flags_mode,
+                criterion,
+                samples_per_curve,
+                curve,
+                _pad0,
+                _pad1,
+                _pad2
+            ),
+        ),
         ("NormalsParams", rust_layout!(GpuNormalsParams, vertex_count, _pad0, _pad1, _pad2)),
         (
             "DetectParams",

@@ -24,6 +24,12 @@
 // still cost about a quarter of the pass (BENCHMARKS.md). Compiled out, they cost nothing.
 override ONE_SPAN_QUADS: bool = false;
 
+// True in the build for chunks of one curve whose vertices (but for a few, which
+// `deform_listed.wgsl` redoes) lie within the curve's ends and outside any influence zone: their
+// bindings are compact, t, u, v only (12 bytes a vertex instead of 24, `load_quad_compact`), and
+// the rest-blend code is compiled out. Always with `ONE_SPAN_QUADS`.
+override COMPACT_BINDINGS: bool = false;
+
 // A vertex at its LCF, and its fold bit where the flags take it.
 struct Placed {
     p: vec3<f32>,
@@ -49,7 +55,12 @@ fn main(
     if 4u * q >= params.vertex_count {
         return;
     }
-    let v = load_quad(q);
+    var v: Quad;
+    if COMPACT_BINDINGS {
+        v = load_quad_compact(q, params.curve);
+    } else {
+        v = load_quad(q);
+    }
     let k = params.samples_per_curve;
     let s0 = span_of(v.b0.curve, v.b0.t, k);
     let s1 = span_of(v.b1.curve, v.b1.t, k);
@@ -89,7 +100,7 @@ fn main(
     var p1 = b.p;
     var p2 = c.p;
     var p3 = d.p;
-    if min(min(v.b0.weight, v.b1.weight), min(v.b2.weight, v.b3.weight)) < 1.0 {
+    if !COMPACT_BINDINGS && min(min(v.b0.weight, v.b1.weight), min(v.b2.weight, v.b3.weight)) < 1.0 {
         let r0 = rest[3u * q];
         let r1 = rest[3u * q + 1u];
         let r2 = rest[3u * q + 2u];

@@ -17,10 +17,11 @@ use crate::rig::{Rig, parse_rig};
 use crate::scene::BoundScene;
 use crate::shapes;
 
-/// Bytes each vertex must move in the deform stage as the bench runs it: the 24-byte binding
-/// read, the 12-byte position written (tightly packed, no vec3 padding) and, with detection on,
-/// the 4-byte detect flags the same pass writes. Rest positions (12 more) are read only where an
-/// influence zone blends, which the bench rod has not.
+/// Bytes each vertex must move in the deform stage on the CPU path: the 24-byte binding read, the
+/// 12-byte position written and, with detection on, the 4-byte detect flags. The GPU path
+/// reports its own (`GpuEngine::deform_bytes_per_vertex`: 28 with compact bindings, t, u, v
+/// only). Rest positions (12 more) are read only where an influence zone blends, which the
+/// bench rod has not.
 pub const DEFORM_BYTES_PER_VERTEX: u64 = 24 + 12 + 4;
 
 /// One stage's median time and throughput.
@@ -168,6 +169,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         adapter,
         bandwidth,
         ceiling_source,
+        bytes_per_vertex,
     } = timed;
     if let Some(ms) = upload_ms {
         stages.insert("upload".to_owned(), stage(ms, n));
@@ -186,7 +188,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         "detection on: deform also writes the fold bit; detect = broad phase (CPU, per curve sample) + the overlap pass over busy segments' vertices + flags back + face passes on what was flagged"
             .to_owned(),
     );
-    let ceiling = bandwidth * 1e9 / DEFORM_BYTES_PER_VERTEX as f64;
+    let ceiling = bandwidth * 1e9 / bytes_per_vertex as f64;
     Ok(BenchReport {
         backend: backend_name,
         adapter,
@@ -196,7 +198,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         pose_ms: median(t_pose),
         frame_ms: median(t_frame),
         frame_ms_with_detection: median(t_frame_detect),
-        bytes_per_vertex: DEFORM_BYTES_PER_VERTEX,
+        bytes_per_vertex,
         bandwidth_gbs: bandwidth,
         ceiling_vertices_per_s: ceiling,
         ceiling_source,
@@ -220,6 +222,8 @@ struct Timed {
     adapter: Option<String>,
     bandwidth: f64,
     ceiling_source: String,
+    /// Bytes a vertex moves in the deform stage as this backend runs it.
+    bytes_per_vertex: u64,
 }
 
 fn bench_gpu(
@@ -367,6 +371,7 @@ fn bench_gpu(
         adapter: Some(ctx.adapter_name()),
         bandwidth,
         ceiling_source,
+        bytes_per_vertex: engine.deform_bytes_per_vertex().round() as u64,
     })
 }
 
@@ -418,6 +423,7 @@ fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, fr
         adapter: None,
         bandwidth: host_bandwidth_gbs(),
         ceiling_source: "host copy, all cores".to_owned(),
+        bytes_per_vertex: DEFORM_BYTES_PER_VERTEX,
     })
 }
 

@@ -20,6 +20,17 @@ pub enum Part<'a> {
     Range(&'a wgpu::Buffer, u64, u64),
 }
 
+/// Which build of the deform pass a chunk runs (`wgsl/deform.wgsl`'s constants).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeformBuild {
+    /// Each vertex loads its own span where it differs from its quad-neighbour's.
+    SharedSpans = 0,
+    /// Each quad loads its first vertex's span (`ONE_SPAN_QUADS`; the others are listed).
+    OneSpan = 1,
+    /// One span a quad, and compact bindings: t, u, v only (`COMPACT_BINDINGS`).
+    Compact = 2,
+}
+
 /// One compute stage: its pipeline and the layout of its bind group 0.
 pub struct Stage {
     pub pipeline: wgpu::ComputePipeline,
@@ -32,8 +43,8 @@ pub struct Pipelines {
     pub frames: Stage,
     pub frames_scan: Stage,
     pub frames_spans: Stage,
-    /// The deform pass in its four builds, by [`Pipelines::deform`].
-    deform: [[Stage; 2]; 2],
+    /// The deform pass in its six builds, by [`Pipelines::deform`].
+    deform: [[Stage; 3]; 2],
     pub deform_listed: Stage,
     pub detect_overlap: Stage,
     pub normals: Stage,
@@ -92,7 +103,8 @@ impl Pipelines {
             frames_scan: Stage::new(device, "axdeform.frames_scan", shaders::FRAMES_SCAN, SCAN_SLOTS),
             frames_spans: Stage::new(device, "axdeform.frames_spans", shaders::FRAMES_SPANS, SPANS_SLOTS),
             deform: [false, true].map(|carried| {
-                [false, true].map(|one_span| {
+                [DeformBuild::SharedSpans, DeformBuild::OneSpan, DeformBuild::Compact].map(|build| {
+                    let one_span = build != DeformBuild::SharedSpans;
                     Stage::with_constants(
                         device,
                         "axdeform.deform",
@@ -101,6 +113,7 @@ impl Pipelines {
                         &[
                             ("CARRIED_FRAMES", f64::from(u8::from(carried))),
                             ("ONE_SPAN_QUADS", f64::from(u8::from(one_span))),
+                            ("COMPACT_BINDINGS", f64::from(u8::from(build == DeformBuild::Compact))),
                         ],
                     )
                 })
@@ -113,11 +126,10 @@ impl Pipelines {
 
     /// The deform pass built for a rig with (`carried`) or without curves that carry their frames
     /// (without, the carried frames' code is compiled out: `CARRIED_FRAMES` in
-    /// `wgsl/shared/span_lcf.wgsl`), and for a chunk whose quads each lie in one span
-    /// (`one_span`: `ONE_SPAN_QUADS` in `wgsl/deform.wgsl`) or not.
+    /// `wgsl/shared/span_lcf.wgsl`), and for a chunk's [`DeformBuild`].
     #[must_use]
-    pub fn deform(&self, carried: bool, one_span: bool) -> &Stage {
-        &self.deform[usize::from(carried)][usize::from(one_span)]
+    pub fn deform(&self, carried: bool, build: DeformBuild) -> &Stage {
+        &self.deform[usize::from(carried)][build as usize]
     }
 }
 

@@ -135,6 +135,12 @@ pub struct GpuDeformParams {
     pub criterion: u32,
     /// K: a vertex's span is curve·K + k.
     pub samples_per_curve: u32,
+    /// The one curve of a chunk whose bindings are compact (the deform pass's
+    /// `COMPACT_BINDINGS` build).
+    pub curve: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// Mirrors `DetectParams`.
@@ -165,7 +171,7 @@ const _: () = assert!(size_of::<GpuKey>() == 16);
 const _: () = assert!(size_of::<GpuCurveState>() == 16);
 const _: () = assert!(size_of::<GpuBinding>() == 24);
 const _: () = assert!(size_of::<GpuFramesParams>() == 16);
-const _: () = assert!(size_of::<GpuDeformParams>() == 16);
+const _: () = assert!(size_of::<GpuDeformParams>() == 32);
 
 /// Mirrors `NormalsParams`.
 #[repr(C)]

@@ -28,6 +28,21 @@ fn load_quad(q: u32) -> Quad {
     );
 }
 
+// The compact binding (`COMPACT_BINDINGS` in deform.wgsl): t, u, v as three f32 a vertex, four
+// vertices in three `vec4`s, the curve the chunk's one (in the parameters), w = 0 and weight 1
+// (vertices past an end or in an influence zone are the listed pass's). Half the bytes.
+fn load_quad_compact(q: u32, curve: u32) -> Quad {
+    let a = bitcast<vec4<f32>>(bindings[3u * q]);
+    let b = bitcast<vec4<f32>>(bindings[3u * q + 1u]);
+    let c = bitcast<vec4<f32>>(bindings[3u * q + 2u]);
+    return Quad(
+        Binding(curve, a.x, a.y, a.z, 0.0, 1.0),
+        Binding(curve, a.w, b.x, b.y, 0.0, 1.0),
+        Binding(curve, b.z, b.w, c.x, 0.0, 1.0),
+        Binding(curve, c.y, c.z, c.w, 0.0, 1.0),
+    );
+}
+
 // Four positions, tightly packed (12 bytes each), as the three `vec4`s they fill.
 fn store_quad(q: u32, p0: vec3<f32>, p1: vec3<f32>, p2: vec3<f32>, p3: vec3<f32>) {
     deformed[3u * q] = vec4<f32>(p0, p1.x);

@@ -125,6 +125,11 @@ struct DeformParams {
     criterion: u32,
     // K: vertex i's span is curve·K + k (`Span`).
     samples_per_curve: u32,
+    // The one curve of a chunk with compact bindings (`COMPACT_BINDINGS` in deform.wgsl).
+    curve: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 struct DetectParams {

@@ -66,6 +66,35 @@ pub(super) fn quad_stragglers(bindings: &[GpuBinding], k: u32) -> Option<Vec<u32
 /// included), and their neighbours, so rounding at an interval's end cannot leave one out: those
 /// vertices take θ and scale from the keys (`wgsl/deform_listed.wgsl`). A set of fewer than two
 /// keys is constant: no kink.
+/// Below this share of a chunk's largest offset, w counts as zero (f32 carries the offsets to
+/// ~6e-8 of their size).
+pub(super) const W_NEGLIGIBLE: f32 = 1e-7;
+
+/// Whether a chunk can take compact bindings (t, u, v only; `COMPACT_BINDINGS` in
+/// `wgsl/deform.wgsl`), and the vertices the compact pass cannot place: the chunk must be of one
+/// curve, and the vertices past an end of it (w ≠ 0) or in an influence zone (weight < 1) at most
+/// one in [`STRAGGLER_SHARE`] — the listed pass redoes them from their full bindings. None: the
+/// full bindings.
+///
+/// Inside the curve a vertex's w is its closest point's residual, ~1e-12 of its offset rather
+/// than 0: below [`W_NEGLIGIBLE`] of the chunk's largest offset it is dropped (it moves the vertex
+/// less than f32 resolves the offsets).
+pub(super) fn compact_specials(bindings: &[GpuBinding]) -> Option<Vec<u32>> {
+    let curve = bindings.first()?.curve;
+    if bindings.iter().any(|b| b.curve != curve) {
+        return None;
+    }
+    let reach = bindings.iter().map(|b| b.u.abs().max(b.v.abs())).fold(0.0f32, f32::max);
+    let negligible = W_NEGLIGIBLE * reach;
+    let specials: Vec<u32> = bindings
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.w.abs() > negligible || b.weight < 1.0)
+        .map(|(i, _)| i as u32)
+        .collect();
+    (specials.len() * STRAGGLER_SHARE <= bindings.len()).then_some(specials)
+}
+
 pub(super) fn keyed_spans(posed: &[PosedCurve], k: usize) -> Vec<u32> {
     let intervals = (k - 1) as i64;
     let mut spans = Vec::new();
@@ -123,5 +152,24 @@ mod tests {
         assert_eq!(quad_stragglers(&b, k).map(|s| s.len()), Some(4), "4 in 256: one in 64");
         b[4 * 60 + 2] = at(0, 0.6);
         assert_eq!(quad_stragglers(&b, k), None, "5 in 256");
+    }
+
+    #[test]
+    fn compact_bindings_take_one_curve_and_list_the_few_they_cannot_place() {
+        let mut b = vec![GpuBinding { u: 0.3, w: 1e-9, ..at(0, 0.5) }; 256];
+        assert_eq!(compact_specials(&b), Some(vec![]), "a residual w of 1e-9 next to offsets of 0.3 is dropped");
+        // Past an end, or in an influence zone: listed, up to one in 64.
+        b[7].w = 0.1;
+        b[100].weight = 0.5;
+        b[200].w = -0.2;
+        b[201].weight = 0.0;
+        assert_eq!(compact_specials(&b), Some(vec![7, 100, 200, 201]));
+        b[202].w = 1.0;
+        assert_eq!(compact_specials(&b), None, "5 in 256");
+        // Two curves: the full bindings.
+        let mut two = vec![at(0, 0.5); 256];
+        two[255] = at(1, 0.5);
+        assert_eq!(compact_specials(&two), None);
+        assert_eq!(compact_specials(&[]), None);
     }
 }

@@ -20,7 +20,7 @@ use std::sync::OnceLock;
 use glam::DVec3;
 
 use super::context::GpuContext;
-use super::pipelines::{Part, Stage};
+use super::pipelines::{DeformBuild, Part, Stage};
 use super::types::*;
 use crate::bind::Binding;
 use crate::detect::broad::BroadPhase;
@@ -36,7 +36,7 @@ mod readback;
 mod upload;
 
 pub use layout::vertex_rings;
-use layout::{keyed_spans, quad_stragglers, span_index};
+use layout::{compact_specials, keyed_spans, quad_stragglers, span_index};
 pub use readback::PendingRead;
 use upload::NormalsPass;
 
@@ -78,6 +78,14 @@ struct Chunk {
     /// ascending), the one-span build of the deform pass runs over it (None: the span-sharing
     /// build; [`quad_stragglers`]).
     stragglers: Option<Vec<u32>>,
+    /// Which build of the deform pass the chunk runs.
+    build: DeformBuild,
+    /// With compact bindings: the vertices the compact pass cannot place (past an end of the
+    /// curve, or in an influence zone), chunk indices ascending, for the listed pass.
+    specials: Vec<u32>,
+    /// With compact bindings: t, u, v of every vertex (12 bytes a vertex), what the deform pass
+    /// reads instead of `bindings`.
+    _compact: Option<wgpu::Buffer>,
     /// The listed deform pass over this chunk's vertices in intervals holding a key, and its
     /// stragglers (None: none).
     listed: RefCell<Option<ListedPass>>,
@@ -277,6 +285,10 @@ impl GpuEngine {
                     flags_mode: FLAGS_NONE,
                     criterion: rig.detect.local_criterion.gpu_id(),
                     samples_per_curve: k as u32,
+                    curve: gpu.first().map_or(0, |b| b.curve),
+                    _pad0: 0,
+                    _pad1: 0,
+                    _pad2: 0,
                 };
                 let params = ctx.buffer_with(
                     "axdeform.deform_params",
@@ -308,14 +320,25 @@ impl GpuEngine {
                 let deformed = Part::Range(&positions, (start * 12) as u64, (padded * 12) as u64);
                 let chunk_flags = Part::Range(&flags, (start * 4) as u64, (padded * 4) as u64);
                 let stragglers = quad_stragglers(&gpu, k as u32);
+                let (build, specials) = match (&stragglers, compact_specials(&gpu)) {
+                    (Some(_), Some(specials)) => (DeformBuild::Compact, specials),
+                    (Some(_), None) => (DeformBuild::OneSpan, Vec::new()),
+                    (None, _) => (DeformBuild::SharedSpans, Vec::new()),
+                };
+                let compact = (build == DeformBuild::Compact).then(|| {
+                    let mut tuv: Vec<f32> = gpu.iter().flat_map(|b| [b.t, b.u, b.v]).collect();
+                    tuv.resize(3 * padded, 0.0);
+                    storage(ctx, "axdeform.bindings_compact", bytemuck::cast_slice(&tuv), wgpu::BufferUsages::empty())
+                });
+                let deform_reads = compact.as_ref().unwrap_or(&bind_buf);
                 let bind_groups = [false, true].map(|carried| {
-                    p.deform(carried, stragglers.is_some()).bind_parts(
+                    p.deform(carried, build).bind_parts(
                         &ctx.device,
                         &[
                             Part::Whole(&params),
                             Part::Whole(&headers),
                             Part::Whole(&spans),
-                            Part::Whole(&bind_buf),
+                            Part::Whole(deform_reads),
                             Part::Whole(&rest_buf),
                             deformed,
                             chunk_flags,
@@ -371,6 +394,9 @@ impl GpuEngine {
                     gpu_bindings: gpu,
                     rest: rest_buf,
                     stragglers,
+                    build,
+                    specials,
+                    _compact: compact,
                     listed: RefCell::new(None),
                 });
                 start += len;
@@ -417,6 +443,24 @@ impl GpuEngine {
     #[must_use]
     pub fn normals(&self) -> Option<&wgpu::Buffer> {
         self.normals.as_ref().map(|n| &n.normals)
+    }
+
+    /// Bytes a vertex moves in the deform pass with detection on, averaged over the chunks: its
+    /// binding read (12 compact, 24 full), its position written (12) and its flags (4).
+    #[must_use]
+    pub fn deform_bytes_per_vertex(&self) -> f64 {
+        let n = self.vertex_count.max(1) as f64;
+        let binding: f64 =
+            self.chunks.iter().map(|c| c.len as f64 * if c.build == DeformBuild::Compact { 12.0 } else { 24.0 }).sum();
+        binding / n + 12.0 + 4.0
+    }
+
+    /// For each chunk, whether its bindings are compact (t, u, v only) and how many of its
+    /// vertices the listed pass places because the compact pass cannot (past an end, or in an
+    /// influence zone).
+    #[must_use]
+    pub fn compact_layout(&self) -> Vec<(bool, usize)> {
+        self.chunks.iter().map(|c| (c.build == DeformBuild::Compact, c.specials.len())).collect()
     }
 
     /// For each chunk, whether it uses the one-span build of the deform pass, and its

@@ -88,7 +88,7 @@ impl GpuEngine {
         self.encode_per_quad(encoder, |i| {
             let chunk = &self.chunks[i];
             let carried = self.carried.get();
-            (p.deform(carried, chunk.stragglers.is_some()), &chunk.bind_groups[usize::from(carried)])
+            (p.deform(carried, chunk.build), &chunk.bind_groups[usize::from(carried)])
         });
         if self.chunks.iter().all(|c| c.listed.borrow().is_none()) {
             return;

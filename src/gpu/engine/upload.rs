@@ -118,20 +118,22 @@ impl GpuEngine {
         Ok(())
     }
 
-    /// Lists each chunk's vertices in the keyed intervals `spans` and its stragglers, and builds
-    /// its listed pass.
+    /// Lists each chunk's vertices in the keyed intervals `spans`, its stragglers and (with
+    /// compact bindings) the vertices the compact pass cannot place, and builds its listed pass.
     fn build_listed(&self, spans: &[u32]) {
         let p = self.ctx.pipelines();
         let k = self.samples_per_curve as u32;
         for chunk in &self.chunks {
             let mut stragglers = chunk.stragglers.iter().flatten().copied().peekable();
+            let mut specials = chunk.specials.iter().copied().peekable();
             let vertices: Vec<GpuListedVertex> = chunk
                 .gpu_bindings
                 .iter()
                 .enumerate()
                 .filter(|&(i, b)| {
                     let straggler = stragglers.next_if_eq(&(i as u32)).is_some();
-                    straggler || spans.binary_search(&span_index(b, k)).is_ok()
+                    let special = specials.next_if_eq(&(i as u32)).is_some();
+                    straggler || special || spans.binary_search(&span_index(b, k)).is_ok()
                 })
                 .map(|(i, b)| GpuListedVertex { index: i as u32, binding: *b })
                 .collect();
