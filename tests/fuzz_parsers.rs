@@ -13,7 +13,8 @@ const RIG: &str = r#"{"version":1,"samples_per_curve":64,"curves":[
   "pose":{"control_points":[[0,0,0],[1,1,0],[2,1,0],[3,0,0]]},
   "frames":{"method":"frenet","up":[0,1,0],"fallback":[-1,0,0]},
   "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":1,"degrees":90}]},
-  "scale":{"keys":[{"t":0.5,"value":2}]},"influence":{"r_min":0.1,"r_max":0.4}},
+  "scale":{"keys":[{"t":0.5,"value":2}]},"influence":{"r_min":0.1,"r_max":0.4},
+  "handles":[{"t":0.4,"position":[1.2,0.6,0],"tangent":[1,0.2,0],"x":[0,0,1]},{"t":0.8,"twist_degrees":30,"scale":1.5}]},
  {"name":"b","through_points":[[0,1,0],[1,1,0],[2,1,0],[3,1,0]],"parent":{"curve":"a","t":0.5}}],
  "detect":{"local":true,"global":false},
  "animation":{"fps":24,"keyframes":[{"time":0,"curves":{"a":{"twist":{"keys":[{"t":0,"degrees":5},{"t":1,"degrees":45}]}}}}]}}"#;
@@ -62,11 +63,11 @@ fn one_clean_line(e: &axdeform::Error, file: &str) {
 #[test]
 fn mutated_rigs_never_panic() {
     // The seed itself parses: mutations start from a valid rig, so they reach every stage.
-    axdeform::rig::parse_rig(Path::new("seed.json"), RIG).unwrap_or_else(|e| panic!("the seed rig: {e}"));
+    axdeform::pose::parse_rig(Path::new("seed.json"), RIG).unwrap_or_else(|e| panic!("the seed rig: {e}"));
     runner(3000)
         .run(&mutated(RIG), |bytes| {
             let text = String::from_utf8_lossy(&bytes);
-            match axdeform::rig::parse_rig(Path::new("fuzz.json"), &text) {
+            match axdeform::pose::parse_rig(Path::new("fuzz.json"), &text) {
                 Ok(rig) => {
                     // A rig that parses must pose without panicking or producing NaN.
                     let scene = axdeform::BoundScene::bind(rig.clone(), vec![glam::DVec3::new(1.0, 0.1, 0.0)]);
