@@ -95,6 +95,43 @@ pub(super) fn compact_specials(bindings: &[GpuBinding]) -> Option<Vec<u32>> {
     (specials.len() * STRAGGLER_SHARE <= bindings.len()).then_some(specials)
 }
 
+/// A chunk's vertices grouped by the span they read (CSR, chunk indices ascending within a span):
+/// built once at bind, so listing the vertices of a set of spans costs what they hold.
+pub(crate) struct SpanIndex {
+    offsets: Vec<u32>,
+    vertices: Vec<u32>,
+}
+
+impl SpanIndex {
+    pub(super) fn new(bindings: &[GpuBinding], k: u32, curves: usize) -> Self {
+        let spans = curves * k as usize;
+        let mut offsets = vec![0u32; spans + 1];
+        for b in bindings {
+            offsets[span_index(b, k) as usize + 1] += 1;
+        }
+        for s in 0..spans {
+            offsets[s + 1] += offsets[s];
+        }
+        let mut fill = offsets.clone();
+        let mut vertices = vec![0u32; bindings.len()];
+        for (i, b) in bindings.iter().enumerate() {
+            let s = span_index(b, k) as usize;
+            vertices[fill[s] as usize] = i as u32;
+            fill[s] += 1;
+        }
+        Self { offsets, vertices }
+    }
+
+    /// The vertices reading span `s` (global index curve·K + k).
+    pub(super) fn of(&self, s: u32) -> &[u32] {
+        let s = s as usize;
+        if s + 1 >= self.offsets.len() {
+            return &[];
+        }
+        &self.vertices[self.offsets[s] as usize..self.offsets[s + 1] as usize]
+    }
+}
+
 pub(super) fn keyed_spans(posed: &[PosedCurve], k: usize) -> Vec<u32> {
     let intervals = (k - 1) as i64;
     let mut spans = Vec::new();
@@ -171,5 +208,21 @@ mod tests {
         two[255] = at(1, 0.5);
         assert_eq!(compact_specials(&two), None);
         assert_eq!(compact_specials(&[]), None);
+    }
+
+    #[test]
+    fn the_span_index_lists_each_spans_vertices_in_order() {
+        // K = 5: spans a quarter of t long (t = 1 reads the last); two curves, spans curve·5 + k.
+        let b = vec![at(0, 0.1), at(1, 0.9), at(0, 0.3), at(0, 0.1), at(1, 1.0), at(0, 0.6)];
+        let index = SpanIndex::new(&b, 5, 2);
+        assert_eq!(index.of(0), &[0, 3][..]);
+        assert_eq!(index.of(1), &[2][..]);
+        assert_eq!(index.of(2), &[5][..]);
+        assert_eq!(index.of(8), &[1, 4][..]);
+        assert!(index.of(3).is_empty() && index.of(9).is_empty() && index.of(99).is_empty());
+        // Every vertex exactly once, each under the span it reads.
+        let mut all: Vec<u32> = (0..10).flat_map(|s| index.of(s).to_vec()).collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..6).collect::<Vec<u32>>());
     }
 }

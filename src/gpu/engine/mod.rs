@@ -36,7 +36,7 @@ mod readback;
 mod upload;
 
 pub use layout::vertex_rings;
-use layout::{compact_specials, keyed_spans, quad_stragglers, span_index};
+use layout::{SpanIndex, compact_specials, keyed_spans, quad_stragglers};
 pub use readback::PendingRead;
 use upload::NormalsPass;
 
@@ -73,6 +73,9 @@ struct Chunk {
     deform_values: GpuDeformParams,
     /// The chunk's bindings as uploaded, to pick the listed pass's vertices from.
     gpu_bindings: Vec<GpuBinding>,
+    /// The chunk's vertices by the span they read, so a pose whose keys move lists the vertices
+    /// of the keyed spans without walking the chunk.
+    by_span: SpanIndex,
     rest: wgpu::Buffer,
     /// Where the chunk's quads each lie in one span but for these vertices (chunk indices,
     /// ascending), the one-span build of the deform pass runs over it (None: the span-sharing
@@ -391,6 +394,7 @@ impl GpuEngine {
                     bindings: bind_buf,
                     deform_params: params,
                     deform_values,
+                    by_span: SpanIndex::new(&gpu, k as u32, curve_count),
                     gpu_bindings: gpu,
                     rest: rest_buf,
                     stragglers,

@@ -122,20 +122,17 @@ impl GpuEngine {
     /// compact bindings) the vertices the compact pass cannot place, and builds its listed pass.
     fn build_listed(&self, spans: &[u32]) {
         let p = self.ctx.pipelines();
-        let k = self.samples_per_curve as u32;
         for chunk in &self.chunks {
-            let mut stragglers = chunk.stragglers.iter().flatten().copied().peekable();
-            let mut specials = chunk.specials.iter().copied().peekable();
-            let vertices: Vec<GpuListedVertex> = chunk
-                .gpu_bindings
-                .iter()
-                .enumerate()
-                .filter(|&(i, b)| {
-                    let straggler = stragglers.next_if_eq(&(i as u32)).is_some();
-                    let special = specials.next_if_eq(&(i as u32)).is_some();
-                    straggler || special || spans.binary_search(&span_index(b, k)).is_ok()
-                })
-                .map(|(i, b)| GpuListedVertex { index: i as u32, binding: *b })
+            // The keyed spans' vertices from the chunk's span index (what they hold, not a walk
+            // over the chunk), with its stragglers and specials, in order and once each.
+            let mut listed: Vec<u32> = spans.iter().flat_map(|&s| chunk.by_span.of(s).iter().copied()).collect();
+            listed.extend(chunk.stragglers.iter().flatten().copied());
+            listed.extend(chunk.specials.iter().copied());
+            listed.sort_unstable();
+            listed.dedup();
+            let vertices: Vec<GpuListedVertex> = listed
+                .into_iter()
+                .map(|i| GpuListedVertex { index: i, binding: chunk.gpu_bindings[i as usize] })
                 .collect();
             *chunk.listed.borrow_mut() = (!vertices.is_empty()).then(|| {
                 let values = GpuDeformParams { vertex_count: vertices.len() as u32, ..chunk.deform_values };
