@@ -8,23 +8,18 @@ use super::*;
 /// product points the face's way).
 #[must_use]
 pub fn vertex_rings(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<[u32; 2]>) {
-    let mut offsets = vec![0u32; vertex_count + 1];
-    for t in triangles {
-        for &v in t {
-            offsets[v as usize + 1] += 1;
+    let around = crate::detect::surface::Adjacency::new(vertex_count, triangles);
+    let mut offsets = Vec::with_capacity(vertex_count + 1);
+    let mut ring = Vec::with_capacity(triangles.len() * 3);
+    offsets.push(0);
+    for v in 0..vertex_count as u32 {
+        for &f in around.of(v) {
+            let t = triangles[f as usize];
+            // v's corner, then the next two in the face's winding order.
+            let c = t.iter().position(|&x| x == v).expect("the face is around v");
+            ring.push([t[(c + 1) % 3], t[(c + 2) % 3]]);
         }
-    }
-    for v in 0..vertex_count {
-        offsets[v + 1] += offsets[v];
-    }
-    let mut fill = offsets.clone();
-    let mut ring = vec![[0u32; 2]; triangles.len() * 3];
-    for t in triangles {
-        for c in 0..3 {
-            let v = t[c] as usize;
-            ring[fill[v] as usize] = [t[(c + 1) % 3], t[(c + 2) % 3]];
-            fill[v] += 1;
-        }
+        offsets.push(ring.len() as u32);
     }
     (offsets, ring)
 }
