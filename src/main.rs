@@ -17,13 +17,13 @@ struct Cli {
 enum Command {
     /// Deform a mesh with a rig and write the posed mesh (all outputs are written, or none).
     Deform {
-        /// Rest mesh (.obj or .ply).
+        /// Rest mesh (.obj, .ply, .gltf or .glb).
         #[arg(long)]
         mesh: PathBuf,
         /// Rig file (JSON, version 1).
         #[arg(long)]
         rig: PathBuf,
-        /// Output mesh (.obj or .ply).
+        /// Output mesh (.obj, .ply or .glb).
         #[arg(long)]
         out: PathBuf,
         #[arg(long, value_enum, default_value = "auto")]
@@ -55,7 +55,7 @@ enum Command {
     /// Play the rig's animation keyframes at its fps: one posed mesh (and PNG) per frame, all
     /// written or none.
     Animate {
-        /// Rest mesh (.obj or .ply).
+        /// Rest mesh (.obj, .ply, .gltf or .glb).
         #[arg(long)]
         mesh: PathBuf,
         /// Rig file with `animation.keyframes`.
@@ -88,7 +88,7 @@ enum Command {
     },
     /// Render a mesh to a PNG headlessly (wgpu render pipeline; lavapipe works).
     Render {
-        /// Mesh to draw (.obj or .ply).
+        /// Mesh to draw (.obj, .ply, .gltf or .glb).
         #[arg(long)]
         mesh: PathBuf,
         /// Picture to write (.png).

@@ -131,6 +131,29 @@ fn mutated_plys_never_panic() {
     }
 }
 
+#[test]
+fn mutated_glbs_never_panic() {
+    // A small tube as axdeform writes it (positions, normals, colours, indices).
+    let tube = axdeform::shapes::tube(0.0, 1.0, 0.3, 3, 5);
+    let colors = vec![[0.5f32, 0.5, 0.5]; tube.positions.len()];
+    let mut glb = Vec::new();
+    axdeform::mesh::gltf::write_glb(&mut glb, &tube, &tube.vertex_normals(), Some(&colors)).unwrap();
+    let seed: &'static [u8] = Box::leak(glb.into_boxed_slice());
+    assert_eq!(axdeform::mesh::gltf::parse_gltf(Path::new("fuzz.glb"), seed).unwrap().triangles, tube.triangles);
+    runner(2000)
+        .run(&mutated_bytes(seed), |bytes| {
+            match axdeform::mesh::gltf::parse_gltf(Path::new("fuzz.glb"), &bytes) {
+                Ok(m) => {
+                    prop_assert!(m.positions.iter().all(|p| p.is_finite()));
+                    prop_assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < m.positions.len()));
+                }
+                Err(e) => one_clean_line(&e, "fuzz.glb"),
+            }
+            Ok(())
+        })
+        .unwrap();
+}
+
 /// Every test RELIABILITY.md names exists in the suite.
 #[test]
 fn reliability_rows_name_real_tests() {

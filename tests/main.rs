@@ -10,6 +10,7 @@ mod detect_global;
 mod detect_local;
 mod engine;
 mod fuzz_parsers;
+mod gltf;
 mod gpu;
 mod gpu_availability;
 mod gpu_layout;

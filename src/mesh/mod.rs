@@ -1,5 +1,6 @@
 //! Triangle meshes: reading, writing (atomically) and vertex normals.
 
+pub mod gltf;
 pub mod obj;
 pub mod ply;
 
@@ -93,9 +94,10 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, Error> {
     match extension(path).as_str() {
         "obj" => obj::read_obj(path),
         "ply" => ply::read_ply(path),
+        "gltf" | "glb" => gltf::read_gltf(path),
         other => Err(Error::Usage {
             place: path.display().to_string(),
-            message: format!("unknown mesh format `.{other}` (use .obj or .ply)"),
+            message: format!("unknown mesh format `.{other}` (use .obj, .ply, .gltf or .glb)"),
         }),
     }
 }
@@ -107,10 +109,10 @@ fn extension(path: &Path) -> String {
 /// Checks that `path` names a mesh format axdeform can write, before any work is done.
 pub fn check_output_path(path: &Path) -> Result<(), Error> {
     match extension(path).as_str() {
-        "obj" | "ply" => Ok(()),
+        "obj" | "ply" | "glb" => Ok(()),
         other => Err(Error::Usage {
             place: path.display().to_string(),
-            message: format!("unknown output format `.{other}` (use .obj or .ply)"),
+            message: format!("unknown output format `.{other}` (use .obj, .ply or .glb)"),
         }),
     }
 }
@@ -144,8 +146,10 @@ pub fn stage_mesh_with_normals(
 ) -> Result<(), Error> {
     check_output_path(path)?;
     let ext = extension(path);
-    outputs.stage(path, |w| {
-        if ext == "obj" { obj::write_obj(w, mesh, normals, colors) } else { ply::write_ply(w, mesh, normals, colors) }
+    outputs.stage(path, |w| match ext.as_str() {
+        "obj" => obj::write_obj(w, mesh, normals, colors),
+        "glb" => gltf::write_glb(w, mesh, normals, colors),
+        _ => ply::write_ply(w, mesh, normals, colors),
     })
 }
 
