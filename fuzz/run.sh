@@ -6,6 +6,6 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 secs="${1:-60}"
-for target in rig obj ply; do
+for target in rig obj ply gltf; do
   RUSTC_BOOTSTRAP=1 cargo fuzz run "$target" "corpus/$target" -- -max_total_time="$secs" -max_len=4096
 done

@@ -71,6 +71,13 @@ enum Command {
         /// one, exit 3.
         #[arg(long)]
         png: bool,
+        /// Also write DIR/animation.glb: the rest mesh with one morph target per frame and an
+        /// animation that plays them at the rig's fps (STEP: each frame as posed).
+        #[arg(long)]
+        glb: bool,
+        /// With --glb, keep every Nth frame (the file grows with vertices × kept frames × 24 bytes).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        glb_every: u64,
     },
     /// Time every stage on a generated dense rod, beside the measured bandwidth ceiling.
     Bench {
@@ -139,8 +146,17 @@ fn main() -> ExitCode {
                 }
             })
         }
-        Command::Animate { mesh, rig, out_dir, backend, png } => {
-            let args = commands::animate::AnimateArgs { mesh, rig, out_dir, backend, png, progress: true };
+        Command::Animate { mesh, rig, out_dir, backend, png, glb, glb_every } => {
+            let args = commands::animate::AnimateArgs {
+                mesh,
+                rig,
+                out_dir,
+                backend,
+                png,
+                glb,
+                glb_every: glb_every as usize,
+                progress: true,
+            };
             commands::animate::run(&args)
                 .map(|frames| println!("{} frames written to {}", frames.len(), args.out_dir.display()))
         }

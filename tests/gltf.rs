@@ -228,3 +228,95 @@ fn written_glb_passes_the_khronos_validator() {
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!((report["errors"].as_u64(), report["warnings"].as_u64()), (Some(0), Some(0)), "{report}");
 }
+
+/// The JSON chunk of a GLB.
+fn glb_json(bytes: &[u8]) -> serde_json::Value {
+    assert_eq!(&bytes[..4], b"glTF");
+    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    serde_json::from_slice(&bytes[20..20 + len]).unwrap()
+}
+
+/// Validates a file with the Khronos validator when it is installed (see
+/// `written_glb_passes_the_khronos_validator`): Some((errors, warnings)), or None when skipped.
+fn validate(path: &Path) -> Option<(u64, u64)> {
+    let folder = std::env::var_os("AXDEFORM_GLTF_VALIDATOR")?;
+    let script = path.with_extension("validate.js");
+    std::fs::write(
+        &script,
+        "const v = require('gltf-validator'); const fs = require('fs');\n\
+         v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[2]))).then(r => {\n\
+           console.log(JSON.stringify({errors: r.issues.numErrors, warnings: r.issues.numWarnings}));\n\
+         }).catch(e => { console.error(e); process.exit(1); });\n",
+    )
+    .unwrap();
+    let o = std::process::Command::new("node")
+        .arg(&script)
+        .arg(path)
+        .env("NODE_PATH", Path::new(&folder).join("node_modules"))
+        .output()
+        .expect("node runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    Some((r["errors"].as_u64().unwrap(), r["warnings"].as_u64().unwrap()))
+}
+
+#[test]
+fn animate_glb_bakes_one_morph_target_per_kept_frame() {
+    let dir = scratch("gltf_animate");
+    let fish = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/fish");
+    let out = dir.join("swim");
+    let (code, err) = run(&[
+        "animate",
+        "--mesh",
+        &fish.join("fish.obj").display().to_string(),
+        "--rig",
+        &fish.join("swim.json").display().to_string(),
+        "--out-dir",
+        &out.display().to_string(),
+        "--backend",
+        "cpu",
+        "--glb",
+        "--glb-every",
+        "2",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let path = out.join("animation.glb");
+    let bytes = std::fs::read(&path).unwrap();
+    let json = glb_json(&bytes);
+    // 25 frames at 24 fps, every 2nd kept: frames 0, 2, …, 24 — 13 targets, times 0 … 1 s.
+    let primitive = &json["meshes"][0]["primitives"][0];
+    assert_eq!(primitive["targets"].as_array().unwrap().len(), 13);
+    assert_eq!(json["meshes"][0]["weights"].as_array().unwrap().len(), 13);
+    let sampler = &json["animations"][0]["samplers"][0];
+    assert_eq!(sampler["interpolation"], "STEP");
+    let input = &json["accessors"][sampler["input"].as_u64().unwrap() as usize];
+    assert_eq!(input["count"], 13);
+    assert!((input["max"][0].as_f64().unwrap() - 1.0).abs() < 1e-6, "{input}");
+    // The base mesh is the rest mesh, and base + target k is frame 2k as `animate` wrote it.
+    let rest = mesh::read_mesh(&fish.join("fish.obj")).unwrap();
+    let base = mesh::read_mesh(&path).unwrap();
+    close(&base.positions, &rest.positions, "base = rest");
+    let floats = |accessor: usize| -> Vec<DVec3> {
+        let a = &json["accessors"][accessor];
+        let view = &json["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+        let bin = 20 + u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize + 8;
+        let at = bin + view["byteOffset"].as_u64().unwrap() as usize;
+        (0..a["count"].as_u64().unwrap() as usize)
+            .map(|i| {
+                let f = |c: usize| {
+                    f32::from_le_bytes(bytes[at + 12 * i + 4 * c..at + 12 * i + 4 * c + 4].try_into().unwrap())
+                };
+                DVec3::new(f(0).into(), f(1).into(), f(2).into())
+            })
+            .collect()
+    };
+    for k in [0usize, 5, 12] {
+        let delta = floats(primitive["targets"][k]["POSITION"].as_u64().unwrap() as usize);
+        let frame = mesh::read_mesh(&out.join(format!("frame_{:04}.ply", 2 * k))).unwrap();
+        let posed: Vec<DVec3> = base.positions.iter().zip(&delta).map(|(b, d)| *b + *d).collect();
+        close(&posed, &frame.positions, &format!("target {k} = frame {}", 2 * k));
+    }
+    if let Some(result) = validate(&path) {
+        assert_eq!(result, (0, 0), "the validator's errors and warnings on animation.glb");
+    }
+}

@@ -24,6 +24,10 @@ pub struct AnimateArgs {
     pub out_dir: PathBuf,
     pub backend: Backend,
     pub png: bool,
+    /// Also write `DIR/animation.glb`: the rest mesh with a morph target per kept frame.
+    pub glb: bool,
+    /// Keep every Nth frame in `animation.glb` (1: every frame).
+    pub glb_every: usize,
     /// Draw a progress bar on stderr.
     pub progress: bool,
 }
@@ -96,6 +100,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             Ok(Mesh { positions, triangles: rest.triangles.clone() })
         };
         let mut written = Vec::with_capacity(frames);
+        let mut baked = Vec::new();
         // One camera for the whole sequence: the union of every frame's picture bounds, so the
         // frames can be compared (a picture framed on itself zooms and drifts with the motion).
         let mut framing = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
@@ -103,6 +108,11 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             let posed = place(i)?;
             let path = frame_path(&args.out_dir, i);
             mesh::stage_mesh(&mut outputs, &path, &posed, None)?;
+            if args.glb && i % args.glb_every.max(1) == 0 {
+                let normals = posed.vertex_normals();
+                let time = i as f64 / animation.fps;
+                baked.push(mesh::gltf::BakedFrame { time, positions: posed.positions.clone(), normals });
+            }
             if picture.is_some() {
                 let scene = BoundScene { rig: poses[i].clone(), ..base.clone_rest() };
                 let (lo, hi) = crate::render::bounds(&posed, &crate::render::scene_lines(&scene, &posed)?);
@@ -119,6 +129,12 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
                 crate::render::stage_scene_png(&mut outputs, ctx, &scene, &posed, None, Some(framing), &png)?;
                 bar.inc(1);
             }
+        }
+        if args.glb {
+            let rest_normals = rest.vertex_normals();
+            outputs.stage(&args.out_dir.join("animation.glb"), |w| {
+                mesh::gltf::write_animation_glb(w, &rest, &rest_normals, &baked)
+            })?;
         }
         bar.finish_and_clear();
         Ok((outputs, written))

@@ -283,7 +283,126 @@ pub fn write_glb(
         "bufferViews": views,
         "buffers": [{"byteLength": bin.len()}],
     });
-    let mut text = serde_json::to_vec(&json).expect("a glTF document serializes");
+    write_glb_container(out, &json, &bin)
+}
+
+/// One frame of a baked animation: posed positions and their normals, one a vertex.
+pub struct BakedFrame {
+    pub time: f64,
+    pub positions: Vec<DVec3>,
+    pub normals: Vec<DVec3>,
+}
+
+/// Writes an animation as one `.glb`: the rest mesh with one morph target per frame (position and
+/// normal deltas from the rest) and one animation whose `weights` track turns on frame k's target
+/// alone at its time, with STEP interpolation — every frame exactly as posed, none blended. The
+/// file grows with vertices × frames × 24 bytes.
+pub fn write_animation_glb(
+    out: &mut impl Write,
+    rest: &Mesh,
+    rest_normals: &[DVec3],
+    frames: &[BakedFrame],
+) -> std::io::Result<()> {
+    let n = rest.positions.len();
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut accessors: Vec<serde_json::Value> = Vec::new();
+    let add = |bin: &mut Vec<u8>, views: &mut Vec<serde_json::Value>, bytes: Vec<u8>, target: Option<u32>| {
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+        let mut view = serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()});
+        if let Some(t) = target {
+            view["target"] = serde_json::json!(t);
+        }
+        views.push(view);
+        bin.extend_from_slice(&bytes);
+        views.len() - 1
+    };
+    let vec3s = |v: &[[f32; 3]]| -> Vec<u8> { v.iter().flat_map(|p| p.map(f32::to_le_bytes)).flatten().collect() };
+    let bounds = |v: &[[f32; 3]]| {
+        v.iter().fold(([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]), |(lo, hi), p| {
+            ([lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])], [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])])
+        })
+    };
+    let f32s = |v: &[DVec3]| -> Vec<[f32; 3]> { v.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect() };
+    let unit = |v: &[DVec3]| -> Vec<DVec3> {
+        v.iter()
+            .map(|u| {
+                let u = u.normalize_or_zero();
+                if u == DVec3::ZERO { DVec3::Z } else { u }
+            })
+            .collect()
+    };
+    let mut vec3_accessor =
+        |bin: &mut Vec<u8>, views: &mut Vec<serde_json::Value>, data: &[[f32; 3]], with_bounds: bool| {
+            let view = add(bin, views, vec3s(data), Some(34962));
+            let mut a = serde_json::json!({"bufferView": view, "componentType": 5126, "count": n, "type": "VEC3"});
+            if with_bounds {
+                let (lo, hi) = bounds(data);
+                a["min"] = serde_json::json!(lo);
+                a["max"] = serde_json::json!(hi);
+            }
+            accessors.push(a);
+            accessors.len() - 1
+        };
+    let rest_p = f32s(&rest.positions);
+    let base_normals = unit(rest_normals);
+    let position = vec3_accessor(&mut bin, &mut views, &rest_p, true);
+    let normal = vec3_accessor(&mut bin, &mut views, &f32s(&base_normals), false);
+    let mut targets = Vec::new();
+    for frame in frames {
+        let dp: Vec<DVec3> = frame.positions.iter().zip(&rest.positions).map(|(p, r)| *p - *r).collect();
+        let dn: Vec<DVec3> = unit(&frame.normals).iter().zip(&base_normals).map(|(p, r)| *p - *r).collect();
+        let tp = vec3_accessor(&mut bin, &mut views, &f32s(&dp), true);
+        let tn = vec3_accessor(&mut bin, &mut views, &f32s(&dn), false);
+        targets.push(serde_json::json!({"POSITION": tp, "NORMAL": tn}));
+    }
+    let indices: Vec<u8> = rest.triangles.iter().flatten().flat_map(|i| i.to_le_bytes()).collect();
+    let index_view = add(&mut bin, &mut views, indices, Some(34963));
+    accessors.push(serde_json::json!({"bufferView": index_view, "componentType": 5125, "count": rest.triangles.len() * 3, "type": "SCALAR"}));
+    let index = accessors.len() - 1;
+    // Keyframe times, and frame k's weights: its own target on, the others off.
+    let times: Vec<f32> = frames.iter().map(|f| f.time as f32).collect();
+    let time_view = add(&mut bin, &mut views, times.iter().flat_map(|t| t.to_le_bytes()).collect(), None);
+    let (t0, t1) = (times.first().copied().unwrap_or(0.0), times.last().copied().unwrap_or(0.0));
+    accessors.push(serde_json::json!({"bufferView": time_view, "componentType": 5126, "count": times.len(), "type": "SCALAR", "min": [t0], "max": [t1]}));
+    let input = accessors.len() - 1;
+    let k = frames.len();
+    let weights: Vec<u8> = (0..k * k).flat_map(|i| if i / k == i % k { 1f32 } else { 0f32 }.to_le_bytes()).collect();
+    let weight_view = add(&mut bin, &mut views, weights, None);
+    accessors
+        .push(serde_json::json!({"bufferView": weight_view, "componentType": 5126, "count": k * k, "type": "SCALAR"}));
+    let output = accessors.len() - 1;
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let mut json = serde_json::json!({
+        "asset": {"version": "2.0", "generator": "axdeform"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0, "name": "axdeform"}],
+        "meshes": [{
+            "primitives": [{"attributes": {"POSITION": position, "NORMAL": normal}, "indices": index, "mode": 4, "targets": targets}],
+            "weights": vec![0.0; k],
+        }],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}],
+    });
+    if k > 0 {
+        json["animations"] = serde_json::json!([{
+            "name": "axdeform",
+            "samplers": [{"input": input, "output": output, "interpolation": "STEP"}],
+            "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
+        }]);
+    }
+    write_glb_container(out, &json, &bin)
+}
+
+/// The GLB container: header, JSON chunk (space-padded), BIN chunk (zero-padded).
+fn write_glb_container(out: &mut impl Write, json: &serde_json::Value, bin: &[u8]) -> std::io::Result<()> {
+    let mut text = serde_json::to_vec(json).expect("a glTF document serializes");
     while !text.len().is_multiple_of(4) {
         text.push(b' ');
     }
@@ -296,5 +415,5 @@ pub fn write_glb(
     out.write_all(&text)?;
     out.write_all(&(bin.len() as u32).to_le_bytes())?;
     out.write_all(b"BIN\0")?;
-    out.write_all(&bin)
+    out.write_all(bin)
 }
