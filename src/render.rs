@@ -492,13 +492,13 @@ impl BufferDraw {
     }
 }
 
-/// What a picture of a posed scene draws besides the mesh: its posed axial curves, a few LCF
-/// axes and a glyph at every LCF handle.
-pub fn scene_lines(scene: &crate::scene::BoundScene, posed: &Mesh) -> Result<Vec<Line>, Error> {
-    let (_, tables) = scene.pose(&scene.rig)?;
+/// What a picture of `scene` posed by `rig` (its own rig, or one at an animation time) draws
+/// besides the mesh: the posed axial curves, a few LCF axes and a glyph at every LCF handle.
+pub fn scene_lines(scene: &crate::scene::BoundScene, rig: &crate::rig::Rig, posed: &Mesh) -> Result<Vec<Line>, Error> {
+    let (_, tables) = scene.pose(rig)?;
     let axis = 0.08 * posed.bbox_diagonal();
     let mut lines: Vec<_> = tables.iter().flat_map(|t| curve_lines(t, 5, axis)).collect();
-    for (c, table) in scene.rig.curves.iter().zip(&tables) {
+    for (c, table) in rig.curves.iter().zip(&tables) {
         for h in &c.handles {
             lines.extend(handle_lines(table, h.t, 2.0 * axis));
         }
@@ -512,11 +512,12 @@ pub fn stage_scene_png(
     outputs: &mut crate::output::Outputs,
     ctx: &GpuContext,
     scene: &crate::scene::BoundScene,
+    rig: &crate::rig::Rig,
     posed: &Mesh,
     colors: Option<&[[f32; 3]]>,
     framing: Option<(DVec3, DVec3)>,
     path: &Path,
 ) -> Result<(), Error> {
-    let lines = scene_lines(scene, posed)?;
+    let lines = scene_lines(scene, rig, posed)?;
     stage_png(outputs, ctx, posed, colors, &lines, framing, path)
 }

@@ -68,29 +68,30 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
     // vertex, cheap. A blend between keyframes that cannot be built or met is an error naming
     // the place and the time, with nothing on disk.
     let mut poses = Vec::with_capacity(frames);
+    let mut resolved = Vec::with_capacity(frames);
     for i in 0..frames {
         let time = i as f64 / animation.fps;
         let at = rig.at_time(time).map_err(|e| at_frame(args, e, i, time))?;
-        hierarchy::resolve(&at, &base.rest_tables).map_err(|e| at_frame(args, e, i, time))?;
+        resolved.push(hierarchy::resolve(&at, &base.rest_tables).map_err(|e| at_frame(args, e, i, time))?);
         poses.push(at);
     }
     let run = |engine: Option<&GpuEngine>| -> Result<(Outputs, Vec<PathBuf>), Error> {
         let mut outputs = Outputs::new();
         outputs.make_folder(&args.out_dir)?;
         let bar = progress_bar(args.progress, frames, if picture.is_some() { 2 } else { 1 });
+        // Every frame poses the one bound scene with that frame's rig.
         let place = |i: usize| -> Result<Mesh, Error> {
-            let scene = BoundScene { rig: poses[i].clone(), ..base.clone_rest() };
             let positions: Vec<DVec3> = match engine {
                 Some(engine) => {
-                    engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables)?)?;
+                    engine.pose(&resolved[i])?;
                     if let Some(ctx) = &ctx {
                         fault_point(ctx);
                     }
                     engine.read_positions()?.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
                 }
                 None => {
-                    let (_, tables) = scene.pose(&scene.rig)?;
-                    scene.deform_cpu(&tables)
+                    let (_, tables) = base.pose(&poses[i])?;
+                    base.deform_cpu(&tables)
                 }
             };
             if let Some(vertex) = positions.iter().position(|v| !v.is_finite()) {
@@ -114,8 +115,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
                 baked.push(mesh::gltf::BakedFrame { time, positions: posed.positions.clone(), normals });
             }
             if picture.is_some() {
-                let scene = BoundScene { rig: poses[i].clone(), ..base.clone_rest() };
-                let (lo, hi) = crate::render::bounds(&posed, &crate::render::scene_lines(&scene, &posed)?);
+                let (lo, hi) = crate::render::bounds(&posed, &crate::render::scene_lines(&base, &poses[i], &posed)?);
                 framing = (framing.0.min(lo), framing.1.max(hi));
             }
             written.push(path);
@@ -124,9 +124,8 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         if let Some(ctx) = &picture {
             for (i, path) in written.iter().enumerate() {
                 let posed = place(i)?;
-                let scene = BoundScene { rig: poses[i].clone(), ..base.clone_rest() };
                 let png = path.with_extension("png");
-                crate::render::stage_scene_png(&mut outputs, ctx, &scene, &posed, None, Some(framing), &png)?;
+                crate::render::stage_scene_png(&mut outputs, ctx, &base, &poses[i], &posed, None, Some(framing), &png)?;
                 bar.inc(1);
             }
         }

@@ -87,7 +87,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let mut outputs = crate::output::Outputs::new();
     mesh::stage_mesh_with_normals(&mut outputs, &args.out, &out_mesh, &normals, colors.as_deref())?;
     if let (Some(png), Some(ctx)) = (&args.png, &picture) {
-        crate::render::stage_scene_png(&mut outputs, ctx, &scene, &out_mesh, colors.as_deref(), None, png)?;
+        crate::render::stage_scene_png(&mut outputs, ctx, &scene, &scene.rig, &out_mesh, colors.as_deref(), None, png)?;
     }
     if let Some(path) = &args.report {
         report.stage(&mut outputs, path)?;

@@ -215,7 +215,16 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         if let Some(ctx) = ctx.as_ref().or(picture_ctx.as_ref()).filter(|_| pictures) {
             let clock = Instant::now();
             let png = out.join(format!("{}.png", s.name));
-            match crate::render::stage_scene_png(&mut outputs, ctx, &scene, &posed, Some(&colors), None, &png) {
+            match crate::render::stage_scene_png(
+                &mut outputs,
+                ctx,
+                &scene,
+                &scene.rig,
+                &posed,
+                Some(&colors),
+                None,
+                &png,
+            ) {
                 Ok(()) => {
                     timings.insert("render".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
                 }

@@ -219,6 +219,114 @@ fn append_primitive(
     Ok(())
 }
 
+/// The binary chunk of a `.glb` being written, with the buffer views and accessors over it.
+#[derive(Default)]
+struct GlbData {
+    bin: Vec<u8>,
+    views: Vec<serde_json::Value>,
+    accessors: Vec<serde_json::Value>,
+}
+
+/// `target` of a buffer view holding vertex attributes, and one holding indices.
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+
+impl GlbData {
+    /// Appends `bytes` 4-byte aligned as a buffer view; its index.
+    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let mut view = serde_json::json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
+        if let Some(t) = target {
+            view["target"] = serde_json::json!(t);
+        }
+        self.views.push(view);
+        self.bin.extend_from_slice(bytes);
+        self.views.len() - 1
+    }
+
+    fn accessor(&mut self, accessor: serde_json::Value) -> usize {
+        self.accessors.push(accessor);
+        self.accessors.len() - 1
+    }
+
+    /// A float VEC3 attribute; with `bounds` its `min` / `max` (which positions, and position
+    /// morph targets, must carry).
+    fn vec3(&mut self, data: &[[f32; 3]], bounds: bool) -> usize {
+        let bytes: Vec<u8> = data.iter().flat_map(|p| p.map(f32::to_le_bytes)).flatten().collect();
+        let view = self.view(&bytes, Some(ARRAY_BUFFER));
+        let mut a = serde_json::json!({"bufferView": view, "componentType": 5126, "count": data.len(), "type": "VEC3"});
+        if bounds {
+            let (lo, hi) = data.iter().fold(([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]), |(lo, hi), p| {
+                (
+                    [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
+                    [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
+                )
+            });
+            a["min"] = serde_json::json!(lo);
+            a["max"] = serde_json::json!(hi);
+        }
+        self.accessor(a)
+    }
+
+    /// Float scalars (animation times and weights: no view target); with `bounds` their range.
+    fn scalars(&mut self, data: &[f32], bounds: bool) -> usize {
+        let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let view = self.view(&bytes, None);
+        let mut a =
+            serde_json::json!({"bufferView": view, "componentType": 5126, "count": data.len(), "type": "SCALAR"});
+        if bounds {
+            a["min"] = serde_json::json!([data.iter().copied().fold(f32::INFINITY, f32::min)]);
+            a["max"] = serde_json::json!([data.iter().copied().fold(f32::NEG_INFINITY, f32::max)]);
+        }
+        self.accessor(a)
+    }
+
+    /// The triangles as u32 indices.
+    fn indices(&mut self, triangles: &[[u32; 3]]) -> usize {
+        let bytes: Vec<u8> = triangles.iter().flatten().flat_map(|i| i.to_le_bytes()).collect();
+        let view = self.view(&bytes, Some(ELEMENT_ARRAY_BUFFER));
+        self.accessor(serde_json::json!({"bufferView": view, "componentType": 5125, "count": triangles.len() * 3, "type": "SCALAR"}))
+    }
+
+    /// The document around one mesh `mesh` in one node (`extra` adds top-level members), in a
+    /// GLB container.
+    fn write(mut self, out: &mut impl Write, mesh: serde_json::Value, extra: serde_json::Value) -> std::io::Result<()> {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let mut json = serde_json::json!({
+            "asset": {"version": "2.0", "generator": "axdeform"},
+            "scene": 0,
+            "scenes": [{"nodes": [0]}],
+            "nodes": [{"mesh": 0, "name": "axdeform"}],
+            "meshes": [mesh],
+            "accessors": self.accessors,
+            "bufferViews": self.views,
+            "buffers": [{"byteLength": self.bin.len()}],
+        });
+        if let serde_json::Value::Object(members) = extra {
+            json.as_object_mut().expect("a document is an object").extend(members);
+        }
+        write_glb_container(out, &json, &self.bin)
+    }
+}
+
+fn f32s(v: &[DVec3]) -> Vec<[f32; 3]> {
+    v.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect()
+}
+
+/// Normals as the format wants them: unit length, +Z for a vertex on no face of any area.
+fn unit_normals(v: &[DVec3]) -> Vec<DVec3> {
+    v.iter()
+        .map(|u| {
+            let u = u.normalize_or_zero();
+            if u == DVec3::ZERO { DVec3::Z } else { u }
+        })
+        .collect()
+}
+
 /// Writes a binary glTF (`.glb`): one mesh of `mesh`'s triangles with positions (and their
 /// bounds), unit normals (a vertex on no face of any area gets +Z, as the format wants unit
 /// vectors) and, when given, `COLOR_0` as linear RGB floats.
@@ -228,62 +336,16 @@ pub fn write_glb(
     normals: &[DVec3],
     colors: Option<&[[f32; 3]]>,
 ) -> std::io::Result<()> {
-    let n = mesh.positions.len();
-    let mut bin: Vec<u8> = Vec::new();
-    let mut views = Vec::new();
-    let mut push = |bin: &mut Vec<u8>, bytes: &[u8], target: u32| {
-        while !bin.len().is_multiple_of(4) {
-            bin.push(0);
-        }
-        views.push(
-            serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len(), "target": target}),
-        );
-        bin.extend_from_slice(bytes);
-        views.len() - 1
-    };
-    let floats = |v: &mut dyn Iterator<Item = [f32; 3]>| -> Vec<u8> {
-        v.flat_map(|p| p.map(f32::to_le_bytes)).flatten().collect()
-    };
-    let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
-    let (lo, hi) = positions.iter().fold(([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]), |(lo, hi), p| {
-        ([lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])], [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])])
-    });
-    let position_view = push(&mut bin, &floats(&mut positions.iter().copied()), 34962);
-    let unit: Vec<[f32; 3]> = normals
-        .iter()
-        .map(|v| {
-            let u = v.normalize_or_zero();
-            if u == DVec3::ZERO { [0.0, 0.0, 1.0] } else { [u.x as f32, u.y as f32, u.z as f32] }
-        })
-        .collect();
-    let normal_view = push(&mut bin, &floats(&mut unit.iter().copied()), 34962);
-    let color_view = colors.map(|c| push(&mut bin, &floats(&mut c.iter().copied()), 34962));
-    let indices: Vec<u8> = mesh.triangles.iter().flatten().flat_map(|i| i.to_le_bytes()).collect();
-    let index_view = push(&mut bin, &indices, 34963);
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
+    let mut glb = GlbData::default();
+    let position = glb.vec3(&f32s(&mesh.positions), true);
+    let normal = glb.vec3(&f32s(&unit_normals(normals)), false);
+    let mut attributes = serde_json::json!({"POSITION": position, "NORMAL": normal});
+    if let Some(c) = colors {
+        attributes["COLOR_0"] = serde_json::json!(glb.vec3(c, false));
     }
-    let vec3 = |view: usize| serde_json::json!({"bufferView": view, "componentType": 5126, "count": n, "type": "VEC3"});
-    let mut accessors = vec![vec3(position_view), vec3(normal_view)];
-    accessors[0]["min"] = serde_json::json!(lo);
-    accessors[0]["max"] = serde_json::json!(hi);
-    let mut attributes = serde_json::json!({"POSITION": 0, "NORMAL": 1});
-    if let Some(view) = color_view {
-        accessors.push(vec3(view));
-        attributes["COLOR_0"] = serde_json::json!(accessors.len() - 1);
-    }
-    accessors.push(serde_json::json!({"bufferView": index_view, "componentType": 5125, "count": mesh.triangles.len() * 3, "type": "SCALAR"}));
-    let json = serde_json::json!({
-        "asset": {"version": "2.0", "generator": "axdeform"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0, "name": "axdeform"}],
-        "meshes": [{"primitives": [{"attributes": attributes, "indices": accessors.len() - 1, "mode": 4}]}],
-        "accessors": accessors,
-        "bufferViews": views,
-        "buffers": [{"byteLength": bin.len()}],
-    });
-    write_glb_container(out, &json, &bin)
+    let indices = glb.indices(&mesh.triangles);
+    let primitive = serde_json::json!({"attributes": attributes, "indices": indices, "mode": 4});
+    glb.write(out, serde_json::json!({"primitives": [primitive]}), serde_json::json!({}))
 }
 
 /// One frame of a baked animation: posed positions and their normals, one a vertex.
@@ -303,101 +365,38 @@ pub fn write_animation_glb(
     rest_normals: &[DVec3],
     frames: &[BakedFrame],
 ) -> std::io::Result<()> {
-    let n = rest.positions.len();
-    let mut bin: Vec<u8> = Vec::new();
-    let mut views = Vec::new();
-    let mut accessors: Vec<serde_json::Value> = Vec::new();
-    let add = |bin: &mut Vec<u8>, views: &mut Vec<serde_json::Value>, bytes: Vec<u8>, target: Option<u32>| {
-        while !bin.len().is_multiple_of(4) {
-            bin.push(0);
-        }
-        let mut view = serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()});
-        if let Some(t) = target {
-            view["target"] = serde_json::json!(t);
-        }
-        views.push(view);
-        bin.extend_from_slice(&bytes);
-        views.len() - 1
-    };
-    let vec3s = |v: &[[f32; 3]]| -> Vec<u8> { v.iter().flat_map(|p| p.map(f32::to_le_bytes)).flatten().collect() };
-    let bounds = |v: &[[f32; 3]]| {
-        v.iter().fold(([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]), |(lo, hi), p| {
-            ([lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])], [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])])
+    let mut glb = GlbData::default();
+    let base_normals = unit_normals(rest_normals);
+    let position = glb.vec3(&f32s(&rest.positions), true);
+    let normal = glb.vec3(&f32s(&base_normals), false);
+    let targets: Vec<serde_json::Value> = frames
+        .iter()
+        .map(|frame| {
+            let dp: Vec<DVec3> = frame.positions.iter().zip(&rest.positions).map(|(p, r)| *p - *r).collect();
+            let dn: Vec<DVec3> = unit_normals(&frame.normals).iter().zip(&base_normals).map(|(p, r)| *p - *r).collect();
+            serde_json::json!({"POSITION": glb.vec3(&f32s(&dp), true), "NORMAL": glb.vec3(&f32s(&dn), false)})
         })
-    };
-    let f32s = |v: &[DVec3]| -> Vec<[f32; 3]> { v.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect() };
-    let unit = |v: &[DVec3]| -> Vec<DVec3> {
-        v.iter()
-            .map(|u| {
-                let u = u.normalize_or_zero();
-                if u == DVec3::ZERO { DVec3::Z } else { u }
-            })
-            .collect()
-    };
-    let mut vec3_accessor =
-        |bin: &mut Vec<u8>, views: &mut Vec<serde_json::Value>, data: &[[f32; 3]], with_bounds: bool| {
-            let view = add(bin, views, vec3s(data), Some(34962));
-            let mut a = serde_json::json!({"bufferView": view, "componentType": 5126, "count": n, "type": "VEC3"});
-            if with_bounds {
-                let (lo, hi) = bounds(data);
-                a["min"] = serde_json::json!(lo);
-                a["max"] = serde_json::json!(hi);
-            }
-            accessors.push(a);
-            accessors.len() - 1
-        };
-    let rest_p = f32s(&rest.positions);
-    let base_normals = unit(rest_normals);
-    let position = vec3_accessor(&mut bin, &mut views, &rest_p, true);
-    let normal = vec3_accessor(&mut bin, &mut views, &f32s(&base_normals), false);
-    let mut targets = Vec::new();
-    for frame in frames {
-        let dp: Vec<DVec3> = frame.positions.iter().zip(&rest.positions).map(|(p, r)| *p - *r).collect();
-        let dn: Vec<DVec3> = unit(&frame.normals).iter().zip(&base_normals).map(|(p, r)| *p - *r).collect();
-        let tp = vec3_accessor(&mut bin, &mut views, &f32s(&dp), true);
-        let tn = vec3_accessor(&mut bin, &mut views, &f32s(&dn), false);
-        targets.push(serde_json::json!({"POSITION": tp, "NORMAL": tn}));
+        .collect();
+    let indices = glb.indices(&rest.triangles);
+    let k = frames.len();
+    let mesh = serde_json::json!({
+        "primitives": [{"attributes": {"POSITION": position, "NORMAL": normal}, "indices": indices, "mode": 4, "targets": targets}],
+        "weights": vec![0.0; k],
+    });
+    if k == 0 {
+        return glb.write(out, mesh, serde_json::json!({}));
     }
-    let indices: Vec<u8> = rest.triangles.iter().flatten().flat_map(|i| i.to_le_bytes()).collect();
-    let index_view = add(&mut bin, &mut views, indices, Some(34963));
-    accessors.push(serde_json::json!({"bufferView": index_view, "componentType": 5125, "count": rest.triangles.len() * 3, "type": "SCALAR"}));
-    let index = accessors.len() - 1;
     // Keyframe times, and frame k's weights: its own target on, the others off.
     let times: Vec<f32> = frames.iter().map(|f| f.time as f32).collect();
-    let time_view = add(&mut bin, &mut views, times.iter().flat_map(|t| t.to_le_bytes()).collect(), None);
-    let (t0, t1) = (times.first().copied().unwrap_or(0.0), times.last().copied().unwrap_or(0.0));
-    accessors.push(serde_json::json!({"bufferView": time_view, "componentType": 5126, "count": times.len(), "type": "SCALAR", "min": [t0], "max": [t1]}));
-    let input = accessors.len() - 1;
-    let k = frames.len();
-    let weights: Vec<u8> = (0..k * k).flat_map(|i| if i / k == i % k { 1f32 } else { 0f32 }.to_le_bytes()).collect();
-    let weight_view = add(&mut bin, &mut views, weights, None);
-    accessors
-        .push(serde_json::json!({"bufferView": weight_view, "componentType": 5126, "count": k * k, "type": "SCALAR"}));
-    let output = accessors.len() - 1;
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let mut json = serde_json::json!({
-        "asset": {"version": "2.0", "generator": "axdeform"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0, "name": "axdeform"}],
-        "meshes": [{
-            "primitives": [{"attributes": {"POSITION": position, "NORMAL": normal}, "indices": index, "mode": 4, "targets": targets}],
-            "weights": vec![0.0; k],
-        }],
-        "accessors": accessors,
-        "bufferViews": views,
-        "buffers": [{"byteLength": bin.len()}],
-    });
-    if k > 0 {
-        json["animations"] = serde_json::json!([{
-            "name": "axdeform",
-            "samplers": [{"input": input, "output": output, "interpolation": "STEP"}],
-            "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
-        }]);
-    }
-    write_glb_container(out, &json, &bin)
+    let input = glb.scalars(&times, true);
+    let weights: Vec<f32> = (0..k * k).map(|i| if i / k == i % k { 1.0 } else { 0.0 }).collect();
+    let output = glb.scalars(&weights, false);
+    let animation = serde_json::json!({"animations": [{
+        "name": "axdeform",
+        "samplers": [{"input": input, "output": output, "interpolation": "STEP"}],
+        "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
+    }]});
+    glb.write(out, mesh, animation)
 }
 
 /// The GLB container: header, JSON chunk (space-padded), BIN chunk (zero-padded).
