@@ -20,6 +20,14 @@ pub fn run(args: &[&str]) -> (i32, String) {
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
+/// `axdeform deform --mesh M --rig R --out O --backend cpu`, then `extra`: (exit code, stderr).
+pub fn deform_cpu(mesh: &Path, rig: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
+    let (mesh, rig, out) = (mesh.display().to_string(), rig.display().to_string(), out.display().to_string());
+    let mut args = vec!["deform", "--mesh", &mesh, "--rig", &rig, "--out", &out, "--backend", "cpu"];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
 const ROD_RIG: &str = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],
   "pose":{"control_points":[[0,0,0],[1,0.5,0],[2,0.5,0],[3,0,0]]},
   "twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":90}]}}]}"#;

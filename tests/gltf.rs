@@ -158,17 +158,7 @@ fn bad_gltf_is_one_line_naming_the_place_and_nothing_is_written() {
         let path = dir.join(name);
         std::fs::write(&path, &bytes).unwrap();
         let out = dir.join("out.glb");
-        let (code, err) = run(&[
-            "deform",
-            "--mesh",
-            &path.display().to_string(),
-            "--rig",
-            &dir.join("rig.json").display().to_string(),
-            "--out",
-            &out.display().to_string(),
-            "--backend",
-            "cpu",
-        ]);
+        let (code, err) = crate::cli::deform_cpu(&path, &dir.join("rig.json"), &out, &[]);
         assert_eq!(code, 2, "{case}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{case}: one line: {err}");
         assert!(err.contains(&format!("{}: ", path.display())) && err.contains(want), "{case}: {err}");
@@ -195,18 +185,7 @@ fn written_glb_passes_the_khronos_validator() {
     let dir = scratch("gltf_validator");
     let fish = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/fish");
     let out = dir.join("fish.glb");
-    let (code, err) = run(&[
-        "deform",
-        "--mesh",
-        &fish.join("fish.obj").display().to_string(),
-        "--rig",
-        &fish.join("swim.json").display().to_string(),
-        "--out",
-        &out.display().to_string(),
-        "--backend",
-        "cpu",
-        "--detect",
-    ]);
+    let (code, err) = crate::cli::deform_cpu(&fish.join("fish.obj"), &fish.join("swim.json"), &out, &["--detect"]);
     assert_eq!(code, 0, "{err}");
     let script = dir.join("validate.js");
     std::fs::write(

@@ -364,17 +364,7 @@ fn handle_errors_name_the_json_path_exit_2_and_write_nothing() {
         let rig_path = dir.join("bad.json");
         std::fs::write(&rig_path, &json).unwrap();
         let out = dir.join("out.ply");
-        let (code, err) = run(&[
-            "deform",
-            "--mesh",
-            &dir.join("rod.obj").display().to_string(),
-            "--rig",
-            &rig_path.display().to_string(),
-            "--out",
-            &out.display().to_string(),
-            "--backend",
-            "cpu",
-        ]);
+        let (code, err) = crate::cli::deform_cpu(&dir.join("rod.obj"), &rig_path, &out, &[]);
         assert_eq!(code, 2, "{case}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{case}: one line: {err}");
         assert!(err.contains(&format!("{}: ", rig_path.display())) && err.contains(want), "{case}: {err}");
@@ -415,17 +405,7 @@ fn lcf_prints_the_frames_deform_uses() {
     }
     let m = mesh::Mesh { positions: rest_points, triangles: vec![[0, 1, 2], [2, 3, 4]] };
     mesh::write_mesh(&dir.join("points.obj"), &m, None).unwrap();
-    let (code, err) = run(&[
-        "deform",
-        "--mesh",
-        &dir.join("points.obj").display().to_string(),
-        "--rig",
-        &rig_arg,
-        "--out",
-        &dir.join("posed.obj").display().to_string(),
-        "--backend",
-        "cpu",
-    ]);
+    let (code, err) = crate::cli::deform_cpu(&dir.join("points.obj"), Path::new(&rig_arg), &dir.join("posed.obj"), &[]);
     assert_eq!(code, 0, "{err}");
     let got = mesh::read_mesh(&dir.join("posed.obj")).unwrap().positions;
     for (k, (g, w)) in got.iter().zip(&want).enumerate() {

@@ -178,17 +178,7 @@ fn hostile_ply_counts_are_refused_before_anything_is_reserved() {
     )
     .unwrap();
     let out = dir.join("out.ply");
-    let (code, err) = crate::cli::run(&[
-        "deform",
-        "--mesh",
-        &dir.join("bad.ply").display().to_string(),
-        "--rig",
-        &dir.join("rig.json").display().to_string(),
-        "--out",
-        &out.display().to_string(),
-        "--backend",
-        "cpu",
-    ]);
+    let (code, err) = crate::cli::deform_cpu(&dir.join("bad.ply"), &dir.join("rig.json"), &out, &[]);
     assert_eq!(code, 2, "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(!out.exists());

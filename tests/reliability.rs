@@ -241,17 +241,7 @@ fn a_non_finite_result_names_the_path_that_computed_it() {
     )
     .unwrap();
     let out = dir.join("out.ply");
-    let (code, err) = run(&[
-        "deform",
-        "--mesh",
-        &s(&dir.join("rod.obj")),
-        "--rig",
-        &s(&dir.join("rig.json")),
-        "--out",
-        &s(&out),
-        "--backend",
-        "cpu",
-    ]);
+    let (code, err) = crate::cli::deform_cpu(&dir.join("rod.obj"), &dir.join("rig.json"), &out, &[]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("is not finite (cpu path)") && !err.contains("GPU"), "{err}");
     assert!(!out.exists());

@@ -154,54 +154,39 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         |ctx| bench_gpu(ctx, &scene, &mesh.triangles, &detector, frames),
         || bench_cpu(&scene, &mesh.triangles, &detector, frames),
     )?;
-    let Timed {
-        t_frames,
-        t_deform,
-        t_detect,
-        t_pose,
-        t_readback,
-        t_normals,
-        t_draw,
-        t_frame,
-        t_frame_detect,
-        upload_ms,
-        backend: backend_name,
-        adapter,
-        bandwidth,
-        ceiling_source,
-        bytes_per_vertex,
-    } = timed;
-    if let Some(ms) = upload_ms {
+    if let Some(ms) = timed.upload_ms {
         stages.insert("upload".to_owned(), stage(ms, n));
     }
-    stages.insert("frames".to_owned(), stage(median(t_frames), n));
-    stages.insert("deform".to_owned(), stage(median(t_deform), n));
-    stages.insert("detect".to_owned(), stage(median(t_detect), n));
-    if !t_readback.is_empty() {
-        stages.insert("readback".to_owned(), stage(median(t_readback), n));
-    }
-    stages.insert("normals".to_owned(), stage(median(t_normals), n));
-    if !t_draw.is_empty() {
-        stages.insert("draw".to_owned(), stage(median(t_draw), n));
+    // A stage this backend does not have (the CPU path's readback and draw) has no times.
+    for (name, times) in [
+        ("frames", &timed.t_frames),
+        ("deform", &timed.t_deform),
+        ("detect", &timed.t_detect),
+        ("readback", &timed.t_readback),
+        ("normals", &timed.t_normals),
+        ("draw", &timed.t_draw),
+    ] {
+        if !times.is_empty() {
+            stages.insert(name.to_owned(), stage(median(times.clone()), n));
+        }
     }
     notes.push(
         "detection on: deform also writes the fold bit; detect = broad phase (CPU, per curve sample) + the overlap pass over busy segments' vertices + flags back + face passes on what was flagged"
             .to_owned(),
     );
-    let ceiling = bandwidth * 1e9 / bytes_per_vertex as f64;
     Ok(BenchReport {
-        backend: backend_name,
-        adapter,
         vertices: n,
         frames,
         stages,
-        pose_ms: median(t_pose),
-        frame_ms: median(t_frame),
-        frame_ms_with_detection: median(t_frame_detect),
-        bytes_per_vertex,
-        bandwidth_gbs: bandwidth,
-        ceiling_vertices_per_s: ceiling,
-        ceiling_source,
+        pose_ms: median(timed.t_pose),
+        frame_ms: median(timed.t_frame),
+        frame_ms_with_detection: median(timed.t_frame_detect),
+        bytes_per_vertex: timed.bytes_per_vertex,
+        bandwidth_gbs: timed.bandwidth,
+        ceiling_vertices_per_s: timed.bandwidth * 1e9 / timed.bytes_per_vertex as f64,
+        ceiling_source: timed.ceiling_source,
+        backend: timed.backend,
+        adapter: timed.adapter,
         notes,
     })
 }

@@ -84,12 +84,8 @@ pub fn run(args: &LcfArgs) -> Result<LcfReport, Error> {
     let tables = if args.rest {
         rest
     } else {
-        hierarchy::pose(&rig, &rest)
-            .map_err(|e| match e {
-                Error::Pose { place, message } => Error::Rig { file: args.rig.clone(), place, message },
-                other => other,
-            })?
-            .1
+        // `load_rig` has solved the rig's handles already, naming the file on failure.
+        hierarchy::pose(&rig, &rest)?.1
     };
     let curves = chosen
         .into_iter()
