@@ -148,28 +148,33 @@ pub fn solve_curve(curve: &BSpline, handles: &[Handle]) -> Result<BSpline, Handl
 }
 
 /// Step 2: the curve's own twist and scale keys with the handles' keys merged in (sorted by t).
-/// `solved` is the key-free LCF table of the solved curve (its base frames, closing spread and
-/// arc length); it is read only for `x` handles and the arc lengths of own keys.
+/// `solved` builds the key-free LCF table of the solved curve (its base frames, closing spread
+/// and arc length); it is called only where an `x` handle needs it.
 pub fn merge_keys(
-    solved: &FrameTable,
+    solved: impl FnOnce() -> FrameTable,
     twist: &Keys,
     scale: &Keys,
     handles: &[Handle],
 ) -> Result<(Keys, Keys), HandleError> {
-    let closed = solved.closed;
-    let own_twist = KeyCurve::resolve(
-        twist,
-        twist.keys.iter().map(|k| solved.arc_length_at(k.0)).collect(),
-        solved.length,
-        closed,
-        0.0,
-    );
+    // The key-free table of the solved curve (O(samples)) and the own twist on it, built only
+    // when an `x` handle needs an angle measured on the curve's frames.
+    let mut solved = Some(solved);
+    let mut measured: Option<(FrameTable, KeyCurve)> = None;
     let mut twist_keys: Vec<(f64, f64, Option<usize>)> = twist.keys.iter().map(|k| (k.0, k.1, None)).collect();
     let mut scale_keys: Vec<(f64, f64, Option<usize>)> = scale.keys.iter().map(|k| (k.0, k.1, None)).collect();
     for (i, h) in handles.iter().enumerate() {
         match h.turn {
             Some(Turn::Twist(a)) => twist_keys.push((h.t, a, Some(i))),
-            Some(Turn::X(x)) => twist_keys.push((h.t, x_key(solved, &own_twist, h.t, x, i)?, Some(i))),
+            Some(Turn::X(x)) => {
+                if let Some(build) = solved.take() {
+                    let table = build();
+                    let arcs = twist.keys.iter().map(|k| table.arc_length_at(k.0)).collect();
+                    let own = KeyCurve::resolve(twist, arcs, table.length, table.closed, 0.0);
+                    measured = Some((table, own));
+                }
+                let (table, own_twist) = measured.as_ref().expect("built for the first x handle");
+                twist_keys.push((h.t, x_key(table, own_twist, h.t, x, i)?, Some(i)));
+            }
             None => {}
         }
         if let Some(s) = h.scale {
@@ -281,7 +286,7 @@ mod tests {
         let own =
             Keys { interpolation: Interpolation::Linear, keys: vec![(0.0, 6.0 * PI + 0.1), (1.0, 6.0 * PI + 0.1)] };
         let h = Handle::at(0.5).x(DVec3::new(0.0, 1.0, 1.0));
-        let (twist, _) = merge_keys(&table, &own, &Keys::none(), &[h]).unwrap();
+        let (twist, _) = merge_keys(|| table.clone(), &own, &Keys::none(), &[h]).unwrap();
         let key = twist.keys[1];
         assert_eq!(key.0, 0.5);
         assert!((key.1 - (6.0 * PI + 0.1)).abs() <= PI, "{key:?}");
@@ -293,13 +298,18 @@ mod tests {
     fn key_clashes_name_the_handle_and_what_it_meets() {
         let table = FrameTable::rest(&rod(), 64, FrameSettings::default());
         let own = Keys { interpolation: Interpolation::Cosine, keys: vec![(0.5, 0.0)] };
-        let err = merge_keys(&table, &own, &Keys::none(), &[Handle::at(0.25), Handle::at(0.5).twist_degrees(30.0)])
-            .unwrap_err();
+        let err =
+            merge_keys(|| table.clone(), &own, &Keys::none(), &[Handle::at(0.25), Handle::at(0.5).twist_degrees(30.0)])
+                .unwrap_err();
         assert_eq!(err.place(), "handles[1].twist_degrees");
         assert!(err.message.contains("a twist key of the curve"), "{}", err.message);
-        let err =
-            merge_keys(&table, &Keys::none(), &Keys::none(), &[Handle::at(0.3).scale(1.0), Handle::at(0.3).scale(2.0)])
-                .unwrap_err();
+        let err = merge_keys(
+            || table.clone(),
+            &Keys::none(),
+            &Keys::none(),
+            &[Handle::at(0.3).scale(1.0), Handle::at(0.3).scale(2.0)],
+        )
+        .unwrap_err();
         assert_eq!(err.place(), "handles[1].scale");
         assert!(err.message.contains("handles[0]"), "{}", err.message);
     }

@@ -110,8 +110,8 @@ fn walk(
         let fail = |error| PoseError { curve: i, error };
         let spline = handles::solve_curve(&carried, &c.handles).map_err(fail)?;
         let (twist, scale) = if c.handles.iter().any(|h| h.turn.is_some() || h.scale.is_some()) {
-            let keyless = FrameTable::rest(&spline, rig.samples_per_curve, settings);
-            handles::merge_keys(&keyless, &c.twist, &c.scale, &c.handles).map_err(fail)?
+            let keyless = || FrameTable::rest(&spline, rig.samples_per_curve, settings);
+            handles::merge_keys(keyless, &c.twist, &c.scale, &c.handles).map_err(fail)?
         } else {
             (c.twist.clone(), c.scale.clone())
         };

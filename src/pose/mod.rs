@@ -32,8 +32,7 @@ pub fn parse_rig(file: &Path, text: &str) -> Result<Rig, Error> {
 /// handle that cannot be met is a load error naming its JSON path, not a failure mid-run.
 /// (Blends between keyframes are solved when they are posed; `animate` names the time.)
 pub fn check_rig(file: &Path, rig: &Rig) -> Result<(), Error> {
-    let with_handles = |r: &Rig| r.curves.iter().any(|c| !c.handles.is_empty());
-    if !with_handles(rig) {
+    if rig.curves.iter().all(|c| c.handles.is_empty()) {
         return Ok(());
     }
     let rest = hierarchy::rest_tables(rig);
