@@ -71,11 +71,6 @@ impl Outputs {
         Ok(())
     }
 
-    /// Destinations staged so far, in order.
-    pub fn destinations(&self) -> impl Iterator<Item = &Path> {
-        self.staged.iter().map(|(_, d)| d.as_path())
-    }
-
     /// Renames every staged output into place. Renames inside one folder do not fail for want of
     /// space; should one fail anyway, the error names it and the outputs not yet renamed are
     /// removed.

@@ -150,6 +150,16 @@ fn an_app_owns_its_engine_on_its_own_device_and_poses_without_waiting() {
         let (_, tables) = app.scene.pose(&app.scene.rig).unwrap();
         let cpu = app.scene.deform_cpu(&tables);
         assert_close(&format!("frame {frame}"), &cpu, &got, 1e-5 * bbox_diagonal(&cpu));
+        // The flags read the same way: one a vertex, nothing set with detection off.
+        let pending = app.engine.read_flags_async();
+        let flags = loop {
+            if let Some(r) = pending.poll() {
+                break r.unwrap();
+            }
+            std::thread::yield_now();
+        };
+        assert_eq!(flags.len(), cpu.len());
+        assert!(flags.iter().all(|&f| f == 0), "no detection, no flags");
     }
 }
 
