@@ -54,6 +54,7 @@ const STAGES: &[(&str, &[&str])] = &[
     ("MEMORY_FLOOR", &["shared/types.wgsl", "shared/dispatch.wgsl", "shared/quads.wgsl", "memory_floor.wgsl"]),
     ("RENDER", &["render.wgsl"]),
     ("DRAW", &["draw.wgsl"]),
+    ("VIEW", &["view.wgsl"]),
 ];
 
 /// The WGSL prelude every compute stage starts with: each `pub const NAME: u32|f32 = literal;`
@@ -89,7 +90,7 @@ fn main() {
     let mut failures = Vec::new();
     for (name, files) in STAGES {
         // Compute stages start with the shared constants; the pictures' render shaders need none.
-        let mut source = if matches!(*name, "RENDER" | "DRAW") { String::new() } else { prelude.clone() };
+        let mut source = if matches!(*name, "RENDER" | "DRAW" | "VIEW") { String::new() } else { prelude.clone() };
         for f in *files {
             let path = root.join(f);
             let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));

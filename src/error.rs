@@ -27,6 +27,9 @@ pub enum Error {
     /// `--backend gpu` was asked for and no adapter exists.
     #[error("no GPU adapter: {0}")]
     NoAdapter(String),
+    /// The viewer cannot open a window (no display, or no adapter can present to it).
+    #[error("no window: {0}")]
+    NoWindow(String),
     /// A deformed vertex came out non-finite (a numerical failure, not bad input): names the
     /// path that computed it.
     #[error("deformed vertex {vertex} is not finite ({backend} path)")]
@@ -43,7 +46,7 @@ impl Error {
         match self {
             Self::Rig { .. } | Self::Mesh { .. } | Self::Usage { .. } | Self::Pose { .. } => 2,
             Self::Io { .. } => 2,
-            Self::NoAdapter(_) => 3,
+            Self::NoAdapter(_) | Self::NoWindow(_) => 3,
             Self::Gpu(_) | Self::NonFinite { .. } => 1,
         }
     }

@@ -43,6 +43,7 @@ pub mod rig;
 pub mod scene;
 pub mod scenes;
 pub mod shapes;
+pub mod view;
 
 pub use error::{Error, Result};
 /// The vector types the API speaks (positions are `glam::DVec3`).

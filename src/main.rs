@@ -120,6 +120,33 @@ enum Command {
         #[arg(long)]
         rest: bool,
     },
+    /// Open a window on the posed mesh: drag a handle's origin (move), ring (twist) or lz arrow
+    /// (tilt) and the curve, the frames between and the mesh follow. Right drag orbits, middle
+    /// (or shift + right) pans, the wheel zooms, F frames all; A adds a handle on the curve under
+    /// the cursor, Delete deletes the selected one, Ctrl+Z / Ctrl+Shift+Z undo / redo, Ctrl+S
+    /// writes the rig to --save-rig, Ctrl+Q quits. Needs a display and a GPU adapter that can
+    /// present to it (lavapipe under Xvfb works): without one, exit 3.
+    View {
+        /// Rest mesh (.obj, .ply, .gltf or .glb).
+        #[arg(long)]
+        mesh: PathBuf,
+        /// Rig file (JSON, version 1).
+        #[arg(long)]
+        rig: PathBuf,
+        /// Detect self-intersection live: red where surfaces run into each other, orange folds.
+        #[arg(long)]
+        detect: bool,
+        /// Where Ctrl+S writes the rig as viewed (deform with it reproduces the view).
+        #[arg(long)]
+        save_rig: Option<PathBuf>,
+        /// Window size in pixels, WIDTHxHEIGHT.
+        #[arg(long, default_value = "1200x800")]
+        size: String,
+        /// Replay a session (DESIGN.md §9: waits, handle drags, mouse, keys, screenshots, rig
+        /// saves, quit), then exit 0. A JSON line per step is printed on stdout.
+        #[arg(long)]
+        script: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -165,6 +192,11 @@ fn main() -> ExitCode {
             .map(|r| {
                 println!("{}", serde_json::to_string_pretty(&r).expect("frames serialize"));
             }),
+        Command::View { mesh, rig, detect, save_rig, size, script } => {
+            axdeform::view::parse_size(&size).and_then(|size| {
+                axdeform::view::run(&axdeform::view::Options { mesh, rig, detect, save_rig, size, script })
+            })
+        }
         Command::Info => {
             print!("{}", commands::info::report());
             Ok(())

@@ -234,22 +234,37 @@ fn pose_gpu(
     };
     timings.insert("readback".to_owned(), ms(clock));
     let detection = match (detector, flags, broad_tables) {
-        (Some(d), Some(mut flags), Some((broad, tables))) => {
+        (Some(d), Some(flags), Some((broad, tables))) => {
             let clock = Instant::now();
-            if d.settings.global && d.settings.global_criterion == GlobalCriterion::Thesis {
-                notes.push("detection: the thesis's global test runs on the CPU".to_owned());
-                let cpu = d.per_vertex(&scene.bindings, &tables, &positions, &broad);
-                for (f, c) in flags.iter_mut().zip(&cpu) {
-                    *f |= c & crate::detect::FLAG_OVERLAP;
-                }
-            }
-            let found = d.finish(&flags, &positions);
+            let found = finish_gpu_detection(d, &scene.bindings, &tables, &broad, flags, &positions, notes);
             *timings.entry("detect".to_owned()).or_default() += ms(clock);
             Some(found)
         }
         _ => None,
     };
     Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, normals, detection })
+}
+
+/// Detection of a pose from the GPU's per-vertex flags (read back with its positions): the
+/// thesis's global test where the rig asks for it (on the CPU, ORed in), then the face passes.
+/// `broad` and `tables` are the pose's own (the ones its overlap pass was given).
+pub fn finish_gpu_detection(
+    d: &Detector,
+    bindings: &[crate::bind::Binding],
+    tables: &[crate::frames::FrameTable],
+    broad: &crate::detect::broad::BroadPhase,
+    mut flags: Vec<u32>,
+    positions: &[DVec3],
+    notes: &mut Vec<String>,
+) -> Detection {
+    if d.settings.global && d.settings.global_criterion == GlobalCriterion::Thesis {
+        notes.push("detection: the thesis's global test runs on the CPU".to_owned());
+        let cpu = d.per_vertex(bindings, tables, positions, broad);
+        for (f, c) in flags.iter_mut().zip(&cpu) {
+            *f |= c & crate::detect::FLAG_OVERLAP;
+        }
+    }
+    d.finish(&flags, positions)
 }
 
 /// The CPU path's normals: the area-weighted vertex normals of the posed mesh.

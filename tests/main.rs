@@ -19,3 +19,4 @@ mod house;
 mod mesh_io;
 mod reliability;
 mod rig_errors;
+mod view;

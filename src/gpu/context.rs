@@ -70,24 +70,35 @@ fn rank(t: wgpu::DeviceType) -> u8 {
     }
 }
 
+/// The adapter named by `WGPU_ADAPTER_NAME` (a case-insensitive substring) among `adapters`,
+/// else the best one: discrete, integrated, virtual, then software (lavapipe).
+pub fn choose_adapter(adapters: Vec<wgpu::Adapter>) -> Result<wgpu::Adapter, Error> {
+    let wanted = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty());
+    match &wanted {
+        Some(name) => {
+            let name = name.to_lowercase();
+            adapters
+                .into_iter()
+                .find(|a| a.get_info().name.to_lowercase().contains(&name))
+                .ok_or_else(|| Error::NoAdapter(format!("no adapter's name contains WGPU_ADAPTER_NAME={name:?}")))
+        }
+        None => adapters.into_iter().min_by_key(|a| rank(a.get_info().device_type)).ok_or_else(|| {
+            Error::NoAdapter("wgpu found no adapter (on Linux: apt-get install mesa-vulkan-drivers)".into())
+        }),
+    }
+}
+
 impl GpuContext {
     /// Opens the adapter named by `WGPU_ADAPTER_NAME` (a case-insensitive substring), else the
     /// best one: discrete, integrated, virtual, then software (lavapipe).
     pub fn new() -> Result<Self, Error> {
         let adapters = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
-        let wanted = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty());
-        let adapter = match &wanted {
-            Some(name) => {
-                let name = name.to_lowercase();
-                adapters
-                    .into_iter()
-                    .find(|a| a.get_info().name.to_lowercase().contains(&name))
-                    .ok_or_else(|| Error::NoAdapter(format!("no adapter's name contains WGPU_ADAPTER_NAME={name:?}")))?
-            }
-            None => adapters.into_iter().min_by_key(|a| rank(a.get_info().device_type)).ok_or_else(|| {
-                Error::NoAdapter("wgpu found no adapter (on Linux: apt-get install mesa-vulkan-drivers)".into())
-            })?,
-        };
+        Self::on_adapter(choose_adapter(adapters)?)
+    }
+
+    /// Opens a device on `adapter` with the adapter's own limits (the largest chunks), as
+    /// [`GpuContext::new`] does on the adapter it chose; the viewer passes its window's.
+    pub fn on_adapter(adapter: wgpu::Adapter) -> Result<Self, Error> {
         let info = adapter.get_info();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("axdeform"),

@@ -1,0 +1,60 @@
+//! `axdeform view` (DESIGN.md §9): one window on the GPU the engine picks, one device shared by
+//! the engine and the drawing. The posed mesh is drawn straight from the engine's buffers, with
+//! its curves and every handle as an LCF gizmo; dragging a gizmo's origin, ring or arrow edits
+//! the handle, and the curve, the frames between and the mesh follow in the next frame.
+//!
+//! The house, from input to pixels:
+//!
+//! - [`camera`]: the orbit camera; every pixel ↔ world question goes through it.
+//! - [`edit`]: the rig as edited, the last pose that solved, undo / redo (no window needed).
+//! - [`gizmo`]: what the gizmos are in world space and what a pixel grabs.
+//! - [`script`]: `--script EVENTS.json`, checked before a window opens.
+//! - [`window`]: the winit application: input (real or scripted) → gestures → a pose per
+//!   frame at most → draw ([`draw`]) → egui panel → present; detection settles on a still pose.
+//! - [`save`]: Ctrl+S, the rig a later `axdeform deform` reproduces the view with.
+
+pub mod camera;
+pub mod draw;
+pub mod edit;
+pub mod gizmo;
+pub mod save;
+pub mod script;
+pub mod window;
+
+use std::path::PathBuf;
+
+use crate::error::Error;
+
+/// What `axdeform view` was asked for.
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub mesh: PathBuf,
+    pub rig: PathBuf,
+    pub detect: bool,
+    pub save_rig: Option<PathBuf>,
+    /// Window size in physical pixels.
+    pub size: (u32, u32),
+    pub script: Option<PathBuf>,
+}
+
+/// The default window size.
+pub const DEFAULT_SIZE: (u32, u32) = (1200, 800);
+
+/// Parses `--size WxH` (each 64..=8192).
+pub fn parse_size(text: &str) -> Result<(u32, u32), Error> {
+    let bad = |m: &str| Error::Usage { place: format!("--size {text}"), message: m.to_owned() };
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(|| bad("expected WIDTHxHEIGHT, e.g. 1200x800"))?;
+    let w: u32 = w.trim().parse().map_err(|_| bad("the width is not a whole number"))?;
+    let h: u32 = h.trim().parse().map_err(|_| bad("the height is not a whole number"))?;
+    if !(64..=8192).contains(&w) || !(64..=8192).contains(&h) {
+        return Err(bad("width and height must be 64 to 8192 pixels"));
+    }
+    Ok((w, h))
+}
+
+/// Runs the viewer: everything the files can get wrong is checked (exit 2) before a window
+/// opens; no display or adapter is exit 3; Ctrl+Q, closing the window or a script's end is Ok.
+pub fn run(options: &Options) -> Result<(), Error> {
+    let session = window::Session::load(options)?;
+    window::open(session)
+}

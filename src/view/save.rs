@@ -1,0 +1,82 @@
+//! Ctrl+S: the rig as the viewer shows it, written so that `axdeform deform` with it gives the
+//! pose on screen. The file the session opened is kept as it was (its animation, detection
+//! settings, comments-free JSON and all) except where the session changed something: a curve's
+//! `handles` (where the file had some or the user edited them), its `twist` keys (a key gives
+//! way to a held handle at its t) and its frame method or twist interpolation (the panel). The
+//! result is parsed and its handles solved before anything is written: a rig the session cannot
+//! save (a keyframe giving other handles than the curve's) is an error, and no file.
+
+use std::path::Path;
+
+use serde_json::{Value, json};
+
+use super::edit::Edit;
+use crate::error::Error;
+use crate::rig::{Handle, Rig, Turn};
+
+/// A handle as the rig file writes it (DESIGN.md §3).
+#[must_use]
+pub fn handle_json(h: &Handle) -> Value {
+    let v = |p: glam::DVec3| json!([p.x, p.y, p.z]);
+    let mut o = serde_json::Map::new();
+    o.insert("t".into(), json!(h.t));
+    if let Some(p) = h.position {
+        o.insert("position".into(), v(p));
+    }
+    if let Some(d) = h.tangent {
+        o.insert("tangent".into(), v(d));
+    }
+    match h.turn {
+        Some(Turn::X(x)) => {
+            o.insert("x".into(), v(x));
+        }
+        Some(Turn::Twist(a)) => {
+            o.insert("twist_degrees".into(), json!(a.to_degrees()));
+        }
+        None => {}
+    }
+    if let Some(s) = h.scale {
+        o.insert("scale".into(), json!(s));
+    }
+    Value::Object(o)
+}
+
+/// The document to save: `original` (the opened rig file, parsed as `opened`) with the
+/// session's changes.
+pub fn saved_document(original: &Value, opened: &Rig, edit: &Edit) -> Value {
+    let mut doc = original.clone();
+    let Some(curves) = doc.get_mut("curves").and_then(Value::as_array_mut) else { return doc };
+    for (c, (now, was)) in edit.rig.curves.iter().zip(&opened.curves).enumerate() {
+        let Some(curve) = curves.get_mut(c).and_then(Value::as_object_mut) else { continue };
+        if edit.explicit[c] {
+            curve.insert("handles".into(), Value::Array(now.handles.iter().map(handle_json).collect()));
+        }
+        if now.twist != was.twist {
+            let keys: Vec<Value> =
+                now.twist.keys.iter().map(|k| json!({"t": k.0, "degrees": k.1.to_degrees()})).collect();
+            curve.insert("twist".into(), json!({"interpolation": now.twist.interpolation, "keys": keys}));
+        }
+        if now.frames.method != was.frames.method {
+            let frames = curve.entry("frames").or_insert_with(|| json!({}));
+            if let Some(f) = frames.as_object_mut() {
+                f.insert("method".into(), json!(now.frames.method.name()));
+            }
+        }
+    }
+    doc
+}
+
+/// Writes the session's rig to `path` (atomically), after checking it loads and solves.
+pub fn save(path: &Path, original: &Value, opened: &Rig, edit: &Edit) -> Result<(), Error> {
+    let text = serde_json::to_string_pretty(&saved_document(original, opened, edit))
+        .map_err(|e| Error::Usage { place: path.display().to_string(), message: e.to_string() })?;
+    crate::pose::parse_rig(path, &text).map_err(|e| Error::Usage {
+        place: path.display().to_string(),
+        message: format!("the viewed rig cannot be saved as a valid rig: {e}"),
+    })?;
+    crate::mesh::write_atomically(path, |w| {
+        use std::io::Write;
+        w.write_all(text.as_bytes())?;
+        w.write_all(b"\n")
+    })
+}

@@ -1,0 +1,404 @@
+//! `axdeform view` in a real window (DESIGN.md §9): scripted sessions and real key events under
+//! an X server (`xvfb-run`, from the `xvfb` package that CI installs; else the `DISPLAY` given),
+//! on the GPU the engine picks (lavapipe here). Without a display these tests skip loudly, and
+//! fail under `AXDEFORM_REQUIRE_GPU=1` like the GPU tests. The bad-input rows need no display.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use axdeform::frames::Lcf;
+use axdeform::view::camera::{Camera, Rect};
+use glam::DVec3;
+use serde_json::Value;
+
+use crate::cli::{axdeform, deform_cpu};
+use crate::common::scratch;
+
+const ROD: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/rod/rod.obj");
+const ROD_HANDLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/rod/handles.json");
+
+/// A straight rod rig without handles (defaults shown at t = 0, 0.5, 1).
+const PLAIN_ROD: &str = r#"{ "version": 1, "curves": [ { "name": "rod",
+  "control_points": [[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0,0]],
+  "pose": { "control_points": [[0,0,0],[0.5,0.1,0],[1,0.2,0],[1.5,0.25,0],[2,0.2,0],[2.5,0.1,0],[3,0,0]] },
+  "frames": { "method": "rotation_minimizing" } } ] }"#;
+
+/// The rod bent into a hairpin whose arms run into each other (flagged by `deform --detect`).
+const FOLDED_ROD: &str = r#"{ "version": 1, "curves": [ { "name": "rod",
+  "control_points": [[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0,0]],
+  "pose": { "control_points": [[0,0,0],[1,0,0],[1.8,0,0],[2.1,0.2,0],[1.8,0.4,0],[1,0.4,0],[0.2,0.4,0]] },
+  "frames": { "method": "rotation_minimizing" } } ] }"#;
+
+/// How the viewer gets a display here: its own Xvfb per run, or the one in `DISPLAY`.
+enum Display {
+    XvfbRun,
+    Given,
+}
+
+fn has(program: &str) -> bool {
+    Command::new("sh").args(["-c", &format!("command -v {program}")]).output().is_ok_and(|o| o.status.success())
+}
+
+fn display(test: &str) -> Option<Display> {
+    if has("xvfb-run") {
+        return Some(Display::XvfbRun);
+    }
+    if std::env::var("DISPLAY").is_ok_and(|d| !d.is_empty()) {
+        return Some(Display::Given);
+    }
+    if std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+        panic!("{test}: AXDEFORM_REQUIRE_GPU=1 but no X display (apt-get install xvfb, or set DISPLAY)");
+    }
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED {test}: no X display (apt-get install xvfb, or set DISPLAY); AXDEFORM_REQUIRE_GPU=1 makes this a failure"
+    );
+    None
+}
+
+/// A shell command run with a display: (exit code, stdout, stderr).
+fn with_display(how: &Display, dir: &Path, shell: &str) -> (i32, String, String) {
+    let mut c = match how {
+        Display::XvfbRun => {
+            let mut c = Command::new("xvfb-run");
+            c.args(["-a", "-s", "-screen 0 1600x1000x24", "sh", "-c", shell]);
+            c
+        }
+        Display::Given => {
+            let mut c = Command::new("sh");
+            c.args(["-c", shell]);
+            c
+        }
+    };
+    let out = c
+        .current_dir(dir)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .env("AXDEFORM", env!("CARGO_BIN_EXE_axdeform"))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Runs a scripted session in `dir`: (exit code, the JSON log lines, stderr).
+fn scripted(how: &Display, dir: &Path, mesh: &str, rig: &Path, script: &str, extra: &str) -> (i32, Vec<Value>, String) {
+    std::fs::write(dir.join("events.json"), script).unwrap();
+    let shell = format!(
+        "timeout 300 \"$AXDEFORM\" view --mesh '{mesh}' --rig '{}' --size 1000x700 --script events.json {extra}",
+        rig.display()
+    );
+    let (code, out, err) = with_display(how, dir, &shell);
+    let lines = out.lines().filter_map(|l| serde_json::from_str(l).ok()).collect();
+    (code, lines, err)
+}
+
+fn find<'a>(log: &'a [Value], key: &str) -> Vec<&'a Value> {
+    log.iter().filter_map(|v| v.get(key)).collect()
+}
+
+fn camera_of(v: &Value) -> Camera {
+    let n = |k: &str| v[k].as_f64().unwrap();
+    let t = &v["target"];
+    let r = &v["view"];
+    Camera {
+        target: DVec3::new(t[0].as_f64().unwrap(), t[1].as_f64().unwrap(), t[2].as_f64().unwrap()),
+        distance: n("distance"),
+        yaw: n("yaw"),
+        pitch: n("pitch"),
+        fov_y: n("fov_y"),
+        view: Rect {
+            x: r[0].as_f64().unwrap(),
+            y: r[1].as_f64().unwrap(),
+            width: r[2].as_f64().unwrap(),
+            height: r[3].as_f64().unwrap(),
+        },
+    }
+}
+
+fn handle_position(rig: &Value, curve: usize, handle: usize) -> DVec3 {
+    let p = &rig["curves"][curve]["handles"][handle]["position"];
+    DVec3::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap(), p[2].as_f64().unwrap())
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The posed LCF of curve 0 at t under a rig file.
+fn lcf(rig: &Path, t: f64) -> Lcf {
+    let rig = axdeform::pose::load_rig(rig).unwrap();
+    let rest = axdeform::pose::hierarchy::rest_tables(&rig);
+    let (_, tables) = axdeform::pose::hierarchy::pose(&rig, &rest).unwrap();
+    tables[0].lcf_at(t)
+}
+
+fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgba);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// Pixels drawn in the flagged red (the view's shading keeps its hue: g, b ≪ r).
+fn red_pixels(path: &Path) -> Vec<(f64, f64)> {
+    let (w, _, rgba) = read_png(path);
+    rgba.chunks_exact(4)
+        .enumerate()
+        .filter(|(_, p)| {
+            let (r, g, b) = (f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+            r > 60.0 && g < 0.25 * r && b < 0.25 * r
+        })
+        .map(|(i, _)| ((i as u32 % w) as f64 + 0.5, (i as u32 / w) as f64 + 0.5))
+        .collect()
+}
+
+/// The value with every number as an f64 (a rig written back says 0.0 where the file said 0).
+fn as_floats(v: &Value) -> Value {
+    match v {
+        Value::Number(n) => serde_json::json!(n.as_f64().unwrap()),
+        Value::Array(a) => Value::Array(a.iter().map(as_floats).collect()),
+        Value::Object(o) => Value::Object(o.iter().map(|(k, v)| (k.clone(), as_floats(v))).collect()),
+        other => other.clone(),
+    }
+}
+
+fn write_rig(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("rig.json");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn read_positions(path: &Path) -> Vec<DVec3> {
+    axdeform::mesh::read_mesh(path).unwrap().positions
+}
+
+#[test]
+fn a_scripted_origin_drag_moves_the_handle_by_the_pixels_and_the_saved_rig_reproduces_the_view() {
+    let Some(how) =
+        display("a_scripted_origin_drag_moves_the_handle_by_the_pixels_and_the_saved_rig_reproduces_the_view")
+    else {
+        return;
+    };
+    let dir = scratch("view_origin_drag");
+    let script = r#"{ "events": [
+      { "wait_frames": 2 }, { "screenshot": "before.png" },
+      { "drag_handle": { "curve": "rod", "handle": 1, "part": "origin", "by_pixels": [80, -50] } },
+      { "save_rig": "after.json" }, { "save_mesh": "viewed.ply" }, { "screenshot": "after.png" },
+      { "quit": true } ] }"#;
+    let (code, log, err) = scripted(&how, &dir, ROD, Path::new(ROD_HANDLES), script, "--detect");
+    assert_eq!(code, 0, "{err}");
+    let drag = find(&log, "drag_handle")[0];
+    let camera = camera_of(&drag["camera"]);
+    let before = read_json(Path::new(ROD_HANDLES));
+    let after = read_json(&dir.join("after.json"));
+    let (p0, p1) = (handle_position(&before, 0, 1), handle_position(&after, 0, 1));
+    let (x0, y0, _) = camera.project(p0).unwrap();
+    let (x1, y1, _) = camera.project(p1).unwrap();
+    // The handle's projection moved by the dragged pixels (within a pixel), in the plane
+    // parallel to the screen.
+    assert!((x1 - x0 - 80.0).abs() < 1.0 && (y1 - y0 + 50.0).abs() < 1.0, "moved by ({}, {})", x1 - x0, y1 - y0);
+    assert!((p1 - p0).dot(camera.back()).abs() < 1e-9 * (p1 - p0).length().max(1.0));
+    assert!((p1 - p0).length() > 0.1, "{p0} -> {p1}");
+    // The other handles were not touched: the same constraints, met where they were.
+    for h in [0, 2] {
+        assert_eq!(
+            as_floats(&before["curves"][0]["handles"][h]),
+            as_floats(&after["curves"][0]["handles"][h]),
+            "handle {h}"
+        );
+        let t = before["curves"][0]["handles"][h]["t"].as_f64().unwrap();
+        let (a, b) = (lcf(Path::new(ROD_HANDLES), t), lcf(&dir.join("after.json"), t));
+        assert!((a.origin - b.origin).length() < 1e-9 && (a.frame.z - b.frame.z).length() < 1e-9, "handle {h}");
+    }
+    // The saved rig reproduces what was on screen through `deform`.
+    let (code, err) = deform_cpu(Path::new(ROD), &dir.join("after.json"), &dir.join("deformed.ply"), &[]);
+    assert_eq!(code, 0, "{err}");
+    let viewed = read_positions(&dir.join("viewed.ply"));
+    let deformed = read_positions(&dir.join("deformed.ply"));
+    let diagonal = axdeform::mesh::bbox_diagonal(&deformed);
+    let worst = crate::common::max_distance(&viewed, &deformed);
+    assert!(worst <= 1e-5 * diagonal, "viewed vs deform: {worst} (diagonal {diagonal})");
+    // The picture changed; the file's pose is clean (`deform --detect` flags nothing) and shows
+    // no red, the dragged one folds the rod near the middle handle and shows it.
+    let (a, b) = (read_png(&dir.join("before.png")), read_png(&dir.join("after.png")));
+    let differing = a.2.chunks_exact(4).zip(b.2.chunks_exact(4)).filter(|(p, q)| p != q).count();
+    assert!(differing > 2000, "only {differing} pixels changed");
+    let settled = find(&log, "detection");
+    assert_eq!(settled.first().unwrap()["flagged"], 0, "{settled:?}");
+    assert!(red_pixels(&dir.join("before.png")).is_empty());
+    assert!(settled.last().unwrap()["flagged"].as_u64().unwrap() > 0, "{settled:?}");
+    assert!(!red_pixels(&dir.join("after.png")).is_empty());
+}
+
+#[test]
+fn a_scripted_ring_drag_turns_the_frame_half_a_degree_per_pixel_and_held_frames_stay() {
+    let Some(how) = display("a_scripted_ring_drag_turns_the_frame_half_a_degree_per_pixel_and_held_frames_stay") else {
+        return;
+    };
+    let dir = scratch("view_twist_drag");
+    let rig = write_rig(&dir, PLAIN_ROD);
+    // Hold the end handle (a drag by nothing), twist the middle one by 60 px, then move the
+    // middle one: the end's frame must not change.
+    let script = r#"{ "events": [
+      { "drag_handle": { "curve": "rod", "handle": 2, "part": "origin", "by_pixels": [0, 0] } },
+      { "drag_handle": { "curve": "rod", "handle": 1, "part": "twist", "by_pixels": [60, 7] } },
+      { "save_rig": "twisted.json" },
+      { "drag_handle": { "curve": "rod", "handle": 1, "part": "origin", "by_pixels": [30, -40] } },
+      { "save_rig": "moved.json" },
+      { "quit": true } ] }"#;
+    let (code, _, err) = scripted(&how, &dir, ROD, &rig, script, "");
+    assert_eq!(code, 0, "{err}");
+    let (a, b) = (lcf(&rig, 0.5), lcf(&dir.join("twisted.json"), 0.5));
+    assert!((a.origin - b.origin).length() < 1e-9 && (a.frame.z - b.frame.z).length() < 1e-9);
+    let turned = b.frame.x.dot(a.frame.y).atan2(b.frame.x.dot(a.frame.x)).to_degrees();
+    assert!((turned - 30.0).abs() < 1e-6, "turned by {turned}°");
+    let (end, end_moved) = (lcf(&rig, 1.0), lcf(&dir.join("moved.json"), 1.0));
+    assert!((end.origin - end_moved.origin).length() < 1e-9);
+    assert!((end.frame.x - end_moved.frame.x).length() < 1e-9, "{:?} {:?}", end.frame, end_moved.frame);
+    assert!((end.frame.z - end_moved.frame.z).length() < 1e-9);
+    assert!((lcf(&dir.join("moved.json"), 0.5).origin - b.origin).length() > 0.05);
+}
+
+#[test]
+fn the_screenshot_shows_red_where_deform_detect_flags() {
+    let Some(how) = display("the_screenshot_shows_red_where_deform_detect_flags") else { return };
+    let dir = scratch("view_detect");
+    let rig = write_rig(&dir, FOLDED_ROD);
+    let script = r#"{ "events": [
+      { "drag_handle": { "curve": "rod", "handle": 1, "part": "origin", "by_pixels": [0, 6] } },
+      { "save_rig": "after.json" }, { "save_mesh": "viewed.ply" }, { "screenshot": "after.png" },
+      { "quit": true } ] }"#;
+    let (code, log, err) = scripted(&how, &dir, ROD, &rig, script, "--detect");
+    assert_eq!(code, 0, "{err}");
+    let (code, err) = deform_cpu(
+        Path::new(ROD),
+        &dir.join("after.json"),
+        &dir.join("deformed.ply"),
+        &["--detect", "--report", dir.join("report.json").to_str().unwrap()],
+    );
+    assert_eq!(code, 0, "{err}");
+    let report = read_json(&dir.join("report.json"));
+    let flagged: Vec<usize> = report["detection"]["flagged_vertices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as usize)
+        .collect();
+    assert!(flagged.len() > 20, "the hairpin is flagged by deform: {}", flagged.len());
+    // The viewer's own finished detection agrees in count.
+    let settled = find(&log, "detection");
+    assert_eq!(settled.last().unwrap()["flagged"].as_u64().unwrap() as usize, flagged.len(), "{settled:?}");
+    let camera = log.iter().find(|v| v.get("screenshot").is_some()).map(|v| camera_of(&v["camera"])).unwrap();
+    let viewed = read_positions(&dir.join("viewed.ply"));
+    let mesh = axdeform::mesh::read_mesh(Path::new(ROD)).unwrap();
+    let screen: Vec<Option<(f64, f64)>> = viewed.iter().map(|p| camera.project(*p).map(|(x, y, _)| (x, y))).collect();
+    let edge = mesh
+        .triangles
+        .iter()
+        .flat_map(|f| (0..3).map(move |e| (f[e] as usize, f[(e + 1) % 3] as usize)))
+        .filter_map(|(a, b)| Some((screen[a]?.0 - screen[b]?.0).hypot(screen[a]?.1 - screen[b]?.1)))
+        .fold(0.0, f64::max);
+    let red = red_pixels(&dir.join("after.png"));
+    assert!(red.len() > 200, "{} red pixels", red.len());
+    // A face is coloured by its first vertex: every red pixel lies within an edge's length on
+    // screen of a vertex `deform --detect` flags.
+    let far: Vec<_> = red
+        .iter()
+        .filter(|px| !flagged.iter().any(|&v| screen[v].is_some_and(|s| (s.0 - px.0).hypot(s.1 - px.1) <= edge + 1.5)))
+        .collect();
+    assert!(
+        far.is_empty(),
+        "{} of {} red pixels are away from every flagged vertex: {:?}",
+        far.len(),
+        red.len(),
+        &far[..far.len().min(5)]
+    );
+}
+
+#[test]
+fn real_keys_ctrl_s_writes_the_rig_and_ctrl_q_quits() {
+    let Some(how) = display("real_keys_ctrl_s_writes_the_rig_and_ctrl_q_quits") else { return };
+    if !has("xdotool") {
+        if std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+            panic!("AXDEFORM_REQUIRE_GPU=1 but xdotool is missing (apt-get install xdotool)");
+        }
+        eprintln!("SKIPPED real_keys_ctrl_s_writes_the_rig_and_ctrl_q_quits: no xdotool");
+        return;
+    }
+    let dir = scratch("view_keys");
+    let shell = format!(
+        r#"timeout 240 "$AXDEFORM" view --mesh '{ROD}' --rig '{ROD_HANDLES}' --save-rig saved.json --size 800x600 &
+pid=$!
+wid=$(timeout 120 xdotool search --sync --onlyvisible --name 'axdeform view' | head -1)
+sleep 3
+xdotool mousemove --window "$wid" 200 200
+xdotool windowfocus --sync "$wid" 2>/dev/null || true
+xdotool key --clearmodifiers ctrl+s
+for i in $(seq 300); do [ -s saved.json ] && break; sleep 0.2; done
+xdotool key --clearmodifiers ctrl+q
+wait $pid
+echo "viewer exit $?""#
+    );
+    let (_, out, err) = with_display(&how, &dir, &shell);
+    assert!(out.contains("viewer exit 0"), "{out}\n{err}");
+    // The rig written by Ctrl+S is the opened one (nothing was dragged): its handles met alike.
+    let saved = read_json(&dir.join("saved.json"));
+    let opened = read_json(Path::new(ROD_HANDLES));
+    assert_eq!(as_floats(&saved["curves"][0]["handles"]), as_floats(&opened["curves"][0]["handles"]));
+}
+
+#[test]
+fn bad_inputs_exit_2_before_a_window_and_no_display_exits_3() {
+    let dir = scratch("view_errors");
+    let rig = write_rig(&dir, PLAIN_ROD);
+    let bad_script = dir.join("bad_events.json");
+    std::fs::write(
+        &bad_script,
+        r#"{"events":[{"drag_handle":{"curve":"rod","handle":0,"part":"ring","by_pixels":[1,2]}}]}"#,
+    )
+    .unwrap();
+    let bad_rig = dir.join("bad_rig.json");
+    std::fs::write(
+        &bad_rig,
+        r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0]],"degree":7}]}"#,
+    )
+    .unwrap();
+    let bad_mesh = dir.join("bad.obj");
+    std::fs::write(&bad_mesh, "v 0 0 0\nf 1 2 3\n").unwrap();
+    let rig_s = rig.display().to_string();
+    let script_s = bad_script.display().to_string();
+    let rows: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--mesh", bad_mesh.to_str().unwrap(), "--rig", &rig_s], "bad.obj"),
+        (vec!["--mesh", ROD, "--rig", bad_rig.to_str().unwrap()], "bad_rig.json"),
+        (vec!["--mesh", ROD, "--rig", &rig_s, "--script", &script_s], "events[0].drag_handle.part"),
+        (vec!["--mesh", ROD, "--rig", &rig_s, "--size", "12x9000"], "--size"),
+        (vec!["--mesh", ROD, "--rig", &rig_s, "--save-rig", "/no/such/dir/r.json"], "--save-rig"),
+        (vec!["--mesh", "/no/such.obj", "--rig", &rig_s], "/no/such.obj"),
+    ];
+    for (args, place) in rows {
+        let out =
+            axdeform().arg("view").args(&args).env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("axdeform:")).collect();
+        assert_eq!(lines.len(), 1, "{err}");
+        assert!(lines[0].contains(place), "{args:?}: {err}");
+    }
+    // Good input and no display: exit 3, one line, before anything is drawn.
+    let out = axdeform()
+        .args(["view", "--mesh", ROD, "--rig", &rig_s])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains("no window"), "{err}");
+}
