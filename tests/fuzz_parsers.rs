@@ -160,7 +160,7 @@ fn reliability_rows_name_real_tests() {
     let root = env!("CARGO_MANIFEST_DIR");
     let table = std::fs::read_to_string(format!("{root}/RELIABILITY.md")).unwrap();
     let mut sources = String::new();
-    for dir in ["tests", "src/bind", "src/frames", "src/curve"] {
+    for dir in ["tests", "src/bind", "src/frames", "src/curve", "src/view"] {
         for entry in std::fs::read_dir(format!("{root}/{dir}")).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "rs") {

@@ -70,6 +70,14 @@ pub fn default_ts(curve: &crate::rig::CurveRig) -> Vec<f64> {
     ts
 }
 
+/// Whether the rig's animation keyframes give curve `c`'s handles.
+#[must_use]
+pub fn animated_handles(rig: &Rig, c: usize) -> bool {
+    rig.animation
+        .as_ref()
+        .is_some_and(|a| a.keyframes.iter().any(|k| k.curves.iter().any(|(i, key)| *i == c && key.handles.is_some())))
+}
+
 impl Edit {
     /// The session's start: the scene's rig with default handles shown on curves without any.
     pub fn new(scene: &BoundScene) -> Result<Self, Error> {
@@ -183,9 +191,16 @@ impl Edit {
     /// holds the twist (and a turn of the ring changes it: one twist key per t, and the rig's
     /// animation keeps pairing its keys); else the handle's lx becomes an `x`, or its twist
     /// where an `x` would wrap onto another turn than the one shown.
+    ///
+    /// Handles the rig's animation keyframes give (they must give the same constraints as the
+    /// curve's own) are not held: a drag adds only what it moves, and a save that would break
+    /// the pairing says so instead of writing.
     #[must_use]
     pub fn held(&self, scene: &BoundScene, c: usize, h: usize) -> Rig {
         let mut rig = self.rig.clone();
+        if animated_handles(&rig, c) {
+            return rig;
+        }
         let handle = rig.curves[c].handles[h];
         let at = self.posed[c].spline.evaluate(handle.t);
         let lcf = self.lcf(c, h);

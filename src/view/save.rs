@@ -80,3 +80,58 @@ pub fn save(path: &Path, original: &Value, opened: &Rig, edit: &Edit) -> Result<
         w.write_all(b"\n")
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::BoundScene;
+
+    const RIG: &str = r#"{"version":1,"curves":[{"name":"rod",
+        "control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0,0],[3.5,0,0],[4,0,0]],
+        "twist":{"keys":[{"t":0.5,"degrees":10}]},
+        "handles":[{"t":0.25,"position":[1,0.2,0]}]}],
+      "animation":{"fps":10,"keyframes":[
+        {"time":0,"curves":{"rod":{"handles":[{"t":0.25,"position":[1,0.2,0]}]}}},
+        {"time":1,"curves":{"rod":{"handles":[{"t":0.25,"position":[1,0.5,0]}]}}}]}}"#;
+
+    fn session() -> (Value, Rig, BoundScene, Edit) {
+        let rig = crate::pose::parse_rig(Path::new("r.json"), RIG).unwrap();
+        let scene = BoundScene::bind(rig.clone(), crate::shapes::tube(0.0, 4.0, 0.2, 40, 8).positions);
+        let edit = Edit::new(&scene).unwrap();
+        (serde_json::from_str(RIG).unwrap(), rig, scene, edit)
+    }
+
+    #[test]
+    fn a_saved_rig_keeps_the_file_and_carries_the_session_handles_and_keys() {
+        let (original, opened, scene, mut edit) = session();
+        // The keyframes give this curve's handles: a grab holds nothing more, a move changes the
+        // position the handle already gives; and a twist key of the curve changes.
+        let base = edit.held(&scene, 0, 0);
+        assert_eq!(base, edit.rig);
+        assert!(edit.try_rig(&scene, Edit::moved(&base, 0, 0, glam::DVec3::new(0.0, 0.1, 0.0))));
+        edit.touch(0);
+        edit.rig.curves[0].twist.keys[0].1 = 40f64.to_radians();
+        let doc = saved_document(&original, &opened, &edit);
+        assert_eq!(doc["animation"], original["animation"]);
+        let saved = crate::pose::parse_rig(Path::new("s.json"), &doc.to_string()).unwrap();
+        assert_eq!(saved.curves[0].handles, edit.rig.curves[0].handles);
+        assert!((saved.curves[0].twist.keys[0].1 - 40f64.to_radians()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_rig_that_would_not_load_is_not_saved() {
+        let (original, opened, scene, mut edit) = session();
+        // A second handle: the keyframes still give one, so the file would not load.
+        edit.add(&scene, 0, 0.75).unwrap();
+        let dir = std::env::temp_dir().join(format!("axdeform_save_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("saved.json");
+        let err = save(&path, &original, &opened, &edit).unwrap_err().to_string();
+        assert!(err.contains("cannot be saved as a valid rig") && err.contains("keyframe gives 1 handles"), "{err}");
+        assert!(!path.exists());
+        edit.undo(&scene);
+        save(&path, &original, &opened, &edit).unwrap();
+        assert!(path.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -186,6 +186,8 @@ struct Model {
     quit: bool,
     /// The stats of frames drawn while a handle was being dragged.
     drag_frame_ms: Vec<f64>,
+    /// Where drag frames spend their time, per phase (the session log's `drag_phases_ms`).
+    drag_phases: std::collections::BTreeMap<&'static str, Vec<f64>>,
     frame_ms: Vec<f64>,
     last_frame: Option<Instant>,
     /// Whether a panel edit is under way (one undo step for a whole drag of a number).
@@ -651,6 +653,16 @@ impl App {
             .or_else(|| caps.formats.first().copied())
             .ok_or_else(|| Error::NoWindow("the surface offers no format".into()))?;
         let surface_copies = caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
+        // Mailbox where offered: no tearing, and a frame never waits for the display's refresh
+        // behind a slow pose; else the always-available FIFO.
+        let present_mode = if caps.present_modes.contains(&wgpu::PresentMode::Mailbox) {
+            wgpu::PresentMode::Mailbox
+        } else {
+            wgpu::PresentMode::Fifo
+        };
+        if session.script.is_some() {
+            log(json!({"present_modes": format!("{:?}", caps.present_modes), "chosen": format!("{present_mode:?}")}));
+        }
         let size = window.inner_size();
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
@@ -659,7 +671,7 @@ impl App {
             color_space: wgpu::SurfaceColorSpace::Auto,
             width: size.width.max(1),
             height: size.height.max(1),
-            present_mode: wgpu::PresentMode::AutoVsync,
+            present_mode,
             desired_maximum_frame_latency: 1,
             alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
             view_formats: vec![],
@@ -712,6 +724,7 @@ impl App {
             note: None,
             quit: false,
             drag_frame_ms: Vec::new(),
+            drag_phases: Default::default(),
             frame_ms: Vec::new(),
             last_frame: None,
             panel_editing: false,
@@ -850,11 +863,15 @@ impl App {
                 model.drag_frame_ms.push(ms);
             }
         }
+        let dragging = matches!(model.gesture, Some(Gesture::Handle { .. }));
+        let mut laps = Laps { last: clock, taken: Vec::new() };
         model.apply_gesture();
+        laps.lap("solve");
         // At most one frame in flight: the GPU never runs behind the input by more than that.
         if let Some(index) = gfx.in_flight.take() {
             let _ = gfx.ctx.device.poll(wgpu::PollType::Wait { submission_index: Some(index), timeout: None });
         }
+        laps.lap("gpu_wait");
         if model.detect_changed {
             model.detect_changed = false;
             if model.detect_on && model.detector.is_none() {
@@ -905,6 +922,7 @@ impl App {
             pixels_per_point: output.pixels_per_point,
         };
         let extra = gfx.egui_renderer.update_buffers(&gfx.ctx.device, &gfx.ctx.queue, &mut encoder, &jobs, &screen);
+        laps.lap("encode");
         let frame = match gfx.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
@@ -913,6 +931,7 @@ impl App {
             }
             _ => None,
         };
+        laps.lap("acquire");
         let size = (gfx.config.width, gfx.config.height);
         let normals = if gfx.gpu_normals { gfx.engine.normals().cloned() } else { Some(gfx.no_normals.clone()) };
         let mut offscreen = None;
@@ -940,6 +959,7 @@ impl App {
         buffers.push(encoder.finish());
         let index = gfx.ctx.queue.submit(buffers);
         gfx.in_flight = Some(index);
+        laps.lap("submit");
         if let Some(path) = &screenshot {
             let texture = offscreen.as_ref().or(frame.as_ref().map(|f| &f.texture)).expect("one of them drawn");
             draw::write_png(&gfx.ctx, texture, path)?;
@@ -963,14 +983,35 @@ impl App {
         if let Some(frame) = frame {
             gfx.ctx.queue.present(frame);
         }
+        laps.lap("present");
         for id in &output.textures_delta.free {
             gfx.egui_renderer.free_texture(id);
         }
         settle(gfx, model)?;
+        laps.lap("settle");
+        if dragging {
+            for (name, ms) in laps.taken {
+                model.drag_phases.entry(name).or_default().push(ms);
+            }
+        }
         if gfx.ctx.is_lost() {
             return Err(Error::Gpu(format!("device lost on {}", gfx.ctx.adapter_name())));
         }
         Ok(())
+    }
+}
+
+/// Time per phase of a frame.
+struct Laps {
+    last: Instant,
+    taken: Vec<(&'static str, f64)>,
+}
+
+impl Laps {
+    fn lap(&mut self, name: &'static str) {
+        let now = Instant::now();
+        self.taken.push((name, (now - self.last).as_secs_f64() * 1e3));
+        self.last = now;
     }
 }
 
@@ -1151,7 +1192,8 @@ impl ApplicationHandler for App {
         if model.quit {
             if model.session.script.is_some() {
                 log(json!({"frames": model.frame_ms.len() + 1, "drag_frames": model.drag_frame_ms.len(),
-                    "median_frame_ms": median(&model.frame_ms), "median_drag_frame_ms": median(&model.drag_frame_ms)}));
+                    "median_frame_ms": median(&model.frame_ms), "median_drag_frame_ms": median(&model.drag_frame_ms),
+                    "drag_phases_ms": model.drag_phases.iter().map(|(k, v)| (k.to_string(), json!(median(v)))).collect::<serde_json::Map<_, _>>()}));
             }
             event_loop.exit();
             return;
