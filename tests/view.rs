@@ -402,3 +402,72 @@ fn bad_inputs_exit_2_before_a_window_and_no_display_exits_3() {
     assert_eq!(out.status.code(), Some(3), "{err}");
     assert!(err.contains("no window"), "{err}");
 }
+
+#[test]
+fn tilt_orbit_add_delete_and_undo_through_the_script() {
+    let Some(how) = display("tilt_orbit_add_delete_and_undo_through_the_script") else { return };
+    let dir = scratch("view_keys_script");
+    let rig = write_rig(&dir, PLAIN_ROD);
+    // The camera the session opens with (deterministic for this mesh, rig and size).
+    let (code, log, err) = scripted(&how, &dir, ROD, &rig, r#"{"events":[{"quit":true}]}"#, "");
+    assert_eq!(code, 0, "{err}");
+    let camera = camera_of(&log.iter().find(|v| v.get("window").is_some()).unwrap()["camera"]);
+    let at = lcf(&rig, 0.25).origin;
+    let (x, y, _) = camera.project(at).unwrap();
+    let script = format!(
+        r#"{{ "events": [
+      {{ "drag_handle": {{ "curve": "rod", "handle": 2, "part": "tangent", "by_pixels": [-40, -70] }} }},
+      {{ "save_rig": "tilted.json" }},
+      {{ "mouse": {{ "action": "move", "at": [{x}, {y}] }} }},
+      {{ "key": "a" }}, {{ "save_rig": "added.json" }},
+      {{ "key": "delete" }}, {{ "save_rig": "deleted.json" }},
+      {{ "key": "ctrl+z" }}, {{ "save_rig": "undone.json" }},
+      {{ "key": "ctrl+shift+z" }}, {{ "save_rig": "redone.json" }},
+      {{ "mouse": {{ "action": "press", "button": "right", "at": [300, 300] }} }},
+      {{ "mouse": {{ "action": "move", "at": [350, 320] }} }},
+      {{ "mouse": {{ "action": "release", "button": "right", "at": [350, 320] }} }},
+      {{ "mouse": {{ "action": "wheel", "lines": 2, "at": [350, 320] }} }},
+      {{ "screenshot": "orbited.png" }},
+      {{ "quit": true }} ] }}"#
+    );
+    let (code, log, err) = scripted(&how, &dir, ROD, &rig, &script, "");
+    assert_eq!(code, 0, "{err}");
+    // Tilt: the arrow's tip went where it was dragged, in the plane of the screen.
+    let drag = find(&log, "drag_handle")[0];
+    let pressed = (drag["pressed_at"][0].as_f64().unwrap(), drag["pressed_at"][1].as_f64().unwrap());
+    let tilted = read_json(&dir.join("tilted.json"));
+    let origin = handle_position(&tilted, 0, 2);
+    let d = &tilted["curves"][0]["handles"][2]["tangent"];
+    let tangent = DVec3::new(d[0].as_f64().unwrap(), d[1].as_f64().unwrap(), d[2].as_f64().unwrap());
+    let (tx, ty, _) = camera.project(origin + tangent).unwrap();
+    assert!(
+        (tx - pressed.0 + 40.0).abs() < 0.5 && (ty - pressed.1 + 70.0).abs() < 0.5,
+        "tip at ({tx}, {ty}) from {pressed:?}"
+    );
+    let lz = lcf(&dir.join("tilted.json"), 1.0).frame.z;
+    assert!((lz - tangent.normalize()).length() < 1e-9);
+    // A adds a handle where the cursor is on the curve (t within a pixel's worth of 0.25),
+    // Delete removes it, Ctrl+Z brings it back, Ctrl+Shift+Z deletes it again.
+    let ts = |f: &str| -> Vec<f64> {
+        read_json(&dir.join(f))["curves"][0]["handles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|h| h["t"].as_f64().unwrap())
+            .collect()
+    };
+    let added = ts("added.json");
+    assert_eq!(added.len(), 4, "{added:?}");
+    let new_t = added[1];
+    let pixel_t = 1.0 / (camera.project(lcf(&rig, 0.26).origin).unwrap().0 - x).abs() * 0.01;
+    assert!((new_t - 0.25).abs() < 2.0 * pixel_t, "added at t = {new_t} (a pixel is {pixel_t} of t)");
+    assert_eq!(ts("deleted.json"), vec![0.0, 0.5, 1.0]);
+    assert_eq!(ts("undone.json"), added);
+    assert_eq!(ts("redone.json"), vec![0.0, 0.5, 1.0]);
+    // Right drag orbits by 0.008 rad a pixel; the wheel zooms by 0.9 a line.
+    let shot = log.iter().find(|v| v.get("screenshot").is_some()).unwrap();
+    let orbited = camera_of(&shot["camera"]);
+    assert!((orbited.yaw - (camera.yaw - 50.0 * 0.008)).abs() < 1e-12, "{} {}", orbited.yaw, camera.yaw);
+    assert!((orbited.pitch - (camera.pitch + 20.0 * 0.008)).abs() < 1e-12);
+    assert!((orbited.distance - camera.distance * 0.81).abs() < 1e-9 * camera.distance);
+}
