@@ -180,3 +180,112 @@ fn hand() -> (Mesh, String) {
     }
     (mesh, rig(&curves))
 }
+
+/// A stadium in the XZ plane (two legs 2·`bend` apart joined by half circles of `bend` radius),
+/// `length` around, starting at its rightmost point heading +Z like the rest circle of
+/// [`shapes::torus`].
+fn stadium_path(length: f64, bend: f64) -> impl Fn(f64) -> DVec3 {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let leg = 0.5 * (length - 2.0 * PI * bend);
+    let arc = move |centre_x: f64, phi: f64| DVec3::new(centre_x + bend * phi.cos(), 0.0, bend * phi.sin());
+    move |s| {
+        let quarter = FRAC_PI_2 * bend;
+        if s <= quarter {
+            arc(0.5 * leg, s / bend)
+        } else if s <= quarter + leg {
+            DVec3::new(0.5 * leg - (s - quarter), 0.0, bend)
+        } else if s <= 3.0 * quarter + leg {
+            arc(-0.5 * leg, FRAC_PI_2 + (s - quarter - leg) / bend)
+        } else if s <= 3.0 * quarter + 2.0 * leg {
+            DVec3::new(-0.5 * leg + (s - 3.0 * quarter - leg), 0.0, -bend)
+        } else {
+            arc(0.5 * leg, 1.5 * PI + (s - 3.0 * quarter - 2.0 * leg) / bend)
+        }
+    }
+}
+
+/// An elbow in the XZ plane: a leg along +X, a quarter circle of `bend` radius, a leg along +Z.
+fn elbow_path(length: f64, bend: f64) -> impl Fn(f64) -> DVec3 {
+    let leg = 0.5 * (length - std::f64::consts::FRAC_PI_2 * bend);
+    move |s| {
+        if s <= leg {
+            DVec3::new(s, 0.0, 0.0)
+        } else if s <= leg + std::f64::consts::FRAC_PI_2 * bend {
+            let a = (s - leg) / bend;
+            DVec3::new(leg + bend * a.sin(), 0.0, bend * (1.0 - a.cos()))
+        } else {
+            DVec3::new(leg + bend, 0.0, bend + (s - leg - std::f64::consts::FRAC_PI_2 * bend))
+        }
+    }
+}
+
+/// One scene of the fold sweep, with what it varies.
+pub struct SweepScene {
+    /// `open|closed  bend/r  density  method`.
+    pub label: String,
+    pub scene: Scene,
+}
+
+/// The fold sweep (issue: flags that hug the truth): a rod of radius r = 0.3 bent into a hairpin
+/// (open curve, a U), bent into an elbow (open, a quarter turn: only the inner side folds, no
+/// other part is reached) or pinched into a stadium (closed curve, a torus), the bend radius from
+/// well under r to just over it (0.4, 0.6, 0.8, 0.95, 1.15 r: below r the inner side folds and a
+/// U's or stadium's legs run into each other; above, clean), three mesh densities,
+/// rotation-minimizing and normal-projection frames.
+#[must_use]
+pub fn fold_sweep() -> Vec<SweepScene> {
+    let r = 0.3;
+    let mut out = Vec::new();
+    for shape in ["u", "elbow", "stadium"] {
+        let closed = shape == "stadium";
+        for factor in [0.4, 0.6, 0.8, 0.95, 1.15] {
+            for (density, (per_unit, segments)) in [(10.0, 12), (18.0, 16), (28.0, 24)].into_iter().enumerate() {
+                for method in ["rotation_minimizing", "normal_projection"] {
+                    let bend = factor * r;
+                    let extra = format!(r#","frames":{{"method":"{method}"}}"#);
+                    let (mesh, rig_json) = if closed {
+                        let length = 8.0;
+                        let major = length / std::f64::consts::TAU;
+                        let rest = |s: f64| {
+                            let a = s / major;
+                            DVec3::new(major * a.cos(), 0.0, major * a.sin())
+                        };
+                        // A closed curve's through points: the last one is not the first again.
+                        let n = 48;
+                        let points = |f: &dyn Fn(f64) -> DVec3| {
+                            path(n + 1, length, f)
+                                .rsplit_once(",[")
+                                .map_or_else(String::new, |(head, _)| format!("{head}]"))
+                        };
+                        let rig_json = format!(
+                            r#"{{"version":1,"curves":[{{"name":"loop","closed":true,"through_points":{},"pose":{{"through_points":{}}}{extra}}}]}}"#,
+                            points(&rest),
+                            points(&stadium_path(length, bend)),
+                        );
+                        (shapes::torus(major, r, (length * per_unit) as usize, segments), rig_json)
+                    } else {
+                        let length = 6.0;
+                        let mesh = shapes::tube(0.0, length, r, (length * per_unit) as usize, segments);
+                        let pose: Box<dyn Fn(f64) -> DVec3> = if shape == "u" {
+                            Box::new(u_path(length, bend))
+                        } else {
+                            Box::new(elbow_path(length, bend))
+                        };
+                        (mesh, rig(&[curve("axis", DVec3::ZERO, length, 25, pose, &extra)]))
+                    };
+                    out.push(SweepScene {
+                        label: format!("{shape} {factor:.2}r {} {method}", ["coarse", "medium", "fine"][density]),
+                        scene: Scene {
+                            name: "fold_sweep",
+                            figure: "sweep",
+                            mesh,
+                            rig_json,
+                            intersecting: factor < 1.0,
+                        },
+                    });
+                }
+            }
+        }
+    }
+    out
+}

@@ -67,14 +67,16 @@ pub fn ribbon(x0: f64, x1: f64, width: f64, columns: usize, rows: usize) -> Mesh
         for j in 0..r - 1 {
             let (a, b) = (i * r + j, i * r + j + 1);
             let (c, d) = (a + r, b + r);
-            triangles.push([a, c, d]);
-            triangles.push([a, d, b]);
+            // Outward: (c − a) × (d − a) runs along the ring's tangent × the section's.
+            triangles.push([a, d, c]);
+            triangles.push([a, b, d]);
         }
     }
     Mesh { positions, triangles }
 }
 
-/// A torus in the XZ plane: ring radius `major` around the Y axis, tube radius `minor`.
+/// A torus in the XZ plane: ring radius `major` around the Y axis, tube radius `minor`; closed
+/// and consistently oriented (outward), like [`tube`].
 #[must_use]
 pub fn torus(major: f64, minor: f64, rings: usize, segments: usize) -> Mesh {
     let mut positions = Vec::with_capacity(rings * segments);
@@ -92,8 +94,9 @@ pub fn torus(major: f64, minor: f64, rings: usize, segments: usize) -> Mesh {
         for k in 0..s {
             let (a, b) = (i * s + k, i * s + (k + 1) % s);
             let (c, d) = (((i + 1) % n) * s + k, ((i + 1) % n) * s + (k + 1) % s);
-            triangles.push([a, c, d]);
-            triangles.push([a, d, b]);
+            // Outward: (c − a) × (d − a) runs along the ring's tangent × the section's.
+            triangles.push([a, d, c]);
+            triangles.push([a, b, d]);
         }
     }
     Mesh { positions, triangles }

@@ -48,7 +48,7 @@ fn thesis_scenes_score_against_the_oracle() {
             if r.truth.vertices.is_empty() {
                 failures.push(format!("{}: the oracle finds no intersection", s.name));
             }
-            if r.precision < 0.8 || r.recall < 0.9 {
+            if r.precision < 0.9 || r.recall < 0.95 {
                 failures.push(format!("{}: precision {:.3} recall {:.3}", s.name, r.precision, r.recall));
             }
         } else {

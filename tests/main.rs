@@ -8,6 +8,7 @@ mod degenerate;
 mod demo;
 mod detect_global;
 mod detect_local;
+mod detect_sweep;
 mod engine;
 mod fuzz_parsers;
 mod gltf;

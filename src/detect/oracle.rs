@@ -6,7 +6,9 @@
 //!   an edge never count, faces sharing a vertex only when they cross past it), or
 //! - the mesh is closed (every edge shared by exactly two faces) and the vertex lies inside the
 //!   surface's other parts: its generalized winding number, over the faces not touching it, is
-//!   above 1 (a surface point sees about ½ of its own shell; inside another part, about 1½).
+//!   above 1 in magnitude (a surface point sees about ½ of its own shell; inside another part,
+//!   about 1½; both negative on a mesh whose faces all point inwards, so the test is
+//!   orientation-free for any consistently oriented closed mesh).
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -70,7 +72,7 @@ pub fn truth(positions: &[DVec3], triangles: &[[u32; 3]]) -> Truth {
         };
         let within: Vec<bool> = (0..positions.len())
             .into_par_iter()
-            .map(|i| used[i] && faces::winding_number(positions, triangles, positions[i], i as u32) > 1.0)
+            .map(|i| used[i] && faces::winding_number(positions, triangles, positions[i], i as u32).abs() > 1.0)
             .collect();
         for (m, &w) in marked.iter_mut().zip(&within) {
             if w {
@@ -90,4 +92,28 @@ pub fn score(flagged: &[u32], truth: &[u32]) -> (f64, f64) {
     let precision = if flagged.is_empty() { 1.0 } else { hits / flagged.len() as f64 };
     let recall = if truth.is_empty() { 1.0 } else { hits / truth.len() as f64 };
     (precision, recall)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    #[test]
+    fn the_generated_closed_meshes_point_outwards_and_the_inside_test_ignores_orientation() {
+        let torus = shapes::torus(2.0, 0.4, 64, 12);
+        let tube = shapes::tube(0.0, 3.0, 0.4, 30, 12);
+        let w = |m: &crate::mesh::Mesh, p: DVec3| faces::winding_number(&m.positions, &m.triangles, p, u32::MAX);
+        assert!((w(&torus, DVec3::new(2.0, 0.0, 0.0)) - 1.0).abs() < 1e-6);
+        assert!((w(&tube, DVec3::new(1.5, 0.0, 0.0)) - 1.0).abs() < 1e-6);
+        // Two tori pushed into each other: the oracle finds the same inside set whichever way
+        // the faces point.
+        let mut pair = torus.clone();
+        pair.append(&torus, |p| p + DVec3::new(0.5, 0.0, 0.0));
+        let mut flipped = pair.clone();
+        flipped.triangles.iter_mut().for_each(|f| f.swap(1, 2));
+        let (a, b) = (truth(&pair.positions, &pair.triangles), truth(&flipped.positions, &flipped.triangles));
+        assert!(a.inside > 50, "{}", a.inside);
+        assert_eq!(a.vertices, b.vertices);
+    }
 }
