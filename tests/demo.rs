@@ -173,7 +173,12 @@ fn demo_flags_the_intersecting_scenes_and_only_them() {
     assert_eq!(rows.len(), scenes.len());
     for (r, s) in rows.iter().zip(&scenes) {
         if r.name == "octopus" {
-            assert_eq!(r.flagged, None, "the octopus's rig turns the global test off");
+            // Its arms are pushed into its head at rest: those crossings are the rest's and are
+            // reported apart; the pose slides an arm root through the head wall a little.
+            let report: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(dir.join("octopus.json")).unwrap()).unwrap();
+            assert!(report["detection"]["rest_crossing_faces"].as_u64().unwrap() > 100, "{}", report["detection"]);
+            assert!(r.flagged.unwrap() < 50, "the octopus flags {:?} beyond its rest contacts", r.flagged);
         } else if s.intersecting {
             assert!(r.flagged.unwrap() > 50, "{} runs into itself: {:?} flagged", r.name, r.flagged);
         } else {

@@ -39,8 +39,72 @@ fn the_fold_sweep_scores_above_the_targets() {
         if r.precision < 0.9 || (smooth_map_intersects && r.recall < 0.95) {
             failures.push(format!("{}: precision {:.3} recall {:.3}", s.label, r.precision, r.recall));
         }
+        if !smooth_map_intersects {
+            // Crossings of mesh resolution only: `exact: "all"` must find them.
+            let mut all = axdeform::scenes::Scene {
+                rig_json: s.scene.rig_json.replacen(r#"{"version":1,"#, r#"{"version":1,"detect":{"exact":"all"},"#, 1),
+                ..s.scene
+            };
+            all.mesh = all.mesh.clone();
+            let a = score_scene(&all);
+            println!(
+                "{:<44} exact all: flagged {:>5} crossing {:>5}  P {:.3} R {:.3}",
+                s.label,
+                a.detection.flagged.len(),
+                a.detection.crossing_faces,
+                a.precision,
+                a.recall
+            );
+            if a.precision < 0.9 || a.recall < 0.95 {
+                failures.push(format!("{} (exact all): precision {:.3} recall {:.3}", s.label, a.precision, a.recall));
+            }
+        }
     }
     assert_eq!(scored, 90);
     assert!(intersecting >= 60, "{intersecting}");
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Two rods crossing at rest (a thin one pushed through a thick one, like an eye or a limb put
+/// into a body): the rest's crossings are reported as such and flag nothing; a pose that moves
+/// something else flags nothing; a pose that makes a new crossing is flagged.
+#[test]
+fn parts_crossing_at_rest_are_rest_crossings_and_only_what_a_pose_adds_is_flagged() {
+    use axdeform::BoundScene;
+    use axdeform::detect::{Detector, oracle};
+    use glam::DVec3;
+    let mut mesh = axdeform::shapes::tube(0.0, 4.0, 0.3, 80, 16);
+    // The pin along +Z through the body at x = 1 (tube along +X turned onto +Z).
+    let pin = axdeform::shapes::tube(0.0, 2.0, 0.1, 40, 8);
+    mesh.append(&pin, |p| DVec3::new(1.0 + p.y, p.z, p.x - 1.0));
+    let body = r#"{"name":"body","control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0,0],[3.5,0,0],[4,0,0]]POSE}"#;
+    let pin_curve = r#"{"name":"pin","control_points":[[1,0,-1],[1,0,-0.5],[1,0,0],[1,0,0.5],[1,0,1]]PIN}"#;
+    let rig_with = |pose: &str, pin_pose: &str| {
+        format!(r#"{{"version":1,"curves":[{},{}]}}"#, body.replace("POSE", pose), pin_curve.replace("PIN", pin_pose))
+    };
+    let detect = |rig_json: &str| {
+        let scene = BoundScene::bind(crate::common::rig(rig_json), mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
+        let posed = scene.deform_cpu(&tables);
+        let d = Detector::of_scene(&scene, &mesh.triangles);
+        (d.detect_cpu(&scene.bindings, &tables, &posed), posed)
+    };
+    // At rest: the pin's faces cross the body's; none of it is flagged.
+    let (rest, _) = detect(&rig_with("", ""));
+    assert!(rest.rest_crossing_faces > 20, "{}", rest.rest_crossing_faces);
+    assert!(rest.flagged.is_empty(), "{} flagged at rest", rest.flagged.len());
+    // The body's far end lifted: the joint at x = 1 does not move; nothing is flagged.
+    let lift = r#","pose":{"control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0.3,0],[3.5,0.7,0],[4,1.2,0]]}"#;
+    let (lifted, _) = detect(&rig_with(lift, ""));
+    assert!(lifted.flagged.is_empty(), "{} flagged", lifted.flagged.len());
+    // The body's far end curled back down onto the pin's top: a new crossing, flagged where
+    // the oracle (all faces, the rest's pairs left out) finds it.
+    let curl = r#","pose":{"control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.6,0,0.4],[2.4,0,1.0],[1.6,0,1.1],[1.0,0,0.9]]}"#;
+    let (curled, posed) = detect(&rig_with(curl, ""));
+    assert!(curled.crossing_faces > 0 && !curled.flagged.is_empty(), "{curled:?}");
+    let truth = oracle::truth(&posed, &mesh.triangles);
+    let (precision, _) = oracle::score(&curled.flagged, &truth.vertices);
+    assert!(precision > 0.9, "{precision}");
+    // The new crossing is at the curled tip (x ≤ 1.8 along the body's far end or the pin's top).
+    assert!(curled.flagged.iter().all(|&v| posed[v as usize].z > 0.4), "flags outside the new contact");
 }

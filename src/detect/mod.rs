@@ -33,7 +33,7 @@ pub use local::{FOLD_MARGIN, fold_measure, fold_vertices};
 
 use crate::bind::Binding;
 use crate::frames::FrameTable;
-use crate::rig::{DetectSettings, GlobalCriterion};
+use crate::rig::{DetectSettings, ExactMode, GlobalCriterion};
 use broad::BroadPhase;
 use sections::Sections;
 use surface::Adjacency;
@@ -55,6 +55,18 @@ pub struct Detector {
     /// `segment_vertices[segment_offsets[g]..segment_offsets[g+1]]`, sorted.
     segment_offsets: Vec<u32>,
     segment_vertices: Vec<u32>,
+    /// Face pairs that already cross at rest (sorted): a pose is judged on what it adds.
+    rest_pairs: Vec<(u32, u32)>,
+    /// The rest's contact zone: the faces within one ring of a face crossing at rest or of a
+    /// vertex the overlap test flags at rest (parts pushed into others when the mesh was made:
+    /// eyes, limbs), sorted; and its vertices. A pose moves such a joint a little, so its faces
+    /// cross other faces of the same joint than at rest: a crossing between two zone faces, or
+    /// an overlap at a zone vertex, is the rest's contact, not one the pose adds.
+    rest_zone_faces: Vec<u32>,
+    rest_zone_vertices: Vec<u32>,
+    /// Whether the mesh is closed (every edge shared by two faces): then "inside another part"
+    /// is defined, and the neighbours of crossing faces are tested for it.
+    closed: bool,
 }
 
 /// The result of detection on one pose.
@@ -67,8 +79,13 @@ pub struct Detection {
     /// Sorted vertices in self-intersecting regions: overlaps dilated by one ring, plus the
     /// vertices of crossing faces found by the exact pass.
     pub flagged: Vec<u32>,
-    /// Crossing face pairs the exact pass found.
+    /// Crossing face pairs the exact pass found that do not cross at rest.
     pub crossing_faces: usize,
+    /// Face pairs that cross already at rest (left out of `flagged`).
+    pub rest_crossing_faces: usize,
+    /// Which faces the exact pass tested, and how many.
+    pub exact: ExactMode,
+    pub exact_faces: usize,
 }
 
 /// Mean edge length of a mesh (0 without faces).
@@ -111,14 +128,42 @@ impl Detector {
             segment_vertices[fill[g] as usize] = i as u32;
             fill[g] += 1;
         }
-        Self {
+        let mut detector = Self {
             settings,
             sections: Sections::build(bindings, rest_tables, edge),
             triangles: triangles.to_vec(),
             adjacency: Adjacency::new(rest_positions.len(), triangles),
             segment_offsets,
             segment_vertices,
+            rest_pairs: Vec::new(),
+            rest_zone_faces: Vec::new(),
+            rest_zone_vertices: Vec::new(),
+            closed: oracle::is_closed(triangles),
+        };
+        // What already runs into itself at rest, once: every face pair (a BVH over the rest
+        // faces) and the overlap test on the rest pose.
+        if settings.global && !rest_tables.is_empty() {
+            let all: Vec<u32> = (0..triangles.len() as u32).collect();
+            detector.rest_pairs = faces::crossing_pairs(rest_positions, triangles, &all);
+            let broad = detector.broad_phase(rest_tables);
+            let flags = detector.per_vertex(bindings, rest_tables, rest_positions, &broad);
+            let mut touched: Vec<u32> =
+                (0..flags.len() as u32).filter(|&i| flags[i as usize] & FLAG_OVERLAP != 0).collect();
+            touched.extend(surface::vertices_of_pairs(triangles, &detector.rest_pairs));
+            touched.sort_unstable();
+            touched.dedup();
+            if !touched.is_empty() {
+                detector.rest_zone_faces = detector.adjacency.faces_around(&touched);
+                detector.rest_zone_vertices = surface::dilate(&detector.adjacency, triangles, &touched);
+            }
         }
+        detector
+    }
+
+    /// Face pairs crossing at rest (what `rest_crossing_faces` counts).
+    #[must_use]
+    pub fn rest_pairs(&self) -> &[(u32, u32)] {
+        &self.rest_pairs
     }
 
     /// The vertices the overlap pass must visit on a pose: those of segments that are not clean
@@ -218,26 +263,63 @@ impl Detector {
     }
 
     /// [`Detector::finish`], with the exact pass optional (to measure what it adds).
+    ///
+    /// What the rest mesh already has is left out (the rest's contact zone, see
+    /// `rest_zone_faces`): `flagged` is what the pose adds; `rest_crossing_faces` reports the
+    /// rest's own crossing pairs.
     #[must_use]
     pub fn finish_with(&self, flags: &[u32], positions: &[DVec3], exact_pass: bool) -> Detection {
         let with = |bit: u32| (0..flags.len() as u32).filter(|&i| flags[i as usize] & bit != 0).collect::<Vec<_>>();
-        let (folds, overlaps) = (with(FLAG_FOLD), with(FLAG_OVERLAP));
+        let folds = with(FLAG_FOLD);
+        let overlaps: Vec<u32> =
+            with(FLAG_OVERLAP).into_iter().filter(|v| self.rest_zone_vertices.binary_search(v).is_err()).collect();
+        let mut found = Detection {
+            rest_crossing_faces: self.rest_pairs.len(),
+            exact: self.settings.exact,
+            ..Detection::default()
+        };
         if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {
-            return Detection { flagged: overlaps.clone(), folds, overlaps, crossing_faces: 0 };
+            return Detection { flagged: overlaps.clone(), folds, overlaps, ..found };
         }
         let mut flagged = surface::dilate(&self.adjacency, &self.triangles, &overlaps);
-        let mut seeds = overlaps.clone();
-        seeds.extend_from_slice(&folds);
-        seeds.sort_unstable();
-        seeds.dedup();
-        if !exact_pass {
-            seeds.clear();
-        }
-        let (crossing, crossing_faces) = surface::exact_pass(&self.adjacency, &self.triangles, positions, &seeds);
-        flagged.extend(crossing);
+        let tested: Vec<u32> = match (exact_pass, self.settings.exact) {
+            (false, _) => Vec::new(),
+            (true, ExactMode::All) => (0..self.triangles.len() as u32).collect(),
+            (true, ExactMode::Candidates) => {
+                let mut seeds = overlaps.clone();
+                seeds.extend_from_slice(&folds);
+                seeds.sort_unstable();
+                seeds.dedup();
+                surface::candidate_faces(&self.adjacency, &self.triangles, &seeds)
+            }
+        };
+        let mut pairs =
+            if tested.is_empty() { Vec::new() } else { faces::crossing_pairs(positions, &self.triangles, &tested) };
+        let zone = |f: u32| self.rest_zone_faces.binary_search(&f).is_ok();
+        pairs.retain(|&(a, b)| !(zone(a) && zone(b)));
+        let crossing = surface::vertices_of_pairs(&self.triangles, &pairs);
+        flagged.extend_from_slice(&crossing);
         flagged.sort_unstable();
         flagged.dedup();
-        Detection { folds, overlaps, flagged, crossing_faces }
+        if self.closed && !crossing.is_empty() {
+            // A vertex pushed through a face of another part at mesh resolution can sit inside
+            // it with every face around it crossing only its own neighbours (pairs that do not
+            // count): on a closed mesh, the one ring around crossing faces is tested for being
+            // inside (generalized winding number, as the oracle does). O(ring × faces).
+            let ring: Vec<u32> = surface::dilate(&self.adjacency, &self.triangles, &crossing)
+                .into_iter()
+                .filter(|v| flagged.binary_search(v).is_err())
+                .collect();
+            let inside: Vec<u32> = ring
+                .into_par_iter()
+                .filter(|&v| faces::winding_number(positions, &self.triangles, positions[v as usize], v).abs() > 1.0)
+                .collect();
+            flagged.extend(inside);
+            flagged.sort_unstable();
+        }
+        found.exact_faces = tested.len();
+        found.crossing_faces = pairs.len();
+        Detection { folds, overlaps, flagged, ..found }
     }
 
     /// The whole of detection on the CPU.

@@ -5,8 +5,9 @@
 //! - **Dilation.** A tenth to a third of the vertices of truly crossing faces lie just outside the
 //!   other part, where no inside test can see them (DETECTION-NOTES.md); every vertex sharing a
 //!   face with an overlap vertex is flagged too.
-//! - **Exact pass.** Faces within two rings of an overlap or fold vertex are tested against each
-//!   other exactly ([`super::faces`]); the vertices of crossing faces are flagged. This is what
+//! - **Exact pass.** Faces within two rings of an overlap or fold vertex ([`candidate_faces`]; or
+//!   every face, `detect.exact: "all"`) are tested against each other exactly
+//!   ([`super::faces`]); the vertices of crossing faces are flagged. This is what
 //!   finds tight folds at mesh resolution, where the swallowed material is the vertex's own
 //!   arc-length neighbourhood and the winding count (correctly) stays 1.
 //! - **Density (eq 34).** The thesis's spheres around the vertices' reference points only detect
@@ -84,23 +85,21 @@ pub fn dilate(adjacency: &Adjacency, triangles: &[[u32; 3]], marked: &[u32]) -> 
     v
 }
 
-/// The exact pass: vertices of faces that cross another face, among the faces within two rings
-/// of `seeds`. Returns (vertices, crossing face pairs found).
+/// The exact pass's candidate faces: those within two rings of `seeds` (sorted).
 #[must_use]
-pub fn exact_pass(
-    adjacency: &Adjacency,
-    triangles: &[[u32; 3]],
-    positions: &[DVec3],
-    seeds: &[u32],
-) -> (Vec<u32>, usize) {
+pub fn candidate_faces(adjacency: &Adjacency, triangles: &[[u32; 3]], seeds: &[u32]) -> Vec<u32> {
     if seeds.is_empty() {
-        return (Vec::new(), 0);
+        return Vec::new();
     }
     let ring1 = vertices_of(triangles, &adjacency.faces_around(seeds));
-    let candidates = adjacency.faces_around(&ring1);
-    let pairs = super::faces::crossing_pairs(positions, triangles, &candidates);
+    adjacency.faces_around(&ring1)
+}
+
+/// The vertices of the faces in `pairs` (sorted, unique).
+#[must_use]
+pub fn vertices_of_pairs(triangles: &[[u32; 3]], pairs: &[(u32, u32)]) -> Vec<u32> {
     let faces: Vec<u32> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
-    (vertices_of(triangles, &faces), pairs.len())
+    vertices_of(triangles, &faces)
 }
 
 /// Where the mesh is too coarse for eq 34.

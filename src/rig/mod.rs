@@ -103,6 +103,31 @@ pub struct DetectSettings {
     pub global: bool,
     pub local_criterion: LocalCriterion,
     pub global_criterion: GlobalCriterion,
+    /// Which faces the exact triangle–triangle pass tests (`detect.exact`).
+    pub exact: ExactMode,
+}
+
+/// The faces the exact face pass tests against each other (`detect.exact`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ExactMode {
+    /// The faces within two rings of the vertices the per-vertex passes flagged (overlap or
+    /// fold): cheap, and blind to crossings no per-vertex test hints at.
+    #[default]
+    Candidates,
+    /// Every face pair, through a bounding-volume hierarchy over all faces: finds small
+    /// crossings of freeform meshes that no per-vertex test sees.
+    All,
+}
+
+impl ExactMode {
+    /// The rig file's name for it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Candidates => "candidates",
+            Self::All => "all",
+        }
+    }
 }
 
 /// Which global (overlap) test runs (`detect.global_criterion`).
@@ -153,6 +178,7 @@ impl Default for DetectSettings {
             global: true,
             local_criterion: LocalCriterion::PrincipalNormal,
             global_criterion: GlobalCriterion::Winding,
+            exact: ExactMode::Candidates,
         }
     }
 }

@@ -428,7 +428,7 @@ fn parse_keys(
 }
 
 fn parse_detect(node: Node<'_>) -> Result<DetectSettings, Error> {
-    let o = node.object(&["local", "global", "local_criterion", "global_criterion"])?;
+    let o = node.object(&["local", "global", "local_criterion", "global_criterion", "exact"])?;
     let mut d = DetectSettings::default();
     if let Some(v) = o.get("local") {
         d.local = v.node().boolean()?;
@@ -454,6 +454,13 @@ fn parse_detect(node: Node<'_>) -> Result<DetectSettings, Error> {
             other => {
                 return Err(v.node().error(format!("unknown global_criterion `{other}` (winding, thesis)")));
             }
+        };
+    }
+    if let Some(v) = o.get("exact") {
+        d.exact = match v.node().string()? {
+            "candidates" => ExactMode::Candidates,
+            "all" => ExactMode::All,
+            other => return Err(v.node().error(format!("unknown exact `{other}` (candidates, all)"))),
         };
     }
     Ok(d)
