@@ -91,7 +91,7 @@ fn parts_crossing_at_rest_are_rest_crossings_and_only_what_a_pose_adds_is_flagge
     };
     // At rest: the pin's faces cross the body's; none of it is flagged.
     let (rest, _) = detect(&rig_with("", ""));
-    assert!(rest.rest_crossing_faces > 20, "{}", rest.rest_crossing_faces);
+    assert!(rest.rest_crossing_faces.unwrap() > 20, "{:?}", rest.rest_crossing_faces);
     assert!(rest.flagged.is_empty(), "{} flagged at rest", rest.flagged.len());
     // The body's far end lifted: the joint at x = 1 does not move; nothing is flagged.
     let lift = r#","pose":{"control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0.3,0],[3.5,0.7,0],[4,1.2,0]]}"#;

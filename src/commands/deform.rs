@@ -63,7 +63,12 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
         Some(_) => Some(picture_context(ctx.as_ref())?),
         None => None,
     };
+    let clock = std::time::Instant::now();
     let detector = args.detect.then(|| Detector::of_scene(&scene, &rest.triangles));
+    if detector.is_some() {
+        // Once per rest state: sections, adjacency, and what already crosses at rest.
+        timings.insert("detect_setup".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
+    }
     let done =
         pose_on(args.backend, ctx.as_ref(), &scene, &rest.triangles, detector.as_ref(), &mut timings, &mut notes)?;
     let normals = done.normals;

@@ -55,18 +55,30 @@ pub struct Detector {
     /// `segment_vertices[segment_offsets[g]..segment_offsets[g+1]]`, sorted.
     segment_offsets: Vec<u32>,
     segment_vertices: Vec<u32>,
-    /// Face pairs that already cross at rest (sorted): a pose is judged on what it adds.
-    rest_pairs: Vec<(u32, u32)>,
-    /// The rest's contact zone: the faces within one ring of a face crossing at rest or of a
-    /// vertex the overlap test flags at rest (parts pushed into others when the mesh was made:
-    /// eyes, limbs), sorted; and its vertices. A pose moves such a joint a little, so its faces
-    /// cross other faces of the same joint than at rest: a crossing between two zone faces, or
-    /// an overlap at a zone vertex, is the rest's contact, not one the pose adds.
-    rest_zone_faces: Vec<u32>,
-    rest_zone_vertices: Vec<u32>,
+    /// The rest positions and the vertices the overlap test flags at rest, for [`RestContacts`].
+    rest_positions: Vec<DVec3>,
+    rest_overlaps: Vec<u32>,
+    /// What already runs into itself at rest: built the first time a pose has something to
+    /// judge (every face pair of the rest mesh through a BVH: seconds at a million faces on
+    /// this machine's CPU, so not for poses that flag nothing).
+    rest: std::sync::OnceLock<RestContacts>,
     /// Whether the mesh is closed (every edge shared by two faces): then "inside another part"
     /// is defined, and the neighbours of crossing faces are tested for it.
     closed: bool,
+}
+
+/// What runs into itself at rest (parts pushed into others when the mesh was made: eyes, limbs).
+#[derive(Clone, Debug, Default)]
+pub struct RestContacts {
+    /// Face pairs that cross at rest (sorted).
+    pub pairs: Vec<(u32, u32)>,
+    /// The rest's contact zone: the faces within one ring of a face crossing at rest or of a
+    /// vertex the overlap test flags at rest (sorted), and their vertices. A pose moves such a
+    /// joint a little, so its faces cross other faces of the same joint than at rest: a crossing
+    /// between two zone faces, or an overlap at a zone vertex, is the rest's contact, not one
+    /// the pose adds.
+    pub zone_faces: Vec<u32>,
+    pub zone_vertices: Vec<u32>,
 }
 
 /// The result of detection on one pose.
@@ -81,8 +93,9 @@ pub struct Detection {
     pub flagged: Vec<u32>,
     /// Crossing face pairs the exact pass found that do not cross at rest.
     pub crossing_faces: usize,
-    /// Face pairs that cross already at rest (left out of `flagged`).
-    pub rest_crossing_faces: usize,
+    /// Face pairs that cross already at rest (left out of `flagged`); `None` where the pose
+    /// had nothing to judge against them (no overlap, no crossing), so they were not counted.
+    pub rest_crossing_faces: Option<usize>,
     /// Which faces the exact pass tested, and how many.
     pub exact: ExactMode,
     pub exact_faces: usize,
@@ -135,35 +148,41 @@ impl Detector {
             adjacency: Adjacency::new(rest_positions.len(), triangles),
             segment_offsets,
             segment_vertices,
-            rest_pairs: Vec::new(),
-            rest_zone_faces: Vec::new(),
-            rest_zone_vertices: Vec::new(),
+            rest_positions: rest_positions.to_vec(),
+            rest_overlaps: Vec::new(),
+            rest: std::sync::OnceLock::new(),
             closed: oracle::is_closed(triangles),
         };
-        // What already runs into itself at rest, once: every face pair (a BVH over the rest
-        // faces) and the overlap test on the rest pose.
+        // The overlap test on the rest pose (per vertex, as a pose's).
         if settings.global && !rest_tables.is_empty() {
-            let all: Vec<u32> = (0..triangles.len() as u32).collect();
-            detector.rest_pairs = faces::crossing_pairs(rest_positions, triangles, &all);
             let broad = detector.broad_phase(rest_tables);
             let flags = detector.per_vertex(bindings, rest_tables, rest_positions, &broad);
-            let mut touched: Vec<u32> =
+            detector.rest_overlaps =
                 (0..flags.len() as u32).filter(|&i| flags[i as usize] & FLAG_OVERLAP != 0).collect();
-            touched.extend(surface::vertices_of_pairs(triangles, &detector.rest_pairs));
-            touched.sort_unstable();
-            touched.dedup();
-            if !touched.is_empty() {
-                detector.rest_zone_faces = detector.adjacency.faces_around(&touched);
-                detector.rest_zone_vertices = surface::dilate(&detector.adjacency, triangles, &touched);
-            }
         }
         detector
     }
 
-    /// Face pairs crossing at rest (what `rest_crossing_faces` counts).
-    #[must_use]
-    pub fn rest_pairs(&self) -> &[(u32, u32)] {
-        &self.rest_pairs
+    /// What runs into itself at rest (built on first use).
+    pub fn rest_contacts(&self) -> &RestContacts {
+        self.rest.get_or_init(|| {
+            let all: Vec<u32> = (0..self.triangles.len() as u32).collect();
+            let pairs = if all.is_empty() {
+                Vec::new()
+            } else {
+                faces::crossing_pairs(&self.rest_positions, &self.triangles, &all)
+            };
+            let mut touched = self.rest_overlaps.clone();
+            touched.extend(surface::vertices_of_pairs(&self.triangles, &pairs));
+            touched.sort_unstable();
+            touched.dedup();
+            let (zone_faces, zone_vertices) = if touched.is_empty() {
+                (Vec::new(), Vec::new())
+            } else {
+                (self.adjacency.faces_around(&touched), surface::dilate(&self.adjacency, &self.triangles, &touched))
+            };
+            RestContacts { pairs, zone_faces, zone_vertices }
+        })
     }
 
     /// The vertices the overlap pass must visit on a pose: those of segments that are not clean
@@ -271,13 +290,13 @@ impl Detector {
     pub fn finish_with(&self, flags: &[u32], positions: &[DVec3], exact_pass: bool) -> Detection {
         let with = |bit: u32| (0..flags.len() as u32).filter(|&i| flags[i as usize] & bit != 0).collect::<Vec<_>>();
         let folds = with(FLAG_FOLD);
-        let overlaps: Vec<u32> =
-            with(FLAG_OVERLAP).into_iter().filter(|v| self.rest_zone_vertices.binary_search(v).is_err()).collect();
-        let mut found = Detection {
-            rest_crossing_faces: self.rest_pairs.len(),
-            exact: self.settings.exact,
-            ..Detection::default()
-        };
+        let mut overlaps = with(FLAG_OVERLAP);
+        let mut found = Detection { exact: self.settings.exact, ..Detection::default() };
+        if !overlaps.is_empty() {
+            let rest = self.rest_contacts();
+            overlaps.retain(|v| rest.zone_vertices.binary_search(v).is_err());
+            found.rest_crossing_faces = Some(rest.pairs.len());
+        }
         if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {
             return Detection { flagged: overlaps.clone(), folds, overlaps, ..found };
         }
@@ -295,8 +314,12 @@ impl Detector {
         };
         let mut pairs =
             if tested.is_empty() { Vec::new() } else { faces::crossing_pairs(positions, &self.triangles, &tested) };
-        let zone = |f: u32| self.rest_zone_faces.binary_search(&f).is_ok();
-        pairs.retain(|&(a, b)| !(zone(a) && zone(b)));
+        if !pairs.is_empty() {
+            let rest = self.rest_contacts();
+            let zone = |f: u32| rest.zone_faces.binary_search(&f).is_ok();
+            pairs.retain(|&(a, b)| !(zone(a) && zone(b)));
+            found.rest_crossing_faces = Some(rest.pairs.len());
+        }
         let crossing = surface::vertices_of_pairs(&self.triangles, &pairs);
         flagged.extend_from_slice(&crossing);
         flagged.sort_unstable();
