@@ -166,6 +166,7 @@ fn detect_and_animation_errors_name_the_path() {
             BASE.replace("]}]}", r#"]}],"detect":{"global_criterion":"circles"}}"#),
             "detect.global_criterion: unknown global_criterion `circles` (winding, thesis)",
         ),
+        (BASE.replace("]}]}", r#"]}],"detect":{"exact":"some"}}"#), "detect.exact: unknown exact `some` (candidates, all)"),
         (BASE.replace("]}]}", r#"]}],"animation":{"fps":0}}"#), "animation.fps: fps must be in (0, 1000]"),
         (BASE.replace("]}]}", r#"]}],"animation":{"keyframes":[{"time":1},{"time":0.5}]}}"#), "animation.keyframes[1].time: keyframes must have increasing times"),
         (BASE.replace("]}]}", r#"]}],"animation":{"keyframes":[{"time":0,"curves":{"tail":{}}}]}}"#), "animation.keyframes[0].curves.tail: unknown curve `tail`"),
