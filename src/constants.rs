@@ -32,6 +32,12 @@ pub const INTERP_CUBIC: u32 = 2;
 /// Local fold criteria (`LocalCriterion::gpu_id`).
 pub const CRITERION_PRINCIPAL_NORMAL: u32 = 0;
 pub const CRITERION_CONSERVATIVE: u32 = 1;
+/// Global (overlap) criteria (`GlobalCriterion::gpu_id`).
+pub const GLOBAL_WINDING: u32 = 0;
+pub const GLOBAL_THESIS: u32 = 1;
+/// Below this |n_i × n_k| the thesis's test takes two planes as parallel (eq 22;
+/// `crate::detect::thesis::PARALLEL`).
+pub const THESIS_PARALLEL: f32 = 1e-6;
 /// Sections shrink by this share before an inside test (`crate::detect::winding::INSIDE_MARGIN`).
 pub const INSIDE_MARGIN: f32 = 0.015;
 /// Below this |up − (up·lz)·lz| / |up| the normal projection takes the fallback

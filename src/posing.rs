@@ -14,7 +14,6 @@ use crate::detect::{Detection, Detector};
 use crate::error::Error;
 use crate::gpu::{GpuContext, GpuEngine};
 use crate::pose::hierarchy;
-use crate::rig::GlobalCriterion;
 use crate::scene::BoundScene;
 
 /// Which engine runs the per-pose stages.
@@ -211,18 +210,16 @@ fn pose_gpu(
         timings.insert("normals".to_owned(), ms(clock));
     }
     let mut flags = None;
-    let mut broad_tables = None;
     if let Some(d) = detector {
         let clock = Instant::now();
         // The broad phase reads the posed curves on the CPU (O(samples), the same lists the CPU
-        // path uses); the per-vertex pass runs on the GPU.
+        // path uses); the per-vertex pass (either global criterion) runs on the GPU.
         let (_, tables) = scene.pose(&scene.rig)?;
         let broad = d.broad_phase(&tables);
         engine.upload_detection(&d.sections, &broad, &d.work_list(&broad))?;
         ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
         flags = Some(engine.read_flags()?);
         timings.insert("detect".to_owned(), ms(clock));
-        broad_tables = Some((broad, tables));
     }
     let clock = Instant::now();
     let out = engine.read_positions()?;
@@ -233,38 +230,16 @@ fn pose_gpu(
         cpu_normals(&positions, triangles)
     };
     timings.insert("readback".to_owned(), ms(clock));
-    let detection = match (detector, flags, broad_tables) {
-        (Some(d), Some(flags), Some((broad, tables))) => {
+    let detection = match (detector, flags) {
+        (Some(d), Some(flags)) => {
             let clock = Instant::now();
-            let found = finish_gpu_detection(d, &scene.bindings, &tables, &broad, flags, &positions, notes);
+            let found = d.finish(&flags, &positions);
             *timings.entry("detect".to_owned()).or_default() += ms(clock);
             Some(found)
         }
         _ => None,
     };
     Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, normals, detection })
-}
-
-/// Detection of a pose from the GPU's per-vertex flags (read back with its positions): the
-/// thesis's global test where the rig asks for it (on the CPU, ORed in), then the face passes.
-/// `broad` and `tables` are the pose's own (the ones its overlap pass was given).
-pub fn finish_gpu_detection(
-    d: &Detector,
-    bindings: &[crate::bind::Binding],
-    tables: &[crate::frames::FrameTable],
-    broad: &crate::detect::broad::BroadPhase,
-    mut flags: Vec<u32>,
-    positions: &[DVec3],
-    notes: &mut Vec<String>,
-) -> Detection {
-    if d.settings.global && d.settings.global_criterion == GlobalCriterion::Thesis {
-        notes.push("detection: the thesis's global test runs on the CPU".to_owned());
-        let cpu = d.per_vertex(bindings, tables, positions, broad);
-        for (f, c) in flags.iter_mut().zip(&cpu) {
-            *f |= c & crate::detect::FLAG_OVERLAP;
-        }
-    }
-    d.finish(&flags, positions)
 }
 
 /// The CPU path's normals: the area-weighted vertex normals of the posed mesh.

@@ -104,7 +104,18 @@ fn same_flags(cpu: &[u32], gpu: &[u32], what: &str) -> usize {
 fn gpu_flags_match_cpu_on_every_scene() {
     use axdeform::gpu::GpuEngine;
     let Some(ctx) = crate::common::gpu("gpu_flags_match_cpu_on_every_scene") else { return };
-    for s in detection_scenes() {
+    // Both global criteria: the axial winding count, and the thesis's test (its WGSL twin).
+    let with_criterion = |json: &str, criterion: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
+        v["detect"]["global_criterion"] = serde_json::json!(criterion);
+        v.to_string()
+    };
+    let runs = detection_scenes().into_iter().flat_map(|s| {
+        ["winding", "thesis"].map(|c| (format!("{} ({c})", s.name), s.mesh.clone(), with_criterion(&s.rig_json, c)))
+    });
+    for (name, mesh, rig_json) in runs {
+        let s = axdeform::scenes::Scene { name: "scene", figure: "", mesh, rig_json, intersecting: false };
+        let name = name.as_str();
         let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let cpu_positions = scene.deform_cpu(&tables);
@@ -113,8 +124,8 @@ fn gpu_flags_match_cpu_on_every_scene() {
         let cpu = detector.per_vertex(&scene.bindings, &tables, &cpu_positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
         let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
-        let uncertain = cpu.len() - same_flags(&cpu, &gpu, s.name);
-        assert!(uncertain * 20 < cpu.len(), "{}: {uncertain} uncertain vertices", s.name);
+        let uncertain = cpu.len() - same_flags(&cpu, &gpu, name);
+        assert!(uncertain * 20 < cpu.len(), "{}: {uncertain} uncertain vertices", name);
         let positions: Vec<glam::DVec3> = engine
             .read_positions()
             .unwrap()
@@ -124,8 +135,8 @@ fn gpu_flags_match_cpu_on_every_scene() {
         let (on_gpu, on_cpu) = (detector.finish(&gpu, &positions), detector.finish(&cpu, &cpu_positions));
         let differ = on_gpu.flagged.iter().filter(|v| on_cpu.flagged.binary_search(v).is_err()).count()
             + on_cpu.flagged.iter().filter(|v| on_gpu.flagged.binary_search(v).is_err()).count();
-        println!("{}: {uncertain} uncertain, {differ} finished flags differ", s.name);
-        assert!(differ <= 2 * uncertain + on_cpu.flagged.len() / 100, "{}: {differ} finished flags differ", s.name);
+        println!("{}: {uncertain} uncertain, {differ} finished flags differ", name);
+        assert!(differ <= 2 * uncertain + on_cpu.flagged.len() / 100, "{}: {differ} finished flags differ", name);
     }
 }
 

@@ -104,7 +104,7 @@ fn gpu_layouts_match_wgsl() {
                 candidates_offset,
                 work_offset,
                 work_count,
-                _pad0
+                global_criterion
             ),
         ),
     ];

@@ -1,5 +1,6 @@
 // Detect pass, per vertex: the axial winding count, twin of `winding` in `src/detect/winding.rs`
-// (read that file's docs for the criterion). Runs after the deform pass with detection on (it
+// (read that file's docs for the criterion), or under `global_criterion: "thesis"` the thesis's
+// plane-pair test, twin of `thesis_flag` in `src/detect/thesis.rs`. Runs after the deform pass with detection on (it
 // reads the deformed positions and the fold bits deform wrote) and ORs bit 1 = overlap into the
 // vertex's flags. It runs only over the work list, the vertices of segments that are not clean:
 // on an ordinary pose that list is empty and the pass is not dispatched.
@@ -218,6 +219,75 @@ fn overlaps(b: Binding, p: vec3<f32>, folded: bool) -> bool {
     return count >= 2 || sheets >= 3;
 }
 
+// The largest section radius at sample k of curve ci (`Sections::max_at`).
+fn section_max(ci: u32, k: u32) -> f32 {
+    var m = 0.0;
+    for (var j = 0u; j < KNOTS; j++) {
+        m = max(m, radius_knot(ci, k, j));
+    }
+    return m;
+}
+
+// `thesis_flag` (eq 22-30): the vertex's normal plane against the planes at the samples of its
+// broad-phase candidates, its own arc-length neighbourhood left out; for non-parallel planes
+// the intersection line must pass within 2·r_i of p (its circle) and within the reach of the
+// other section's centre (its disc).
+fn thesis_flag(b: Binding, p: vec3<f32>) -> bool {
+    if b.weight < 1.0 {
+        return false;
+    }
+    let own = b.curve;
+    let oc = curves[own];
+    let k_own = u32(table_interval(oc, b.t).x);
+    let l = lcf_at(own, b.t);
+    let ci = l.origin;
+    let ni = l.frame.z;
+    let ri = length(p - ci);
+    if ri <= 0.0 {
+        return false;
+    }
+    let own_arc = arc_length_at(oc, b.t);
+    let per_curve = params.segments_per_curve;
+    let g_own = own * per_curve + k_own;
+    let first = detect_data[params.offsets_offset + g_own];
+    let last = detect_data[params.offsets_offset + g_own + 1u];
+    for (var n = first; n < last; n++) {
+        let g = detect_data[params.candidates_offset + n];
+        let c = g / per_curve;
+        let k0 = g % per_curve;
+        for (var kk = 0u; kk < 2u; kk++) {
+            let k = k0 + kk;
+            let base = curves[c].sample_offset + k;
+            let sp = samples[base].position;
+            let reach = section_max(c, k) * abs(samples[base].scale);
+            if c == own {
+                var d = abs(samples[base].arc_length - own_arc);
+                if curves[c].closed == 1u {
+                    let length = samples[curves[c].sample_offset + curves[c].sample_count - 1u].arc_length;
+                    d = min(d, length - d);
+                }
+                if d < ri + reach {
+                    continue;
+                }
+            }
+            let nk = samples[base].frame_z;
+            let dir = cross(ni, nk);
+            let len2 = dot(dir, dir);
+            if sqrt(len2) <= THESIS_PARALLEL {
+                continue;
+            }
+            // The point of L nearest c_i, written with dir (see the CPU twin): near-parallel
+            // planes keep their line in f32.
+            let y = cross(dir, ni) * (dot(nk, sp - ci) / len2);
+            let inv = inverseSqrt(len2);
+            if length(cross(p - ci - y, dir)) * inv < 2.0 * ri && length(cross(sp - ci - y, dir)) * inv < reach {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
 @compute @workgroup_size(WG_SIZE)
 fn main(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -230,6 +300,13 @@ fn main(
     }
     let i = detect_data[params.work_offset + w];
     let b = bindings[i];
+    let p_thesis = vec3<f32>(deformed[3u * i], deformed[3u * i + 1u], deformed[3u * i + 2u]);
+    if params.global_criterion == GLOBAL_THESIS {
+        if thesis_flag(b, p_thesis) {
+            flags[i] |= FLAG_OVERLAP;
+        }
+        return;
+    }
     let folded = fold_measure(b, lcf_at(b.curve, b.t), fold_terms(b.curve, b.t), CRITERION_PRINCIPAL_NORMAL) >= 1.0;
     let p = vec3<f32>(deformed[3u * i], deformed[3u * i + 1u], deformed[3u * i + 2u]);
     if overlaps(b, p, folded) {

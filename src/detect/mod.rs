@@ -186,11 +186,11 @@ impl Detector {
     }
 
     /// The vertices the overlap pass must visit on a pose: those of segments that are not clean
-    /// (sorted). Empty on ordinary poses, and always when the global test is off or not the
-    /// winding count.
+    /// (sorted). Empty on ordinary poses, and always when the global test is off. (The same list
+    /// serves both global criteria: a vertex whose segment has no candidate is clean in both.)
     #[must_use]
     pub fn work_list(&self, broad: &BroadPhase) -> Vec<u32> {
-        if !self.settings.global || self.settings.global_criterion != GlobalCriterion::Winding {
+        if !self.settings.global {
             return Vec::new();
         }
         let mut work: Vec<u32> = (0..broad.offsets.len() - 1)
@@ -263,8 +263,13 @@ impl Detector {
                             }
                         }
                         GlobalCriterion::Thesis => {
-                            if thesis::thesis_flag(bindings, positions, tables, &self.sections, broad, i) {
+                            let (flag, uncertain) =
+                                thesis::thesis_flag_measured(bindings, positions, tables, &self.sections, broad, i);
+                            if flag {
                                 bits |= FLAG_OVERLAP;
+                            }
+                            if uncertain {
+                                bits |= FLAG_UNCERTAIN;
                             }
                         }
                     }

@@ -1,5 +1,6 @@
 //! The thesis's own global test (§4.2, eq 22–30), kept as the documented mode
-//! `detect.global_criterion: "thesis"` so its results can be compared; CPU only.
+//! `detect.global_criterion: "thesis"` so its results can be compared; its WGSL twin is
+//! `thesis_flag` in `wgsl/detect_overlap.wgsl`.
 //!
 //! For vertex i with reference point c_i = c(t_i), normal plane Π_i (normal lz(t_i)) and circle
 //! radius r_i = |p_i − c_i| (eq 27), and every curve sample k of its broad-phase candidates that
@@ -19,8 +20,9 @@ use super::sections::Sections;
 use crate::bind::Binding;
 use crate::frames::FrameTable;
 
-/// Planes whose normals' cross product is below this are parallel (eq 22).
-pub const PARALLEL: f64 = 1e-6;
+/// Planes whose normals' cross product is below this are parallel (eq 22); shared with the
+/// WGSL twin (`thesis_flag` in `wgsl/detect_overlap.wgsl`).
+pub const PARALLEL: f64 = crate::constants::THESIS_PARALLEL as f64;
 
 /// Does the thesis's test flag vertex `i`?
 #[must_use]
@@ -32,7 +34,28 @@ pub fn thesis_flag(
     broad: &BroadPhase,
     i: usize,
 ) -> bool {
+    thesis_flag_measured(bindings, positions, tables, sections, broad, i).0
+}
+
+/// [`thesis_flag`], and whether any decision on the way was within
+/// [`super::winding::DECISION_MARGIN`] of its threshold (relative to the lengths compared): where
+/// the f32 twin may decide the other way.
+#[must_use]
+pub fn thesis_flag_measured(
+    bindings: &[Binding],
+    positions: &[DVec3],
+    tables: &[FrameTable],
+    sections: &Sections,
+    broad: &BroadPhase,
+    i: usize,
+) -> (bool, bool) {
+    use super::winding::DECISION_MARGIN;
     let b = &bindings[i];
+    // Vertices of blended influence zones are left out, as by the winding count.
+    if b.weight < 1.0 {
+        return (false, false);
+    }
+    let mut uncertain = false;
     let own = b.curve as usize;
     let per_curve = broad.segments_per_curve;
     let (_, k_own, _) = tables[own].interval(b.t);
@@ -41,39 +64,61 @@ pub fn thesis_flag(
     let p = positions[i];
     let ri = (p - ci).length();
     if ri <= 0.0 {
-        return false;
+        return (false, false);
     }
+    // Each sample's decision: skipped as a neighbour, skipped as parallel, or the two distance
+    // tests. A decision near its threshold makes the vertex uncertain only where the other way
+    // would change the answer (the sample would flag, or nearly).
+    let near = |a: f64, limit: f64, margin: f64| (a - limit).abs() < margin * limit.abs().max(1e-12);
     for &g in broad.of(own * per_curve + k_own) {
         let (c, k0) = (g as usize / per_curve, g as usize % per_curve);
         let table = &tables[c];
         for k in [k0, k0 + 1] {
             let sample = &table.samples[k];
             let reach = sections.max_at(c, k) * table.scale.value(sample.arc_length).abs();
+            let (mut skipped, mut doubtful_skip) = (false, false);
             if c == own {
                 let mut d = (sample.arc_length - lcf.arc_length).abs();
                 if table.closed {
                     d = d.min(table.length - d);
                 }
-                if d < ri + reach {
-                    continue;
-                }
+                skipped = d < ri + reach;
+                doubtful_skip = near(d, ri + reach, DECISION_MARGIN);
             }
             let nk = sample.frame.z;
             let dir = ni.cross(nk);
             let len2 = dir.length_squared();
-            if len2.sqrt() <= PARALLEL {
+            let sine = len2.sqrt();
+            // f32 normals carry ~1e-7 of error: near the threshold the twin may decide otherwise.
+            skipped |= sine <= PARALLEL;
+            doubtful_skip |= (sine - PARALLEL).abs() < 0.5 * PARALLEL;
+            if sine <= 1e-12 {
                 continue;
             }
-            // A point of L: the combination of the normals satisfying both plane equations.
-            let (h1, h2, n12) = (ni.dot(ci), nk.dot(sample.position), ni.dot(nk));
-            let x0 = (ni * (h1 - h2 * n12) + nk * (h2 - h1 * n12)) / len2;
-            let dist = |q: DVec3| (q - x0).cross(dir).length() / len2.sqrt();
-            if dist(p) < 2.0 * ri && dist(sample.position) < reach {
-                return true;
+            // The point of L nearest c_i: c_i + y with n_i·y = 0 and n_k·y = n_k·(c_k − c_i), i.e.
+            // y = e·(dir × n_i)/|dir|² — written with dir so that nearly parallel planes (a
+            // ring's ends) keep their line in f32 too (n_i·n_k rounds to 1 there).
+            let e = nk.dot(sample.position - ci);
+            let y = dir.cross(ni) * (e / len2);
+            let dist = |q: DVec3| (q - ci - y).cross(dir).length() / sine;
+            let (to_p, to_c) = (dist(p), dist(sample.position));
+            let (hit_p, hit_c) = (to_p < 2.0 * ri, to_c < reach);
+            // The f32 twin has dir to ~1e-7 absolute: relative 1e-7/sine on the distances.
+            let margin = DECISION_MARGIN.max(2e-6 / sine);
+            let (near_p, near_c) = (near(to_p, 2.0 * ri, margin), near(to_c, reach, margin));
+            let flags_here = hit_p && hit_c;
+            let nearly = (hit_p || near_p) && (hit_c || near_c);
+            if skipped {
+                uncertain |= doubtful_skip && nearly;
+                continue;
+            }
+            uncertain |= doubtful_skip && nearly || (near_p && (hit_c || near_c)) || (near_c && (hit_p || near_p));
+            if flags_here {
+                return (true, uncertain);
             }
         }
     }
-    false
+    (false, uncertain)
 }
 
 #[cfg(test)]

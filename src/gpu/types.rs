@@ -159,7 +159,8 @@ pub struct GpuDetectParams {
     pub candidates_offset: u32,
     pub work_offset: u32,
     pub work_count: u32,
-    pub _pad0: u32,
+    /// `GLOBAL_*` (winding count or the thesis's test).
+    pub global_criterion: u32,
 }
 
 const _: () = assert!(size_of::<GpuDetectParams>() == 48);

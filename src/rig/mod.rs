@@ -136,11 +136,21 @@ pub enum GlobalCriterion {
     /// The axial winding count (`src/detect/winding.rs`), on both backends.
     #[default]
     Winding,
-    /// The thesis's plane-pair line-through-circles test (`src/detect/thesis.rs`), CPU only.
+    /// The thesis's plane-pair line-through-circles test (`src/detect/thesis.rs`), on both
+    /// backends.
     Thesis,
 }
 
 impl GlobalCriterion {
+    /// The id the detect pass reads (`GLOBAL_*` in `src/constants.rs`).
+    #[must_use]
+    pub fn gpu_id(self) -> u32 {
+        match self {
+            Self::Winding => crate::constants::GLOBAL_WINDING,
+            Self::Thesis => crate::constants::GLOBAL_THESIS,
+        }
+    }
+
     /// The rig file's name for it.
     #[must_use]
     pub fn name(self) -> &'static str {

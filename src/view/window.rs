@@ -1094,18 +1094,7 @@ fn settle(gfx: &mut Graphics, model: &mut Model) -> Result<(), Error> {
     gfx.settling = None;
     let positions: Vec<DVec3> =
         positions?.iter().map(|p| DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))).collect();
-    let edit = &model.session.edit;
-    let broad = d.broad_phase(&edit.tables);
-    let mut notes = Vec::new();
-    let detection = crate::posing::finish_gpu_detection(
-        d,
-        &model.session.scene.bindings,
-        &edit.tables,
-        &broad,
-        flags?,
-        &positions,
-        &mut notes,
-    );
+    let detection = d.finish(&flags?, &positions);
     gfx.renderer.set_settled(positions.len(), &detection.flagged, &detection.folds);
     if model.session.script.is_some() {
         log(

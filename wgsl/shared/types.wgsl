@@ -151,7 +151,8 @@ struct DetectParams {
     // `work_offset`, the vertices of segments that are not clean (none: no dispatch).
     work_offset: u32,
     work_count: u32,
-    _pad0: u32,
+    // GLOBAL_WINDING or GLOBAL_THESIS.
+    global_criterion: u32,
 }
 
 

@@ -28,7 +28,7 @@ use crate::detect::sections::{KNOTS, Sections};
 use crate::error::Error;
 use crate::frames::FrameMethod;
 use crate::pose::hierarchy::PosedCurve;
-use crate::rig::{GlobalCriterion, Rig};
+use crate::rig::Rig;
 
 mod layout;
 mod passes;
@@ -353,8 +353,7 @@ impl GpuEngine {
                     vertex_count: len as u32,
                     criterion: detect.local_criterion.gpu_id(),
                     local_enabled: u32::from(detect.local),
-                    // The thesis's test runs on the CPU (src/detect/thesis.rs).
-                    global_enabled: u32::from(detect.global && detect.global_criterion == GlobalCriterion::Winding),
+                    global_enabled: u32::from(detect.global),
                     segments_per_curve: (k - 1) as u32,
                     caps_offset: layout.caps as u32,
                     spheres_offset: layout.spheres as u32,
@@ -362,7 +361,7 @@ impl GpuEngine {
                     candidates_offset: layout.candidates as u32,
                     work_offset: 0,
                     work_count: 0,
-                    _pad0: 0,
+                    global_criterion: detect.global_criterion.gpu_id(),
                 };
                 let detect_params = ctx.buffer_with(
                     "axdeform.detect_params",
@@ -430,7 +429,7 @@ impl GpuEngine {
                 keyed_spans: RefCell::new(None),
                 carried: Cell::new(carried),
                 floor: OnceLock::new(),
-                overlap_enabled: rig.detect.global && rig.detect.global_criterion == GlobalCriterion::Winding,
+                overlap_enabled: rig.detect.global,
             })
         })
     }
