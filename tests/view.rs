@@ -471,3 +471,19 @@ fn tilt_orbit_add_delete_and_undo_through_the_script() {
     assert!((orbited.pitch - (camera.pitch + 20.0 * 0.008)).abs() < 1e-12);
     assert!((orbited.distance - camera.distance * 0.81).abs() < 1e-9 * camera.distance);
 }
+
+#[test]
+fn no_adapter_that_can_present_exits_3_with_one_line() {
+    let Some(how) = display("no_adapter_that_can_present_exits_3_with_one_line") else { return };
+    let dir = scratch("view_no_adapter");
+    let rig = write_rig(&dir, PLAIN_ROD);
+    let shell = format!(
+        "WGPU_ADAPTER_NAME=no-such-adapter timeout 120 \"$AXDEFORM\" view --mesh '{ROD}' --rig '{}'; echo \"exit $?\"",
+        rig.display()
+    );
+    let (_, out, err) = with_display(&how, &dir, &shell);
+    assert!(out.contains("exit 3"), "{out}\n{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("axdeform:")).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(lines[0].contains("no GPU adapter") && lines[0].contains("no-such-adapter"), "{err}");
+}
