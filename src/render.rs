@@ -375,14 +375,17 @@ pub fn stage_png(
 ) -> Result<(), Error> {
     let (width, height) = (800, 600);
     let rgba = render_rgba(ctx, mesh, colors, lines, framing, width, height)?;
-    outputs.stage(path, |w| {
-        let mut enc = png::Encoder::new(w, width, height);
-        enc.set_color(png::ColorType::Rgba);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-        writer.write_image_data(&rgba).map_err(std::io::Error::other)?;
-        writer.finish().map_err(std::io::Error::other)
-    })
+    outputs.stage(path, |w| encode_png(w, width, height, &rgba))
+}
+
+/// Encodes 8-bit RGBA pixels (rows top to bottom) as a PNG into `w`.
+pub fn encode_png(w: impl std::io::Write, width: u32, height: u32, rgba: &[u8]) -> std::io::Result<()> {
+    let mut enc = png::Encoder::new(w, width, height);
+    enc.set_color(png::ColorType::Rgba);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header().map_err(std::io::Error::other)?;
+    writer.write_image_data(rgba).map_err(std::io::Error::other)?;
+    writer.finish().map_err(std::io::Error::other)
 }
 
 /// Draws a mesh straight from GPU buffers — an engine's positions and normals (3 × f32 a vertex,

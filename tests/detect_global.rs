@@ -364,9 +364,13 @@ fn gpu_overlap_flags_match_cpu_on_random_rigs() {
     let Some(ctx) = crate::common::gpu("gpu_overlap_flags_match_cpu_on_random_rigs") else { return };
     let mut rng = crate::common::Rng(2026);
     let mesh = axdeform::shapes::tube(0.0, 4.0, 0.5, 80, 16);
-    let (mut overlapping, mut compared) = (0, 0);
-    for n in 0..8 {
-        let scene = BoundScene::bind(rig(&crate::common::random_rig(&mut rng, 4.0)), mesh.positions.clone());
+    let (mut overlapping, mut compared) = ([0, 0], 0);
+    // Both global criteria, alternating: the winding count and the thesis's test.
+    for n in 0..12 {
+        let criterion = ["winding", "thesis"][n % 2];
+        let mut json: serde_json::Value = serde_json::from_str(&crate::common::random_rig(&mut rng, 4.0)).unwrap();
+        json["detect"]["global_criterion"] = serde_json::json!(criterion);
+        let scene = BoundScene::bind(rig(&json.to_string()), mesh.positions.clone());
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
         let detector = Detector::of_scene(&scene, &mesh.triangles);
@@ -374,13 +378,16 @@ fn gpu_overlap_flags_match_cpu_on_random_rigs() {
         let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
         let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
-        let same = same_flags(&cpu, &gpu, &format!("rig {n}"));
+        let same = same_flags(&cpu, &gpu, &format!("rig {n} ({criterion})"));
         let uncertain = cpu.len() - same;
         compared += same;
-        assert!(uncertain * 10 < cpu.len(), "rig {n}: {uncertain} uncertain");
-        overlapping += usize::from(cpu.iter().any(|&c| c & FLAG_OVERLAP != 0));
+        assert!(uncertain * 10 < cpu.len(), "rig {n} ({criterion}): {uncertain} uncertain");
+        overlapping[n % 2] += usize::from(cpu.iter().any(|&c| c & FLAG_OVERLAP != 0));
     }
-    assert!(overlapping >= 2 && compared > 8000, "{overlapping} rigs overlap, {compared} vertices compared");
+    assert!(
+        overlapping[0] >= 2 && overlapping[1] >= 2 && compared > 12000,
+        "{overlapping:?} rigs overlap (winding, thesis), {compared} vertices compared"
+    );
 }
 
 /// Detection on meshes without faces, on a ribbon, and with every test off never fails and

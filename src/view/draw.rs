@@ -359,14 +359,7 @@ pub fn write_png(ctx: &GpuContext, texture: &wgpu::Texture, path: &Path) -> Resu
             }
         }
     }
-    crate::mesh::write_atomically(path, |w| {
-        let mut enc = png::Encoder::new(w, width, height);
-        enc.set_color(png::ColorType::Rgba);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-        writer.write_image_data(&rgba).map_err(std::io::Error::other)?;
-        writer.finish().map_err(std::io::Error::other)
-    })
+    crate::mesh::write_atomically(path, |w| crate::render::encode_png(w, width, height, &rgba))
 }
 
 /// A handle's gizmo size for a scene of this diagonal (world units: axes this long).
