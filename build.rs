@@ -51,6 +51,7 @@ const STAGES: &[(&str, &[&str])] = &[
         ],
     ),
     ("NORMALS", &["shared/types.wgsl", "shared/dispatch.wgsl", "normals.wgsl"]),
+    ("DILATE", &["shared/types.wgsl", "shared/dispatch.wgsl", "dilate.wgsl"]),
     ("MEMORY_FLOOR", &["shared/types.wgsl", "shared/dispatch.wgsl", "shared/quads.wgsl", "memory_floor.wgsl"]),
     ("RENDER", &["render.wgsl"]),
     ("DRAW", &["draw.wgsl"]),

@@ -125,6 +125,18 @@ fn gpu_flags_match_cpu_on_every_scene() {
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
         let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
         let uncertain = cpu.len() - same_flags(&cpu, &gpu, name);
+        // The GPU's dilation of its own flags is the CPU's `surface::dilate` of them, exactly.
+        use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP};
+        engine.set_faces(&s.mesh.triangles).unwrap();
+        engine.run(|e| engine.encode_dilate(e)).unwrap();
+        let region = engine.read_region().unwrap();
+        let overlaps: Vec<u32> = (0..gpu.len() as u32).filter(|&i| gpu[i as usize] & FLAG_OVERLAP != 0).collect();
+        let adjacency = axdeform::detect::surface::Adjacency::new(gpu.len(), &s.mesh.triangles);
+        let grown = axdeform::detect::surface::dilate(&adjacency, &s.mesh.triangles, &overlaps);
+        for (i, &r) in region.iter().enumerate() {
+            let want = (gpu[i] & FLAG_FOLD) | if grown.binary_search(&(i as u32)).is_ok() { FLAG_OVERLAP } else { 0 };
+            assert_eq!(r, want, "{name}: region of vertex {i}");
+        }
         assert!(uncertain * 20 < cpu.len(), "{}: {uncertain} uncertain vertices", name);
         let positions: Vec<glam::DVec3> = engine
             .read_positions()

@@ -48,6 +48,7 @@ pub struct Pipelines {
     pub deform_listed: Stage,
     pub detect_overlap: Stage,
     pub normals: Stage,
+    pub dilate: Stage,
 }
 
 /// Bindings of `wgsl/frames.wgsl`: params, curves, ctrl, knots, samples.
@@ -73,6 +74,8 @@ pub const LISTED_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
 ];
 
+/// Bindings of `wgsl/dilate.wgsl`: params, flags, offsets, ring, region.
+pub const DILATE_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
 /// Bindings of `wgsl/normals.wgsl`: params, positions, offsets, ring, normals.
 pub const NORMALS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
 
@@ -121,6 +124,7 @@ impl Pipelines {
             deform_listed: Stage::new(device, "axdeform.deform_listed", shaders::DEFORM_LISTED, LISTED_SLOTS),
             detect_overlap: Stage::new(device, "axdeform.detect_overlap", shaders::DETECT_OVERLAP, DETECT_SLOTS),
             normals: Stage::new(device, "axdeform.normals", shaders::NORMALS, NORMALS_SLOTS),
+            dilate: Stage::new(device, "axdeform.dilate", shaders::DILATE, DILATE_SLOTS),
         }
     }
 

@@ -20,7 +20,8 @@ const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub enum Colours {
     /// Plain surface.
     Plain,
-    /// The engine's detect flags as the GPU wrote them this frame (fold and overlap bits).
+    /// The flags the GPU wrote for this frame's pose, the overlap grown by one face ring on the
+    /// GPU (`GpuEngine::region`; fold and overlap bits).
     Live,
     /// The finished detection of the pose on screen (dilation and exact face pass included),
     /// uploaded once it settled: red = flagged, orange = fold only, as `deform --detect`.

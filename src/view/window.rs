@@ -6,7 +6,7 @@
 //! once per frame from where it began to where the cursor is now, so a pose slower than a frame
 //! never leaves a queue of moves behind it — the next frame simply jumps to the latest cursor.
 //! At most one frame is in flight on the GPU. With detection on, each frame draws the flags the
-//! GPU wrote for its pose; once the pose stands still its flags and positions are read back
+//! GPU wrote for its pose, dilated by one face ring on the GPU; once the pose stands still its flags and positions are read back
 //! (asynchronously) and the face passes finish it as `deform --detect` would, and the finished
 //! colours replace the live ones.
 
@@ -891,6 +891,8 @@ impl App {
                 let broad = d.broad_phase(&edit.tables);
                 gfx.engine.upload_detection(&d.sections, &broad, &d.work_list(&broad))?;
                 gfx.engine.encode_detect(&mut encoder);
+                // The live colours: the overlap flags grown by one face ring on the GPU.
+                gfx.engine.encode_dilate(&mut encoder);
             }
             gfx.uploaded = Some(edit.generation);
         }
@@ -1052,7 +1054,7 @@ fn draw_frame(
         &model.camera,
         gfx.engine.positions(),
         normals,
-        gfx.engine.flags(),
+        gfx.engine.region().unwrap_or(gfx.engine.flags()),
         colours,
     );
     let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -448,6 +448,15 @@ impl GpuEngine {
         self.normals.as_ref().map(|n| &n.normals)
     }
 
+    /// The dilated flags ([`GpuEngine::encode_dilate`]): vertex i's u32 at bytes 4·i, bit 0
+    /// fold, bit 1 overlap here or at a vertex of a face around it (the CPU's `surface::dilate`
+    /// of the overlap flags, before the rest's contacts and the exact face pass). Layout and
+    /// usage as [`GpuEngine::flags`]; `None` before [`GpuEngine::set_faces`].
+    #[must_use]
+    pub fn region(&self) -> Option<&wgpu::Buffer> {
+        self.normals.as_ref().map(|n| &n.region)
+    }
+
     /// Bytes a vertex moves in the deform pass with detection on, averaged over the chunks: its
     /// binding read (12 compact, 24 full), its position written (12) and its flags (4).
     #[must_use]

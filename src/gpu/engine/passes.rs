@@ -19,6 +19,22 @@ impl GpuEngine {
         self.dispatch(&mut pass, self.vertex_count as u32);
     }
 
+    /// Records the dilation pass (after the detect passes): the overlap flags grown by one face
+    /// ring, with the fold bits, into [`GpuEngine::region`] (`wgsl/dilate.wgsl`). Nothing before
+    /// [`GpuEngine::set_faces`].
+    pub fn encode_dilate(&self, encoder: &mut wgpu::CommandEncoder) {
+        let Some(pass_data) = &self.normals else { return };
+        if self.vertex_count == 0 {
+            return;
+        }
+        let p = self.ctx.pipelines();
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(p.dilate.label), timestamp_writes: None });
+        pass.set_pipeline(&p.dilate.pipeline);
+        pass.set_bind_group(0, &pass_data.dilate_group, &[]);
+        self.dispatch(&mut pass, self.vertex_count as u32);
+    }
+
     /// Uploads a pose and records its passes into the caller's encoder — frames, deform, and the
     /// normals once the engine has faces — without waiting: the pose's positions (and normals)
     /// are in [`GpuEngine::positions`] when the caller's command buffer has run. Per pose the CPU

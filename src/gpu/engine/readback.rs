@@ -45,6 +45,15 @@ impl GpuEngine {
         self.read_per_vertex(buffer)
     }
 
+    /// The dilated flags ([`GpuEngine::region`]), in mesh order (blocking).
+    pub fn read_region(&self) -> Result<Vec<u32>, Error> {
+        let buffer = self.region().ok_or_else(|| Error::Usage {
+            place: "GpuEngine::read_region".into(),
+            message: "no faces given: call set_faces first".into(),
+        })?;
+        self.read_per_vertex(buffer)
+    }
+
     /// Reads the first `vertex_count` elements of an output buffer (mesh order).
     fn read_per_vertex<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer) -> Result<Vec<T>, Error> {
         if self.vertex_count == 0 {

@@ -9,6 +9,9 @@ pub(super) struct NormalsPass {
     /// 3 × f32 a vertex, mesh order (the positions' layout).
     pub(super) normals: wgpu::Buffer,
     pub(super) bind_group: wgpu::BindGroup,
+    /// The dilated flags (`wgsl/dilate.wgsl`), u32 a vertex, mesh order, and their pass.
+    pub(super) region: wgpu::Buffer,
+    pub(super) dilate_group: wgpu::BindGroup,
     _params: wgpu::Buffer,
     _offsets: wgpu::Buffer,
     _ring: wgpu::Buffer,
@@ -112,7 +115,23 @@ impl GpuEngine {
             });
             let bind_group =
                 ctx.pipelines().normals.bind(&ctx.device, &[&params, &self.positions, &offsets, &ring_buf, &normals]);
-            Ok(NormalsPass { normals, bind_group, _params: params, _offsets: offsets, _ring: ring_buf })
+            let region = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("axdeform.region"),
+                size: self.flags.size(),
+                usage: self.flags.usage(),
+                mapped_at_creation: false,
+            });
+            let dilate_group =
+                ctx.pipelines().dilate.bind(&ctx.device, &[&params, &self.flags, &offsets, &ring_buf, &region]);
+            Ok(NormalsPass {
+                normals,
+                bind_group,
+                region,
+                dilate_group,
+                _params: params,
+                _offsets: offsets,
+                _ring: ring_buf,
+            })
         })?;
         self.normals = Some(pass);
         Ok(())
