@@ -61,7 +61,7 @@ fn the_fold_sweep_scores_above_the_targets() {
         }
     }
     assert_eq!(scored, 90);
-    assert!(intersecting >= 60, "{intersecting}");
+    assert!(intersecting >= 72, "{intersecting}");
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
