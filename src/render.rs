@@ -273,7 +273,6 @@ pub fn render_rgba(
         };
         let surface = pipeline(wgpu::PrimitiveTopology::TriangleList, "fs_surface", wgpu::CompareFunction::LessEqual);
         let line_pipe = pipeline(wgpu::PrimitiveTopology::LineList, "fs_line", wgpu::CompareFunction::Always);
-        let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
         let Targets { color, color_view, depth_view, .. } = targets(device, width, height);
         let mut encoder = device.create_command_encoder(&Default::default());
         {
@@ -311,43 +310,48 @@ pub fn render_rgba(
                 pass.draw(0..line_vertices.len() as u32, 0..1);
             }
         }
-        let row = (width * 4).div_ceil(256) * 256;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("axdeform.render.readback"),
-            size: (row * height) as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        encoder.copy_texture_to_buffer(
-            color.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(row),
-                    rows_per_image: Some(height),
-                },
-            },
-            extent,
-        );
         ctx.queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.wait()?;
-        rx.recv()
-            .map_err(|_| Error::Gpu("picture readback never completed".into()))?
-            .map_err(|e| Error::Gpu(format!("mapping the picture: {e}")))?;
-        let mapped = readback.get_mapped_range(..).map_err(|e| Error::Gpu(format!("mapping: {e}")))?;
-        let mut rgba = Vec::with_capacity((width * height * 4) as usize);
-        for y in 0..height as usize {
-            rgba.extend_from_slice(&mapped[y * row as usize..y * row as usize + width as usize * 4]);
-        }
-        drop(mapped);
-        readback.unmap();
-        Ok(rgba)
+        read_texture(ctx, &color)
     })
+}
+
+/// Reads a 4-byte-per-texel texture (RGBA8 or BGRA8) back, rows top to bottom without padding,
+/// in the texture's own byte order (waits for the GPU).
+pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<Vec<u8>, Error> {
+    let (width, height) = (texture.width(), texture.height());
+    let row = (width * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("axdeform.render.readback"),
+        size: u64::from(row * height),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        texture.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &readback,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(height) },
+        },
+        wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+    );
+    ctx.queue.submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    readback.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.wait()?;
+    rx.recv()
+        .map_err(|_| Error::Gpu("picture readback never completed".into()))?
+        .map_err(|e| Error::Gpu(format!("mapping the picture: {e}")))?;
+    let mapped = readback.get_mapped_range(..).map_err(|e| Error::Gpu(format!("mapping: {e}")))?;
+    let mut texels = Vec::with_capacity((width * height * 4) as usize);
+    for y in 0..height as usize {
+        texels.extend_from_slice(&mapped[y * row as usize..y * row as usize + width as usize * 4]);
+    }
+    drop(mapped);
+    readback.unmap();
+    Ok(texels)
 }
 
 /// Renders and writes a PNG (atomically).

@@ -40,6 +40,10 @@ pub struct Renderer {
     index_count: u32,
     /// Zeros: the colours of a plain surface.
     zeros: wgpu::Buffer,
+    /// Zero normals for a mesh the engine has no GPU normals of (shaded from its faces' screen
+    /// derivatives instead), made on first need.
+    no_normals: Option<wgpu::Buffer>,
+    vertex_count: usize,
     /// The settled detection's colours.
     settled: wgpu::Buffer,
     line_buffer: wgpu::Buffer,
@@ -171,6 +175,8 @@ impl Renderer {
             indices,
             index_count: flat.len() as u32,
             zeros: colour_buffer("axdeform.view.plain"),
+            no_normals: None,
+            vertex_count,
             settled: colour_buffer("axdeform.view.settled"),
             line_buffer,
             line_vertices: 0,
@@ -260,6 +266,14 @@ impl Renderer {
         colours: Colours,
     ) {
         let depth = self.depth_view(size.0, size.1);
+        if normals.is_none() && self.no_normals.is_none() {
+            self.no_normals = Some(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("axdeform.view.no_normals"),
+                size: (self.vertex_count.max(1) * 12) as u64,
+                usage: wgpu::BufferUsages::VERTEX,
+                mapped_at_creation: false,
+            }));
+        }
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("axdeform.view"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -289,7 +303,8 @@ impl Renderer {
         if self.index_count > 0 {
             pass.set_pipeline(&self.mesh);
             pass.set_vertex_buffer(0, positions.slice(..));
-            pass.set_vertex_buffer(1, normals.unwrap_or(&self.zeros).slice(..));
+            let no_normals = self.no_normals.as_ref();
+            pass.set_vertex_buffer(1, normals.or(no_normals).expect("made above").slice(..));
             let colour_source = match colours {
                 Colours::Plain => &self.zeros,
                 Colours::Live => flags,
@@ -307,58 +322,17 @@ impl Renderer {
     }
 }
 
-/// The colours the zero-normal fallback needs: a buffer of normals of the right size, zeros.
-/// (A mesh too large for the GPU normals pass is still drawn, flat-shaded.)
-#[must_use]
-pub fn zero_normals(ctx: &GpuContext, vertex_count: usize) -> wgpu::Buffer {
-    ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("axdeform.view.no_normals"),
-        size: (vertex_count.max(1) * 12) as u64,
-        usage: wgpu::BufferUsages::VERTEX,
-        mapped_at_creation: false,
-    })
-}
-
 /// Reads a texture of the view's format back and writes it as an RGBA PNG (the script's
 /// screenshots). Waits for the GPU.
 pub fn write_png(ctx: &GpuContext, texture: &wgpu::Texture, path: &Path) -> Result<(), Error> {
     let (width, height) = (texture.width(), texture.height());
-    let row = (width * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("axdeform.view.screenshot"),
-        size: u64::from(row * height),
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &staging,
-            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
-        },
-        wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-    );
-    ctx.queue.submit([encoder.finish()]);
-    let (tx, rx) = std::sync::mpsc::channel();
-    staging.map_async(wgpu::MapMode::Read, .., move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.wait()?;
-    rx.recv().map_err(|e| Error::Gpu(e.to_string()))?.map_err(|e| Error::Gpu(e.to_string()))?;
+    let mut rgba = crate::render::read_texture(ctx, texture)?;
     let bgra = matches!(texture.format(), wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
-    let mut rgba = Vec::with_capacity((width * height * 4) as usize);
-    {
-        let mapped = staging.get_mapped_range(..).map_err(|e| Error::Gpu(e.to_string()))?;
-        for y in 0..height as usize {
-            for px in mapped[y * row as usize..][..width as usize * 4].chunks_exact(4) {
-                if bgra {
-                    rgba.extend([px[2], px[1], px[0], 255]);
-                } else {
-                    rgba.extend([px[0], px[1], px[2], 255]);
-                }
-            }
+    for px in rgba.chunks_exact_mut(4) {
+        if bgra {
+            px.swap(0, 2);
         }
+        px[3] = 255;
     }
     crate::mesh::write_atomically(path, |w| crate::render::encode_png(w, width, height, &rgba))
 }

@@ -280,33 +280,36 @@ impl Edit {
             return None;
         }
         let at = list.partition_point(|h| h.t < t);
-        self.checkpoint();
-        let mut rig = self.rig.clone();
-        rig.curves[c].handles.insert(at, Handle::at(t));
-        let explicit = std::mem::replace(&mut self.explicit[c], true);
-        if self.try_rig(scene, rig) {
-            self.selected = Some((c, at));
-            Some(at)
-        } else {
-            self.explicit[c] = explicit;
-            self.undo.pop();
-            None
+        if !self.edit_handles(scene, c, |handles| handles.insert(at, Handle::at(t))) {
+            return None;
         }
+        self.selected = Some((c, at));
+        Some(at)
     }
 
     /// Deletes the selected handle (Delete). Its keys go with it.
     pub fn delete_selected(&mut self, scene: &BoundScene) {
         let Some((c, h)) = self.selected else { return };
-        self.checkpoint();
-        let mut rig = self.rig.clone();
-        rig.curves[c].handles.remove(h);
-        let explicit = std::mem::replace(&mut self.explicit[c], true);
-        if self.try_rig(scene, rig) {
+        if self.edit_handles(scene, c, |handles| {
+            handles.remove(h);
+        }) {
             self.selected = None;
-        } else {
-            self.explicit[c] = explicit;
-            self.undo.pop();
         }
+    }
+
+    /// One undoable change of curve `c`'s handle list: kept, with an undo step, and the curve's
+    /// handles then the user's, when its pose solves; else nothing changes.
+    fn edit_handles(&mut self, scene: &BoundScene, c: usize, change: impl FnOnce(&mut Vec<Handle>)) -> bool {
+        let before = State { rig: self.rig.clone(), explicit: self.explicit.clone() };
+        let mut rig = self.rig.clone();
+        change(&mut rig.curves[c].handles);
+        if !self.try_rig(scene, rig) {
+            return false;
+        }
+        self.undo.push(before);
+        self.redo.clear();
+        self.explicit[c] = true;
+        true
     }
 
     /// Marks curve `c`'s handles as the user's (a saved rig writes them).

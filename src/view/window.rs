@@ -578,8 +578,6 @@ struct Graphics {
     surface_copies: bool,
     ctx: GpuContext,
     engine: GpuEngine,
-    gpu_normals: bool,
-    no_normals: wgpu::Buffer,
     renderer: Renderer,
     egui_ctx: egui::Context,
     egui_state: egui_winit::State,
@@ -679,11 +677,11 @@ impl App {
         surface.configure(&ctx.device, &config);
         let scene = &session.scene;
         let mut engine = GpuEngine::new(&ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
-        let gpu_normals = match engine.set_faces(&session.triangles) {
-            Ok(()) => true,
-            Err(Error::Usage { .. }) => false,
+        // A mesh too large for the normals pass (one storage binding) is drawn flat-shaded.
+        match engine.set_faces(&session.triangles) {
+            Ok(()) | Err(Error::Usage { .. }) => {}
             Err(e) => return Err(e),
-        };
+        }
         let vertex_count = scene.rest_positions.len();
         let renderer = Renderer::new(&ctx, format, vertex_count, &session.triangles);
         let egui_ctx = egui::Context::default();
@@ -709,7 +707,6 @@ impl App {
                 json!({"window": [size.width, size.height], "adapter": ctx.adapter_name(), "camera": camera_json(&camera)}),
             );
         }
-        let no_normals = draw::zero_normals(&ctx, vertex_count);
         self.model = Some(Model {
             camera,
             gizmo_size,
@@ -737,8 +734,6 @@ impl App {
             surface_copies,
             ctx,
             engine,
-            gpu_normals,
-            no_normals,
             renderer,
             egui_ctx,
             egui_state,
@@ -935,7 +930,7 @@ impl App {
         };
         laps.lap("acquire");
         let size = (gfx.config.width, gfx.config.height);
-        let normals = if gfx.gpu_normals { gfx.engine.normals().cloned() } else { Some(gfx.no_normals.clone()) };
+        let normals = gfx.engine.normals().cloned();
         let mut offscreen = None;
         if let Some(frame) = &frame {
             let target = frame.texture.create_view(&Default::default());
