@@ -105,11 +105,14 @@ fn gpu(c: &mut Criterion) {
     engine.run(|e| engine.encode_memory_floor(e)).expect("warm-up compiles the floor pass");
     g.bench_function("memory_floor_1m_vertices", |b| b.iter(|| engine.run(|e| engine.encode_memory_floor(e)).unwrap()));
     engine.pose(&posed).expect("positions restored after the floor pass");
-    // With detection: the deform pass writes the fold bits, the overlap pass runs over the busy
-    // segments' vertices, the broad phase is built from the posed curves on the CPU.
+    // With detection, whole on the GPU: the deform pass writes the fold bits, the overlap pass
+    // runs over the busy segments, then the region and (as far as the pose needs) the face
+    // passes; the broad phase is built from the posed curves on the CPU. Nothing read back.
     engine.set_detection(true, &rig);
+    engine.set_faces(&mesh.triangles).expect("faces");
+    engine.prepare_detection(&det).expect("detection prepared");
     let broad = det.broad_phase(&tables);
-    engine.upload_detection(&det.sections, &broad, &det.work_list(&broad)).expect("detection data");
+    engine.upload_detection(&det.sections, &broad).expect("detection data");
     engine
         .run(|e| {
             engine.encode_deform(e);
@@ -119,14 +122,13 @@ fn gpu(c: &mut Criterion) {
     g.bench_function("deform_and_detect_1m_vertices", |b| {
         b.iter(|| {
             let broad = det.broad_phase(&tables);
-            engine.upload_detection(&det.sections, &broad, &det.work_list(&broad)).unwrap();
+            engine.upload_detection(&det.sections, &broad).unwrap();
             engine
                 .run(|e| {
                     engine.encode_deform(e);
                     engine.encode_detect(e);
                 })
-                .unwrap();
-            black_box(engine.read_flags().unwrap())
+                .unwrap()
         })
     });
     g.bench_function("readback_1m_vertices", |b| b.iter(|| black_box(engine.read_positions().unwrap())));

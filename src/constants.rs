@@ -45,3 +45,33 @@ pub const INSIDE_MARGIN: f32 = 0.015;
 pub const VANISH: f32 = 1e-9;
 /// Below this |c′ × c″| / |c′|³·|c′| a curve counts as straight (`crate::frames::methods::STRAIGHT`).
 pub const STRAIGHT: f32 = 1e-5;
+/// Region bits (`GpuEngine::region`, `wgsl/detect_region.wgsl`): the fold bit as in the flags,
+/// the pose's flagged set (red), within one ring of a seed (the candidates' first ring), and
+/// a vertex of a crossing face.
+pub const REGION_FOLD: u32 = 1;
+pub const REGION_FLAGGED: u32 = 2;
+pub const REGION_NEAR: u32 = 4;
+pub const REGION_CROSSING: u32 = 8;
+/// Which faces the GPU face pass tests (`FaceParams::exact_mode`; `ExactMode`).
+pub const EXACT_NONE: u32 = 0;
+pub const EXACT_CANDIDATES: u32 = 1;
+pub const EXACT_ALL: u32 = 2;
+/// Levels of the face pass's hashed grid: level l has cells of `cell`·2^l, and a face lives at the
+/// smallest level whose cell is at least its box's largest side (`wgsl/shared/face_grid.wgsl`).
+pub const GRID_LEVELS: u32 = 24;
+/// Words of the detection state buffer (counters the passes add to) and of the arguments buffer
+/// the indirect face passes are dispatched from (x, y, z, pad each; `wgsl/detect_args.wgsl`).
+pub const STATE_SEEDS: u32 = 0;
+pub const STATE_TESTED: u32 = 1;
+pub const STATE_PAIRS: u32 = 2;
+pub const STATE_REST_PAIRS: u32 = 3;
+pub const STATE_LEVELS: u32 = 4;
+pub const STATE_RING: u32 = 5;
+pub const STATE_OVERLAPS: u32 = 6;
+pub const STATE_WORDS: u32 = 8;
+pub const ARGS_CLEAR: u32 = 0;
+pub const ARGS_INSERT: u32 = 4;
+pub const ARGS_CROSS: u32 = 8;
+pub const ARGS_RING: u32 = 12;
+pub const ARGS_INSIDE: u32 = 16;
+pub const ARGS_WORDS: u32 = 20;

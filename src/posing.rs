@@ -209,16 +209,33 @@ fn pose_gpu(
         ctx.checked("normals", || engine.run(|e| engine.encode_normals(e)))?;
         timings.insert("normals".to_owned(), ms(clock));
     }
+    // Detection whole on the GPU where the face pass fits the adapter (else the flags are
+    // finished on the CPU, said).
+    let mut on_gpu = false;
+    if let Some(d) = detector {
+        let clock = Instant::now();
+        match engine.prepare_detection(d) {
+            Ok(()) => on_gpu = true,
+            Err(e @ Error::Usage { .. }) => notes.push(format!("{e}")),
+            Err(e) => return Err(e),
+        }
+        timings.insert("detect_prepare".to_owned(), ms(clock));
+    }
     let mut flags = None;
+    let mut detection = None;
     if let Some(d) = detector {
         let clock = Instant::now();
         // The broad phase reads the posed curves on the CPU (O(samples), the same lists the CPU
-        // path uses); the per-vertex pass (either global criterion) runs on the GPU.
+        // path uses); the rest runs on the GPU.
         let (_, tables) = scene.pose(&scene.rig)?;
         let broad = d.broad_phase(&tables);
-        engine.upload_detection(&d.sections, &broad, &d.work_list(&broad))?;
+        engine.upload_detection(&d.sections, &broad)?;
         ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
-        flags = Some(engine.read_flags()?);
+        if on_gpu {
+            detection = Some(engine.read_detection()?);
+        } else {
+            flags = Some(engine.read_flags()?);
+        }
         timings.insert("detect".to_owned(), ms(clock));
     }
     let clock = Instant::now();
@@ -230,15 +247,11 @@ fn pose_gpu(
         cpu_normals(&positions, triangles)
     };
     timings.insert("readback".to_owned(), ms(clock));
-    let detection = match (detector, flags) {
-        (Some(d), Some(flags)) => {
-            let clock = Instant::now();
-            let found = d.finish(&flags, &positions);
-            *timings.entry("detect".to_owned()).or_default() += ms(clock);
-            Some(found)
-        }
-        _ => None,
-    };
+    if let (Some(d), Some(flags)) = (detector, flags) {
+        let clock = Instant::now();
+        detection = Some(d.finish(&flags, &positions));
+        *timings.entry("detect".to_owned()).or_default() += ms(clock);
+    }
     Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, normals, detection })
 }
 

@@ -63,8 +63,8 @@ fn thesis_scenes_score_against_the_oracle() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// One pose on the GPU with detection on: frames, deform (with the fold bits), the overlap pass;
-/// the flags back.
+/// One pose on the GPU with detection on, whole: frames, deform (with the fold bits), the
+/// overlap pass, the region and the face passes; the flags back.
 fn gpu_flags(
     engine: &mut axdeform::gpu::GpuEngine,
     scene: &BoundScene,
@@ -72,8 +72,12 @@ fn gpu_flags(
     broad: &axdeform::detect::broad::BroadPhase,
 ) -> Vec<u32> {
     engine.set_detection(true, &scene.rig);
+    if !engine.detection_prepared() {
+        engine.set_faces(&detector.triangles).unwrap();
+        engine.prepare_detection(detector).unwrap();
+    }
     engine.upload_pose(&axdeform::pose::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
-    engine.upload_detection(&detector.sections, broad, &detector.work_list(broad)).unwrap();
+    engine.upload_detection(&detector.sections, broad).unwrap();
     engine
         .run(|e| {
             engine.encode_frames(e);
@@ -125,29 +129,19 @@ fn gpu_flags_match_cpu_on_every_scene() {
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
         let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
         let uncertain = cpu.len() - same_flags(&cpu, &gpu, name);
-        // The GPU's dilation of its own flags is the CPU's `surface::dilate` of them, exactly.
-        use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP};
-        engine.set_faces(&s.mesh.triangles).unwrap();
-        engine.run(|e| engine.encode_dilate(e)).unwrap();
-        let region = engine.read_region().unwrap();
-        let overlaps: Vec<u32> = (0..gpu.len() as u32).filter(|&i| gpu[i as usize] & FLAG_OVERLAP != 0).collect();
-        let adjacency = axdeform::detect::surface::Adjacency::new(gpu.len(), &s.mesh.triangles);
-        let grown = axdeform::detect::surface::dilate(&adjacency, &s.mesh.triangles, &overlaps);
-        for (i, &r) in region.iter().enumerate() {
-            let want = (gpu[i] & FLAG_FOLD) | if grown.binary_search(&(i as u32)).is_ok() { FLAG_OVERLAP } else { 0 };
-            assert_eq!(r, want, "{name}: region of vertex {i}");
-        }
-        assert!(uncertain * 20 < cpu.len(), "{}: {uncertain} uncertain vertices", name);
+        // The rest of detection on the GPU is the CPU's finish of the GPU's flags and positions.
         let positions: Vec<glam::DVec3> = engine
             .read_positions()
             .unwrap()
             .iter()
             .map(|p| glam::DVec3::new(p[0].into(), p[1].into(), p[2].into()))
             .collect();
+        let marginal = crate::common::assert_gpu_detection(name, &engine, &detector, &gpu);
+        assert!(uncertain * 20 < cpu.len(), "{}: {uncertain} uncertain vertices", name);
         let (on_gpu, on_cpu) = (detector.finish(&gpu, &positions), detector.finish(&cpu, &cpu_positions));
         let differ = on_gpu.flagged.iter().filter(|v| on_cpu.flagged.binary_search(v).is_err()).count()
             + on_cpu.flagged.iter().filter(|v| on_gpu.flagged.binary_search(v).is_err()).count();
-        println!("{}: {uncertain} uncertain, {differ} finished flags differ", name);
+        println!("{}: {uncertain} uncertain, {marginal} marginal pairs, {differ} finished flags differ", name);
         assert!(differ <= 2 * uncertain + on_cpu.flagged.len() / 100, "{}: {differ} finished flags differ", name);
     }
 }
@@ -391,6 +385,7 @@ fn gpu_overlap_flags_match_cpu_on_random_rigs() {
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
         let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
         let same = same_flags(&cpu, &gpu, &format!("rig {n} ({criterion})"));
+        crate::common::assert_gpu_detection(&format!("rig {n} ({criterion})"), &engine, &detector, &gpu);
         let uncertain = cpu.len() - same;
         compared += same;
         assert!(uncertain * 10 < cpu.len(), "rig {n} ({criterion}): {uncertain} uncertain");
@@ -446,14 +441,15 @@ fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
     let positions = scene.deform_cpu(&tables);
     let detector = Detector::of_scene(&scene, &s.mesh.triangles);
     let broad = detector.broad_phase(&tables);
-    let work = detector.work_list(&broad);
-    assert!(broad.candidates.len() + work.len() > 64 * 63, "the buffer must grow");
+    let busy = broad.offsets.windows(2).filter(|w| w[1] > w[0]).count();
+    assert!(broad.candidates.len() + busy > 9 * 63, "the buffer must grow");
     let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
     let mut engine =
         GpuEngine::with_chunk_limit(ctx, &scene.rig, &scene.bindings, &scene.rest_positions, 1024).unwrap();
     assert!(engine.chunk_count() >= 3);
     let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
     same_flags(&cpu, &gpu, "chunked");
+    crate::common::assert_gpu_detection("chunked", &engine, &detector, &gpu);
     let overlaps = gpu.iter().filter(|&&g| g & FLAG_OVERLAP != 0).count();
     assert!(overlaps > 500, "{overlaps}");
 }

@@ -104,7 +104,29 @@ fn gpu_layouts_match_wgsl() {
                 candidates_offset,
                 work_offset,
                 work_count,
-                global_criterion
+                global_criterion,
+                segment_offsets,
+                segment_vertices,
+                radii_offset,
+                _pad0
+            ),
+        ),
+        (
+            "FaceParams",
+            rust_layout!(
+                GpuFaceParams,
+                vertex_count,
+                face_count,
+                heads_mask,
+                exact_mode,
+                dilate,
+                closed,
+                pairs_capacity,
+                max_groups,
+                cell,
+                face_zone,
+                vertex_zone,
+                _pad0
             ),
         ),
     ];

@@ -2,15 +2,15 @@
 // (read that file's docs for the criterion), or under `global_criterion: "thesis"` the thesis's
 // plane-pair test, twin of `thesis_flag` in `src/detect/thesis.rs`. Runs after the deform pass with detection on (it
 // reads the deformed positions and the fold bits deform wrote) and ORs bit 1 = overlap into the
-// vertex's flags. It runs only over the work list, the vertices of segments that are not clean:
-// on an ordinary pose that list is empty and the pass is not dispatched.
-// Dilation and the exact face pass follow on the CPU.
+// vertex's flags. It runs only over the segments that are not clean, one workgroup each: on an
+// ordinary pose there are none and the pass is not dispatched. The region and the exact face
+// pass follow on the GPU (wgsl/detect_region.wgsl, wgsl/detect_faces.wgsl).
 
 // `INSIDE_MARGIN` in src/detect/winding.rs.
 const TAU: f32 = 6.28318530717959;
 
 fn radius_knot(ci: u32, k: u32, j: u32) -> f32 {
-    return bitcast<f32>(detect_data[(ci * (params.segments_per_curve + 1u) + k) * KNOTS + j]);
+    return bitcast<f32>(detect_data[params.radii_offset + (ci * (params.segments_per_curve + 1u) + k) * KNOTS + j]);
 }
 
 // `Sections::radius_at`.
@@ -288,28 +288,38 @@ fn thesis_flag(b: Binding, p: vec3<f32>) -> bool {
     return false;
 }
 
+// One vertex's overlap test.
+fn test_vertex(i: u32) {
+    let b = bindings[i];
+    let p = vec3<f32>(deformed[3u * i], deformed[3u * i + 1u], deformed[3u * i + 2u]);
+    if params.global_criterion == GLOBAL_THESIS {
+        if thesis_flag(b, p) {
+            flags[i] |= FLAG_OVERLAP;
+        }
+        return;
+    }
+    let folded = fold_measure(b, lcf_at(b.curve, b.t), fold_terms(b.curve, b.t), CRITERION_PRINCIPAL_NORMAL) >= 1.0;
+    if overlaps(b, p, folded) {
+        flags[i] |= FLAG_OVERLAP;
+    }
+}
+
+// One workgroup a busy segment: its invocations share the segment's vertices (this chunk's,
+// from the CSR the engine uploaded once), so the CPU lists segments, never vertices.
 @compute @workgroup_size(WG_SIZE)
 fn main(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let w = invocation_index(wid, nwg, lid);
+    let w = wid.y * nwg.x + wid.x;
     if w >= params.work_count {
         return;
     }
-    let i = detect_data[params.work_offset + w];
-    let b = bindings[i];
-    let p_thesis = vec3<f32>(deformed[3u * i], deformed[3u * i + 1u], deformed[3u * i + 2u]);
-    if params.global_criterion == GLOBAL_THESIS {
-        if thesis_flag(b, p_thesis) {
-            flags[i] |= FLAG_OVERLAP;
-        }
-        return;
-    }
-    let folded = fold_measure(b, lcf_at(b.curve, b.t), fold_terms(b.curve, b.t), CRITERION_PRINCIPAL_NORMAL) >= 1.0;
-    let p = vec3<f32>(deformed[3u * i], deformed[3u * i + 1u], deformed[3u * i + 2u]);
-    if overlaps(b, p, folded) {
-        flags[i] |= FLAG_OVERLAP;
+    let g = detect_data[params.work_offset + w];
+    let first = detect_data[params.segment_offsets + g];
+    let last = detect_data[params.segment_offsets + g + 1u];
+    for (var n = first + lid; n < last; n += WG_SIZE) {
+        test_vertex(detect_data[params.segment_vertices + n]);
     }
 }

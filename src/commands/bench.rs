@@ -170,10 +170,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
             stages.insert(name.to_owned(), stage(median(times.clone()), n));
         }
     }
-    notes.push(
-        "detection on: deform also writes the fold bit; detect = broad phase (CPU, per curve sample) + the overlap pass over busy segments' vertices + flags back + face passes on what was flagged"
-            .to_owned(),
-    );
+    notes.push(format!("detection on: deform also writes the fold bit; {}", timed.detect_note));
     Ok(BenchReport {
         vertices: n,
         frames,
@@ -209,6 +206,8 @@ struct Timed {
     ceiling_source: String,
     /// Bytes a vertex moves in the deform stage as this backend runs it.
     bytes_per_vertex: u64,
+    /// What the detect stage's time holds.
+    detect_note: String,
 }
 
 fn bench_gpu(
@@ -241,16 +240,17 @@ fn bench_gpu(
     // Warm-up: the first dispatch of each pipeline compiles it (lavapipe JITs there).
     engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables)?)?;
     engine.run(|e| draw.encode(e, engine.positions(), &normals))?;
+    // Detection whole on the GPU: what stays fixed uploaded once (timed as upload).
+    let clock = Instant::now();
+    let (whole, detect_note) = match engine.prepare_detection(detector) {
+        Ok(()) => (true, "detect = broad phase (CPU, per curve sample) + every pass on the GPU: overlap over busy segments, region, face passes as far as the pose needs them; nothing read back".to_owned()),
+        Err(e @ Error::Usage { .. }) => (false, format!("{e}; detect = broad phase + overlap pass on the GPU + flags back + face passes on the CPU")),
+        Err(e) => return Err(e),
+    };
+    let upload_ms = upload_ms + clock.elapsed().as_secs_f64() * 1e3;
     {
         let (_, tables) = scene.pose(&scene.rig)?;
-        let broad = detector.broad_phase(&tables);
-        let mut work = detector.work_list(&broad);
-        // One vertex is enough to compile the overlap pass.
-        work.truncate(1);
-        if work.is_empty() {
-            work.push(0);
-        }
-        engine.upload_detection(&detector.sections, &broad, &work)?;
+        engine.upload_detection(&detector.sections, &detector.broad_phase(&tables))?;
         engine.run(|e| engine.encode_detect(e))?;
     }
     for f in 0..frames {
@@ -266,24 +266,29 @@ fn bench_gpu(
         let clock = Instant::now();
         ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
         let b = clock.elapsed().as_secs_f64() * 1e3;
-        // Detect: the broad phase from the posed curves (CPU, per curve sample), the
-        // per-vertex pass, the flags back, and the face passes on what was flagged.
+        // Detect: the broad phase from the posed curves (CPU, per curve sample), then every
+        // pass on the GPU (overlap, region, the face passes as far as the pose needs them);
+        // nothing read back (an app draws the region; `read_detection` reads it when asked).
         let clock = Instant::now();
         let (_, tables) = scene.pose(&posed_rig)?;
         let broad = detector.broad_phase(&tables);
-        engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad))?;
+        engine.upload_detection(&detector.sections, &broad)?;
         ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
-        let flags = engine.read_flags()?;
-        let mut d = clock.elapsed().as_secs_f64() * 1e3;
-        let clock = Instant::now();
-        let positions = engine.read_positions()?;
-        t_readback.push(clock.elapsed().as_secs_f64() * 1e3);
-        let clock = Instant::now();
-        if flags.iter().any(|&f| f != 0) {
-            let p: Vec<DVec3> = positions.iter().map(|q| DVec3::new(q[0].into(), q[1].into(), q[2].into())).collect();
-            std::hint::black_box(detector.finish(&flags, &p));
+        if !whole {
+            let flags = engine.read_flags()?;
+            if flags.iter().any(|&f| f != 0) {
+                let p: Vec<DVec3> = engine
+                    .read_positions()?
+                    .iter()
+                    .map(|q| DVec3::new(q[0].into(), q[1].into(), q[2].into()))
+                    .collect();
+                std::hint::black_box(detector.finish(&flags, &p));
+            }
         }
-        d += clock.elapsed().as_secs_f64() * 1e3;
+        let d = clock.elapsed().as_secs_f64() * 1e3;
+        let clock = Instant::now();
+        std::hint::black_box(engine.read_positions()?);
+        t_readback.push(clock.elapsed().as_secs_f64() * 1e3);
         let clock = Instant::now();
         ctx.checked("normals", || engine.run(|e| engine.encode_normals(e)))?;
         t_normals.push(clock.elapsed().as_secs_f64() * 1e3);
@@ -296,8 +301,8 @@ fn bench_gpu(
         t_pose.push(a + b + d);
     }
     // Real-time frames: each pose recorded with its normals and its draw into one command
-    // buffer, submitted and waited for, nothing read back (detection off), then with detection
-    // (its flags back, for the CPU's finish).
+    // buffer, submitted and waited for, nothing read back: without detection, then with it
+    // (whole on the GPU; the region stays there for the draw).
     for detect in [false, true] {
         engine.set_detection(detect, &scene.rig);
         for f in 0..frames {
@@ -306,8 +311,7 @@ fn bench_gpu(
             let posed = hierarchy::resolve(&posed_rig, &scene.rest_tables)?;
             if detect {
                 let (_, tables) = scene.pose(&posed_rig)?;
-                let broad = detector.broad_phase(&tables);
-                engine.upload_detection(&detector.sections, &broad, &detector.work_list(&broad))?;
+                engine.upload_detection(&detector.sections, &detector.broad_phase(&tables))?;
             }
             ctx.checked("frame", || {
                 let mut encoder = ctx.device.create_command_encoder(&Default::default());
@@ -319,17 +323,6 @@ fn bench_gpu(
                 ctx.queue.submit([encoder.finish()]);
                 ctx.wait()
             })?;
-            if detect {
-                let flags = engine.read_flags()?;
-                if flags.iter().any(|&f| f != 0) {
-                    let p: Vec<DVec3> = engine
-                        .read_positions()?
-                        .iter()
-                        .map(|q| DVec3::new(q[0].into(), q[1].into(), q[2].into()))
-                        .collect();
-                    std::hint::black_box(detector.finish(&flags, &p));
-                }
-            }
             let ms = clock.elapsed().as_secs_f64() * 1e3;
             if detect { t_frame_detect.push(ms) } else { t_frame.push(ms) }
         }
@@ -357,6 +350,7 @@ fn bench_gpu(
         bandwidth,
         ceiling_source,
         bytes_per_vertex: engine.deform_bytes_per_vertex().round() as u64,
+        detect_note,
     })
 }
 
@@ -409,6 +403,7 @@ fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, fr
         bandwidth: host_bandwidth_gbs(),
         ceiling_source: "host copy, all cores".to_owned(),
         bytes_per_vertex: DEFORM_BYTES_PER_VERTEX,
+        detect_note: "detect = the whole of detection on the CPU (rayon)".to_owned(),
     })
 }
 

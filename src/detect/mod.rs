@@ -65,6 +65,8 @@ pub struct Detector {
     /// Whether the mesh is closed (every edge shared by two faces): then "inside another part"
     /// is defined, and the neighbours of crossing faces are tested for it.
     closed: bool,
+    /// The rest mesh's mean edge length (the GPU face pass's grid cell).
+    mean_edge: f64,
 }
 
 /// What runs into itself at rest (parts pushed into others when the mesh was made: eyes, limbs).
@@ -79,6 +81,14 @@ pub struct RestContacts {
     /// the pose adds.
     pub zone_faces: Vec<u32>,
     pub zone_vertices: Vec<u32>,
+}
+
+/// The exact pass of one pose: how many faces it tested, the crossing pairs the pose makes
+/// (sorted), and whether any crossed before the rest's were left out.
+struct PosePairs {
+    tested: usize,
+    pairs: Vec<(u32, u32)>,
+    any: bool,
 }
 
 /// The result of detection on one pose.
@@ -152,6 +162,7 @@ impl Detector {
             rest_overlaps: Vec::new(),
             rest: std::sync::OnceLock::new(),
             closed: oracle::is_closed(triangles),
+            mean_edge: edge,
         };
         // The overlap test on the rest pose (per vertex, as a pose's).
         if settings.global && !rest_tables.is_empty() {
@@ -161,6 +172,30 @@ impl Detector {
                 (0..flags.len() as u32).filter(|&i| flags[i as usize] & FLAG_OVERLAP != 0).collect();
         }
         detector
+    }
+
+    /// Curve segments (curves × (samples − 1)).
+    #[must_use]
+    pub fn segment_count(&self) -> usize {
+        self.segment_offsets.len() - 1
+    }
+
+    /// The vertices (influence weight 1) bound to segment `g`, sorted.
+    #[must_use]
+    pub fn segment_vertices(&self, g: usize) -> &[u32] {
+        &self.segment_vertices[self.segment_offsets[g] as usize..self.segment_offsets[g + 1] as usize]
+    }
+
+    /// Whether every edge of the mesh is shared by two faces.
+    #[must_use]
+    pub fn is_closed(&self) -> bool {
+        self.closed
+    }
+
+    /// The rest mesh's mean edge length.
+    #[must_use]
+    pub fn mean_edge(&self) -> f64 {
+        self.mean_edge
     }
 
     /// What runs into itself at rest (built on first use).
@@ -183,26 +218,6 @@ impl Detector {
             };
             RestContacts { pairs, zone_faces, zone_vertices }
         })
-    }
-
-    /// The vertices the overlap pass must visit on a pose: those of segments that are not clean
-    /// (sorted). Empty on ordinary poses, and always when the global test is off. (The same list
-    /// serves both global criteria: a vertex whose segment has no candidate is clean in both.)
-    #[must_use]
-    pub fn work_list(&self, broad: &BroadPhase) -> Vec<u32> {
-        if !self.settings.global {
-            return Vec::new();
-        }
-        let mut work: Vec<u32> = (0..broad.offsets.len() - 1)
-            .filter(|&g| broad.offsets[g + 1] > broad.offsets[g])
-            .flat_map(|g| {
-                self.segment_vertices[self.segment_offsets[g] as usize..self.segment_offsets[g + 1] as usize]
-                    .iter()
-                    .copied()
-            })
-            .collect();
-        work.sort_unstable();
-        work
     }
 
     /// The broad phase of one pose (from the posed CPU tables; shared by both backends).
@@ -306,24 +321,9 @@ impl Detector {
             return Detection { flagged: overlaps.clone(), folds, overlaps, ..found };
         }
         let mut flagged = surface::dilate(&self.adjacency, &self.triangles, &overlaps);
-        let tested: Vec<u32> = match (exact_pass, self.settings.exact) {
-            (false, _) => Vec::new(),
-            (true, ExactMode::All) => (0..self.triangles.len() as u32).collect(),
-            (true, ExactMode::Candidates) => {
-                let mut seeds = overlaps.clone();
-                seeds.extend_from_slice(&folds);
-                seeds.sort_unstable();
-                seeds.dedup();
-                surface::candidate_faces(&self.adjacency, &self.triangles, &seeds)
-            }
-        };
-        let mut pairs =
-            if tested.is_empty() { Vec::new() } else { faces::crossing_pairs(positions, &self.triangles, &tested) };
-        if !pairs.is_empty() {
-            let rest = self.rest_contacts();
-            let zone = |f: u32| rest.zone_faces.binary_search(&f).is_ok();
-            pairs.retain(|&(a, b)| !(zone(a) && zone(b)));
-            found.rest_crossing_faces = Some(rest.pairs.len());
+        let PosePairs { tested, pairs, any } = self.pose_pairs(&overlaps, &folds, positions, exact_pass);
+        if any {
+            found.rest_crossing_faces = Some(self.rest_contacts().pairs.len());
         }
         let crossing = surface::vertices_of_pairs(&self.triangles, &pairs);
         flagged.extend_from_slice(&crossing);
@@ -345,9 +345,52 @@ impl Detector {
             flagged.extend(inside);
             flagged.sort_unstable();
         }
-        found.exact_faces = tested.len();
+        found.exact_faces = tested;
         found.crossing_faces = pairs.len();
         Detection { folds, overlaps, flagged, ..found }
+    }
+
+    /// The exact pass of a pose: the faces it tests (candidates within two rings of the counted
+    /// overlaps and the folds, or all), and the crossing pairs among them that are not the
+    /// rest's (both faces in its contact zone), sorted; with whether any crossing was found
+    /// before that filter.
+    fn pose_pairs(&self, overlaps: &[u32], folds: &[u32], positions: &[DVec3], exact_pass: bool) -> PosePairs {
+        let tested: Vec<u32> = match (exact_pass, self.settings.exact) {
+            (false, _) => Vec::new(),
+            (true, ExactMode::All) => (0..self.triangles.len() as u32).collect(),
+            (true, ExactMode::Candidates) => {
+                let mut seeds = overlaps.to_vec();
+                seeds.extend_from_slice(folds);
+                seeds.sort_unstable();
+                seeds.dedup();
+                surface::candidate_faces(&self.adjacency, &self.triangles, &seeds)
+            }
+        };
+        let mut pairs =
+            if tested.is_empty() { Vec::new() } else { faces::crossing_pairs(positions, &self.triangles, &tested) };
+        let any = !pairs.is_empty();
+        if any {
+            let rest = self.rest_contacts();
+            let zone = |f: u32| rest.zone_faces.binary_search(&f).is_ok();
+            pairs.retain(|&(a, b)| !(zone(a) && zone(b)));
+        }
+        PosePairs { tested: tested.len(), pairs, any }
+    }
+
+    /// The crossing face pairs the exact pass of [`Detector::finish`] finds on a pose (the pose's,
+    /// not the rest's), sorted: what `GpuEngine::read_crossing_pairs` reads from the GPU's.
+    #[must_use]
+    pub fn crossing_pairs(&self, flags: &[u32], positions: &[DVec3]) -> Vec<(u32, u32)> {
+        if !self.settings.global || self.settings.global_criterion == GlobalCriterion::Thesis {
+            return Vec::new();
+        }
+        let with = |bit: u32| (0..flags.len() as u32).filter(|&i| flags[i as usize] & bit != 0).collect::<Vec<_>>();
+        let mut overlaps = with(FLAG_OVERLAP);
+        if !overlaps.is_empty() {
+            let rest = self.rest_contacts();
+            overlaps.retain(|v| rest.zone_vertices.binary_search(v).is_err());
+        }
+        self.pose_pairs(&overlaps, &with(FLAG_FOLD), positions, true).pairs
     }
 
     /// The whole of detection on the CPU.

@@ -48,7 +48,14 @@ pub struct Pipelines {
     pub deform_listed: Stage,
     pub detect_overlap: Stage,
     pub normals: Stage,
-    pub dilate: Stage,
+    /// Detection's region pass in its two phases (seed count, region): `wgsl/detect_region.wgsl`.
+    pub region: [Stage; 2],
+    /// The face passes' dispatch arguments, four steps (`wgsl/detect_args.wgsl`).
+    pub args: [Stage; 4],
+    /// The exact face pass: clear, insert, cross (`wgsl/detect_faces.wgsl`).
+    pub faces: [Stage; 3],
+    /// The inside test around crossing faces: ring, winding (`wgsl/detect_inside.wgsl`).
+    pub inside: [Stage; 2],
 }
 
 /// Bindings of `wgsl/frames.wgsl`: params, curves, ctrl, knots, samples.
@@ -74,8 +81,35 @@ pub const LISTED_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
 ];
 
-/// Bindings of `wgsl/dilate.wgsl`: params, flags, offsets, ring, region.
-pub const DILATE_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
+/// Bindings of `wgsl/detect_region.wgsl`: params, flags, offsets, ring, mesh, state, region.
+pub const REGION_SLOTS: &[Slot] =
+    &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite, Slot::ReadWrite];
+/// Bindings of `wgsl/detect_args.wgsl`: params, state, args.
+pub const ARGS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadWrite];
+/// Bindings of `wgsl/detect_faces.wgsl`: params, positions, mesh, region, state, heads, lists,
+/// pairs.
+pub const FACES_SLOTS: &[Slot] = &[
+    Slot::Uniform,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadWrite,
+    Slot::ReadWrite,
+    Slot::ReadWrite,
+    Slot::ReadWrite,
+    Slot::ReadWrite,
+];
+/// Bindings of `wgsl/detect_inside.wgsl`: params, positions, mesh, offsets, ring, region, state,
+/// lists.
+pub const INSIDE_SLOTS: &[Slot] = &[
+    Slot::Uniform,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadWrite,
+    Slot::ReadWrite,
+    Slot::ReadWrite,
+];
 /// Bindings of `wgsl/normals.wgsl`: params, positions, offsets, ring, normals.
 pub const NORMALS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
 
@@ -124,7 +158,27 @@ impl Pipelines {
             deform_listed: Stage::new(device, "axdeform.deform_listed", shaders::DEFORM_LISTED, LISTED_SLOTS),
             detect_overlap: Stage::new(device, "axdeform.detect_overlap", shaders::DETECT_OVERLAP, DETECT_SLOTS),
             normals: Stage::new(device, "axdeform.normals", shaders::NORMALS, NORMALS_SLOTS),
-            dilate: Stage::new(device, "axdeform.dilate", shaders::DILATE, DILATE_SLOTS),
+            region: [0, 1].map(|phase| {
+                let label = ["axdeform.detect_seeds", "axdeform.detect_region"][phase];
+                Stage::with_constants(device, label, shaders::DETECT_REGION, REGION_SLOTS, &[("PHASE", phase as f64)])
+            }),
+            args: [0, 1, 2, 3].map(|step| {
+                Stage::with_constants(
+                    device,
+                    "axdeform.detect_args",
+                    shaders::DETECT_ARGS,
+                    ARGS_SLOTS,
+                    &[("STEP", f64::from(step))],
+                )
+            }),
+            faces: [0, 1, 2].map(|phase| {
+                let label = ["axdeform.faces_clear", "axdeform.faces_insert", "axdeform.faces_cross"][phase];
+                Stage::with_constants(device, label, shaders::DETECT_FACES, FACES_SLOTS, &[("PHASE", phase as f64)])
+            }),
+            inside: [0, 1].map(|phase| {
+                let label = ["axdeform.inside_ring", "axdeform.inside_winding"][phase];
+                Stage::with_constants(device, label, shaders::DETECT_INSIDE, INSIDE_SLOTS, &[("PHASE", phase as f64)])
+            }),
         }
     }
 

@@ -161,9 +161,35 @@ pub struct GpuDetectParams {
     pub work_count: u32,
     /// `GLOBAL_*` (winding count or the thesis's test).
     pub global_criterion: u32,
+    /// The chunk's vertices by segment (CSR in `detect_data`): offsets, then vertices.
+    pub segment_offsets: u32,
+    pub segment_vertices: u32,
+    /// Where the sections' radii start in `detect_data`.
+    pub radii_offset: u32,
+    pub _pad0: u32,
 }
 
-const _: () = assert!(size_of::<GpuDetectParams>() == 48);
+/// Mirrors `FaceParams` (the region and face passes of detection).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuFaceParams {
+    pub vertex_count: u32,
+    pub face_count: u32,
+    pub heads_mask: u32,
+    /// `EXACT_*`.
+    pub exact_mode: u32,
+    pub dilate: u32,
+    pub closed: u32,
+    pub pairs_capacity: u32,
+    pub max_groups: u32,
+    pub cell: f32,
+    pub face_zone: u32,
+    pub vertex_zone: u32,
+    pub _pad0: u32,
+}
+
+const _: () = assert!(size_of::<GpuDetectParams>() == 64);
+const _: () = assert!(size_of::<GpuFaceParams>() == 48);
 const _: () = assert!(size_of::<GpuCurve>() == 96);
 const _: () = assert!(size_of::<GpuSample>() == 112);
 const _: () = assert!(size_of::<GpuSpan>() == 192);

@@ -92,8 +92,23 @@ struct Settled {
 /// Reads in flight for a settling pose.
 struct Settling {
     generation: u64,
-    flags: crate::gpu::engine::PendingRead<u32>,
-    positions: crate::gpu::engine::PendingRead<[f32; 3]>,
+    reads: Reads,
+}
+
+/// What a still pose's detection is read from: the engine's own result (detection whole on the
+/// GPU), or the flags and positions for the CPU's finish (a mesh too large for the face passes).
+enum Reads {
+    Whole(crate::gpu::engine::PendingDetection),
+    Flags { flags: crate::gpu::engine::PendingRead<u32>, positions: crate::gpu::engine::PendingRead<[f32; 3]> },
+}
+
+/// Prepares the engine's detection: true when it runs whole on the GPU.
+fn prepare_detection(engine: &mut GpuEngine, detector: &Detector) -> Result<bool, Error> {
+    match engine.prepare_detection(detector) {
+        Ok(()) => Ok(true),
+        Err(Error::Usage { .. }) => Ok(false),
+        Err(e) => Err(e),
+    }
 }
 
 /// What a script step asks of the frame it runs in.
@@ -586,6 +601,8 @@ struct Graphics {
     uploaded: Option<u64>,
     in_flight: Option<wgpu::SubmissionIndex>,
     settling: Option<Settling>,
+    /// Whether detection runs whole on the GPU (else its flags are finished on the CPU).
+    whole_detection: bool,
 }
 
 struct App {
@@ -699,8 +716,10 @@ impl App {
         let camera = Camera::framing(session.bounds.0, session.bounds.1, view);
         let gizmo_size = draw::gizmo_size((session.bounds.1 - session.bounds.0).length());
         let detector = session.options.detect.then(|| Detector::of_scene(&session.scene, &session.triangles));
-        if detector.is_some() {
+        let mut whole_detection = false;
+        if let Some(d) = &detector {
             engine.set_detection(true, &session.scene.rig);
+            whole_detection = prepare_detection(&mut engine, d)?;
         }
         if session.script.is_some() {
             log(
@@ -741,6 +760,7 @@ impl App {
             uploaded: None,
             in_flight: None,
             settling: None,
+            whole_detection,
         });
         Ok(())
     }
@@ -870,7 +890,9 @@ impl App {
         if model.detect_changed {
             model.detect_changed = false;
             if model.detect_on && model.detector.is_none() {
-                model.detector = Some(Detector::of_scene(&model.session.scene, &model.session.triangles));
+                let d = Detector::of_scene(&model.session.scene, &model.session.triangles);
+                gfx.whole_detection = prepare_detection(&mut gfx.engine, &d)?;
+                model.detector = Some(d);
             }
             let rig = model.session.scene.rig.clone();
             gfx.engine.set_detection(model.detect_on, &rig);
@@ -884,10 +906,9 @@ impl App {
             gfx.engine.encode_pose(&mut encoder, &edit.posed)?;
             if let (true, Some(d)) = (model.detect_on, &model.detector) {
                 let broad = d.broad_phase(&edit.tables);
-                gfx.engine.upload_detection(&d.sections, &broad, &d.work_list(&broad))?;
+                gfx.engine.upload_detection(&d.sections, &broad)?;
+                // The live colours: the region, whole on the GPU.
                 gfx.engine.encode_detect(&mut encoder);
-                // The live colours: the overlap flags grown by one face ring on the GPU.
-                gfx.engine.encode_dilate(&mut encoder);
             }
             gfx.uploaded = Some(edit.generation);
         }
@@ -1079,20 +1100,29 @@ fn settle(gfx: &mut Graphics, model: &mut Model) -> Result<(), Error> {
         gfx.settling = None;
     }
     if still && !done && gfx.settling.is_none() {
-        gfx.settling = Some(Settling {
-            generation,
-            flags: gfx.engine.read_flags_async(),
-            positions: gfx.engine.read_positions_async(),
-        });
+        let reads = if gfx.whole_detection {
+            Reads::Whole(gfx.engine.read_detection_async()?)
+        } else {
+            Reads::Flags { flags: gfx.engine.read_flags_async(), positions: gfx.engine.read_positions_async() }
+        };
+        gfx.settling = Some(Settling { generation, reads });
         return Ok(());
     }
     let Some(s) = &gfx.settling else { return Ok(()) };
-    let (Some(flags), Some(positions)) = (s.flags.poll(), s.positions.poll()) else { return Ok(()) };
+    let detection = match &s.reads {
+        Reads::Whole(pending) => {
+            let Some(found) = pending.poll(&gfx.engine) else { return Ok(()) };
+            found?
+        }
+        Reads::Flags { flags, positions } => {
+            let (Some(flags), Some(positions)) = (flags.poll(), positions.poll()) else { return Ok(()) };
+            let positions: Vec<DVec3> =
+                positions?.iter().map(|p| DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))).collect();
+            d.finish(&flags?, &positions)
+        }
+    };
     gfx.settling = None;
-    let positions: Vec<DVec3> =
-        positions?.iter().map(|p| DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))).collect();
-    let detection = d.finish(&flags?, &positions);
-    gfx.renderer.set_settled(positions.len(), &detection.flagged, &detection.folds);
+    gfx.renderer.set_settled(model.session.scene.rest_positions.len(), &detection.flagged, &detection.folds);
     if model.session.script.is_some() {
         log(
             json!({"detection": {"generation": generation, "flagged": detection.flagged.len(), "folds": detection.folds.len()}}),

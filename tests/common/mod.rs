@@ -168,3 +168,75 @@ pub fn library_detection(mesh: &axdeform::mesh::Mesh, rig_json: &str) -> axdefor
     let positions = scene.deform_cpu(&tables);
     axdeform::detect::Detector::of_scene(&scene, &mesh.triangles).detect_cpu(&scene.bindings, &tables, &positions)
 }
+
+/// Whether faces `a` and `b` decide their crossing within rounding: some jitter of their corners
+/// by 1e-5 of the faces' size flips `faces_cross` (f32 on the GPU, f64 on the CPU, may then
+/// differ).
+pub fn crossing_is_marginal(positions: &[DVec3], triangles: &[[u32; 3]], a: u32, b: u32) -> bool {
+    use axdeform::detect::faces::faces_cross;
+    let (fa, fb) = (triangles[a as usize], triangles[b as usize]);
+    let base = faces_cross(positions, fa, fb);
+    let corners: Vec<u32> = fa.iter().chain(&fb).copied().collect();
+    let size =
+        corners.iter().map(|&v| (positions[v as usize] - positions[corners[0] as usize]).length()).fold(0.0, f64::max);
+    let mut rng = Rng(u64::from(a) * 7919 + u64::from(b));
+    (0..64).any(|_| {
+        let mut p = positions.to_vec();
+        for &v in &corners {
+            p[v as usize] += DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * 1e-5 * size;
+        }
+        faces_cross(&p, fa, fb) != base
+    })
+}
+
+/// Asserts the engine's detection (whole on the GPU) is the CPU's finish of the same flags and
+/// positions: folds, overlaps, tested faces and the rest's count exactly; crossing pairs except
+/// marginal ones ([`crossing_is_marginal`]), and flagged vertices except within a ring of those.
+/// Returns how many pairs differed.
+pub fn assert_gpu_detection(
+    what: &str,
+    engine: &axdeform::gpu::GpuEngine,
+    detector: &axdeform::detect::Detector,
+    flags: &[u32],
+) -> usize {
+    let positions: Vec<DVec3> =
+        engine.read_positions().unwrap().iter().map(|p| DVec3::new(p[0].into(), p[1].into(), p[2].into())).collect();
+    let gpu = engine.read_detection().unwrap();
+    let cpu = detector.finish(flags, &positions);
+    assert_eq!(gpu.folds, cpu.folds, "{what}: folds");
+    assert_eq!(gpu.overlaps, cpu.overlaps, "{what}: overlaps");
+    assert_eq!((gpu.exact, gpu.exact_faces), (cpu.exact, cpu.exact_faces), "{what}: faces tested");
+    let (gpu_pairs, cpu_pairs) = (engine.read_crossing_pairs().unwrap(), detector.crossing_pairs(flags, &positions));
+    assert_eq!(gpu_pairs.len(), gpu.crossing_faces, "{what}: pairs kept");
+    assert_eq!(cpu_pairs.len(), cpu.crossing_faces, "{what}: pairs counted");
+    let differ: Vec<(u32, u32)> = gpu_pairs
+        .iter()
+        .filter(|p| cpu_pairs.binary_search(p).is_err())
+        .chain(cpu_pairs.iter().filter(|p| gpu_pairs.binary_search(p).is_err()))
+        .copied()
+        .collect();
+    for &(a, b) in &differ {
+        assert!(
+            crossing_is_marginal(&positions, &detector.triangles, a, b),
+            "{what}: faces {a} and {b} decided differently, and not within rounding"
+        );
+    }
+    if differ.is_empty() {
+        assert_eq!(gpu.flagged, cpu.flagged, "{what}: flagged");
+        assert_eq!(gpu.rest_crossing_faces, cpu.rest_crossing_faces, "{what}: rest crossings");
+    } else {
+        // Vertices of the differing pairs and the ring around them (the inside test) may differ.
+        let near: Vec<u32> = {
+            let adjacency = axdeform::detect::surface::Adjacency::new(positions.len(), &detector.triangles);
+            let corners = axdeform::detect::surface::vertices_of_pairs(&detector.triangles, &differ);
+            axdeform::detect::surface::dilate(&adjacency, &detector.triangles, &corners)
+        };
+        for v in gpu.flagged.iter().filter(|v| cpu.flagged.binary_search(v).is_err()) {
+            assert!(near.binary_search(v).is_ok(), "{what}: vertex {v} flagged on the GPU only");
+        }
+        for v in cpu.flagged.iter().filter(|v| gpu.flagged.binary_search(v).is_err()) {
+            assert!(near.binary_search(v).is_ok(), "{what}: vertex {v} flagged on the CPU only");
+        }
+    }
+    differ.len()
+}

@@ -147,12 +147,46 @@ struct DetectParams {
     spheres_offset: u32,
     offsets_offset: u32,
     candidates_offset: u32,
-    // The overlap pass's work list for this chunk: `work_count` chunk-local vertex indices at
-    // `work_offset`, the vertices of segments that are not clean (none: no dispatch).
+    // The overlap pass's work: `work_count` segments that are not clean (global indices) at
+    // `work_offset`, one workgroup each (none: no dispatch).
     work_offset: u32,
     work_count: u32,
     // GLOBAL_WINDING or GLOBAL_THESIS.
     global_criterion: u32,
+    // This chunk's vertices by segment, CSR (chunk-local indices, weight-1 vertices only): segment
+    // g's are `detect_data[segment_vertices + detect_data[segment_offsets + g] ..
+    // segment_vertices + detect_data[segment_offsets + g + 1]]`.
+    segment_offsets: u32,
+    segment_vertices: u32,
+    // Where the radii start (after the CSRs).
+    radii_offset: u32,
+    _pad0: u32,
+}
+
+// Parameters of the region and face passes (wgsl/detect_region.wgsl, detect_args.wgsl,
+// detect_faces.wgsl, detect_inside.wgsl): `GpuFaceParams`.
+struct FaceParams {
+    vertex_count: u32,
+    face_count: u32,
+    // Hash table size − 1 (a power of two).
+    heads_mask: u32,
+    // EXACT_NONE, EXACT_CANDIDATES or EXACT_ALL.
+    exact_mode: u32,
+    // 1: the flagged set is the overlaps grown by one face ring (winding criterion); 0: the
+    // overlaps themselves (thesis criterion, or no global test).
+    dilate: u32,
+    // 1 on a closed mesh: the ring around crossing faces is tested for being inside.
+    closed: u32,
+    // Crossing pairs the pairs buffer holds (the count is kept past it).
+    pairs_capacity: u32,
+    // Workgroups per dimension of a dispatch.
+    max_groups: u32,
+    // Side of a level-0 grid cell (the rest mesh's mean edge).
+    cell: f32,
+    // Where the rest's contact zone starts in `mesh` (u32 index): one bit a face, one a vertex.
+    face_zone: u32,
+    vertex_zone: u32,
+    _pad0: u32,
 }
 
 

@@ -30,11 +30,13 @@ use crate::frames::FrameMethod;
 use crate::pose::hierarchy::PosedCurve;
 use crate::rig::Rig;
 
+mod detect;
 mod layout;
 mod passes;
 mod readback;
 mod upload;
 
+pub use detect::PendingDetection;
 pub use layout::vertex_rings;
 use layout::{SpanIndex, compact_specials, keyed_spans, quad_stragglers};
 pub use readback::PendingRead;
@@ -105,11 +107,26 @@ struct ListedPass {
 /// Where the parts of the detect pass's data buffer start (u32 index), and its capacity.
 #[derive(Clone, Copy, Debug)]
 struct DetectLayout {
+    /// Before `radii`: the chunks' segment CSRs ([`GpuEngine::prepare_detection`]).
+    radii: usize,
     caps: usize,
     spheres: usize,
     offsets: usize,
     candidates: usize,
     capacity: usize,
+}
+
+impl DetectLayout {
+    /// The parts after a prefix of `prefix` u32 (the segment CSRs), with room for ~8 candidates
+    /// and one busy entry a segment (grown by `upload_detection` when a pose needs more).
+    fn new(prefix: usize, curve_count: usize, k: usize) -> Self {
+        let segments = curve_count * (k - 1);
+        let caps = prefix + curve_count * k * KNOTS;
+        let spheres = caps + 2 * curve_count;
+        let offsets = spheres + 4 * segments;
+        let candidates = offsets + segments + 1;
+        Self { radii: prefix, caps, spheres, offsets, candidates, capacity: candidates + 9 * segments }
+    }
 }
 
 /// The resident GPU state of one bound scene.
@@ -152,8 +169,12 @@ pub struct GpuEngine {
     carried: Cell<bool>,
     /// The memory-floor pass and its bind group per chunk, built on first use (benchmarks).
     floor: OnceLock<(Stage, Vec<wgpu::BindGroup>)>,
-    /// Whether the overlap pass runs (the rig's global test, winding criterion).
+    /// Whether the overlap pass runs (the rig's global test, either criterion).
     overlap_enabled: bool,
+    /// Detection's region and face passes, once prepared ([`GpuEngine::prepare_detection`]).
+    face_pass: Option<detect::FacePass>,
+    /// Whether the chunks' segment CSRs are uploaded (the overlap pass can run).
+    segments_ready: bool,
 }
 
 fn storage(ctx: &GpuContext, label: &str, contents: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -248,12 +269,7 @@ impl GpuEngine {
             let spans_bg = p.frames_spans.bind(&ctx.device, &[&frames_params, &headers, &samples, &spans]);
             // Detect data: radii, caps, offsets, then room for ~64 candidates a segment (grown
             // by `upload_detection` when a pose needs more).
-            let segments = curve_count * (k - 1);
-            let caps = curve_count * k * KNOTS;
-            let spheres = caps + 2 * curve_count;
-            let offsets = spheres + 4 * segments;
-            let candidates = offsets + segments + 1;
-            let layout = DetectLayout { caps, spheres, offsets, candidates, capacity: candidates + 64 * segments };
+            let layout = DetectLayout::new(0, curve_count, k);
             let detect_data = zeroed(ctx, "axdeform.detect_data", (layout.capacity * 4) as u64);
             // One output buffer of each kind for the whole mesh, chunk after chunk: every chunk
             // but the last holds a multiple of 64 vertices, so each starts on a 256-byte boundary
@@ -362,6 +378,10 @@ impl GpuEngine {
                     work_offset: 0,
                     work_count: 0,
                     global_criterion: detect.global_criterion.gpu_id(),
+                    segment_offsets: 0,
+                    segment_vertices: 0,
+                    radii_offset: 0,
+                    _pad0: 0,
                 };
                 let detect_params = ctx.buffer_with(
                     "axdeform.detect_params",
@@ -430,6 +450,8 @@ impl GpuEngine {
                 carried: Cell::new(carried),
                 floor: OnceLock::new(),
                 overlap_enabled: rig.detect.global,
+                face_pass: None,
+                segments_ready: false,
             })
         })
     }
@@ -448,10 +470,12 @@ impl GpuEngine {
         self.normals.as_ref().map(|n| &n.normals)
     }
 
-    /// The dilated flags ([`GpuEngine::encode_dilate`]): vertex i's u32 at bytes 4·i, bit 0
-    /// fold, bit 1 overlap here or at a vertex of a face around it (the CPU's `surface::dilate`
-    /// of the overlap flags, before the rest's contacts and the exact face pass). Layout and
-    /// usage as [`GpuEngine::flags`]; `None` before [`GpuEngine::set_faces`].
+    /// The pose's region, written by [`GpuEngine::encode_detect`] once detection is prepared:
+    /// vertex i's u32 at bytes 4·i, `REGION_*` bits of `src/constants.rs` — bit 0 fold, bit 1
+    /// flagged (what `Detection::flagged` lists: the overlaps the pose makes grown by one face
+    /// ring, the vertices of crossing faces, and on closed meshes the ring around them that lies
+    /// inside), bit 2 near a seed (the candidates' first ring), bit 3 a vertex of a crossing face.
+    /// Layout and usage as [`GpuEngine::flags`]; `None` before [`GpuEngine::set_faces`].
     #[must_use]
     pub fn region(&self) -> Option<&wgpu::Buffer> {
         self.normals.as_ref().map(|n| &n.region)

@@ -1,5 +1,5 @@
 //! Recording the per-pose passes into a command encoder (frames, deform and its listed pass,
-//! normals, overlap, memory floor), and the blocking conveniences built on them.
+//! normals, overlap, memory floor; detection's later passes are in `detect.rs`), and the blocking conveniences built on them.
 
 use super::*;
 
@@ -19,29 +19,13 @@ impl GpuEngine {
         self.dispatch(&mut pass, self.vertex_count as u32);
     }
 
-    /// Records the dilation pass (after the detect passes): the overlap flags grown by one face
-    /// ring, with the fold bits, into [`GpuEngine::region`] (`wgsl/dilate.wgsl`). Nothing before
-    /// [`GpuEngine::set_faces`].
-    pub fn encode_dilate(&self, encoder: &mut wgpu::CommandEncoder) {
-        let Some(pass_data) = &self.normals else { return };
-        if self.vertex_count == 0 {
-            return;
-        }
-        let p = self.ctx.pipelines();
-        let mut pass = encoder
-            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(p.dilate.label), timestamp_writes: None });
-        pass.set_pipeline(&p.dilate.pipeline);
-        pass.set_bind_group(0, &pass_data.dilate_group, &[]);
-        self.dispatch(&mut pass, self.vertex_count as u32);
-    }
-
     /// Uploads a pose and records its passes into the caller's encoder — frames, deform, and the
     /// normals once the engine has faces — without waiting: the pose's positions (and normals)
     /// are in [`GpuEngine::positions`] when the caller's command buffer has run. Per pose the CPU
     /// writes only per-curve data (control points, knots, keys: [`GpuEngine::upload_pose`]) and,
-    /// when a key's interval changes, the listed pass's vertex list. Detection needs more CPU per
-    /// pose (the broad phase over curve samples, then [`GpuEngine::upload_detection`] and
-    /// [`GpuEngine::encode_detect`]), none of it per vertex unless something is flagged.
+    /// when a key's interval changes, the listed pass's vertex list. Detection adds the broad
+    /// phase over curve samples on the CPU, [`GpuEngine::upload_detection`] (bytes per curve
+    /// segment) and [`GpuEngine::encode_detect`]: nothing per vertex or face.
     pub fn encode_pose(&self, encoder: &mut wgpu::CommandEncoder, posed: &[PosedCurve]) -> Result<(), Error> {
         self.upload_pose(posed)?;
         self.encode_frames(encoder);
@@ -90,7 +74,7 @@ impl GpuEngine {
 
     /// Dispatches `invocations` invocations of the bound stage, in two dimensions past the
     /// per-dimension workgroup limit (`invocation_index` in `wgsl/shared/dispatch.wgsl`).
-    fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, invocations: u32) {
+    pub(super) fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, invocations: u32) {
         let groups = invocations.div_ceil(WG_SIZE);
         let x = groups.min(self.ctx.limits.max_compute_workgroups_per_dimension);
         pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
@@ -147,16 +131,16 @@ impl GpuEngine {
         self.encode_per_quad(encoder, |i| (stage, &groups[i]));
     }
 
-    /// Records the overlap pass over each chunk's work list (after a deform pass with detection
-    /// on, which wrote the fold bits: it reads the deformed positions and the flags, and the broad
-    /// phase from [`GpuEngine::upload_detection`]). Nothing when no segment is busy.
-    pub fn encode_detect(&self, encoder: &mut wgpu::CommandEncoder) {
+    /// Records the overlap pass (after a deform pass with detection on, which wrote the fold
+    /// bits: it reads the deformed positions and the flags, and the broad phase from
+    /// [`GpuEngine::upload_detection`]): one workgroup a busy segment, in each chunk. Nothing when
+    /// no segment is busy. Part of [`GpuEngine::encode_detect`].
+    pub(super) fn encode_overlap(&self, encoder: &mut wgpu::CommandEncoder) {
         let p = self.ctx.pipelines();
         if !self.overlap_enabled || self.chunks.iter().all(|c| c.detect_values.work_count == 0) {
             return;
         }
-        // Its own compute pass, over each chunk's work list only: it reads and updates the flags
-        // the deform pass wrote.
+        // Its own compute pass: it reads and updates the flags the deform pass wrote.
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(p.detect_overlap.label),
             timestamp_writes: None,
@@ -164,7 +148,9 @@ impl GpuEngine {
         pass.set_pipeline(&p.detect_overlap.pipeline);
         for chunk in self.chunks.iter().filter(|c| c.detect_values.work_count > 0) {
             pass.set_bind_group(0, &chunk.detect_group, &[]);
-            self.dispatch(&mut pass, chunk.detect_values.work_count);
+            let groups = chunk.detect_values.work_count;
+            let x = groups.min(self.ctx.limits.max_compute_workgroups_per_dimension);
+            pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
         }
     }
 

@@ -15,6 +15,12 @@ pub struct PendingRead<T> {
 impl<T: bytemuck::Pod> PendingRead<T> {
     /// Polls the device once without blocking: `None` while the copy is in flight, then the
     /// values (mesh order), or the error that ended the read (a lost device, say).
+    /// Whether the values have arrived (or the read failed): [`PendingRead::poll`] then yields.
+    pub fn is_ready(&self) -> bool {
+        let _ = self.ctx.device.poll(wgpu::PollType::Poll);
+        self.ctx.is_lost() || self.state.lock().expect("read-back state").is_some()
+    }
+
     pub fn poll(&self) -> Option<Result<Vec<T>, Error>> {
         if self.ctx.is_lost() {
             return Some(Err(Error::Gpu(format!("device lost on {}", self.ctx.adapter_name()))));
@@ -45,7 +51,7 @@ impl GpuEngine {
         self.read_per_vertex(buffer)
     }
 
-    /// The dilated flags ([`GpuEngine::region`]), in mesh order (blocking).
+    /// The region ([`GpuEngine::region`]), in mesh order (blocking).
     pub fn read_region(&self) -> Result<Vec<u32>, Error> {
         let buffer = self.region().ok_or_else(|| Error::Usage {
             place: "GpuEngine::read_region".into(),
@@ -73,16 +79,17 @@ impl GpuEngine {
     /// the device without blocking) once a frame; it yields the positions, in mesh order, when the
     /// GPU has got there.
     pub fn read_positions_async(&self) -> PendingRead<[f32; 3]> {
-        self.read_async(&self.positions)
+        self.read_async(&self.positions, self.vertex_count)
     }
 
     /// [`GpuEngine::read_positions_async`] for the detect flags.
     pub fn read_flags_async(&self) -> PendingRead<u32> {
-        self.read_async(&self.flags)
+        self.read_async(&self.flags, self.vertex_count)
     }
 
-    fn read_async<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer) -> PendingRead<T> {
-        let size = ((self.vertex_count * size_of::<T>()) as u64).max(4);
+    /// Starts reading the first `count` values of `buffer`.
+    pub(super) fn read_async<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer, count: usize) -> PendingRead<T> {
+        let size = ((count * size_of::<T>()) as u64).max(4);
         let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("axdeform.readback_async"),
             size,
@@ -97,10 +104,10 @@ impl GpuEngine {
         staging.map_async(wgpu::MapMode::Read, .., move |r| {
             *done.lock().expect("read-back state") = Some(r);
         });
-        PendingRead { ctx: self.ctx.clone(), staging, count: self.vertex_count, state, _t: std::marker::PhantomData }
+        PendingRead { ctx: self.ctx.clone(), staging, count, state, _t: std::marker::PhantomData }
     }
 
-    fn read_buffer(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, Error> {
+    pub(super) fn read_buffer(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, Error> {
         self.ctx.checked("reading back", || {
             let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("axdeform.readback"),

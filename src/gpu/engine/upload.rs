@@ -9,12 +9,13 @@ pub(super) struct NormalsPass {
     /// 3 × f32 a vertex, mesh order (the positions' layout).
     pub(super) normals: wgpu::Buffer,
     pub(super) bind_group: wgpu::BindGroup,
-    /// The dilated flags (`wgsl/dilate.wgsl`), u32 a vertex, mesh order, and their pass.
+    /// The region of the pose (`wgsl/detect_region.wgsl`), u32 a vertex, mesh order: written by
+    /// detection's passes once [`GpuEngine::prepare_detection`] has run.
     pub(super) region: wgpu::Buffer,
-    pub(super) dilate_group: wgpu::BindGroup,
     _params: wgpu::Buffer,
-    _offsets: wgpu::Buffer,
-    _ring: wgpu::Buffer,
+    /// The faces around each vertex (CSR offsets, then the other two corners of each).
+    pub(super) offsets: wgpu::Buffer,
+    pub(super) ring: wgpu::Buffer,
 }
 
 impl GpuEngine {
@@ -121,19 +122,11 @@ impl GpuEngine {
                 usage: self.flags.usage(),
                 mapped_at_creation: false,
             });
-            let dilate_group =
-                ctx.pipelines().dilate.bind(&ctx.device, &[&params, &self.flags, &offsets, &ring_buf, &region]);
-            Ok(NormalsPass {
-                normals,
-                bind_group,
-                region,
-                dilate_group,
-                _params: params,
-                _offsets: offsets,
-                _ring: ring_buf,
-            })
+            Ok(NormalsPass { normals, bind_group, region, _params: params, offsets, ring: ring_buf })
         })?;
         self.normals = Some(pass);
+        // Detection prepared for other faces is not this mesh's.
+        self.face_pass = None;
         Ok(())
     }
 
@@ -185,43 +178,26 @@ impl GpuEngine {
         }
     }
 
-    /// Writes the detect pass's data: the sections (fixed per scene, cheap enough to rewrite) and
-    /// this pose's broad phase. Grows the buffer, and rebuilds the detect bind groups, when the
-    /// candidate lists outgrow it.
-    pub fn upload_detection(&mut self, sections: &Sections, broad: &BroadPhase, work: &[u32]) -> Result<(), Error> {
+    /// Writes the detect pass's data for a pose: the sections (fixed per scene, cheap enough to
+    /// rewrite), the pose's broad phase and the segments that are not clean (all per curve
+    /// segment: nothing per vertex; the overlap pass finds each segment's vertices in the CSR
+    /// [`GpuEngine::prepare_detection`] uploaded). Grows the buffer, and rebuilds the detect bind
+    /// groups, when the candidate lists outgrow it (the CSR is copied over on the GPU).
+    pub fn upload_detection(&mut self, sections: &Sections, broad: &BroadPhase) -> Result<(), Error> {
         let layout = self.detect_layout;
+        let busy: Vec<u32> = if self.segments_ready && self.overlap_enabled {
+            (0..broad.offsets.len() as u32 - 1)
+                .filter(|&g| broad.offsets[g as usize + 1] > broad.offsets[g as usize])
+                .collect()
+        } else {
+            Vec::new()
+        };
         let work_offset = layout.candidates + broad.candidates.len();
-        let needed = work_offset + work.len();
+        let needed = work_offset + busy.len();
         let ctx = self.ctx.clone();
         ctx.checked("uploading detection data", || {
-            if needed > layout.capacity {
-                let capacity = needed + needed / 2;
-                self.detect_data = zeroed(&self.ctx, "axdeform.detect_data", (capacity * 4) as u64);
-                self.detect_layout.capacity = capacity;
-                let p = self.ctx.pipelines();
-                let groups: Vec<wgpu::BindGroup> = self
-                    .chunks
-                    .iter()
-                    .map(|chunk| {
-                        p.detect_overlap.bind_parts(
-                            &self.ctx.device,
-                            &[
-                                Part::Whole(&chunk.detect_params),
-                                Part::Whole(&self.headers),
-                                Part::Whole(&self.samples),
-                                Part::Whole(&self.keys),
-                                Part::Whole(&self.states),
-                                Part::Whole(&chunk.bindings),
-                                self.chunk_positions(chunk),
-                                Part::Whole(&self.detect_data),
-                                self.chunk_flags(chunk),
-                            ],
-                        )
-                    })
-                    .collect();
-                for (chunk, group) in self.chunks.iter_mut().zip(groups) {
-                    chunk.detect_group = group;
-                }
+            if needed > self.detect_layout.capacity {
+                self.grow_detect_data(needed + needed / 2);
             }
             let mut head: Vec<f32> = sections.radii.iter().map(|&r| r as f32).collect();
             head.extend(sections.caps.iter().flat_map(|c| [c[0] as f32, c[1] as f32]));
@@ -233,7 +209,7 @@ impl GpuEngine {
                     .flat_map(|(c, r)| [c.x as f32, c.y as f32, c.z as f32, (*r * (1.0 + 1e-6)) as f32]),
             );
             let q = &self.ctx.queue;
-            q.write_buffer(&self.detect_data, 0, bytemuck::cast_slice(&head));
+            q.write_buffer(&self.detect_data, (layout.radii * 4) as u64, bytemuck::cast_slice(&head));
             q.write_buffer(&self.detect_data, (layout.offsets * 4) as u64, bytemuck::cast_slice(&broad.offsets));
             if !broad.candidates.is_empty() {
                 q.write_buffer(
@@ -242,22 +218,54 @@ impl GpuEngine {
                     bytemuck::cast_slice(&broad.candidates),
                 );
             }
-            // Each chunk's part of the (sorted, global) work list, made chunk-local.
-            let mut at = work_offset;
+            if !busy.is_empty() {
+                q.write_buffer(&self.detect_data, (work_offset * 4) as u64, bytemuck::cast_slice(&busy));
+            }
             for chunk in &mut self.chunks {
-                let lo = work.partition_point(|&v| (v as usize) < chunk.start);
-                let hi = work.partition_point(|&v| (v as usize) < chunk.start + chunk.len);
-                let local: Vec<u32> = work[lo..hi].iter().map(|&v| v - chunk.start as u32).collect();
-                if !local.is_empty() {
-                    q.write_buffer(&self.detect_data, (at * 4) as u64, bytemuck::cast_slice(&local));
-                }
-                chunk.detect_values.work_offset = at as u32;
-                chunk.detect_values.work_count = local.len() as u32;
+                chunk.detect_values.work_offset = work_offset as u32;
+                chunk.detect_values.work_count = busy.len() as u32;
                 q.write_buffer(&chunk.detect_params, 0, bytemuck::bytes_of(&chunk.detect_values));
-                at += local.len();
             }
             Ok(())
         })
+    }
+
+    /// A larger detect data buffer (`capacity` u32), its fixed prefix (the segment CSR) copied
+    /// over on the GPU, and the overlap pass rebound to it.
+    pub(super) fn grow_detect_data(&mut self, capacity: usize) {
+        let old =
+            std::mem::replace(&mut self.detect_data, zeroed(&self.ctx, "axdeform.detect_data", (capacity * 4) as u64));
+        let prefix = (self.detect_layout.radii * 4) as u64;
+        if prefix > 0 {
+            let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+            encoder.copy_buffer_to_buffer(&old, 0, &self.detect_data, 0, prefix);
+            self.ctx.queue.submit([encoder.finish()]);
+        }
+        self.detect_layout.capacity = capacity;
+        let p = self.ctx.pipelines();
+        let groups: Vec<wgpu::BindGroup> = self
+            .chunks
+            .iter()
+            .map(|chunk| {
+                p.detect_overlap.bind_parts(
+                    &self.ctx.device,
+                    &[
+                        Part::Whole(&chunk.detect_params),
+                        Part::Whole(&self.headers),
+                        Part::Whole(&self.samples),
+                        Part::Whole(&self.keys),
+                        Part::Whole(&self.states),
+                        Part::Whole(&chunk.bindings),
+                        self.chunk_positions(chunk),
+                        Part::Whole(&self.detect_data),
+                        self.chunk_flags(chunk),
+                    ],
+                )
+            })
+            .collect();
+        for (chunk, group) in self.chunks.iter_mut().zip(groups) {
+            chunk.detect_group = group;
+        }
     }
 
     /// Turns detection on or off for the following poses: on, the deform pass also writes each

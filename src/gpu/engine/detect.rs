@@ -1,0 +1,356 @@
+//! Detection on the GPU after the per-vertex passes: the region (the overlaps the pose makes,
+//! grown by one face ring, `wgsl/detect_region.wgsl`), the exact face pass over a hashed grid
+//! (`wgsl/detect_faces.wgsl`) and, on closed meshes, the inside test around crossing faces
+//! (`wgsl/detect_inside.wgsl`) — the twins of [`Detector::finish`]. Everything a pose needs is
+//! recorded into the caller's encoder; how much of the face passes runs is decided on the GPU
+//! (indirect dispatches, `wgsl/detect_args.wgsl`), so the CPU does nothing per vertex or face
+//! per pose, and the result ([`GpuEngine::region`], the counters) is read back only when asked
+//! ([`GpuEngine::read_detection`]).
+//!
+//! What stays fixed is uploaded once, by [`GpuEngine::prepare_detection`]: the faces, the rest's
+//! contact zone (what the mesh already runs into at rest: one bit a face and a vertex), and each
+//! chunk's vertices by curve segment (so the overlap pass visits the busy segments' vertices
+//! without a per-pose vertex list).
+
+use super::*;
+use crate::constants::*;
+use crate::detect::{Detection, Detector, FLAG_FOLD, FLAG_OVERLAP};
+use crate::rig::{ExactMode, GlobalCriterion};
+
+/// The region and face passes' buffers and bind groups.
+pub(super) struct FacePass {
+    values: GpuFaceParams,
+    _params: wgpu::Buffer,
+    _mesh: wgpu::Buffer,
+    /// Counters (`STATE_*`) and the indirect passes' arguments (`ARGS_*`).
+    state: wgpu::Buffer,
+    args: wgpu::Buffer,
+    _heads: wgpu::Buffer,
+    _lists: wgpu::Buffer,
+    pairs: wgpu::Buffer,
+    region_group: wgpu::BindGroup,
+    args_group: wgpu::BindGroup,
+    faces_group: wgpu::BindGroup,
+    inside_group: wgpu::BindGroup,
+    /// The rest's contact zone's vertices (sorted): overlaps there are the rest's.
+    zone_vertices: Vec<u32>,
+    /// Face pairs that cross at rest.
+    rest_pairs: usize,
+    exact: ExactMode,
+}
+
+/// Sets bit `i` of a packed bit set.
+fn set_bit(bits: &mut [u32], i: u32) {
+    bits[(i >> 5) as usize] |= 1 << (i & 31);
+}
+
+impl GpuEngine {
+    /// Uploads what detection needs beyond the flags, once per rest state (after
+    /// [`GpuEngine::set_faces`], with the same faces): each chunk's vertices by curve segment
+    /// (for the overlap pass), the detector's faces and the rest's contact zone
+    /// ([`Detector::rest_contacts`], built here if it was not yet). Afterwards
+    /// [`GpuEngine::encode_detect`] records the whole of detection.
+    ///
+    /// `Err(Usage)` when the face passes cannot run here — no faces given, or more than one
+    /// storage binding holds — with the overlap pass prepared still: then finish the flags
+    /// ([`GpuEngine::read_flags`]) with [`Detector::finish`] on the CPU.
+    pub fn prepare_detection(&mut self, detector: &Detector) -> Result<(), Error> {
+        let place = "GpuEngine::prepare_detection";
+        if detector.segment_count() != self.curve_count * (self.samples_per_curve - 1) {
+            return Err(Error::Usage {
+                place: place.into(),
+                message: format!(
+                    "a detector of {} curve segments for an engine of {}",
+                    detector.segment_count(),
+                    self.curve_count * (self.samples_per_curve - 1)
+                ),
+            });
+        }
+        self.face_pass = None;
+        self.upload_segments(detector);
+        self.overlap_enabled = detector.settings.global;
+        let Some(normals) = &self.normals else {
+            return Err(Error::Usage {
+                place: place.into(),
+                message: "no faces given (set_faces): the overlap pass is prepared, the face passes are not".into(),
+            });
+        };
+        let triangles = &detector.triangles;
+        let (v, f) = (self.vertex_count, triangles.len());
+        let settings = detector.settings;
+        let winding = settings.global && settings.global_criterion == GlobalCriterion::Winding;
+        let heads_len = f.max(64).next_power_of_two();
+        let pairs_capacity = f.max(1024);
+        let face_zone = 3 * f;
+        let vertex_zone = face_zone + f.div_ceil(32);
+        let mesh_words = vertex_zone + v.div_ceil(32);
+        let limit = self.ctx.limits.max_storage_buffer_binding_size;
+        let largest = (4 * mesh_words).max(4 * (2 * f + v)).max(8 * pairs_capacity).max(4 * heads_len) as u64;
+        if largest > limit {
+            return Err(Error::Usage {
+                place: place.into(),
+                message: format!(
+                    "{f} faces need a {largest}-byte storage binding for the GPU face pass (the adapter allows {limit}): the flags are finished on the CPU"
+                ),
+            });
+        }
+        let rest = detector.rest_contacts();
+        // The mesh: faces, then the zone's face bits, then its vertex bits.
+        let mut mesh: Vec<u32> = triangles.iter().flatten().copied().collect();
+        mesh.resize(mesh_words, 0);
+        for &z in &rest.zone_faces {
+            set_bit(&mut mesh[face_zone..vertex_zone], z);
+        }
+        for &z in &rest.zone_vertices {
+            set_bit(&mut mesh[vertex_zone..], z);
+        }
+        let values = GpuFaceParams {
+            vertex_count: v as u32,
+            face_count: f as u32,
+            heads_mask: (heads_len - 1) as u32,
+            exact_mode: match (winding, settings.exact) {
+                (false, _) => EXACT_NONE,
+                (true, ExactMode::Candidates) => EXACT_CANDIDATES,
+                (true, ExactMode::All) => EXACT_ALL,
+            },
+            dilate: u32::from(winding),
+            closed: u32::from(detector.is_closed()),
+            pairs_capacity: pairs_capacity as u32,
+            max_groups: self.ctx.limits.max_compute_workgroups_per_dimension,
+            cell: detector.mean_edge().max(1e-12) as f32,
+            face_zone: face_zone as u32,
+            vertex_zone: vertex_zone as u32,
+            _pad0: 0,
+        };
+        let ctx = self.ctx.clone();
+        let pass = ctx.checked("uploading detection", || {
+            let p = ctx.pipelines();
+            let params =
+                ctx.buffer_with("axdeform.face_params", bytemuck::bytes_of(&values), wgpu::BufferUsages::UNIFORM);
+            let mesh =
+                ctx.buffer_with("axdeform.detect_mesh", bytemuck::cast_slice(&mesh), wgpu::BufferUsages::STORAGE);
+            let state = zeroed(&ctx, "axdeform.detect_state", u64::from(STATE_WORDS) * 4);
+            let args = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("axdeform.detect_args"),
+                size: u64::from(ARGS_WORDS) * 4,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
+                mapped_at_creation: false,
+            });
+            let heads = zeroed(&ctx, "axdeform.grid_heads", (4 * heads_len) as u64);
+            let lists = zeroed(&ctx, "axdeform.grid_lists", (4 * (2 * f + v)) as u64);
+            let pairs = zeroed(&ctx, "axdeform.crossing_pairs", (8 * pairs_capacity) as u64);
+            let region = &normals.region;
+            let region_group = p.region[0]
+                .bind(&ctx.device, &[&params, &self.flags, &normals.offsets, &normals.ring, &mesh, &state, region]);
+            let args_group = p.args[0].bind(&ctx.device, &[&params, &state, &args]);
+            let faces_group = p.faces[0]
+                .bind(&ctx.device, &[&params, &self.positions, &mesh, region, &state, &heads, &lists, &pairs]);
+            let inside_group = p.inside[0].bind(
+                &ctx.device,
+                &[&params, &self.positions, &mesh, &normals.offsets, &normals.ring, region, &state, &lists],
+            );
+            Ok(FacePass {
+                values,
+                _params: params,
+                _mesh: mesh,
+                state,
+                args,
+                _heads: heads,
+                _lists: lists,
+                pairs,
+                region_group,
+                args_group,
+                faces_group,
+                inside_group,
+                zone_vertices: rest.zone_vertices.clone(),
+                rest_pairs: rest.pairs.len(),
+                exact: settings.exact,
+            })
+        })?;
+        self.face_pass = Some(pass);
+        Ok(())
+    }
+
+    /// Each chunk's vertices by curve segment (chunk-local CSR), at the front of the detect
+    /// data; the per-pose parts follow.
+    fn upload_segments(&mut self, detector: &Detector) {
+        let segments = detector.segment_count();
+        let mut csr: Vec<u32> = Vec::new();
+        let mut starts = Vec::new();
+        for chunk in &self.chunks {
+            let range = chunk.start as u32..(chunk.start + chunk.len) as u32;
+            let offsets_at = csr.len();
+            csr.resize(offsets_at + segments + 1, 0);
+            let mut vertices = Vec::new();
+            for g in 0..segments {
+                let all = detector.segment_vertices(g);
+                let lo = all.partition_point(|&i| i < range.start);
+                let hi = all.partition_point(|&i| i < range.end);
+                vertices.extend(all[lo..hi].iter().map(|&i| i - range.start));
+                csr[offsets_at + g + 1] = vertices.len() as u32;
+            }
+            starts.push((offsets_at, csr.len()));
+            csr.extend(vertices);
+        }
+        let layout = DetectLayout::new(csr.len(), self.curve_count, self.samples_per_curve);
+        // A new buffer with nothing copied over (radii 0), then the CSRs written in front.
+        self.detect_layout = DetectLayout { radii: 0, ..layout };
+        self.grow_detect_data(layout.capacity);
+        self.detect_layout = layout;
+        if !csr.is_empty() {
+            self.ctx.queue.write_buffer(&self.detect_data, 0, bytemuck::cast_slice(&csr));
+        }
+        for (chunk, (offsets_at, vertices_at)) in self.chunks.iter_mut().zip(starts) {
+            let d = &mut chunk.detect_values;
+            d.radii_offset = layout.radii as u32;
+            d.caps_offset = layout.caps as u32;
+            d.spheres_offset = layout.spheres as u32;
+            d.offsets_offset = layout.offsets as u32;
+            d.candidates_offset = layout.candidates as u32;
+            d.segment_offsets = offsets_at as u32;
+            d.segment_vertices = vertices_at as u32;
+            d.work_count = 0;
+            self.ctx.queue.write_buffer(&chunk.detect_params, 0, bytemuck::bytes_of(d));
+        }
+        self.segments_ready = true;
+    }
+
+    /// Whether [`GpuEngine::prepare_detection`] has run (for these faces).
+    #[must_use]
+    pub fn detection_prepared(&self) -> bool {
+        self.face_pass.is_some()
+    }
+
+    /// Records the whole of detection for the pose last recorded (after its deform pass with
+    /// detection on and [`GpuEngine::upload_detection`]): the overlap pass over the busy
+    /// segments, the region, and the face passes as far as the pose needs them (decided on the
+    /// GPU). Nothing is read back; [`GpuEngine::region`] holds the flagged vertices when the
+    /// command buffer has run. Before [`GpuEngine::prepare_detection`], only the overlap pass.
+    pub fn encode_detect(&self, encoder: &mut wgpu::CommandEncoder) {
+        if let Some(fp) = &self.face_pass {
+            encoder.clear_buffer(&fp.state, 0, None);
+        }
+        self.encode_overlap(encoder);
+        let Some(fp) = &self.face_pass else { return };
+        if self.vertex_count == 0 {
+            return;
+        }
+        let p = self.ctx.pipelines();
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("axdeform.detect_region"),
+            timestamp_writes: None,
+        });
+        for stage in &p.region {
+            pass.set_pipeline(&stage.pipeline);
+            pass.set_bind_group(0, &fp.region_group, &[]);
+            self.dispatch(&mut pass, self.vertex_count as u32);
+        }
+        if fp.values.exact_mode == EXACT_NONE || fp.values.face_count == 0 {
+            return;
+        }
+        let args = |pass: &mut wgpu::ComputePass<'_>, step: usize| {
+            pass.set_pipeline(&p.args[step].pipeline);
+            pass.set_bind_group(0, &fp.args_group, &[]);
+            pass.dispatch_workgroups(1, 1, 1);
+        };
+        let indirect = |pass: &mut wgpu::ComputePass<'_>, stage: &Stage, group: &wgpu::BindGroup, at: u32| {
+            pass.set_pipeline(&stage.pipeline);
+            pass.set_bind_group(0, group, &[]);
+            pass.dispatch_workgroups_indirect(&fp.args, u64::from(at) * 4);
+        };
+        args(&mut pass, 0);
+        indirect(&mut pass, &p.faces[0], &fp.faces_group, ARGS_CLEAR);
+        indirect(&mut pass, &p.faces[1], &fp.faces_group, ARGS_INSERT);
+        args(&mut pass, 1);
+        indirect(&mut pass, &p.faces[2], &fp.faces_group, ARGS_CROSS);
+        if fp.values.closed == 1 {
+            args(&mut pass, 2);
+            indirect(&mut pass, &p.inside[0], &fp.inside_group, ARGS_RING);
+            args(&mut pass, 3);
+            indirect(&mut pass, &p.inside[1], &fp.inside_group, ARGS_INSIDE);
+        }
+    }
+
+    /// The detection of the pose last run, read back (blocking): the same fields as
+    /// [`Detector::finish`] computes on the CPU.
+    pub fn read_detection(&self) -> Result<Detection, Error> {
+        let fp = self.prepared("GpuEngine::read_detection")?;
+        let flags = self.read_flags()?;
+        let region = self.read_region()?;
+        let state: Vec<u32> = bytemuck::pod_collect_to_vec(&self.read_buffer(&fp.state, u64::from(STATE_WORDS) * 4)?);
+        Ok(self.detection_of(fp, &flags, &region, &state))
+    }
+
+    /// Starts reading the detection of the pose last recorded back without waiting (flags,
+    /// region and counters); poll the returned [`PendingDetection`].
+    pub fn read_detection_async(&self) -> Result<PendingDetection, Error> {
+        let fp = self.prepared("GpuEngine::read_detection_async")?;
+        Ok(PendingDetection {
+            flags: self.read_async(&self.flags, self.vertex_count),
+            region: self.read_async(self.region().expect("prepared"), self.vertex_count),
+            state: self.read_async(&fp.state, STATE_WORDS as usize),
+        })
+    }
+
+    /// The crossing face pairs the face pass found (the pose's, not the rest's), sorted: at most
+    /// as many as the mesh has faces (the count in the detection is exact past that).
+    pub fn read_crossing_pairs(&self) -> Result<Vec<(u32, u32)>, Error> {
+        let fp = self.prepared("GpuEngine::read_crossing_pairs")?;
+        let state: Vec<u32> = bytemuck::pod_collect_to_vec(&self.read_buffer(&fp.state, u64::from(STATE_WORDS) * 4)?);
+        let n = (state[STATE_PAIRS as usize] as usize).min(fp.values.pairs_capacity as usize);
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let raw: Vec<[u32; 2]> = bytemuck::pod_collect_to_vec(&self.read_buffer(&fp.pairs, (8 * n) as u64)?);
+        let mut pairs: Vec<(u32, u32)> = raw.into_iter().map(|[a, b]| (a, b)).collect();
+        pairs.sort_unstable();
+        Ok(pairs)
+    }
+
+    fn prepared(&self, place: &str) -> Result<&FacePass, Error> {
+        self.face_pass.as_ref().ok_or_else(|| Error::Usage {
+            place: place.into(),
+            message: "detection not prepared: call prepare_detection first".into(),
+        })
+    }
+
+    fn detection_of(&self, fp: &FacePass, flags: &[u32], region: &[u32], state: &[u32]) -> Detection {
+        fn with(values: &[u32], bit: u32) -> impl Iterator<Item = u32> + '_ {
+            (0..values.len() as u32).filter(move |&i| values[i as usize] & bit != 0)
+        }
+        let raw_overlaps = state[STATE_OVERLAPS as usize] > 0;
+        let pairs = state[STATE_PAIRS as usize] as usize;
+        let judged = raw_overlaps || pairs + state[STATE_REST_PAIRS as usize] as usize > 0;
+        Detection {
+            folds: with(flags, FLAG_FOLD).collect(),
+            overlaps: with(flags, FLAG_OVERLAP).filter(|v| fp.zone_vertices.binary_search(v).is_err()).collect(),
+            flagged: with(region, REGION_FLAGGED).collect(),
+            crossing_faces: pairs,
+            rest_crossing_faces: judged.then_some(fp.rest_pairs),
+            exact: fp.exact,
+            exact_faces: state[STATE_TESTED as usize] as usize,
+        }
+    }
+}
+
+/// A detection read-back in flight ([`GpuEngine::read_detection_async`]).
+pub struct PendingDetection {
+    flags: PendingRead<u32>,
+    region: PendingRead<u32>,
+    state: PendingRead<u32>,
+}
+
+impl PendingDetection {
+    /// Polls without blocking: `None` while in flight, then the detection (or the read's error).
+    pub fn poll(&self, engine: &GpuEngine) -> Option<Result<Detection, Error>> {
+        // All three first: a read's values can be taken once.
+        if !(self.flags.is_ready() && self.region.is_ready() && self.state.is_ready()) {
+            return None;
+        }
+        let (flags, region, state) = (self.flags.poll()?, self.region.poll()?, self.state.poll()?);
+        Some((|| {
+            let fp = engine.prepared("PendingDetection::poll")?;
+            Ok(engine.detection_of(fp, &flags?, &region?, &state?))
+        })())
+    }
+}
