@@ -232,7 +232,7 @@ fn pose_gpu(
         engine.upload_detection(&d.sections, &broad)?;
         ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
         if on_gpu {
-            detection = Some(engine.read_detection()?);
+            detection = Some(engine.read_detection_of(d)?);
         } else {
             flags = Some(engine.read_flags()?);
         }

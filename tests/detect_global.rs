@@ -136,7 +136,7 @@ fn gpu_flags_match_cpu_on_every_scene() {
             .iter()
             .map(|p| glam::DVec3::new(p[0].into(), p[1].into(), p[2].into()))
             .collect();
-        let marginal = crate::common::assert_gpu_detection(name, &engine, &detector, &gpu);
+        let marginal = crate::common::assert_gpu_detection(name, &mut engine, &detector, &gpu);
         assert!(uncertain * 20 < cpu.len(), "{}: {uncertain} uncertain vertices", name);
         let (on_gpu, on_cpu) = (detector.finish(&gpu, &positions), detector.finish(&cpu, &cpu_positions));
         let differ = on_gpu.flagged.iter().filter(|v| on_cpu.flagged.binary_search(v).is_err()).count()
@@ -385,7 +385,7 @@ fn gpu_overlap_flags_match_cpu_on_random_rigs() {
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
         let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
         let same = same_flags(&cpu, &gpu, &format!("rig {n} ({criterion})"));
-        crate::common::assert_gpu_detection(&format!("rig {n} ({criterion})"), &engine, &detector, &gpu);
+        crate::common::assert_gpu_detection(&format!("rig {n} ({criterion})"), &mut engine, &detector, &gpu);
         let uncertain = cpu.len() - same;
         compared += same;
         assert!(uncertain * 10 < cpu.len(), "rig {n} ({criterion}): {uncertain} uncertain");
@@ -449,7 +449,7 @@ fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
     assert!(engine.chunk_count() >= 3);
     let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
     same_flags(&cpu, &gpu, "chunked");
-    crate::common::assert_gpu_detection("chunked", &engine, &detector, &gpu);
+    crate::common::assert_gpu_detection("chunked", &mut engine, &detector, &gpu);
     let overlaps = gpu.iter().filter(|&&g| g & FLAG_OVERLAP != 0).count();
     assert!(overlaps > 500, "{overlaps}");
 }

@@ -108,3 +108,73 @@ fn parts_crossing_at_rest_are_rest_crossings_and_only_what_a_pose_adds_is_flagge
     // The new crossing is at the curled tip (x ≤ 1.8 along the body's far end or the pin's top).
     assert!(curled.flagged.iter().all(|&v| posed[v as usize].z > 0.4), "flags outside the new contact");
 }
+
+/// The same two-part mesh, and the fold sweep's scenes under `exact: "all"`, whole on the GPU:
+/// its detection is the CPU's finish of the same flags (pairs within rounding excepted), the
+/// rest's crossings are found when a pose first needs them, and only what a pose adds is
+/// flagged.
+#[test]
+fn gpu_detection_reports_rest_crossings_and_every_exact_mode_as_the_cpu() {
+    use axdeform::BoundScene;
+    use axdeform::detect::Detector;
+    use axdeform::gpu::GpuEngine;
+    use glam::DVec3;
+    let Some(ctx) = crate::common::gpu("gpu_detection_reports_rest_crossings_and_every_exact_mode_as_the_cpu") else {
+        return;
+    };
+    let run = |name: &str, mesh: &axdeform::mesh::Mesh, rig_json: &str| {
+        let scene = BoundScene::bind(crate::common::rig(rig_json), mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
+        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        engine.set_faces(&mesh.triangles).unwrap();
+        engine.set_detection(true, &scene.rig);
+        engine.prepare_detection(&detector).unwrap();
+        assert!(!engine.rest_zone_ready(), "{name}: the rest's contacts wait for a pose that needs them");
+        engine.upload_pose(&axdeform::pose::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
+        engine.upload_detection(&detector.sections, &detector.broad_phase(&tables)).unwrap();
+        engine
+            .run(|e| {
+                engine.encode_frames(e);
+                engine.encode_deform(e);
+                engine.encode_detect(e);
+            })
+            .unwrap();
+        let flags = engine.read_flags().unwrap();
+        let marginal = crate::common::assert_gpu_detection(name, &mut engine, &detector, &flags);
+        (engine.read_detection().unwrap(), marginal)
+    };
+    let mut mesh = axdeform::shapes::tube(0.0, 4.0, 0.3, 80, 16);
+    let pin = axdeform::shapes::tube(0.0, 2.0, 0.1, 40, 8);
+    mesh.append(&pin, |p| DVec3::new(1.0 + p.y, p.z, p.x - 1.0));
+    let body = r#"{"name":"body","control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0,0],[3.5,0,0],[4,0,0]]POSE}"#;
+    let pin_curve = r#"{"name":"pin","control_points":[[1,0,-1],[1,0,-0.5],[1,0,0],[1,0,0.5],[1,0,1]]}"#;
+    let curl = r#","pose":{"control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.6,0,0.4],[2.4,0,1.0],[1.6,0,1.1],[1.0,0,0.9]]}"#;
+    for exact in ["candidates", "all"] {
+        let rig_with = |pose: &str| {
+            format!(
+                r#"{{"version":1,"detect":{{"exact":"{exact}"}},"curves":[{},{pin_curve}]}}"#,
+                body.replace("POSE", pose)
+            )
+        };
+        let (rest, _) = run(&format!("rest ({exact})"), &mesh, &rig_with(""));
+        assert!(rest.flagged.is_empty(), "{exact}: {} flagged at rest", rest.flagged.len());
+        if exact == "all" {
+            assert!(rest.rest_crossing_faces.unwrap() > 20, "{:?}", rest.rest_crossing_faces);
+        }
+        let (curled, _) = run(&format!("curled ({exact})"), &mesh, &rig_with(curl));
+        assert!(curled.crossing_faces > 0 && !curled.flagged.is_empty(), "{exact}: {curled:?}");
+        assert!(curled.rest_crossing_faces.unwrap() > 20, "{exact}: {:?}", curled.rest_crossing_faces);
+    }
+    // The sweep's poses under `exact: "all"`, every eighth (closed and open curves, both frame
+    // methods), on the GPU as on the CPU.
+    let mut marginal = 0;
+    for (n, s) in axdeform::scenes::fold_sweep().into_iter().enumerate().filter(|(n, _)| n % 8 == 0) {
+        let mut json: serde_json::Value = serde_json::from_str(&s.scene.rig_json).unwrap();
+        json["detect"]["exact"] = serde_json::json!("all");
+        let (found, m) = run(&format!("sweep {n} {}", s.label), &s.scene.mesh, &json.to_string());
+        assert_eq!(found.exact_faces, s.scene.mesh.triangles.len(), "{}: every face tested", s.label);
+        marginal += m;
+    }
+    println!("sweep under exact all: {marginal} pairs decided within rounding");
+}

@@ -1,7 +1,7 @@
 // The indirect dispatch arguments of detection's face passes (`args`, a buffer of their own: a
 // dispatch cannot read its arguments from a buffer it binds), written on the GPU from what the
 // passes before counted (`state`), so the CPU never waits to learn how much there is (one invocation):
-// STEP 0 after the region: the grid's clearing and the insertion over every face, when faces are
+// STEP 0 after the seed count: the region pass, when the pose has a seed; the grid's clearing and the insertion over every face, when faces are
 // to be tested (`exact: "all"`, or candidates and the pose has a seed), else nothing; 1 after
 // the insertion: the crossing test over the tested faces; 2 after it: the ring pass over the
 // vertices, on a closed mesh with crossing pairs; 3 after that: one workgroup a ring vertex.
@@ -41,6 +41,20 @@ fn main() {
         }
         write_args(ARGS_CLEAR, heads, WG_SIZE);
         write_args(ARGS_INSERT, faces, WG_SIZE);
+        // The region pass writes every vertex when the pose has a seed; without one the region
+        // must read zero, which it does already unless the last pose had a seed (`ARGS_DIRTY`,
+        // kept across poses): then it is cleared (a quad of vertices an invocation).
+        var vertices = 0u;
+        var cleared = 0u;
+        if state[STATE_SEEDS] > 0u {
+            vertices = params.vertex_count;
+            args[ARGS_DIRTY] = 1u;
+        } else if args[ARGS_DIRTY] == 1u {
+            cleared = (params.vertex_count + 3u) / 4u;
+            args[ARGS_DIRTY] = 0u;
+        }
+        write_args(ARGS_REGION, vertices, WG_SIZE);
+        write_args(ARGS_REGION_CLEAR, cleared, WG_SIZE);
     } else if STEP == 1u {
         write_args(ARGS_CROSS, state[STATE_TESTED], WG_SIZE);
     } else if STEP == 2u {

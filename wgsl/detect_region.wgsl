@@ -6,9 +6,10 @@
 // overlap) is marked near, and the faces touching a near vertex are the exact pass's candidates
 // (`surface::candidate_faces`). Bit meanings: REGION_* in src/constants.rs.
 //
-// Two phases (PHASE): 0 counts the seeds and the raw overlaps (workgroup sums, one atomic a
-// workgroup); 1 writes the region, reading the neighbours only when the pose has a seed, so a
-// clean pose costs a read and a write a vertex. It reads the faces around each vertex the
+// Three phases (PHASE): 0 counts the seeds and the raw overlaps (an atomic a vertex that has one:
+// none on a clean pose); 1 writes the region, dispatched indirectly only when the pose has a
+// seed (wgsl/detect_args.wgsl); 2 clears it, dispatched only when a pose without a seed follows
+// one with. A run of clean poses costs a read of the flags a vertex. It reads the faces around each vertex the
 // normals pass uses (`ring`, CSR by `offsets`: the other two corners of each face) and writes
 // `region`, so no vertex reads what another writes.
 
@@ -21,9 +22,9 @@ override PHASE: u32 = 0u;
 @group(0) @binding(4) var<storage, read> mesh: array<u32>;
 @group(0) @binding(5) var<storage, read_write> state: array<atomic<u32>>;
 @group(0) @binding(6) var<storage, read_write> region: array<u32>;
-
-var<workgroup> group_seeds: atomic<u32>;
-var<workgroup> group_overlaps: atomic<u32>;
+// The same flags as whole quads (the buffer holds whole quads: `wgsl/shared/quads.wgsl`), for the
+// seed count's one load an invocation.
+@group(0) @binding(7) var<storage, read> flag_quads: array<vec4<u32>>;
 
 fn in_rest_zone(v: u32) -> bool {
     return ((mesh[params.vertex_zone + (v >> 5u)] >> (v & 31u)) & 1u) != 0u;
@@ -46,24 +47,25 @@ fn main(
 ) {
     let v = invocation_index(wid, nwg, lid);
     if PHASE == 0u {
-        if v < params.vertex_count {
-            if is_seed(v) {
-                atomicAdd(&group_seeds, 1u);
+        // A quad of vertices an invocation, one load; only a vertex that has something adds (no
+        // barrier: a clean pose does no atomics).
+        if 4u * v >= params.vertex_count || all(flag_quads[v] == vec4<u32>(0u)) {
+            return;
+        }
+        for (var j = 4u * v; j < min(4u * v + 4u, params.vertex_count); j++) {
+            if is_seed(j) {
+                atomicAdd(&state[STATE_SEEDS], 1u);
             }
-            if (flags[v] & FLAG_OVERLAP) != 0u {
-                atomicAdd(&group_overlaps, 1u);
+            if (flags[j] & FLAG_OVERLAP) != 0u {
+                atomicAdd(&state[STATE_OVERLAPS], 1u);
             }
         }
-        workgroupBarrier();
-        if lid == 0u {
-            let seeds = atomicLoad(&group_seeds);
-            let overlaps = atomicLoad(&group_overlaps);
-            if seeds > 0u {
-                atomicAdd(&state[STATE_SEEDS], seeds);
-            }
-            if overlaps > 0u {
-                atomicAdd(&state[STATE_OVERLAPS], overlaps);
-            }
+        return;
+    }
+    if PHASE == 2u {
+        // A pose without a seed after one with: the region cleared (four vertices an invocation).
+        for (var j = 4u * v; j < min(4u * v + 4u, params.vertex_count); j++) {
+            region[j] = 0u;
         }
         return;
     }
@@ -71,10 +73,6 @@ fn main(
         return;
     }
     let own = flags[v];
-    if atomicLoad(&state[STATE_SEEDS]) == 0u {
-        region[v] = 0u;
-        return;
-    }
     let candidates = params.exact_mode == EXACT_CANDIDATES;
     var flagged = counted_overlap(v);
     var near = is_seed(v);

@@ -273,6 +273,7 @@ fn bench_gpu(
         let (_, tables) = scene.pose(&posed_rig)?;
         let broad = detector.broad_phase(&tables);
         engine.upload_detection(&detector.sections, &broad)?;
+
         ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
         if !whole {
             let flags = engine.read_flags()?;

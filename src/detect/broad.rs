@@ -77,12 +77,22 @@ impl BroadPhase {
                 });
             }
         }
-        let mut lists = overlapping(&spheres);
+        use rayon::prelude::*;
+        // Each segment's monotone window first, so the pairs it drops are never listed.
+        let windows: Vec<Option<Window>> = if allow_clean {
+            (0..spheres.len())
+                .into_par_iter()
+                .map(|g| monotone_window(&tables[g / per_curve], g % per_curve, spheres[g].reach, per_curve))
+                .collect()
+        } else {
+            vec![None; spheres.len()]
+        };
+        let keeps = |g: usize, other: usize| {
+            windows[g].is_none_or(|w| other / per_curve != g / per_curve || !w.holds(other % per_curve, per_curve))
+        };
+        let mut lists = overlapping(&spheres, keeps);
         if allow_clean {
-            use rayon::prelude::*;
             lists.par_iter_mut().enumerate().for_each(|(g, list)| {
-                let (c, k) = (g / per_curve, g % per_curve);
-                drop_monotone_window(&tables[c], k, spheres[g].reach, list, c, per_curve);
                 drop_one_sided(tables, sections, &spheres[g], list, per_curve);
             });
         }
@@ -124,10 +134,10 @@ fn scene_size(tables: &[FrameTable], sections: &Sections) -> f64 {
     if lo.x.is_finite() { (hi - lo).length() + 2.0 * reach } else { 1.0 }
 }
 
-/// For every sphere, the sorted indices of the spheres that overlap it (itself included): sweep
-/// and prune along the axis the centres spread most on (curves are long and thin, so few
-/// spheres share an interval there with any one).
-fn overlapping(spheres: &[Sphere]) -> Vec<Vec<usize>> {
+/// For every sphere, the sorted indices of the spheres that overlap it (itself included) and that
+/// `keeps(it, other)`: sweep and prune along the axis the centres spread most on (curves are long
+/// and thin, so few spheres share an interval there with any one).
+fn overlapping(spheres: &[Sphere], keeps: impl Fn(usize, usize) -> bool) -> Vec<Vec<usize>> {
     let n = spheres.len();
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for s in spheres {
@@ -150,15 +160,21 @@ fn overlapping(spheres: &[Sphere]) -> Vec<Vec<usize>> {
     for (a, &i) in order.iter().enumerate() {
         let si = &spheres[i];
         let end = si.centre[axis] + si.radius;
-        lists[i].push(i);
+        if keeps(i, i) {
+            lists[i].push(i);
+        }
         for &j in &order[a + 1..] {
             let sj = &spheres[j];
             if sj.centre[axis] - sj.radius > end {
                 break;
             }
             if (si.centre - sj.centre).length_squared() <= (si.radius + sj.radius).powi(2) {
-                lists[i].push(j);
-                lists[j].push(i);
+                if keeps(i, j) {
+                    lists[i].push(j);
+                }
+                if keeps(j, i) {
+                    lists[j].push(i);
+                }
             }
         }
     }
@@ -200,12 +216,29 @@ fn drop_one_sided(tables: &[FrameTable], sections: &Sections, ball: &Sphere, lis
     });
 }
 
-/// Drops from segment k's list (curve `c`) the own-curve segments of its **monotone window**: the
-/// largest run of segments around k over which κ_max·(R + W) < 1, W the farthest arc length from
-/// segment k to the run's ends and R the segment's reach. For every vertex of segment k, |p − c(t)| ≤ R + W over the run, so
-/// f(t) = lz·(p − c(t)) strictly decreases there and its only zero is the vertex's own crossing,
-/// which the count adds without looking. What remains is what can cross; an empty list is clean.
-fn drop_monotone_window(table: &FrameTable, k: usize, reach: f64, list: &mut Vec<usize>, c: usize, per_curve: usize) {
+/// A run of segments lo..=hi of one curve (indices may run past the seam of a closed curve).
+#[derive(Clone, Copy, Debug)]
+struct Window {
+    lo: isize,
+    hi: isize,
+}
+
+impl Window {
+    /// Whether segment m (of `per_curve`) is in the run: some lift m + j·n lies in [lo, hi].
+    fn holds(&self, m: usize, per_curve: usize) -> bool {
+        let (m, n) = (m as isize, per_curve as isize);
+        let shift = (self.lo - m).div_euclid(n) + isize::from((self.lo - m).rem_euclid(n) != 0);
+        m + shift * n <= self.hi
+    }
+}
+
+/// Segment k's **monotone window** on its curve: the largest run of segments around k over which
+/// κ_max·(R + W) < 1, W the farthest arc length from segment k to the run's ends and R the
+/// segment's reach (None where not even k itself qualifies). For every vertex of segment k,
+/// |p − c(t)| ≤ R + W over the run, so f(t) = lz·(p − c(t)) strictly decreases there and its only
+/// zero is the vertex's own crossing, which the count adds without looking: the run's segments
+/// leave k's list. What remains is what can cross; an empty list is clean.
+fn monotone_window(table: &FrameTable, k: usize, reach: f64, per_curve: usize) -> Option<Window> {
     let arc = |m: usize| table.samples[m].arc_length;
     let kappa = |m: usize| table.samples[m].curvature.max(table.samples[m + 1].curvature);
     let n = per_curve as isize;
@@ -232,7 +265,7 @@ fn drop_monotone_window(table: &FrameTable, k: usize, reach: f64, list: &mut Vec
     let (mut lo, mut hi) = (k as isize, k as isize);
     let mut bend = kappa(k);
     if bend * (reach + reach_of(lo, hi)) >= 1.0 {
-        return;
+        return None;
     }
     loop {
         let mut grew = false;
@@ -254,13 +287,5 @@ fn drop_monotone_window(table: &FrameTable, k: usize, reach: f64, list: &mut Vec
             break;
         }
     }
-    list.retain(|&g| {
-        if g / per_curve != c {
-            return true;
-        }
-        let m = (g % per_curve) as isize;
-        // m is in the window when some lift m + j·n lies in [lo, hi].
-        let shift = (lo - m).div_euclid(n) + isize::from((lo - m).rem_euclid(n) != 0);
-        m + shift * n > hi
-    });
+    Some(Window { lo, hi })
 }

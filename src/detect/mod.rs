@@ -198,6 +198,12 @@ impl Detector {
         self.mean_edge
     }
 
+    /// What runs into itself at rest, if it was built already.
+    #[must_use]
+    pub fn rest_contacts_built(&self) -> Option<&RestContacts> {
+        self.rest.get()
+    }
+
     /// What runs into itself at rest (built on first use).
     pub fn rest_contacts(&self) -> &RestContacts {
         self.rest.get_or_init(|| {

@@ -48,8 +48,9 @@ pub struct Pipelines {
     pub deform_listed: Stage,
     pub detect_overlap: Stage,
     pub normals: Stage,
-    /// Detection's region pass in its two phases (seed count, region): `wgsl/detect_region.wgsl`.
-    pub region: [Stage; 2],
+    /// Detection's region pass in its three phases (seed count, region, clear):
+    /// `wgsl/detect_region.wgsl`.
+    pub region: [Stage; 3],
     /// The face passes' dispatch arguments, four steps (`wgsl/detect_args.wgsl`).
     pub args: [Stage; 4],
     /// The exact face pass: clear, insert, cross (`wgsl/detect_faces.wgsl`).
@@ -81,9 +82,18 @@ pub const LISTED_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
 ];
 
-/// Bindings of `wgsl/detect_region.wgsl`: params, flags, offsets, ring, mesh, state, region.
-pub const REGION_SLOTS: &[Slot] =
-    &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite, Slot::ReadWrite];
+/// Bindings of `wgsl/detect_region.wgsl`: params, flags, offsets, ring, mesh, state, region,
+/// flags again (as quads).
+pub const REGION_SLOTS: &[Slot] = &[
+    Slot::Uniform,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadWrite,
+    Slot::ReadWrite,
+    Slot::ReadOnly,
+];
 /// Bindings of `wgsl/detect_args.wgsl`: params, state, args.
 pub const ARGS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadWrite];
 /// Bindings of `wgsl/detect_faces.wgsl`: params, positions, mesh, region, state, heads, lists,
@@ -158,8 +168,8 @@ impl Pipelines {
             deform_listed: Stage::new(device, "axdeform.deform_listed", shaders::DEFORM_LISTED, LISTED_SLOTS),
             detect_overlap: Stage::new(device, "axdeform.detect_overlap", shaders::DETECT_OVERLAP, DETECT_SLOTS),
             normals: Stage::new(device, "axdeform.normals", shaders::NORMALS, NORMALS_SLOTS),
-            region: [0, 1].map(|phase| {
-                let label = ["axdeform.detect_seeds", "axdeform.detect_region"][phase];
+            region: [0, 1, 2].map(|phase| {
+                let label = ["axdeform.detect_seeds", "axdeform.detect_region", "axdeform.region_clear"][phase];
                 Stage::with_constants(device, label, shaders::DETECT_REGION, REGION_SLOTS, &[("PHASE", phase as f64)])
             }),
             args: [0, 1, 2, 3].map(|step| {

@@ -1112,7 +1112,13 @@ fn settle(gfx: &mut Graphics, model: &mut Model) -> Result<(), Error> {
     let detection = match &s.reads {
         Reads::Whole(pending) => {
             let Some(found) = pending.poll(&gfx.engine) else { return Ok(()) };
-            found?
+            let found = found?;
+            if found.rest_crossing_faces.is_some() && !gfx.engine.rest_zone_ready() {
+                // The first pose with something to judge: the rest's contacts, once (blocking).
+                gfx.engine.read_detection_of(d)?
+            } else {
+                found
+            }
         }
         Reads::Flags { flags, positions } => {
             let (Some(flags), Some(positions)) = (flags.poll(), positions.poll()) else { return Ok(()) };

@@ -195,13 +195,13 @@ pub fn crossing_is_marginal(positions: &[DVec3], triangles: &[[u32; 3]], a: u32,
 /// Returns how many pairs differed.
 pub fn assert_gpu_detection(
     what: &str,
-    engine: &axdeform::gpu::GpuEngine,
+    engine: &mut axdeform::gpu::GpuEngine,
     detector: &axdeform::detect::Detector,
     flags: &[u32],
 ) -> usize {
     let positions: Vec<DVec3> =
         engine.read_positions().unwrap().iter().map(|p| DVec3::new(p[0].into(), p[1].into(), p[2].into())).collect();
-    let gpu = engine.read_detection().unwrap();
+    let gpu = engine.read_detection_of(detector).unwrap();
     let cpu = detector.finish(flags, &positions);
     assert_eq!(gpu.folds, cpu.folds, "{what}: folds");
     assert_eq!(gpu.overlaps, cpu.overlaps, "{what}: overlaps");

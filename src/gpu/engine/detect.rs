@@ -14,14 +14,14 @@
 
 use super::*;
 use crate::constants::*;
-use crate::detect::{Detection, Detector, FLAG_FOLD, FLAG_OVERLAP};
+use crate::detect::{Detection, Detector, FLAG_FOLD, FLAG_OVERLAP, RestContacts};
 use crate::rig::{ExactMode, GlobalCriterion};
 
 /// The region and face passes' buffers and bind groups.
 pub(super) struct FacePass {
     values: GpuFaceParams,
     _params: wgpu::Buffer,
-    _mesh: wgpu::Buffer,
+    mesh_buffer: wgpu::Buffer,
     /// Counters (`STATE_*`) and the indirect passes' arguments (`ARGS_*`).
     state: wgpu::Buffer,
     args: wgpu::Buffer,
@@ -36,7 +36,22 @@ pub(super) struct FacePass {
     zone_vertices: Vec<u32>,
     /// Face pairs that cross at rest.
     rest_pairs: usize,
+    /// Whether the zone is uploaded (else it is empty until a pose needs it).
+    zone_ready: bool,
     exact: ExactMode,
+}
+
+/// Writes the rest's contact zone into the mesh words (cleared first; none: empty).
+fn write_zone(mesh: &mut [u32], face_zone: usize, vertex_zone: usize, rest: Option<&RestContacts>) {
+    mesh[face_zone..].fill(0);
+    if let Some(rest) = rest {
+        for &z in &rest.zone_faces {
+            set_bit(&mut mesh[face_zone..vertex_zone], z);
+        }
+        for &z in &rest.zone_vertices {
+            set_bit(&mut mesh[vertex_zone..], z);
+        }
+    }
 }
 
 /// Sets bit `i` of a packed bit set.
@@ -94,16 +109,14 @@ impl GpuEngine {
                 ),
             });
         }
-        let rest = detector.rest_contacts();
+        // The rest's contacts only if the detector has them: building them takes every rest face
+        // pair (seconds at a million faces), so a pose that has nothing to judge never needs
+        // them ([`GpuEngine::read_detection_of`] uploads them when one does).
+        let rest = detector.rest_contacts_built();
         // The mesh: faces, then the zone's face bits, then its vertex bits.
         let mut mesh: Vec<u32> = triangles.iter().flatten().copied().collect();
         mesh.resize(mesh_words, 0);
-        for &z in &rest.zone_faces {
-            set_bit(&mut mesh[face_zone..vertex_zone], z);
-        }
-        for &z in &rest.zone_vertices {
-            set_bit(&mut mesh[vertex_zone..], z);
-        }
+        write_zone(&mut mesh, face_zone, vertex_zone, rest);
         let values = GpuFaceParams {
             vertex_count: v as u32,
             face_count: f as u32,
@@ -127,8 +140,11 @@ impl GpuEngine {
             let p = ctx.pipelines();
             let params =
                 ctx.buffer_with("axdeform.face_params", bytemuck::bytes_of(&values), wgpu::BufferUsages::UNIFORM);
-            let mesh =
-                ctx.buffer_with("axdeform.detect_mesh", bytemuck::cast_slice(&mesh), wgpu::BufferUsages::STORAGE);
+            let mesh = ctx.buffer_with(
+                "axdeform.detect_mesh",
+                bytemuck::cast_slice(&mesh),
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            );
             let state = zeroed(&ctx, "axdeform.detect_state", u64::from(STATE_WORDS) * 4);
             let args = ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("axdeform.detect_args"),
@@ -140,8 +156,10 @@ impl GpuEngine {
             let lists = zeroed(&ctx, "axdeform.grid_lists", (4 * (2 * f + v)) as u64);
             let pairs = zeroed(&ctx, "axdeform.crossing_pairs", (8 * pairs_capacity) as u64);
             let region = &normals.region;
-            let region_group = p.region[0]
-                .bind(&ctx.device, &[&params, &self.flags, &normals.offsets, &normals.ring, &mesh, &state, region]);
+            let region_group = p.region[0].bind(
+                &ctx.device,
+                &[&params, &self.flags, &normals.offsets, &normals.ring, &mesh, &state, region, &self.flags],
+            );
             let args_group = p.args[0].bind(&ctx.device, &[&params, &state, &args]);
             let faces_group = p.faces[0]
                 .bind(&ctx.device, &[&params, &self.positions, &mesh, region, &state, &heads, &lists, &pairs]);
@@ -152,7 +170,7 @@ impl GpuEngine {
             Ok(FacePass {
                 values,
                 _params: params,
-                _mesh: mesh,
+                mesh_buffer: mesh,
                 state,
                 args,
                 _heads: heads,
@@ -162,8 +180,9 @@ impl GpuEngine {
                 args_group,
                 faces_group,
                 inside_group,
-                zone_vertices: rest.zone_vertices.clone(),
-                rest_pairs: rest.pairs.len(),
+                zone_vertices: rest.map(|r| r.zone_vertices.clone()).unwrap_or_default(),
+                rest_pairs: rest.map_or(0, |r| r.pairs.len()),
+                zone_ready: rest.is_some(),
                 exact: settings.exact,
             })
         })?;
@@ -215,6 +234,13 @@ impl GpuEngine {
         self.segments_ready = true;
     }
 
+    /// Whether the rest's contact zone is on the GPU (prepared with it, or uploaded by
+    /// [`GpuEngine::read_detection_of`]); false before [`GpuEngine::prepare_detection`].
+    #[must_use]
+    pub fn rest_zone_ready(&self) -> bool {
+        self.face_pass.as_ref().is_some_and(|fp| fp.zone_ready)
+    }
+
     /// Whether [`GpuEngine::prepare_detection`] has run (for these faces).
     #[must_use]
     pub fn detection_prepared(&self) -> bool {
@@ -240,14 +266,6 @@ impl GpuEngine {
             label: Some("axdeform.detect_region"),
             timestamp_writes: None,
         });
-        for stage in &p.region {
-            pass.set_pipeline(&stage.pipeline);
-            pass.set_bind_group(0, &fp.region_group, &[]);
-            self.dispatch(&mut pass, self.vertex_count as u32);
-        }
-        if fp.values.exact_mode == EXACT_NONE || fp.values.face_count == 0 {
-            return;
-        }
         let args = |pass: &mut wgpu::ComputePass<'_>, step: usize| {
             pass.set_pipeline(&p.args[step].pipeline);
             pass.set_bind_group(0, &fp.args_group, &[]);
@@ -258,7 +276,16 @@ impl GpuEngine {
             pass.set_bind_group(0, group, &[]);
             pass.dispatch_workgroups_indirect(&fp.args, u64::from(at) * 4);
         };
+        pass.set_pipeline(&p.region[0].pipeline);
+        pass.set_bind_group(0, &fp.region_group, &[]);
+        // A quad of vertices an invocation.
+        self.dispatch(&mut pass, self.vertex_count.div_ceil(4) as u32);
         args(&mut pass, 0);
+        indirect(&mut pass, &p.region[2], &fp.region_group, ARGS_REGION_CLEAR);
+        indirect(&mut pass, &p.region[1], &fp.region_group, ARGS_REGION);
+        if fp.values.exact_mode == EXACT_NONE || fp.values.face_count == 0 {
+            return;
+        }
         indirect(&mut pass, &p.faces[0], &fp.faces_group, ARGS_CLEAR);
         indirect(&mut pass, &p.faces[1], &fp.faces_group, ARGS_INSERT);
         args(&mut pass, 1);
@@ -271,8 +298,35 @@ impl GpuEngine {
         }
     }
 
+    /// [`GpuEngine::read_detection`], with the rest's contacts made when the pose is the first
+    /// to need them (it flags something, and the detector had not built them when detection
+    /// was prepared): then they are built ([`Detector::rest_contacts`]), uploaded, and the
+    /// pose's detection passes run again before the result is read. The CLI's way; an app that
+    /// cannot wait builds them before [`GpuEngine::prepare_detection`].
+    pub fn read_detection_of(&mut self, detector: &Detector) -> Result<Detection, Error> {
+        let found = self.read_detection()?;
+        let fp = self.prepared("GpuEngine::read_detection_of")?;
+        if fp.zone_ready || found.rest_crossing_faces.is_none() {
+            return Ok(found);
+        }
+        let rest = detector.rest_contacts();
+        let (f, v) = (fp.values.face_count as usize, fp.values.vertex_count as usize);
+        let (face_zone, vertex_zone) = (fp.values.face_zone as usize, fp.values.vertex_zone as usize);
+        let mut zone = vec![0u32; vertex_zone + v.div_ceil(32)];
+        write_zone(&mut zone, face_zone, vertex_zone, Some(rest));
+        debug_assert_eq!(face_zone, 3 * f);
+        self.ctx.queue.write_buffer(&fp.mesh_buffer, (face_zone * 4) as u64, bytemuck::cast_slice(&zone[face_zone..]));
+        let fp = self.face_pass.as_mut().expect("prepared");
+        fp.zone_vertices = rest.zone_vertices.clone();
+        fp.rest_pairs = rest.pairs.len();
+        fp.zone_ready = true;
+        self.run(|e| self.encode_detect(e))?;
+        self.read_detection()
+    }
+
     /// The detection of the pose last run, read back (blocking): the same fields as
-    /// [`Detector::finish`] computes on the CPU.
+    /// [`Detector::finish`] computes on the CPU. The rest's contacts are left out as far as the
+    /// engine has them ([`GpuEngine::read_detection_of`]).
     pub fn read_detection(&self) -> Result<Detection, Error> {
         let fp = self.prepared("GpuEngine::read_detection")?;
         let flags = self.read_flags()?;
