@@ -63,7 +63,16 @@ const STAGES: &[(&str, &[&str])] = &[
             "detect_faces.wgsl",
         ],
     ),
-    ("DETECT_INSIDE", &["shared/types.wgsl", "shared/dispatch.wgsl", "shared/face_cross.wgsl", "detect_inside.wgsl"]),
+    (
+        "DETECT_INSIDE",
+        &[
+            "shared/types.wgsl",
+            "shared/dispatch.wgsl",
+            "shared/face_cross.wgsl",
+            "shared/face_grid.wgsl",
+            "detect_inside.wgsl",
+        ],
+    ),
     ("MEMORY_FLOOR", &["shared/types.wgsl", "shared/dispatch.wgsl", "shared/quads.wgsl", "memory_floor.wgsl"]),
     ("RENDER", &["render.wgsl"]),
     ("DRAW", &["draw.wgsl"]),

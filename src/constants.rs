@@ -56,6 +56,15 @@ pub const REGION_CROSSING: u32 = 8;
 pub const EXACT_NONE: u32 = 0;
 pub const EXACT_CANDIDATES: u32 = 1;
 pub const EXACT_ALL: u32 = 2;
+/// The bit of a grid chain link that marks its face as tested (`wgsl/detect_faces.wgsl`).
+pub const FACE_TESTED: u32 = 2147483648;
+/// The least share of a vertex normal an axis other than its outward one needs for the inside
+/// test's rays (`crate::detect::faces::AXIS_LEAN`).
+pub const AXIS_LEAN: f32 = 0.25;
+/// How far the inside test's rays start off their vertex across their axis, in mean edges
+/// (`crate::detect::faces::RAY_SHIFT`): irrational-looking, so no mesh lines up with them.
+pub const RAY_SHIFT_U: f32 = 0.0007548;
+pub const RAY_SHIFT_W: f32 = 0.0005698;
 /// Levels of the face pass's hashed grid: level l has cells of `cell`·2^l, and a face lives at the
 /// smallest level whose cell is at least its box's largest side (`wgsl/shared/face_grid.wgsl`).
 pub const GRID_LEVELS: u32 = 24;

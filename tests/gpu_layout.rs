@@ -126,7 +126,7 @@ fn gpu_layouts_match_wgsl() {
                 cell,
                 face_zone,
                 vertex_zone,
-                _pad0
+                far
             ),
         ),
     ];

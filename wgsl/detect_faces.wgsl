@@ -5,8 +5,9 @@
 //
 // 0. clear the grid's bucket heads;
 // 1. per face: tested when `exact: "all"`, or when a corner is near a seed (REGION_NEAR); a
-//    tested face joins the tested list and its cell's chain (`lists[f]` = the next face + 1);
-// 2. per tested face: every tested face whose box overlaps its own, found through the grid, is
+//    tested face joins the tested list, and joins its cell's chain (`lists[f]` = the next face
+//    + 1, FACE_TESTED set when tested) — on a closed mesh every face joins, for the inside test;
+// 2. per tested face: every tested face (in the chains) whose box overlaps its own, found through the grid, is
 //    tested exactly; a crossing pair whose faces are not both in the rest's contact zone is
 //    counted, kept (up to pairs_capacity) and its six corners marked crossing and flagged.
 //    Pairs within the zone are the rest's contact and only counted.
@@ -24,6 +25,9 @@ override PHASE: u32 = 0u;
 @group(0) @binding(5) var<storage, read_write> heads: array<atomic<u32>>;
 @group(0) @binding(6) var<storage, read_write> lists: array<u32>;
 @group(0) @binding(7) var<storage, read_write> pairs: array<vec2<u32>>;
+// Each inserted face's box, written at insertion: lo and its level's bits, then hi (what a chain
+// entry is checked against, instead of its three corners).
+@group(0) @binding(8) var<storage, read_write> boxes: array<vec4<f32>>;
 
 fn face_in_rest_zone(f: u32) -> bool {
     return ((mesh[params.face_zone + (f >> 5u)] >> (f & 31u)) & 1u) != 0u;
@@ -72,15 +76,22 @@ fn main(
             return;
         }
         let f = face_corners(i);
-        if params.exact_mode != EXACT_ALL && !(is_near(f.x) || is_near(f.y) || is_near(f.z)) {
+        let tested = params.exact_mode == EXACT_ALL || is_near(f.x) || is_near(f.y) || is_near(f.z);
+        // A closed mesh's grid holds every face: the inside test casts rays through it.
+        if !tested && params.closed == 0u {
             return;
         }
-        let slot = atomicAdd(&state[STATE_TESTED], 1u);
-        lists[params.face_count + slot] = i;
+        if tested {
+            let slot = atomicAdd(&state[STATE_TESTED], 1u);
+            lists[params.face_count + slot] = i;
+        }
         let b = face_box(f);
         let level = face_level(b);
+        boxes[2u * i] = vec4<f32>(b.lo, bitcast<f32>(level));
+        boxes[2u * i + 1u] = vec4<f32>(b.hi, 0.0);
         atomicOr(&state[STATE_LEVELS], 1u << level);
-        lists[i] = atomicExchange(&heads[cell_hash(home_cell(b, level), level)], i + 1u);
+        let next = atomicExchange(&heads[cell_hash(home_cell(b, level), level)], i + 1u);
+        lists[i] = next | select(0u, FACE_TESTED, tested);
         return;
     }
     // PHASE 2: the crossing test of tested face `f` against the grid.
@@ -108,19 +119,23 @@ fn main(
                     var entry = atomicLoad(&heads[cell_hash(cell, level)]);
                     while entry != 0u {
                         let g = entry - 1u;
-                        entry = lists[g];
-                        if g == f || (level == own_level && g < f) {
+                        let link = lists[g];
+                        entry = link & ~FACE_TESTED;
+                        if (link & FACE_TESTED) == 0u || g == f || (level == own_level && g < f) {
+                            continue;
+                        }
+                        let lo = boxes[2u * g];
+                        let g_box = FaceBox(lo.xyz, boxes[2u * g + 1u].xyz);
+                        // The chain holds whatever hashed here: only g's own cell counts, so each
+                        // face is met once.
+                        if bitcast<u32>(lo.w) != level || any(home_cell(g_box, level) != cell) {
+                            continue;
+                        }
+                        if !boxes_overlap(fb_box, g_box) {
                             continue;
                         }
                         let gb = face_corners(g);
-                        let g_box = face_box(gb);
-                        // The chain holds whatever hashed here: only g's own cell counts, so each
-                        // face is met once.
-                        let g_level = face_level(g_box);
-                        if g_level != level || any(home_cell(g_box, g_level) != cell) {
-                            continue;
-                        }
-                        if boxes_overlap(fb_box, g_box) && faces_cross(fa, gb) {
+                        if faces_cross(fa, gb) {
                             record(f, g, fa, gb);
                         }
                     }

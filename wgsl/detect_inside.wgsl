@@ -1,14 +1,18 @@
-// On a closed mesh, the one ring around crossing faces tested for being inside the surface:
+// On a closed mesh, the one ring around crossing faces tested for being inside another part:
 // twin of the ring test at the end of `Detector::finish_with` (src/detect/mod.rs), with
-// `winding_number` of src/detect/faces.rs. A vertex pushed through a face of another part at
+// `inside_other_part` of src/detect/faces.rs. A vertex pushed through a face of another part at
 // mesh resolution can sit inside it with every face around it crossing only its own neighbours.
 // Two phases (PHASE), dispatched indirectly (wgsl/detect_args.wgsl):
 //
 // 0. per vertex: not flagged, and sharing a face with a vertex of a crossing face: onto the ring
 //    list (in `lists` after the next pointers and the tested faces);
-// 1. one workgroup a ring vertex: the generalized winding number of the posed surface at it
-//    (solid angles over 4π, van Oosterom–Strackee, the faces touching it left out), summed over
-//    the faces by the workgroup's invocations; |w| > 1 flags it.
+// 1. per ring vertex: the signed crossings of the ray from it along its outward axis (the axis
+//    its normal leans on most) with the faces not touching it — the winding number of the other
+//    parts there, and with the vertex's own half the winding number at it; |w| > 1 flags it
+//    (where the counts both ways do not differ by the vertex's own surface once, the solid
+//    angles over every face decide, as on the CPU). The ray's faces come from the grid, which holds every face
+//    of a closed mesh (wgsl/detect_faces.wgsl): at each occupied level the column of cells
+//    around the ray, 3 × 3 across, out to `params.far`.
 
 override PHASE: u32 = 0u;
 
@@ -20,47 +24,69 @@ override PHASE: u32 = 0u;
 @group(0) @binding(5) var<storage, read_write> region: array<atomic<u32>>;
 @group(0) @binding(6) var<storage, read_write> state: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read_write> lists: array<u32>;
-
-var<workgroup> partial: array<f32, WG_SIZE>;
-var<workgroup> ring_count: u32;
+@group(0) @binding(8) var<storage, read> heads: array<u32>;
 
 fn is_crossing(v: u32) -> bool {
     return (atomicLoad(&region[v]) & REGION_CROSSING) != 0u;
 }
 
-@compute @workgroup_size(WG_SIZE)
-fn main(
-    @builtin(workgroup_id) wid: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let ring_start = 2u * params.face_count;
-    if PHASE == 0u {
-        let v = invocation_index(wid, nwg, lid);
-        if v >= params.vertex_count || (atomicLoad(&region[v]) & REGION_FLAGGED) != 0u {
-            return;
+// Signed crossings of the ray from vertex v (at p) along sign·e_axis with the faces in the grid
+// not touching v.
+fn ray_count(v: u32, at: vec3<f32>, axis: u32, sign: f32) -> i32 {
+    // Off the vertex across the axis (`RAY_SHIFT` in src/detect/faces.rs): on a regular mesh an
+    // axis through a vertex runs through other vertices and edges exactly.
+    var p = at;
+    p[(axis + 1u) % 3u] += RAY_SHIFT_U * params.cell;
+    p[(axis + 2u) % 3u] += RAY_SHIFT_W * params.cell;
+    let levels = atomicLoad(&state[STATE_LEVELS]);
+    var count = 0;
+    var end = p;
+    end[axis] = select(-params.far, params.far, sign > 0.0);
+    for (var level = 0u; level < GRID_LEVELS; level++) {
+        if ((levels >> level) & 1u) == 0u {
+            continue;
         }
-        for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
-            let corners = ring[k];
-            if is_crossing(corners.x) || is_crossing(corners.y) {
-                lists[ring_start + atomicAdd(&state[STATE_RING], 1u)] = v;
-                return;
+        let side = cell_side(level);
+        let reach = vec3<f32>(0.5 * side * 1.001);
+        let lo = grid_coord(min(p, end) - reach, side);
+        let hi = grid_coord(max(p, end) + reach, side);
+        for (var x = lo.x; x <= hi.x; x++) {
+            for (var y = lo.y; y <= hi.y; y++) {
+                for (var z = lo.z; z <= hi.z; z++) {
+                    let cell = vec3<i32>(x, y, z);
+                    var entry = heads[cell_hash(cell, level)];
+                    while entry != 0u {
+                        let g = entry - 1u;
+                        entry = lists[g] & ~FACE_TESTED;
+                        let c = face_corners(g);
+                        if c.x == v || c.y == v || c.z == v {
+                            continue;
+                        }
+                        let g_box = face_box(c);
+                        if face_level(g_box) != level || any(home_cell(g_box, level) != cell) {
+                            continue;
+                        }
+                        count += axis_ray_crossing(
+                            p,
+                            axis,
+                            sign,
+                            vertex_position(c.x),
+                            vertex_position(c.y),
+                            vertex_position(c.z),
+                        );
+                    }
+                }
             }
         }
-        return;
     }
-    // PHASE 1: workgroup `w` sums the winding number at ring vertex `w`.
-    let w = wid.y * nwg.x + wid.x;
-    if lid == 0u {
-        ring_count = atomicLoad(&state[STATE_RING]);
-    }
-    if w >= workgroupUniformLoad(&ring_count) {
-        return;
-    }
-    let v = lists[ring_start + w];
-    let p = vertex_position(v);
+    return count;
+}
+
+// `winding_number`: the generalized winding number at p (solid angles over 4π, van
+// Oosterom–Strackee), the faces touching v left out.
+fn solid_angles(v: u32, p: vec3<f32>) -> f32 {
     var total = 0.0;
-    for (var f = lid; f < params.face_count; f += WG_SIZE) {
+    for (var f = 0u; f < params.face_count; f++) {
         let c = face_corners(f);
         if c.x == v || c.y == v || c.z == v {
             continue;
@@ -75,15 +101,76 @@ fn main(
         let den = la * lb * ld + dot(a, b) * ld + dot(b, d) * la + dot(d, a) * lb;
         total += 2.0 * atan2(num, den);
     }
-    partial[lid] = total;
-    workgroupBarrier();
-    for (var half = WG_SIZE / 2u; half > 0u; half /= 2u) {
-        if lid < half {
-            partial[lid] += partial[lid + half];
+    return total / (4.0 * PI);
+}
+
+@compute @workgroup_size(WG_SIZE)
+fn main(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let ring_start = 2u * params.face_count;
+    let i = invocation_index(wid, nwg, lid);
+    if PHASE == 0u {
+        let v = i;
+        if v >= params.vertex_count || (atomicLoad(&region[v]) & REGION_FLAGGED) != 0u {
+            return;
         }
-        workgroupBarrier();
+        for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
+            let corners = ring[k];
+            if is_crossing(corners.x) || is_crossing(corners.y) {
+                lists[ring_start + atomicAdd(&state[STATE_RING], 1u)] = v;
+                return;
+            }
+        }
+        return;
     }
-    if lid == 0u && abs(partial[0] / (4.0 * PI)) > 1.0 {
+    // PHASE 1: ring vertex i.
+    if i >= atomicLoad(&state[STATE_RING]) {
+        return;
+    }
+    let v = lists[ring_start + i];
+    let p = vertex_position(v);
+    var n = vec3<f32>(0.0);
+    for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
+        let corners = ring[k];
+        n += cross(vertex_position(corners.x) - p, vertex_position(corners.y) - p);
+    }
+    // `outward_axis`.
+    let a = abs(n);
+    var first = 2u;
+    if a.x >= a.y && a.x >= a.z {
+        first = 0u;
+    } else if a.y >= a.z {
+        first = 1u;
+    }
+    // Leaving its own part one way and entering it the other, the counts differ by its own
+    // surface once: then the vertex lies on one sheet, the outward count plus a half is its
+    // winding number, and |w| > 1 is inside. The outward axis first, then the others the normal
+    // leans on by AXIS_LEAN at least; where none straddles one sheet (a folded surface around it) the solid angles over every face
+    // decide.
+    var decided = false;
+    var inside = false;
+    for (var k = 0u; k < 3u && !decided; k++) {
+        let axis = (first + k) % 3u;
+        if k > 0u && a[axis] < AXIS_LEAN * length(n) {
+            continue;
+        }
+        let plus = ray_count(v, p, axis, 1.0);
+        let minus = ray_count(v, p, axis, -1.0);
+        if minus - plus == 1 {
+            inside = plus >= 1 || plus <= -2;
+            decided = true;
+        } else if plus - minus == 1 {
+            inside = minus >= 1 || minus <= -2;
+            decided = true;
+        }
+    }
+    if !decided {
+        inside = abs(solid_angles(v, p)) > 1.0;
+    }
+    if inside {
         atomicOr(&region[v], REGION_FLAGGED);
     }
 }

@@ -171,6 +171,108 @@ pub fn crossing_pairs(positions: &[DVec3], triangles: &[[u32; 3]], items: &[u32]
     pairs
 }
 
+/// The least share of a vertex normal an axis other than the outward one needs for the inside
+/// test to cast its rays along it (`AXIS_LEAN` in `src/constants.rs`).
+pub const AXIS_LEAN: f64 = crate::constants::AXIS_LEAN as f64;
+
+/// How far the inside test's rays start off their vertex across their axis, in mean edges
+/// (`RAY_SHIFT_U`, `RAY_SHIFT_W` in `src/constants.rs`).
+pub const RAY_SHIFT: [f64; 2] = [crate::constants::RAY_SHIFT_U as f64, crate::constants::RAY_SHIFT_W as f64];
+
+/// The outward axis of a vertex of a closed surface: the axis its normal `n` leans on most, and
+/// the sign it has there (+1 or −1). A ray along it leaves the vertex's own part.
+#[must_use]
+pub fn outward_axis(n: DVec3) -> (usize, f64) {
+    let a = n.abs();
+    let axis = if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    };
+    (axis, if n[axis] < 0.0 { -1.0 } else { 1.0 })
+}
+
+/// Does the ray from `p` along `sign`·e_`axis` pass through the interior of triangle t, and which
+/// way: +1 where it leaves through the face's front (its normal along the ray), −1 where it
+/// enters, 0 where it misses (or only touches an edge: strict, as its WGSL twin).
+#[must_use]
+pub fn axis_ray_crossing(p: DVec3, axis: usize, sign: f64, t: &[DVec3; 3]) -> i32 {
+    let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
+    // The triangle's corners in the plane across the ray, relative to p.
+    let q = t.map(|c| (c[u] - p[u], c[w] - p[w]));
+    let edge = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+    let (e0, e1, e2) = (edge(q[0], q[1]), edge(q[1], q[2]), edge(q[2], q[0]));
+    if !((e0 > 0.0 && e1 > 0.0 && e2 > 0.0) || (e0 < 0.0 && e1 < 0.0 && e2 < 0.0)) {
+        return 0;
+    }
+    // Where the ray meets the face's plane, along the axis (barycentric mix of the corners).
+    let total = e0 + e1 + e2;
+    let at = (e1 * t[0][axis] + e2 * t[1][axis] + e0 * t[2][axis]) / total;
+    if (at - p[axis]) * sign <= 0.0 {
+        return 0;
+    }
+    let n = (t[1] - t[0]).cross(t[2] - t[0]);
+    if n[axis] * sign > 0.0 { 1 } else { -1 }
+}
+
+/// Whether vertex `v` of a closed, outward-oriented surface lies inside another part of it: the
+/// signed crossings of the ray from it along its outward axis (`normal`: its vertex normal) with
+/// the faces not touching it, through `bvh` (over every face) up to `far` along the axis, the
+/// ray shifted off the vertex by [`RAY_SHIFT`] of `edge` (the mean edge). The
+/// count plus the vertex's own half is the winding number at it: the same decision as the solid
+/// angles of [`winding_number`] (|w| > 1), at the cost of the faces near the ray.
+#[must_use]
+pub fn inside_other_part(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    bvh: &Bvh,
+    v: u32,
+    normal: DVec3,
+    far: f64,
+    edge: f64,
+) -> bool {
+    let count = |axis: usize, sign: f64| {
+        // Off the vertex across the axis by a thousandth of an edge (`RAY_SHIFT`): on a regular
+        // mesh an axis through a vertex runs through other vertices and edges exactly, where the
+        // strict test would miss both faces of an edge. The faces around the vertex are left
+        // out by index, so the shift cannot make them count.
+        let mut p = positions[v as usize];
+        p[(axis + 1) % 3] += RAY_SHIFT[0] * edge;
+        p[(axis + 2) % 3] += RAY_SHIFT[1] * edge;
+        let mut end = p;
+        end[axis] = if sign > 0.0 { far.max(p[axis]) } else { (-far).min(p[axis]) };
+        let query = Aabb { lo: p.min(end), hi: p.max(end) };
+        let mut count = 0;
+        bvh.visit(&query, &mut |f| {
+            let face = triangles[f as usize];
+            if !face.contains(&v) {
+                count += axis_ray_crossing(p, axis, sign, &tri(positions, face));
+            }
+        });
+        count
+    };
+    // Leaving its own part one way and entering it the other, the counts differ by its own
+    // surface, once: then the vertex lies on one sheet, its winding number is the outward count
+    // plus a half, and |w| > 1 is inside. The outward axis first, then the others the normal
+    // leans on by a quarter at least (a ray grazing the surface may meet the vertex's own
+    // neighbours); where none straddles one sheet (a folded surface around the vertex) the solid
+    // angles decide.
+    let (first, _) = outward_axis(normal);
+    let steep = |axis: usize| normal[axis].abs() >= AXIS_LEAN * normal.length();
+    for axis in [first, (first + 1) % 3, (first + 2) % 3].into_iter().filter(|&a| a == first || steep(a)) {
+        let (plus, minus) = (count(axis, 1.0), count(axis, -1.0));
+        let out = match minus - plus {
+            1 => plus,
+            -1 => minus,
+            _ => continue,
+        };
+        return out >= 1 || out <= -2;
+    }
+    winding_number(positions, triangles, positions[v as usize], v).abs() > 1.0
+}
+
 /// Generalized winding number of the closed surface at `p` (solid angles over 4π, van
 /// Oosterom–Strackee), leaving out the faces that touch vertex `skip` (those through p).
 #[must_use]
@@ -235,5 +337,39 @@ mod tests {
         q.push(inside);
         assert!((winding_number(&q, &t, inside, u32::MAX) - 1.0).abs() < 1e-12);
         assert!(winding_number(&q, &t, DVec3::splat(2.0), u32::MAX).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod ray_tests {
+    use super::*;
+
+    /// Two outward tetrahedra, the small one with a corner pushed into the big one: that corner
+    /// is inside another part (signed ray count 1, winding number 1.5), the others and the big
+    /// one's corners are not; the ray count agrees with the solid angles.
+    #[test]
+    fn a_corner_pushed_into_another_part_is_inside_it() {
+        let big = [DVec3::ZERO, DVec3::X * 2.0, DVec3::Y * 2.0, DVec3::Z * 2.0];
+        let small =
+            [DVec3::splat(0.3), DVec3::new(1.5, 0.3, 0.3), DVec3::new(0.3, 1.5, 0.3), DVec3::new(0.3, 0.3, -1.0)];
+        let positions: Vec<DVec3> = big.iter().chain(&small).copied().collect();
+        let tet = |o: u32| [[o, o + 2, o + 1], [o, o + 1, o + 3], [o, o + 3, o + 2], [o + 1, o + 2, o + 3]];
+        let mut triangles: Vec<[u32; 3]> = tet(0).to_vec();
+        // The small one has its fourth corner below the plane of its others: flip it so it is
+        // outward too.
+        triangles.extend(tet(4).iter().map(|&[a, b, c]| [a, c, b]));
+        let bvh = Bvh::new(&positions, &triangles, (0..triangles.len() as u32).collect());
+        let normal = |v: u32| {
+            triangles.iter().filter(|f| f.contains(&v)).fold(DVec3::ZERO, |n, f| {
+                n + (positions[f[1] as usize] - positions[f[0] as usize])
+                    .cross(positions[f[2] as usize] - positions[f[0] as usize])
+            })
+        };
+        for v in 0..8u32 {
+            let by_ray = inside_other_part(&positions, &triangles, &bvh, v, normal(v), 10.0, 1.0);
+            let by_angles = winding_number(&positions, &triangles, positions[v as usize], v).abs() > 1.0;
+            assert_eq!(by_ray, by_angles, "vertex {v}");
+            assert_eq!(by_ray, v == 4, "vertex {v}");
+        }
     }
 }

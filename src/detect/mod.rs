@@ -11,9 +11,12 @@
 //!    ([`broad`]) gives each vertex's curve segment the segments it must visit; the sections
 //!    ([`sections`]) say how far the surface reaches in each direction of the LCF.
 //!
-//! Then on the CPU, over faces ([`surface`]): overlap flags are dilated by one face ring, and the
-//! faces within two rings of any overlap or fold vertex are tested exactly against each other,
-//! the vertices of crossing faces added. The union is `flagged_vertices`, red. The mesh-density
+//! Then over faces ([`surface`], [`faces`]; [`Detector::finish`] here, its GPU twins in
+//! `wgsl/detect_region.wgsl`, `detect_faces.wgsl` and `detect_inside.wgsl`, recorded by
+//! `GpuEngine::encode_detect`): overlap flags are dilated by one face ring, and the faces within
+//! two rings of any overlap or fold vertex are tested exactly against each other, the vertices
+//! of crossing faces added (on closed meshes, with the ring around them that lies inside another
+//! part). The union is `flagged_vertices`, red. The mesh-density
 //! condition (eq 34) is a separate warning. The thesis's own plane-pair test is kept as the
 //! documented mode `global_criterion: "thesis"` ([`thesis`]).
 
@@ -192,6 +195,12 @@ impl Detector {
         self.closed
     }
 
+    /// The rest mesh's largest |coordinate|.
+    #[must_use]
+    pub fn rest_extent(&self) -> f64 {
+        self.rest_positions.iter().fold(0.0, |m, p| m.max(p.abs().max_element()))
+    }
+
     /// The rest mesh's mean edge length.
     #[must_use]
     pub fn mean_edge(&self) -> f64 {
@@ -339,14 +348,23 @@ impl Detector {
             // A vertex pushed through a face of another part at mesh resolution can sit inside
             // it with every face around it crossing only its own neighbours (pairs that do not
             // count): on a closed mesh, the one ring around crossing faces is tested for being
-            // inside (generalized winding number, as the oracle does). O(ring × faces).
+            // inside another part — the signed crossings of a ray along its outward axis
+            // (`faces::inside_other_part`, through a BVH over every face).
             let ring: Vec<u32> = surface::dilate(&self.adjacency, &self.triangles, &crossing)
                 .into_iter()
                 .filter(|v| flagged.binary_search(v).is_err())
                 .collect();
+            let bvh = faces::Bvh::new(positions, &self.triangles, (0..self.triangles.len() as u32).collect());
+            let far = positions.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element())) + 1.0;
             let inside: Vec<u32> = ring
                 .into_par_iter()
-                .filter(|&v| faces::winding_number(positions, &self.triangles, positions[v as usize], v).abs() > 1.0)
+                .filter(|&v| {
+                    let normal = self.adjacency.of(v).iter().fold(DVec3::ZERO, |n, &f| {
+                        let [a, b, c] = self.triangles[f as usize].map(|i| positions[i as usize]);
+                        n + (b - a).cross(c - a)
+                    });
+                    faces::inside_other_part(positions, &self.triangles, &bvh, v, normal, far, self.mean_edge)
+                })
                 .collect();
             flagged.extend(inside);
             flagged.sort_unstable();

@@ -1,6 +1,6 @@
-//! The passes over the mesh's faces that finish detection on the CPU, after the per-vertex pass
-//! (either backend): one face ring of dilation, the exact triangle pass on candidate faces, and
-//! the mesh-density condition (eq 34).
+//! The passes over the mesh's faces that finish detection after the per-vertex pass, on the CPU
+//! (their GPU twins: `wgsl/detect_region.wgsl`, `wgsl/detect_faces.wgsl`): one face ring of
+//! dilation, the exact triangle pass on candidate faces, and the mesh-density condition (eq 34).
 //!
 //! - **Dilation.** A tenth to a third of the vertices of truly crossing faces lie just outside the
 //!   other part, where no inside test can see them (DETECTION-NOTES.md); every vertex sharing a

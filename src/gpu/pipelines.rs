@@ -97,7 +97,7 @@ pub const REGION_SLOTS: &[Slot] = &[
 /// Bindings of `wgsl/detect_args.wgsl`: params, state, args.
 pub const ARGS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadWrite];
 /// Bindings of `wgsl/detect_faces.wgsl`: params, positions, mesh, region, state, heads, lists,
-/// pairs.
+/// pairs, boxes — eight storage buffers, WebGPU's default per-stage limit.
 pub const FACES_SLOTS: &[Slot] = &[
     Slot::Uniform,
     Slot::ReadOnly,
@@ -107,9 +107,10 @@ pub const FACES_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
     Slot::ReadWrite,
     Slot::ReadWrite,
+    Slot::ReadWrite,
 ];
 /// Bindings of `wgsl/detect_inside.wgsl`: params, positions, mesh, offsets, ring, region, state,
-/// lists.
+/// lists, heads — eight storage buffers, WebGPU's default per-stage limit.
 pub const INSIDE_SLOTS: &[Slot] = &[
     Slot::Uniform,
     Slot::ReadOnly,
@@ -119,6 +120,7 @@ pub const INSIDE_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
     Slot::ReadWrite,
     Slot::ReadWrite,
+    Slot::ReadOnly,
 ];
 /// Bindings of `wgsl/normals.wgsl`: params, positions, offsets, ring, normals.
 pub const NORMALS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];

@@ -185,7 +185,8 @@ pub struct GpuFaceParams {
     pub cell: f32,
     pub face_zone: u32,
     pub vertex_zone: u32,
-    pub _pad0: u32,
+    /// Beyond every posed vertex's |coordinate| (written per pose).
+    pub far: f32,
 }
 
 const _: () = assert!(size_of::<GpuDetectParams>() == 64);

@@ -69,3 +69,28 @@ fn faces_cross(fa: vec3<u32>, fb: vec3<u32>) -> bool {
     }
     return false;
 }
+
+// `axis_ray_crossing`: the ray from p along sign·e_axis through the interior of triangle abc?
+// +1 leaving through its front, −1 entering, 0 missing (or only touching an edge).
+fn axis_ray_crossing(p: vec3<f32>, axis: u32, sign: f32, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> i32 {
+    let u = (axis + 1u) % 3u;
+    let w = (axis + 2u) % 3u;
+    let qa = vec2<f32>(a[u] - p[u], a[w] - p[w]);
+    let qb = vec2<f32>(b[u] - p[u], b[w] - p[w]);
+    let qc = vec2<f32>(c[u] - p[u], c[w] - p[w]);
+    let e0 = qa.x * qb.y - qa.y * qb.x;
+    let e1 = qb.x * qc.y - qb.y * qc.x;
+    let e2 = qc.x * qa.y - qc.y * qa.x;
+    if !((e0 > 0.0 && e1 > 0.0 && e2 > 0.0) || (e0 < 0.0 && e1 < 0.0 && e2 < 0.0)) {
+        return 0;
+    }
+    let at = (e1 * a[axis] + e2 * b[axis] + e0 * c[axis]) / (e0 + e1 + e2);
+    if (at - p[axis]) * sign <= 0.0 {
+        return 0;
+    }
+    let n = cross(b - a, c - a);
+    if n[axis] * sign > 0.0 {
+        return 1;
+    }
+    return -1;
+}

@@ -186,7 +186,8 @@ struct FaceParams {
     // Where the rest's contact zone starts in `mesh` (u32 index): one bit a face, one a vertex.
     face_zone: u32,
     vertex_zone: u32,
-    _pad0: u32,
+    // Beyond every posed vertex along each axis (|coordinate|): how far the inside test's rays go.
+    far: f32,
 }
 
 

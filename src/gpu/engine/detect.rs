@@ -20,7 +20,9 @@ use crate::rig::{ExactMode, GlobalCriterion};
 /// The region and face passes' buffers and bind groups.
 pub(super) struct FacePass {
     values: GpuFaceParams,
-    _params: wgpu::Buffer,
+    params: wgpu::Buffer,
+    /// The rest mesh's largest |coordinate| (with the pose's segment spheres: `far`).
+    rest_far: f32,
     mesh_buffer: wgpu::Buffer,
     /// Counters (`STATE_*`) and the indirect passes' arguments (`ARGS_*`).
     state: wgpu::Buffer,
@@ -28,6 +30,7 @@ pub(super) struct FacePass {
     _heads: wgpu::Buffer,
     _lists: wgpu::Buffer,
     pairs: wgpu::Buffer,
+    _boxes: wgpu::Buffer,
     region_group: wgpu::BindGroup,
     args_group: wgpu::BindGroup,
     faces_group: wgpu::BindGroup,
@@ -100,7 +103,8 @@ impl GpuEngine {
         let vertex_zone = face_zone + f.div_ceil(32);
         let mesh_words = vertex_zone + v.div_ceil(32);
         let limit = self.ctx.limits.max_storage_buffer_binding_size;
-        let largest = (4 * mesh_words).max(4 * (2 * f + v)).max(8 * pairs_capacity).max(4 * heads_len) as u64;
+        let largest =
+            (4 * mesh_words).max(4 * (2 * f + v)).max(8 * pairs_capacity).max(4 * heads_len).max(32 * f) as u64;
         if largest > limit {
             return Err(Error::Usage {
                 place: place.into(),
@@ -117,6 +121,7 @@ impl GpuEngine {
         let mut mesh: Vec<u32> = triangles.iter().flatten().copied().collect();
         mesh.resize(mesh_words, 0);
         write_zone(&mut mesh, face_zone, vertex_zone, rest);
+        let rest_far = detector.rest_extent() as f32;
         let values = GpuFaceParams {
             vertex_count: v as u32,
             face_count: f as u32,
@@ -133,13 +138,16 @@ impl GpuEngine {
             cell: detector.mean_edge().max(1e-12) as f32,
             face_zone: face_zone as u32,
             vertex_zone: vertex_zone as u32,
-            _pad0: 0,
+            far: rest_far,
         };
         let ctx = self.ctx.clone();
         let pass = ctx.checked("uploading detection", || {
             let p = ctx.pipelines();
-            let params =
-                ctx.buffer_with("axdeform.face_params", bytemuck::bytes_of(&values), wgpu::BufferUsages::UNIFORM);
+            let params = ctx.buffer_with(
+                "axdeform.face_params",
+                bytemuck::bytes_of(&values),
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            );
             let mesh = ctx.buffer_with(
                 "axdeform.detect_mesh",
                 bytemuck::cast_slice(&mesh),
@@ -155,6 +163,7 @@ impl GpuEngine {
             let heads = zeroed(&ctx, "axdeform.grid_heads", (4 * heads_len) as u64);
             let lists = zeroed(&ctx, "axdeform.grid_lists", (4 * (2 * f + v)) as u64);
             let pairs = zeroed(&ctx, "axdeform.crossing_pairs", (8 * pairs_capacity) as u64);
+            let boxes = zeroed(&ctx, "axdeform.face_boxes", (32 * f) as u64);
             let region = &normals.region;
             let region_group = p.region[0].bind(
                 &ctx.device,
@@ -162,20 +171,22 @@ impl GpuEngine {
             );
             let args_group = p.args[0].bind(&ctx.device, &[&params, &state, &args]);
             let faces_group = p.faces[0]
-                .bind(&ctx.device, &[&params, &self.positions, &mesh, region, &state, &heads, &lists, &pairs]);
+                .bind(&ctx.device, &[&params, &self.positions, &mesh, region, &state, &heads, &lists, &pairs, &boxes]);
             let inside_group = p.inside[0].bind(
                 &ctx.device,
-                &[&params, &self.positions, &mesh, &normals.offsets, &normals.ring, region, &state, &lists],
+                &[&params, &self.positions, &mesh, &normals.offsets, &normals.ring, region, &state, &lists, &heads],
             );
             Ok(FacePass {
                 values,
-                _params: params,
+                params,
+                rest_far,
                 mesh_buffer: mesh,
                 state,
                 args,
                 _heads: heads,
                 _lists: lists,
                 pairs,
+                _boxes: boxes,
                 region_group,
                 args_group,
                 faces_group,
@@ -232,6 +243,16 @@ impl GpuEngine {
             self.ctx.queue.write_buffer(&chunk.detect_params, 0, bytemuck::bytes_of(d));
         }
         self.segments_ready = true;
+    }
+
+    /// Writes a pose's ray reach for the inside test (from its segment spheres, which hold every
+    /// bound vertex, and the rest mesh, which holds the rest): per segment, nothing per vertex.
+    pub(super) fn upload_ray_reach(&mut self, broad: &BroadPhase) {
+        let Some(fp) = &mut self.face_pass else { return };
+        let spheres = broad.spheres.iter().map(|(c, r)| c.abs().max_element() + r).fold(0.0f64, f64::max);
+        let far = (spheres as f32).max(fp.rest_far);
+        fp.values.far = far * 1.01 + fp.values.cell;
+        self.ctx.queue.write_buffer(&fp.params, 0, bytemuck::bytes_of(&fp.values));
     }
 
     /// Whether the rest's contact zone is on the GPU (prepared with it, or uploaded by

@@ -194,6 +194,7 @@ impl GpuEngine {
         };
         let work_offset = layout.candidates + broad.candidates.len();
         let needed = work_offset + busy.len();
+        self.upload_ray_reach(broad);
         let ctx = self.ctx.clone();
         ctx.checked("uploading detection data", || {
             if needed > self.detect_layout.capacity {
