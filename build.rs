@@ -64,6 +64,16 @@ const STAGES: &[(&str, &[&str])] = &[
         ],
     ),
     (
+        "DETECT_PAIRS",
+        &[
+            "shared/types.wgsl",
+            "shared/dispatch.wgsl",
+            "shared/face_cross.wgsl",
+            "shared/face_grid.wgsl",
+            "detect_pairs.wgsl",
+        ],
+    ),
+    (
         "DETECT_INSIDE",
         &[
             "shared/types.wgsl",

@@ -53,8 +53,10 @@ pub struct Pipelines {
     pub region: [Stage; 3],
     /// The face passes' dispatch arguments, four steps (`wgsl/detect_args.wgsl`).
     pub args: [Stage; 4],
-    /// The exact face pass: clear, insert, cross (`wgsl/detect_faces.wgsl`).
-    pub faces: [Stage; 3],
+    /// The exact face pass: clear and insert (`wgsl/detect_faces.wgsl`), then the pairs
+    /// (`wgsl/detect_pairs.wgsl`).
+    pub faces: [Stage; 2],
+    pub pairs: Stage,
     /// The inside test around crossing faces: ring, winding (`wgsl/detect_inside.wgsl`).
     pub inside: [Stage; 2],
 }
@@ -97,7 +99,7 @@ pub const REGION_SLOTS: &[Slot] = &[
 /// Bindings of `wgsl/detect_args.wgsl`: params, state, args.
 pub const ARGS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadWrite];
 /// Bindings of `wgsl/detect_faces.wgsl`: params, positions, mesh, region, state, heads, lists,
-/// pairs, boxes — eight storage buffers, WebGPU's default per-stage limit.
+/// boxes.
 pub const FACES_SLOTS: &[Slot] = &[
     Slot::Uniform,
     Slot::ReadOnly,
@@ -107,7 +109,19 @@ pub const FACES_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
     Slot::ReadWrite,
     Slot::ReadWrite,
+];
+/// Bindings of `wgsl/detect_pairs.wgsl`: params, positions, mesh, region, state, heads, lists,
+/// pairs, boxes — eight storage buffers, WebGPU's default per-stage limit.
+pub const PAIRS_SLOTS: &[Slot] = &[
+    Slot::Uniform,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
     Slot::ReadWrite,
+    Slot::ReadWrite,
+    Slot::ReadOnly,
+    Slot::ReadOnly,
+    Slot::ReadWrite,
+    Slot::ReadOnly,
 ];
 /// Bindings of `wgsl/detect_inside.wgsl`: params, positions, mesh, offsets, ring, region, state,
 /// lists, heads — eight storage buffers, WebGPU's default per-stage limit.
@@ -183,8 +197,9 @@ impl Pipelines {
                     &[("STEP", f64::from(step))],
                 )
             }),
-            faces: [0, 1, 2].map(|phase| {
-                let label = ["axdeform.faces_clear", "axdeform.faces_insert", "axdeform.faces_cross"][phase];
+            pairs: Stage::new(device, "axdeform.faces_pairs", shaders::DETECT_PAIRS, PAIRS_SLOTS),
+            faces: [0, 1].map(|phase| {
+                let label = ["axdeform.faces_clear", "axdeform.faces_insert"][phase];
                 Stage::with_constants(device, label, shaders::DETECT_FACES, FACES_SLOTS, &[("PHASE", phase as f64)])
             }),
             inside: [0, 1].map(|phase| {

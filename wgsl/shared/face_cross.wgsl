@@ -38,6 +38,12 @@ fn edges_cross(a0: vec3<f32>, a1: vec3<f32>, a2: vec3<f32>, b0: vec3<f32>, b1: v
         || segment_crosses(a2, a0, b0, b1, b2);
 }
 
+// Corner k (0, 1, 2) of a triangle, without indexing a local array (which a software adapter
+// keeps in memory).
+fn corner(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, k: u32) -> vec3<f32> {
+    return select(select(c, b, k == 1u), a, k == 0u);
+}
+
 // `faces_cross`.
 fn faces_cross(fa: vec3<u32>, fb: vec3<u32>) -> bool {
     var shared_count = 0u;
@@ -52,6 +58,10 @@ fn faces_cross(fa: vec3<u32>, fb: vec3<u32>) -> bool {
             }
         }
     }
+    // Faces sharing an edge never count: decided before a corner is loaded.
+    if shared_count >= 2u {
+        return false;
+    }
     let a0 = vertex_position(fa.x);
     let a1 = vertex_position(fa.y);
     let a2 = vertex_position(fa.z);
@@ -61,13 +71,8 @@ fn faces_cross(fa: vec3<u32>, fb: vec3<u32>) -> bool {
     if shared_count == 0u {
         return edges_cross(a0, a1, a2, b0, b1, b2) || edges_cross(b0, b1, b2, a0, a1, a2);
     }
-    if shared_count == 1u {
-        let ta = array<vec3<f32>, 3>(a0, a1, a2);
-        let tb = array<vec3<f32>, 3>(b0, b1, b2);
-        return segment_crosses(ta[(ia + 1u) % 3u], ta[(ia + 2u) % 3u], b0, b1, b2)
-            || segment_crosses(tb[(ib + 1u) % 3u], tb[(ib + 2u) % 3u], a0, a1, a2);
-    }
-    return false;
+    return segment_crosses(corner(a0, a1, a2, (ia + 1u) % 3u), corner(a0, a1, a2, (ia + 2u) % 3u), b0, b1, b2)
+        || segment_crosses(corner(b0, b1, b2, (ib + 1u) % 3u), corner(b0, b1, b2, (ib + 2u) % 3u), a0, a1, a2);
 }
 
 // `axis_ray_crossing`: the ray from p along sign·e_axis through the interior of triangle abc?

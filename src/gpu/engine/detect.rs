@@ -34,6 +34,7 @@ pub(super) struct FacePass {
     region_group: wgpu::BindGroup,
     args_group: wgpu::BindGroup,
     faces_group: wgpu::BindGroup,
+    pairs_group: wgpu::BindGroup,
     inside_group: wgpu::BindGroup,
     /// The rest's contact zone's vertices (sorted): overlaps there are the rest's.
     zone_vertices: Vec<u32>,
@@ -171,6 +172,9 @@ impl GpuEngine {
             );
             let args_group = p.args[0].bind(&ctx.device, &[&params, &state, &args]);
             let faces_group = p.faces[0]
+                .bind(&ctx.device, &[&params, &self.positions, &mesh, region, &state, &heads, &lists, &boxes]);
+            let pairs_group = p
+                .pairs
                 .bind(&ctx.device, &[&params, &self.positions, &mesh, region, &state, &heads, &lists, &pairs, &boxes]);
             let inside_group = p.inside[0].bind(
                 &ctx.device,
@@ -190,6 +194,7 @@ impl GpuEngine {
                 region_group,
                 args_group,
                 faces_group,
+                pairs_group,
                 inside_group,
                 zone_vertices: rest.map(|r| r.zone_vertices.clone()).unwrap_or_default(),
                 rest_pairs: rest.map_or(0, |r| r.pairs.len()),
@@ -310,7 +315,7 @@ impl GpuEngine {
         indirect(&mut pass, &p.faces[0], &fp.faces_group, ARGS_CLEAR);
         indirect(&mut pass, &p.faces[1], &fp.faces_group, ARGS_INSERT);
         args(&mut pass, 1);
-        indirect(&mut pass, &p.faces[2], &fp.faces_group, ARGS_CROSS);
+        indirect(&mut pass, &p.pairs, &fp.pairs_group, ARGS_CROSS);
         if fp.values.closed == 1 {
             args(&mut pass, 2);
             indirect(&mut pass, &p.inside[0], &fp.inside_group, ARGS_RING);
