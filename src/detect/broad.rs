@@ -168,11 +168,13 @@ fn overlapping(spheres: &[Sphere], keeps: impl Fn(usize, usize) -> bool) -> Vec<
             if sj.centre[axis] - sj.radius > end {
                 break;
             }
-            if (si.centre - sj.centre).length_squared() <= (si.radius + sj.radius).powi(2) {
-                if keeps(i, j) {
+            // The windows first: on a clean pose they drop nearly every pair, before a distance.
+            let (ij, ji) = (keeps(i, j), keeps(j, i));
+            if (ij || ji) && (si.centre - sj.centre).length_squared() <= (si.radius + sj.radius).powi(2) {
+                if ij {
                     lists[i].push(j);
                 }
-                if keeps(j, i) {
+                if ji {
                     lists[j].push(i);
                 }
             }
@@ -227,6 +229,9 @@ impl Window {
     /// Whether segment m (of `per_curve`) is in the run: some lift m + j·n lies in [lo, hi].
     fn holds(&self, m: usize, per_curve: usize) -> bool {
         let (m, n) = (m as isize, per_curve as isize);
+        if self.lo >= 0 && self.hi < n {
+            return self.lo <= m && m <= self.hi;
+        }
         let shift = (self.lo - m).div_euclid(n) + isize::from((self.lo - m).rem_euclid(n) != 0);
         m + shift * n <= self.hi
     }
