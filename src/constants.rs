@@ -52,6 +52,8 @@ pub const REGION_FOLD: u32 = 1;
 pub const REGION_FLAGGED: u32 = 2;
 pub const REGION_NEAR: u32 = 4;
 pub const REGION_CROSSING: u32 = 8;
+/// On the ring the inside test looks at (`wgsl/detect_inside.wgsl`).
+pub const REGION_RING: u32 = 16;
 /// Which faces the GPU face pass tests (`FaceParams::exact_mode`; `ExactMode`).
 pub const EXACT_NONE: u32 = 0;
 pub const EXACT_CANDIDATES: u32 = 1;

@@ -4,7 +4,8 @@
 // STEP 0 after the seed count: the region pass, when the pose has a seed; the grid's clearing and the insertion over every face, when faces are
 // to be tested (`exact: "all"`, or candidates and the pose has a seed), else nothing; 1 after
 // the insertion: the crossing test over the tested faces; 2 after it: the ring pass over the
-// vertices, on a closed mesh with crossing pairs; 3 after that: an invocation a ring vertex.
+// vertices, on a closed mesh with crossing pairs; 3 after that: the inside test over the
+// vertices, when the ring has any.
 
 override STEP: u32 = 0u;
 
@@ -64,6 +65,10 @@ fn main() {
         }
         write_args(ARGS_RING, vertices, WG_SIZE);
     } else {
-        write_args(ARGS_INSIDE, state[STATE_RING], WG_SIZE);
+        var vertices = 0u;
+        if state[STATE_RING] > 0u {
+            vertices = params.vertex_count;
+        }
+        write_args(ARGS_INSIDE, vertices, WG_SIZE);
     }
 }

@@ -9,7 +9,7 @@
 //    + 1, FACE_TESTED set when tested) — on a closed mesh every face joins, for the inside test;
 //
 // `lists`: the chains' next pointers (one a face), then the tested faces (in the order they
-// joined), then the inside pass's ring (wgsl/detect_inside.wgsl).
+// joined).
 
 override PHASE: u32 = 0u;
 

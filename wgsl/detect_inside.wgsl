@@ -4,15 +4,17 @@
 // mesh resolution can sit inside it with every face around it crossing only its own neighbours.
 // Two phases (PHASE), dispatched indirectly (wgsl/detect_args.wgsl):
 //
-// 0. per vertex: not flagged, and sharing a face with a vertex of a crossing face: onto the ring
-//    list (in `lists` after the next pointers and the tested faces);
-// 1. per ring vertex: the signed crossings of the ray from it along its outward axis (the axis
-//    its normal leans on most) with the faces not touching it — the winding number of the other
-//    parts there, and with the vertex's own half the winding number at it; |w| > 1 flags it
-//    (where the counts both ways do not differ by the vertex's own surface once, the solid
-//    angles over every face decide, as on the CPU). The ray's faces come from the grid, which holds every face
-//    of a closed mesh (wgsl/detect_faces.wgsl): at each occupied level the column of cells
-//    around the ray, 3 × 3 across, out to `params.far`.
+// 0. per vertex: not flagged, and sharing a face with a vertex of a crossing face: marked on the
+//    ring (REGION_RING), and counted;
+// 1. per vertex on the ring, in vertex order (an earlier list of the ring, in the order the
+//    atomics gave, made a few decisions on lavapipe differ between identical runs): the signed
+//    crossings of rays from it along an axis with the faces not touching it (`ray_count`). On
+//    the first axis — the one its normal leans on most, then the others it leans on by
+//    AXIS_LEAN — whose two counts differ by the vertex's own sheet once, the outward count plus
+//    a half is its winding number; where none does (a folded surface around it) the solid
+//    angles over every face decide, as on the CPU. |w| > 1 flags it. The rays' faces come from
+//    the grid, which holds every face of a closed mesh (wgsl/detect_faces.wgsl): at each
+//    occupied level the cells around the ray, 3 × 3 across, out to `params.far`.
 
 override PHASE: u32 = 0u;
 
@@ -46,13 +48,11 @@ fn ray_count(v: u32, at: vec3<f32>, axis: u32, sign: f32) -> i32 {
         if ((levels >> level) & 1u) == 0u {
             continue;
         }
-        let side = cell_side(level);
-        let reach = vec3<f32>(0.5 * side * 1.001);
-        let lo = grid_coord(min(p, end) - reach, side);
-        let hi = grid_coord(max(p, end) + reach, side);
-        for (var x = lo.x; x <= hi.x; x++) {
-            for (var y = lo.y; y <= hi.y; y++) {
-                for (var z = lo.z; z <= hi.z; z++) {
+        // The ray as a (thin) box: the cells whose faces can meet it.
+        let cells = cells_meeting(FaceBox(min(p, end), max(p, end)), level);
+        for (var x = cells.lo.x; x <= cells.hi.x; x++) {
+            for (var y = cells.lo.y; y <= cells.hi.y; y++) {
+                for (var z = cells.lo.z; z <= cells.hi.z; z++) {
                     let cell = vec3<i32>(x, y, z);
                     var entry = heads[cell_hash(cell, level)];
                     while entry != 0u {
@@ -110,7 +110,6 @@ fn main(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let ring_start = 2u * params.face_count;
     let i = invocation_index(wid, nwg, lid);
     if PHASE == 0u {
         let v = i;
@@ -120,17 +119,19 @@ fn main(
         for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
             let corners = ring[k];
             if is_crossing(corners.x) || is_crossing(corners.y) {
-                lists[ring_start + atomicAdd(&state[STATE_RING], 1u)] = v;
+                atomicAdd(&state[STATE_RING], 1u);
+                atomicOr(&region[v], REGION_RING);
                 return;
             }
         }
         return;
     }
-    // PHASE 1: ring vertex i.
-    if i >= atomicLoad(&state[STATE_RING]) {
+    // PHASE 1: vertex i, when it is on the ring (in vertex order: the result never depends on
+    // which ring vertices share a SIMD group).
+    let v = i;
+    if v >= params.vertex_count || (atomicLoad(&region[v]) & REGION_RING) == 0u {
         return;
     }
-    let v = lists[ring_start + i];
     let p = vertex_position(v);
     var n = vec3<f32>(0.0);
     for (var k = offsets[v]; k < offsets[v + 1u]; k++) {

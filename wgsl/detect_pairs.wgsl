@@ -59,14 +59,10 @@ fn main(
         if ((levels >> level) & 1u) == 0u {
             continue;
         }
-        let side = cell_side(level);
-        // Half a cell, and a little more, so rounding never drops a neighbour's centre.
-        let reach = vec3<f32>(0.5 * side * 1.001);
-        let lo = grid_coord(fb_box.lo - reach, side);
-        let hi = grid_coord(fb_box.hi + reach, side);
-        for (var x = lo.x; x <= hi.x; x++) {
-            for (var y = lo.y; y <= hi.y; y++) {
-                for (var z = lo.z; z <= hi.z; z++) {
+        let cells = cells_meeting(fb_box, level);
+        for (var x = cells.lo.x; x <= cells.hi.x; x++) {
+            for (var y = cells.lo.y; y <= cells.hi.y; y++) {
+                for (var z = cells.lo.z; z <= cells.hi.z; z++) {
                     let cell = vec3<i32>(x, y, z);
                     var entry = heads[cell_hash(cell, level)];
                     while entry != 0u {

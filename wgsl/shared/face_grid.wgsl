@@ -51,3 +51,17 @@ fn cell_hash(c: vec3<i32>, level: u32) -> u32 {
         ^ (level * 2654435761u);
     return (h ^ (h >> 16u)) & params.heads_mask;
 }
+
+// The cells of `level` that can hold the home of a face whose box meets `b`: its box widened by
+// half a cell, and a little more, so rounding never drops a neighbour's centre (a face at a
+// level has its centre within half a cell of any box its own box meets).
+struct CellRange {
+    lo: vec3<i32>,
+    hi: vec3<i32>,
+}
+
+fn cells_meeting(b: FaceBox, level: u32) -> CellRange {
+    let side = cell_side(level);
+    let reach = vec3<f32>(0.5 * side * 1.001);
+    return CellRange(grid_coord(b.lo - reach, side), grid_coord(b.hi + reach, side));
+}

@@ -104,8 +104,7 @@ impl GpuEngine {
         let vertex_zone = face_zone + f.div_ceil(32);
         let mesh_words = vertex_zone + v.div_ceil(32);
         let limit = self.ctx.limits.max_storage_buffer_binding_size;
-        let largest =
-            (4 * mesh_words).max(4 * (2 * f + v)).max(8 * pairs_capacity).max(4 * heads_len).max(32 * f) as u64;
+        let largest = (4 * mesh_words).max(8 * f).max(8 * pairs_capacity).max(4 * heads_len).max(32 * f) as u64;
         if largest > limit {
             return Err(Error::Usage {
                 place: place.into(),
@@ -162,7 +161,7 @@ impl GpuEngine {
                 mapped_at_creation: false,
             });
             let heads = zeroed(&ctx, "axdeform.grid_heads", (4 * heads_len) as u64);
-            let lists = zeroed(&ctx, "axdeform.grid_lists", (4 * (2 * f + v)) as u64);
+            let lists = zeroed(&ctx, "axdeform.grid_lists", (4 * 2 * f) as u64);
             let pairs = zeroed(&ctx, "axdeform.crossing_pairs", (8 * pairs_capacity) as u64);
             let boxes = zeroed(&ctx, "axdeform.face_boxes", (32 * f) as u64);
             let region = &normals.region;
