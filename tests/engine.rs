@@ -190,3 +190,42 @@ fn the_embed_example_draws_from_the_engines_buffers() {
     let (lo, hi) = blue.iter().fold((255, 0), |(lo, hi), p| (lo.min(p[2]), hi.max(p[2])));
     assert!(hi - lo > 40, "shaded by its normals: blue from {lo} to {hi}");
 }
+
+/// Detection's library calls in the wrong order or with a detector of another rig are `Err`s
+/// with the place and what to do, never panics; the overlap pass is prepared even where the face
+/// passes cannot be.
+#[test]
+fn detection_calls_out_of_order_are_errors_that_say_what_to_do() {
+    use axdeform::detect::Detector;
+    use axdeform::error::Error;
+    let Some(ctx) = gpu("detection_calls_out_of_order_are_errors_that_say_what_to_do") else { return };
+    let mesh = shapes::tube(0.0, 3.0, 0.25, 40, 12);
+    let json = r#"{"version":1,"samples_per_curve":64,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#;
+    let scene = BoundScene::bind(rig(json), mesh.positions.clone());
+    let detector = Detector::of_scene(&scene, &mesh.triangles);
+    let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    let usage = |r: Result<(), Error>, place: &str, says: &str| match r {
+        Err(Error::Usage { place: p, message }) => {
+            assert_eq!(p, place);
+            assert!(message.contains(says), "{message}");
+        }
+        other => panic!("{place}: {other:?}"),
+    };
+    usage(engine.read_detection().map(drop), "GpuEngine::read_detection", "call prepare_detection first");
+    usage(engine.read_crossing_pairs().map(drop), "GpuEngine::read_crossing_pairs", "prepare_detection");
+    usage(engine.read_detection_async().map(drop), "GpuEngine::read_detection_async", "prepare_detection");
+    // Before set_faces: the overlap pass is prepared, the face passes are not (said).
+    usage(engine.prepare_detection(&detector), "GpuEngine::prepare_detection", "set_faces");
+    assert!(!engine.detection_prepared());
+    // A detector of another rig's sampling.
+    let other = rig(&json.replace("64", "128"));
+    let other_scene = BoundScene::bind(other, mesh.positions.clone());
+    let wrong = Detector::of_scene(&other_scene, &mesh.triangles);
+    engine.set_faces(&mesh.triangles).unwrap();
+    usage(engine.prepare_detection(&wrong), "GpuEngine::prepare_detection", "curve segments");
+    engine.prepare_detection(&detector).unwrap();
+    assert!(engine.detection_prepared() && !engine.rest_zone_ready());
+    // New faces make the prepared detection stale: it must be prepared again.
+    engine.set_faces(&mesh.triangles).unwrap();
+    assert!(!engine.detection_prepared());
+}
