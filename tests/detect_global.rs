@@ -453,3 +453,33 @@ fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
     let overlaps = gpu.iter().filter(|&&g| g & FLAG_OVERLAP != 0).count();
     assert!(overlaps > 500, "{overlaps}");
 }
+
+/// With the global or the local test off, or both, the GPU's detection is still the CPU's finish
+/// of its flags: no overlap, no face pass where the global test is off; no fold where the local
+/// one is.
+#[test]
+fn gpu_detection_with_tests_turned_off_is_the_cpus() {
+    use axdeform::gpu::GpuEngine;
+    let Some(ctx) = crate::common::gpu("gpu_detection_with_tests_turned_off_is_the_cpus") else { return };
+    let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
+    for (local, global) in [(true, false), (false, true), (false, false)] {
+        let mut v: serde_json::Value = serde_json::from_str(&s.rig_json).unwrap();
+        v["detect"]["local"] = serde_json::json!(local);
+        v["detect"]["global"] = serde_json::json!(global);
+        let scene = BoundScene::bind(rig(&v.to_string()), s.mesh.positions.clone());
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
+        let detector = Detector::of_scene(&scene, &s.mesh.triangles);
+        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        let gpu = gpu_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
+        let what = format!("local {local}, global {global}");
+        crate::common::assert_gpu_detection(&what, &mut engine, &detector, &gpu);
+        let found = engine.read_detection().unwrap();
+        assert_eq!(found.folds.is_empty(), !local, "{what}");
+        if !global {
+            assert!(found.overlaps.is_empty() && found.exact_faces == 0, "{what}: {found:?}");
+            assert_eq!(found.flagged, found.overlaps, "{what}");
+        } else {
+            assert!(!found.flagged.is_empty(), "{what}");
+        }
+    }
+}
