@@ -10,6 +10,7 @@
 //!
 //! Run: `cargo run --release --example detect_costs -- [bend|hairpin] [VERTICES]` (defaults:
 //! both, 1,000,000; the bend uses half as many vertices, about a million triangles).
+//! `DETECT_REPEAT=n` runs the GPU's pose n times more and prints each result (determinism).
 
 use std::error::Error;
 use std::time::Instant;
@@ -117,6 +118,12 @@ fn main() -> Result<(), Box<dyn Error>> {
         let clock = Instant::now();
         let again = engine.read_detection()?;
         let gpu_read = ms(clock);
+        // DETECT_REPEAT=n: the same pose n times more, each result summarized (determinism).
+        let repeat: usize = std::env::var("DETECT_REPEAT").ok().and_then(|n| n.parse().ok()).unwrap_or(0);
+        for _ in 0..repeat {
+            detect_pose(&mut engine)?;
+            println!("  repeat: {}", summary(&engine.read_detection()?));
+        }
         if found != again {
             println!("  gpu first pose: {}", summary(&found));
         }

@@ -67,6 +67,10 @@ pub const AXIS_LEAN: f32 = 0.25;
 /// (`crate::detect::faces::RAY_SHIFT`): irrational-looking, so no mesh lines up with them.
 pub const RAY_SHIFT_U: f32 = 0.0007548;
 pub const RAY_SHIFT_W: f32 = 0.0005698;
+/// The face pass grid's level-0 cell in mean edges of the rest mesh (`FaceParams::cell`): a
+/// regular mesh's faces (boxes up to ~1.3 mean edges) then share one level, so a query visits
+/// one level's 27 cells, not two levels' 54.
+pub const GRID_CELL: f32 = 1.5;
 /// Levels of the face pass's hashed grid: level l has cells of `cell`·2^l, and a face lives at the
 /// smallest level whose cell is at least its box's largest side (`wgsl/shared/face_grid.wgsl`).
 pub const GRID_LEVELS: u32 = 24;

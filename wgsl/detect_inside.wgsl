@@ -38,8 +38,10 @@ fn ray_count(v: u32, at: vec3<f32>, axis: u32, sign: f32) -> i32 {
     // Off the vertex across the axis (`RAY_SHIFT` in src/detect/faces.rs): on a regular mesh an
     // axis through a vertex runs through other vertices and edges exactly.
     var p = at;
-    p[(axis + 1u) % 3u] += RAY_SHIFT_U * params.cell;
-    p[(axis + 2u) % 3u] += RAY_SHIFT_W * params.cell;
+    // (In mean edges: the cell is GRID_CELL of them.)
+    let edge = params.cell / GRID_CELL;
+    p[(axis + 1u) % 3u] += RAY_SHIFT_U * edge;
+    p[(axis + 2u) % 3u] += RAY_SHIFT_W * edge;
     let levels = atomicLoad(&state[STATE_LEVELS]);
     var count = 0;
     var end = p;

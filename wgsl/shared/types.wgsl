@@ -181,7 +181,7 @@ struct FaceParams {
     pairs_capacity: u32,
     // Workgroups per dimension of a dispatch.
     max_groups: u32,
-    // Side of a level-0 grid cell (the rest mesh's mean edge).
+    // Side of a level-0 grid cell (GRID_CELL of the rest mesh's mean edges).
     cell: f32,
     // Where the rest's contact zone starts in `mesh` (u32 index): one bit a face, one a vertex.
     face_zone: u32,

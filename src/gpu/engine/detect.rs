@@ -135,7 +135,7 @@ impl GpuEngine {
             closed: u32::from(detector.is_closed()),
             pairs_capacity: pairs_capacity as u32,
             max_groups: self.ctx.limits.max_compute_workgroups_per_dimension,
-            cell: detector.mean_edge().max(1e-12) as f32,
+            cell: (f64::from(GRID_CELL) * detector.mean_edge()).max(1e-12) as f32,
             face_zone: face_zone as u32,
             vertex_zone: vertex_zone as u32,
             far: rest_far,
