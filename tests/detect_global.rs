@@ -441,8 +441,7 @@ fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
     let positions = scene.deform_cpu(&tables);
     let detector = Detector::of_scene(&scene, &s.mesh.triangles);
     let broad = detector.broad_phase(&tables);
-    let busy = broad.offsets.windows(2).filter(|w| w[1] > w[0]).count();
-    assert!(broad.candidates.len() + busy > 9 * 63, "the buffer must grow");
+    assert!(broad.candidates.len() + broad.busy_segments() > 9 * 63, "the buffer must grow");
     let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
     let mut engine =
         GpuEngine::with_chunk_limit(ctx, &scene.rig, &scene.bindings, &scene.rest_positions, 1024).unwrap();

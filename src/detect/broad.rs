@@ -113,10 +113,16 @@ impl BroadPhase {
         &self.candidates[self.offsets[g] as usize..self.offsets[g + 1] as usize]
     }
 
-    /// Segments that are not clean.
+    /// The segments that are not clean, ascending.
+    pub fn busy(&self) -> impl Iterator<Item = u32> + '_ {
+        (0..self.offsets.len().saturating_sub(1) as u32)
+            .filter(|&g| self.offsets[g as usize + 1] > self.offsets[g as usize])
+    }
+
+    /// How many segments are not clean.
     #[must_use]
     pub fn busy_segments(&self) -> usize {
-        self.offsets.windows(2).filter(|w| w[1] > w[0]).count()
+        self.busy().count()
     }
 }
 

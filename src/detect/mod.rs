@@ -127,6 +127,11 @@ pub fn mean_edge(positions: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
     sum / (3 * triangles.len()) as f64
 }
 
+/// The largest |coordinate| of any point (0 for none).
+fn max_abs_coordinate(positions: &[DVec3]) -> f64 {
+    positions.iter().fold(0.0, |m, p| m.max(p.abs().max_element()))
+}
+
 impl Detector {
     /// Prepares detection for a bound rest mesh.
     #[must_use]
@@ -198,7 +203,7 @@ impl Detector {
     /// The rest mesh's largest |coordinate|.
     #[must_use]
     pub fn rest_extent(&self) -> f64 {
-        self.rest_positions.iter().fold(0.0, |m, p| m.max(p.abs().max_element()))
+        max_abs_coordinate(&self.rest_positions)
     }
 
     /// The rest mesh's mean edge length.
@@ -323,15 +328,8 @@ impl Detector {
     /// rest's own crossing pairs.
     #[must_use]
     pub fn finish_with(&self, flags: &[u32], positions: &[DVec3], exact_pass: bool) -> Detection {
-        let with = |bit: u32| (0..flags.len() as u32).filter(|&i| flags[i as usize] & bit != 0).collect::<Vec<_>>();
-        let folds = with(FLAG_FOLD);
-        let mut overlaps = with(FLAG_OVERLAP);
-        let mut found = Detection { exact: self.settings.exact, ..Detection::default() };
-        if !overlaps.is_empty() {
-            let rest = self.rest_contacts();
-            overlaps.retain(|v| rest.zone_vertices.binary_search(v).is_err());
-            found.rest_crossing_faces = Some(rest.pairs.len());
-        }
+        let (folds, overlaps, rest_crossing_faces) = self.seeds(flags);
+        let mut found = Detection { exact: self.settings.exact, rest_crossing_faces, ..Detection::default() };
         if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {
             return Detection { flagged: overlaps.clone(), folds, overlaps, ..found };
         }
@@ -355,7 +353,7 @@ impl Detector {
                 .filter(|v| flagged.binary_search(v).is_err())
                 .collect();
             let bvh = faces::Bvh::new(positions, &self.triangles, (0..self.triangles.len() as u32).collect());
-            let far = positions.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element())) + 1.0;
+            let far = max_abs_coordinate(positions) + 1.0;
             let inside: Vec<u32> = ring
                 .into_par_iter()
                 .filter(|&v| {
@@ -408,13 +406,22 @@ impl Detector {
         if !self.settings.global || self.settings.global_criterion == GlobalCriterion::Thesis {
             return Vec::new();
         }
+        let (folds, overlaps, _) = self.seeds(flags);
+        self.pose_pairs(&overlaps, &folds, positions, true).pairs
+    }
+
+    /// The fold vertices and the overlaps the pose makes (those at the rest's contact zone left
+    /// out), sorted; with the rest's crossing count where an overlap needed the rest's contacts.
+    fn seeds(&self, flags: &[u32]) -> (Vec<u32>, Vec<u32>, Option<usize>) {
         let with = |bit: u32| (0..flags.len() as u32).filter(|&i| flags[i as usize] & bit != 0).collect::<Vec<_>>();
         let mut overlaps = with(FLAG_OVERLAP);
+        let mut rest_crossing_faces = None;
         if !overlaps.is_empty() {
             let rest = self.rest_contacts();
             overlaps.retain(|v| rest.zone_vertices.binary_search(v).is_err());
+            rest_crossing_faces = Some(rest.pairs.len());
         }
-        self.pose_pairs(&overlaps, &with(FLAG_FOLD), positions, true).pairs
+        (with(FLAG_FOLD), overlaps, rest_crossing_faces)
     }
 
     /// The whole of detection on the CPU.

@@ -185,13 +185,8 @@ impl GpuEngine {
     /// groups, when the candidate lists outgrow it (the CSR is copied over on the GPU).
     pub fn upload_detection(&mut self, sections: &Sections, broad: &BroadPhase) -> Result<(), Error> {
         let layout = self.detect_layout;
-        let busy: Vec<u32> = if self.segments_ready && self.overlap_enabled {
-            (0..broad.offsets.len() as u32 - 1)
-                .filter(|&g| broad.offsets[g as usize + 1] > broad.offsets[g as usize])
-                .collect()
-        } else {
-            Vec::new()
-        };
+        let busy: Vec<u32> =
+            if self.segments_ready && self.overlap_enabled { broad.busy().collect() } else { Vec::new() };
         let work_offset = layout.candidates + broad.candidates.len();
         let needed = work_offset + busy.len();
         self.upload_ray_reach(broad);
