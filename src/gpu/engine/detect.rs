@@ -45,17 +45,20 @@ pub(super) struct FacePass {
     exact: ExactMode,
 }
 
-/// Writes the rest's contact zone into the mesh words (cleared first; none: empty).
-fn write_zone(mesh: &mut [u32], face_zone: usize, vertex_zone: usize, rest: Option<&RestContacts>) {
-    mesh[face_zone..].fill(0);
+/// The rest's contact zone as the mesh buffer's tail holds it: one bit a face, then one bit a
+/// vertex (`faces` bits first; none: all clear).
+fn zone_bits(faces: usize, vertices: usize, rest: Option<&RestContacts>) -> Vec<u32> {
+    let mut bits = vec![0u32; faces.div_ceil(32) + vertices.div_ceil(32)];
     if let Some(rest) = rest {
+        let (face_bits, vertex_bits) = bits.split_at_mut(faces.div_ceil(32));
         for &z in &rest.zone_faces {
-            set_bit(&mut mesh[face_zone..vertex_zone], z);
+            set_bit(face_bits, z);
         }
         for &z in &rest.zone_vertices {
-            set_bit(&mut mesh[vertex_zone..], z);
+            set_bit(vertex_bits, z);
         }
     }
+    bits
 }
 
 /// Sets bit `i` of a packed bit set.
@@ -66,9 +69,10 @@ fn set_bit(bits: &mut [u32], i: u32) {
 impl GpuEngine {
     /// Uploads what detection needs beyond the flags, once per rest state (after
     /// [`GpuEngine::set_faces`], with the same faces): each chunk's vertices by curve segment
-    /// (for the overlap pass), the detector's faces and the rest's contact zone
-    /// ([`Detector::rest_contacts`], built here if it was not yet). Afterwards
-    /// [`GpuEngine::encode_detect`] records the whole of detection.
+    /// (for the overlap pass), the detector's faces and the rest's contact zone if the detector
+    /// has built it ([`Detector::rest_contacts_built`]; else [`GpuEngine::read_detection_of`]
+    /// uploads it when a pose first needs it). Afterwards [`GpuEngine::encode_detect`] records the
+    /// whole of detection.
     ///
     /// `Err(Usage)` when the face passes cannot run here — no faces given, or more than one
     /// storage binding holds — with the overlap pass prepared still: then finish the flags
@@ -102,9 +106,12 @@ impl GpuEngine {
         let pairs_capacity = f.max(1024);
         let face_zone = 3 * f;
         let vertex_zone = face_zone + f.div_ceil(32);
-        let mesh_words = vertex_zone + v.div_ceil(32);
+        // Bytes of each buffer the passes bind (what one storage binding must hold).
+        let mesh_bytes = 4 * (vertex_zone + v.div_ceil(32));
+        let (heads_bytes, lists_bytes, pairs_bytes, boxes_bytes) = (4 * heads_len, 8 * f, 8 * pairs_capacity, 32 * f);
         let limit = self.ctx.limits.max_storage_buffer_binding_size;
-        let largest = (4 * mesh_words).max(8 * f).max(8 * pairs_capacity).max(4 * heads_len).max(32 * f) as u64;
+        let largest =
+            [mesh_bytes, heads_bytes, lists_bytes, pairs_bytes, boxes_bytes].into_iter().max().unwrap_or(0) as u64;
         if largest > limit {
             return Err(Error::Usage {
                 place: place.into(),
@@ -119,8 +126,8 @@ impl GpuEngine {
         let rest = detector.rest_contacts_built();
         // The mesh: faces, then the zone's face bits, then its vertex bits.
         let mut mesh: Vec<u32> = triangles.iter().flatten().copied().collect();
-        mesh.resize(mesh_words, 0);
-        write_zone(&mut mesh, face_zone, vertex_zone, rest);
+        mesh.extend(zone_bits(f, v, rest));
+        debug_assert_eq!(4 * mesh.len(), mesh_bytes);
         let rest_far = detector.rest_extent() as f32;
         let values = GpuFaceParams {
             vertex_count: v as u32,
@@ -160,10 +167,10 @@ impl GpuEngine {
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
                 mapped_at_creation: false,
             });
-            let heads = zeroed(&ctx, "axdeform.grid_heads", (4 * heads_len) as u64);
-            let lists = zeroed(&ctx, "axdeform.grid_lists", (4 * 2 * f) as u64);
-            let pairs = zeroed(&ctx, "axdeform.crossing_pairs", (8 * pairs_capacity) as u64);
-            let boxes = zeroed(&ctx, "axdeform.face_boxes", (32 * f) as u64);
+            let heads = zeroed(&ctx, "axdeform.grid_heads", heads_bytes as u64);
+            let lists = zeroed(&ctx, "axdeform.grid_lists", lists_bytes as u64);
+            let pairs = zeroed(&ctx, "axdeform.crossing_pairs", pairs_bytes as u64);
+            let boxes = zeroed(&ctx, "axdeform.face_boxes", boxes_bytes as u64);
             let region = &normals.region;
             let region_group = p.region[0].bind(
                 &ctx.device,
@@ -226,11 +233,10 @@ impl GpuEngine {
             starts.push((offsets_at, csr.len()));
             csr.extend(vertices);
         }
-        let layout = DetectLayout::new(csr.len(), self.curve_count, self.samples_per_curve);
-        // A new buffer with nothing copied over (radii 0), then the CSRs written in front.
-        self.detect_layout = DetectLayout { radii: 0, ..layout };
-        self.grow_detect_data(layout.capacity);
-        self.detect_layout = layout;
+        // A new buffer for the new layout (nothing of the old one kept), the CSRs written in front.
+        self.detect_layout = DetectLayout::new(csr.len(), self.curve_count, self.samples_per_curve);
+        self.replace_detect_data(self.detect_layout.capacity, false);
+        let layout = self.detect_layout;
         if !csr.is_empty() {
             self.ctx.queue.write_buffer(&self.detect_data, 0, bytemuck::cast_slice(&csr));
         }
@@ -335,12 +341,8 @@ impl GpuEngine {
             return Ok(found);
         }
         let rest = detector.rest_contacts();
-        let (f, v) = (fp.values.face_count as usize, fp.values.vertex_count as usize);
-        let (face_zone, vertex_zone) = (fp.values.face_zone as usize, fp.values.vertex_zone as usize);
-        let mut zone = vec![0u32; vertex_zone + v.div_ceil(32)];
-        write_zone(&mut zone, face_zone, vertex_zone, Some(rest));
-        debug_assert_eq!(face_zone, 3 * f);
-        self.ctx.queue.write_buffer(&fp.mesh_buffer, (face_zone * 4) as u64, bytemuck::cast_slice(&zone[face_zone..]));
+        let bits = zone_bits(fp.values.face_count as usize, fp.values.vertex_count as usize, Some(rest));
+        self.ctx.queue.write_buffer(&fp.mesh_buffer, u64::from(fp.values.face_zone) * 4, bytemuck::cast_slice(&bits));
         let fp = self.face_pass.as_mut().expect("prepared");
         fp.zone_vertices = rest.zone_vertices.clone();
         fp.rest_pairs = rest.pairs.len();
@@ -354,10 +356,8 @@ impl GpuEngine {
     /// engine has them ([`GpuEngine::read_detection_of`]).
     pub fn read_detection(&self) -> Result<Detection, Error> {
         let fp = self.prepared("GpuEngine::read_detection")?;
-        let flags = self.read_flags()?;
-        let region = self.read_region()?;
-        let state: Vec<u32> = bytemuck::pod_collect_to_vec(&self.read_buffer(&fp.state, u64::from(STATE_WORDS) * 4)?);
-        Ok(self.detection_of(fp, &flags, &region, &state))
+        let (flags, region) = (self.read_flags()?, self.read_region()?);
+        Ok(self.detection_of(fp, &flags, &region, &self.read_state(fp)?))
     }
 
     /// Starts reading the detection of the pose last recorded back without waiting (flags,
@@ -375,8 +375,7 @@ impl GpuEngine {
     /// as many as the mesh has faces (the count in the detection is exact past that).
     pub fn read_crossing_pairs(&self) -> Result<Vec<(u32, u32)>, Error> {
         let fp = self.prepared("GpuEngine::read_crossing_pairs")?;
-        let state: Vec<u32> = bytemuck::pod_collect_to_vec(&self.read_buffer(&fp.state, u64::from(STATE_WORDS) * 4)?);
-        let n = (state[STATE_PAIRS as usize] as usize).min(fp.values.pairs_capacity as usize);
+        let n = (self.read_state(fp)?[STATE_PAIRS as usize] as usize).min(fp.values.pairs_capacity as usize);
         if n == 0 {
             return Ok(Vec::new());
         }
@@ -384,6 +383,11 @@ impl GpuEngine {
         let mut pairs: Vec<(u32, u32)> = raw.into_iter().map(|[a, b]| (a, b)).collect();
         pairs.sort_unstable();
         Ok(pairs)
+    }
+
+    /// The counters of the passes last run (`STATE_*`).
+    fn read_state(&self, fp: &FacePass) -> Result<Vec<u32>, Error> {
+        Ok(bytemuck::pod_collect_to_vec(&self.read_buffer(&fp.state, u64::from(STATE_WORDS) * 4)?))
     }
 
     fn prepared(&self, place: &str) -> Result<&FacePass, Error> {

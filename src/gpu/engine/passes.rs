@@ -1,5 +1,6 @@
 //! Recording the per-pose passes into a command encoder (frames, deform and its listed pass,
-//! normals, overlap, memory floor; detection's later passes are in `detect.rs`), and the blocking conveniences built on them.
+//! normals, overlap, memory floor; detection's later passes are in `detect.rs`), and the
+//! blocking conveniences built on them.
 
 use super::*;
 
@@ -75,7 +76,11 @@ impl GpuEngine {
     /// Dispatches `invocations` invocations of the bound stage, in two dimensions past the
     /// per-dimension workgroup limit (`invocation_index` in `wgsl/shared/dispatch.wgsl`).
     pub(super) fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, invocations: u32) {
-        let groups = invocations.div_ceil(WG_SIZE);
+        self.dispatch_groups(pass, invocations.div_ceil(WG_SIZE));
+    }
+
+    /// Dispatches `groups` workgroups, in two dimensions past the per-dimension limit.
+    fn dispatch_groups(&self, pass: &mut wgpu::ComputePass<'_>, groups: u32) {
         let x = groups.min(self.ctx.limits.max_compute_workgroups_per_dimension);
         pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
     }
@@ -148,9 +153,7 @@ impl GpuEngine {
         pass.set_pipeline(&p.detect_overlap.pipeline);
         for chunk in self.chunks.iter().filter(|c| c.detect_values.work_count > 0) {
             pass.set_bind_group(0, &chunk.detect_group, &[]);
-            let groups = chunk.detect_values.work_count;
-            let x = groups.min(self.ctx.limits.max_compute_workgroups_per_dimension);
-            pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
+            self.dispatch_groups(&mut pass, chunk.detect_values.work_count);
         }
     }
 

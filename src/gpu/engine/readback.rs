@@ -13,14 +13,15 @@ pub struct PendingRead<T> {
 }
 
 impl<T: bytemuck::Pod> PendingRead<T> {
-    /// Polls the device once without blocking: `None` while the copy is in flight, then the
-    /// values (mesh order), or the error that ended the read (a lost device, say).
     /// Whether the values have arrived (or the read failed): [`PendingRead::poll`] then yields.
     pub fn is_ready(&self) -> bool {
         let _ = self.ctx.device.poll(wgpu::PollType::Poll);
         self.ctx.is_lost() || self.state.lock().expect("read-back state").is_some()
     }
 
+    /// Polls the device once without blocking: `None` while the copy is in flight, then the
+    /// values (mesh order), or the error that ended the read (a lost device, say). The values
+    /// can be taken once.
     pub fn poll(&self) -> Option<Result<Vec<T>, Error>> {
         if self.ctx.is_lost() {
             return Some(Err(Error::Gpu(format!("device lost on {}", self.ctx.adapter_name()))));

@@ -193,7 +193,7 @@ impl GpuEngine {
         let ctx = self.ctx.clone();
         ctx.checked("uploading detection data", || {
             if needed > self.detect_layout.capacity {
-                self.grow_detect_data(needed + needed / 2);
+                self.replace_detect_data(needed + needed / 2, true);
             }
             let mut head: Vec<f32> = sections.radii.iter().map(|&r| r as f32).collect();
             head.extend(sections.caps.iter().flat_map(|c| [c[0] as f32, c[1] as f32]));
@@ -226,13 +226,14 @@ impl GpuEngine {
         })
     }
 
-    /// A larger detect data buffer (`capacity` u32), its fixed prefix (the segment CSR) copied
-    /// over on the GPU, and the overlap pass rebound to it.
-    pub(super) fn grow_detect_data(&mut self, capacity: usize) {
+    /// A new detect data buffer of `capacity` u32, with the fixed prefix (the segment CSRs,
+    /// before the radii) copied over on the GPU when `keep_prefix`, and the overlap pass rebound
+    /// to it.
+    pub(super) fn replace_detect_data(&mut self, capacity: usize, keep_prefix: bool) {
         let old =
             std::mem::replace(&mut self.detect_data, zeroed(&self.ctx, "axdeform.detect_data", (capacity * 4) as u64));
         let prefix = (self.detect_layout.radii * 4) as u64;
-        if prefix > 0 {
+        if keep_prefix && prefix > 0 {
             let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
             encoder.copy_buffer_to_buffer(&old, 0, &self.detect_data, 0, prefix);
             self.ctx.queue.submit([encoder.finish()]);
