@@ -63,31 +63,6 @@ fn thesis_scenes_score_against_the_oracle() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// One pose on the GPU with detection on, whole: frames, deform (with the fold bits), the
-/// overlap pass, the region and the face passes; the flags back.
-fn gpu_flags(
-    engine: &mut axdeform::gpu::GpuEngine,
-    scene: &BoundScene,
-    detector: &Detector,
-    broad: &axdeform::detect::broad::BroadPhase,
-) -> Vec<u32> {
-    engine.set_detection(true, &scene.rig);
-    if !engine.detection_prepared() {
-        engine.set_faces(&detector.triangles).unwrap();
-        engine.prepare_detection(detector).unwrap();
-    }
-    engine.upload_pose(&axdeform::pose::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
-    engine.upload_detection(&detector.sections, broad).unwrap();
-    engine
-        .run(|e| {
-            engine.encode_frames(e);
-            engine.encode_deform(e);
-            engine.encode_detect(e);
-        })
-        .unwrap();
-    engine.read_flags().unwrap()
-}
-
 /// Asserts the GPU's fold and overlap bits equal the CPU's on every vertex the CPU is certain
 /// of; returns how many those were.
 fn same_flags(cpu: &[u32], gpu: &[u32], what: &str) -> usize {
@@ -127,7 +102,7 @@ fn gpu_flags_match_cpu_on_every_scene() {
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &cpu_positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
-        let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
+        let gpu = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &broad);
         let uncertain = cpu.len() - same_flags(&cpu, &gpu, name);
         // The rest of detection on the GPU is the CPU's finish of the GPU's flags and positions.
         let positions: Vec<glam::DVec3> = engine
@@ -383,7 +358,7 @@ fn gpu_overlap_flags_match_cpu_on_random_rigs() {
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
-        let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
+        let gpu = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &broad);
         let same = same_flags(&cpu, &gpu, &format!("rig {n} ({criterion})"));
         crate::common::assert_gpu_detection(&format!("rig {n} ({criterion})"), &mut engine, &detector, &gpu);
         let uncertain = cpu.len() - same;
@@ -446,7 +421,7 @@ fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
     let mut engine =
         GpuEngine::with_chunk_limit(ctx, &scene.rig, &scene.bindings, &scene.rest_positions, 1024).unwrap();
     assert!(engine.chunk_count() >= 3);
-    let gpu = gpu_flags(&mut engine, &scene, &detector, &broad);
+    let gpu = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &broad);
     same_flags(&cpu, &gpu, "chunked");
     crate::common::assert_gpu_detection("chunked", &mut engine, &detector, &gpu);
     let overlaps = gpu.iter().filter(|&&g| g & FLAG_OVERLAP != 0).count();
@@ -469,7 +444,7 @@ fn gpu_detection_with_tests_turned_off_is_the_cpus() {
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let detector = Detector::of_scene(&scene, &s.mesh.triangles);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
-        let gpu = gpu_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
+        let gpu = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
         let what = format!("local {local}, global {global}");
         crate::common::assert_gpu_detection(&what, &mut engine, &detector, &gpu);
         let found = engine.read_detection().unwrap();

@@ -127,20 +127,8 @@ fn gpu_detection_reports_rest_crossings_and_every_exact_mode_as_the_cpu() {
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let detector = Detector::of_scene(&scene, &mesh.triangles);
         let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
-        engine.set_faces(&mesh.triangles).unwrap();
-        engine.set_detection(true, &scene.rig);
-        engine.prepare_detection(&detector).unwrap();
+        let flags = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
         assert!(!engine.rest_zone_ready(), "{name}: the rest's contacts wait for a pose that needs them");
-        engine.upload_pose(&axdeform::pose::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
-        engine.upload_detection(&detector.sections, &detector.broad_phase(&tables)).unwrap();
-        engine
-            .run(|e| {
-                engine.encode_frames(e);
-                engine.encode_deform(e);
-                engine.encode_detect(e);
-            })
-            .unwrap();
-        let flags = engine.read_flags().unwrap();
         let marginal = crate::common::assert_gpu_detection(name, &mut engine, &detector, &flags);
         (engine.read_detection().unwrap(), marginal)
     };

@@ -240,3 +240,29 @@ pub fn assert_gpu_detection(
     }
     differ.len()
 }
+
+/// One pose on the GPU with detection on, whole: frames, deform (with the fold bits), the
+/// overlap pass, the region and the face passes (faces given and detection prepared first, if
+/// the engine has not been); the flags back.
+pub fn gpu_detect_flags(
+    engine: &mut axdeform::gpu::GpuEngine,
+    scene: &axdeform::BoundScene,
+    detector: &axdeform::detect::Detector,
+    broad: &axdeform::detect::broad::BroadPhase,
+) -> Vec<u32> {
+    engine.set_detection(true, &scene.rig);
+    if !engine.detection_prepared() {
+        engine.set_faces(&detector.triangles).unwrap();
+        engine.prepare_detection(detector).unwrap();
+    }
+    engine.upload_pose(&axdeform::pose::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
+    engine.upload_detection(&detector.sections, broad).unwrap();
+    engine
+        .run(|e| {
+            engine.encode_frames(e);
+            engine.encode_deform(e);
+            engine.encode_detect(e);
+        })
+        .unwrap();
+    engine.read_flags().unwrap()
+}
