@@ -214,10 +214,9 @@ fn pose_gpu(
     let mut on_gpu = false;
     if let Some(d) = detector {
         let clock = Instant::now();
-        match engine.prepare_detection(d) {
-            Ok(()) => on_gpu = true,
-            Err(e @ Error::Usage { .. }) => notes.push(format!("{e}")),
-            Err(e) => return Err(e),
+        match prepare_detection(&mut engine, d)? {
+            None => on_gpu = true,
+            Some(why) => notes.push(why),
         }
         timings.insert("detect_prepare".to_owned(), ms(clock));
     }
@@ -253,6 +252,17 @@ fn pose_gpu(
         *timings.entry("detect".to_owned()).or_default() += ms(clock);
     }
     Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, normals, detection })
+}
+
+/// Prepares `engine`'s detection ([`GpuEngine::prepare_detection`]): `None` when it runs whole on
+/// the GPU, else why its face passes stay on the CPU (the flags are then finished there, with
+/// [`Detector::finish`]); other failures are errors.
+pub fn prepare_detection(engine: &mut GpuEngine, detector: &Detector) -> Result<Option<String>, Error> {
+    match engine.prepare_detection(detector) {
+        Ok(()) => Ok(None),
+        Err(e @ Error::Usage { .. }) => Ok(Some(e.to_string())),
+        Err(e) => Err(e),
+    }
 }
 
 /// The CPU path's normals: the area-weighted vertex normals of the posed mesh.

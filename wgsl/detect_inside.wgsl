@@ -65,7 +65,7 @@ fn ray_count(v: u32, at: vec3<f32>, axis: u32, sign: f32) -> i32 {
                             continue;
                         }
                         let g_box = face_box(c);
-                        if face_level(g_box) != level || any(home_cell(g_box, level) != cell) {
+                        if !homed_in(g_box, face_level(g_box), level, cell) {
                             continue;
                         }
                         count += axis_ray_crossing(

@@ -74,9 +74,7 @@ fn main(
                         }
                         let lo = boxes[2u * g];
                         let g_box = FaceBox(lo.xyz, boxes[2u * g + 1u].xyz);
-                        // The chain holds whatever hashed here: only g's own cell counts, so each
-                        // face is met once.
-                        if bitcast<u32>(lo.w) != level || any(home_cell(g_box, level) != cell) {
+                        if !homed_in(g_box, bitcast<u32>(lo.w), level, cell) {
                             continue;
                         }
                         if !boxes_overlap(fb_box, g_box) {

@@ -242,10 +242,9 @@ fn bench_gpu(
     engine.run(|e| draw.encode(e, engine.positions(), &normals))?;
     // Detection whole on the GPU: what stays fixed uploaded once (timed as upload).
     let clock = Instant::now();
-    let (whole, detect_note) = match engine.prepare_detection(detector) {
-        Ok(()) => (true, "detect = broad phase (CPU, per curve sample) + every pass on the GPU: overlap over busy segments, region, face passes as far as the pose needs them; nothing read back".to_owned()),
-        Err(e @ Error::Usage { .. }) => (false, format!("{e}; detect = broad phase + overlap pass on the GPU + flags back + face passes on the CPU")),
-        Err(e) => return Err(e),
+    let (whole, detect_note) = match crate::posing::prepare_detection(&mut engine, detector)? {
+        None => (true, "detect = broad phase (CPU, per curve sample) + every pass on the GPU: overlap over busy segments, region, face passes as far as the pose needs them; nothing read back".to_owned()),
+        Some(why) => (false, format!("{why}; detect = broad phase + overlap pass on the GPU + flags back + face passes on the CPU")),
     };
     let upload_ms = upload_ms + clock.elapsed().as_secs_f64() * 1e3;
     {

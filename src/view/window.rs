@@ -104,11 +104,7 @@ enum Reads {
 
 /// Prepares the engine's detection: true when it runs whole on the GPU.
 fn prepare_detection(engine: &mut GpuEngine, detector: &Detector) -> Result<bool, Error> {
-    match engine.prepare_detection(detector) {
-        Ok(()) => Ok(true),
-        Err(Error::Usage { .. }) => Ok(false),
-        Err(e) => Err(e),
-    }
+    Ok(crate::posing::prepare_detection(engine, detector)?.is_none())
 }
 
 /// What a script step asks of the frame it runs in.

@@ -46,6 +46,12 @@ fn home_cell(b: FaceBox, level: u32) -> vec3<i32> {
     return grid_coord(0.5 * (b.lo + b.hi), cell_side(level));
 }
 
+// Whether a chain entry's face (box `b` at level `b_level`) has its home in `cell` of `level`:
+// the chain holds whatever hashed there, so only its own cell counts and each face is met once.
+fn homed_in(b: FaceBox, b_level: u32, level: u32, cell: vec3<i32>) -> bool {
+    return b_level == level && all(home_cell(b, level) == cell);
+}
+
 fn cell_hash(c: vec3<i32>, level: u32) -> u32 {
     let h = (bitcast<u32>(c.x) * 73856093u) ^ (bitcast<u32>(c.y) * 19349663u) ^ (bitcast<u32>(c.z) * 83492791u)
         ^ (level * 2654435761u);
