@@ -55,10 +55,18 @@ fn gpu_layouts_match_wgsl() {
                 scale_offset,
                 scale_count,
                 scale_interp,
-                _pad0,
-                _pad1,
+                measure_offset,
+                measure_count,
                 up,
-                fallback
+                fallback,
+                dtwist_offset,
+                dtwist_count,
+                dscale_offset,
+                dscale_count,
+                dtwist_interp,
+                dscale_interp,
+                local,
+                local_closing
             ),
         ),
         (

@@ -194,46 +194,79 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         let f0 = sample_frame(base);
         closing = atan2(dot(end, f0.y), dot(end, f0.x));
     }
-    states[ci] = CurveState(length, closing, 0.0, 0.0);
+    if c.local == 1u {
+        // Handles with reaches: the pre-handle closing angle (`src/frames/local.rs`).
+        closing = c.local_closing;
+    }
+    // The key measure's records at this table's arc lengths (t = 1 is the end, also closed).
+    for (var i = 0u; i < c.measure_count; i++) {
+        keys[c.measure_offset + i].s = arc_to(c, keys[c.measure_offset + i].t, length);
+    }
+    // μ at the end: the period keys wrap with and the closing angle spreads over.
+    let key_length = key_measure(c, length).x;
+    states[ci] = CurveState(key_length, closing, 0.0, 0.0);
     let closed = c.closed == 1u;
     for (var i = 0u; i < c.twist_count; i++) {
-        keys[c.twist_offset + i].s = arc_length_at(c, keys[c.twist_offset + i].t);
+        keys[c.twist_offset + i].s = key_measure(c, arc_length_at(c, keys[c.twist_offset + i].t)).x;
     }
     for (var i = 0u; i < c.scale_count; i++) {
-        keys[c.scale_offset + i].s = arc_length_at(c, keys[c.scale_offset + i].t);
+        keys[c.scale_offset + i].s = key_measure(c, arc_length_at(c, keys[c.scale_offset + i].t)).x;
+    }
+    for (var i = 0u; i < c.dtwist_count; i++) {
+        keys[c.dtwist_offset + i].s = key_measure(c, arc_to(c, keys[c.dtwist_offset + i].t, length)).x;
+    }
+    for (var i = 0u; i < c.dscale_count; i++) {
+        keys[c.dscale_offset + i].s = key_measure(c, arc_to(c, keys[c.dscale_offset + i].t, length)).x;
     }
     if c.twist_interp == INTERP_CUBIC {
-        solve_spline(c.twist_offset, c.twist_count, closed, length);
+        solve_spline(c.twist_offset, c.twist_count, closed, key_length);
     }
     if c.scale_interp == INTERP_CUBIC {
-        solve_spline(c.scale_offset, c.scale_count, closed, length);
+        solve_spline(c.scale_offset, c.scale_count, closed, key_length);
     }
     // θ (closing angle spread in) and scale at every sample with their t-derivatives, and which
     // intervals hold a key (`scan_curve`'s `keyed` in src/frames/table.rs).
     var spread = 0.0;
-    if length > 0.0 {
-        spread = -closing / length;
+    if key_length > 0.0 {
+        spread = -closing / key_length;
     }
     for (var k = 0u; k < n; k++) {
         let s = samples[base + k].arc_length;
         let d1 = samples[base + k].d1;
         // (`length` is the curve length here, so no `length()`.)
         let speed = sqrt(dot(d1, d1));
-        let tw = key_value_slope(c.twist_offset, c.twist_count, c.twist_interp, closed, length, 0.0, s);
-        let sc = key_value_slope(c.scale_offset, c.scale_count, c.scale_interp, closed, length, 1.0, s);
-        let theta = tw.x + spread * s;
+        let ms = key_measure(c, s);
+        let mu = ms.x;
+        let tw = key_value_slope(c.twist_offset, c.twist_count, c.twist_interp, closed, key_length, 0.0, mu)
+            + key_value_slope(c.dtwist_offset, c.dtwist_count, c.dtwist_interp, false, key_length, 0.0, mu);
+        let sc = key_value_slope(c.scale_offset, c.scale_count, c.scale_interp, closed, key_length, 1.0, mu)
+            + key_value_slope(c.dscale_offset, c.dscale_count, c.dscale_interp, false, key_length, 0.0, mu);
+        let theta = tw.x + spread * mu;
         samples[base + k].theta = theta;
         samples[base + k].cos_theta = cos(theta);
         samples[base + k].sin_theta = sin(theta);
-        samples[base + k].dtheta = (tw.y + spread) * speed;
+        samples[base + k].dtheta = (tw.y + spread) * ms.y * speed;
         samples[base + k].scale = sc.x;
-        samples[base + k].dscale = sc.y * speed;
+        samples[base + k].dscale = sc.y * ms.y * speed;
         var next = s;
         if k + 1u < n {
             next = samples[base + k + 1u].arc_length;
         }
-        let keyed = key_within(c.twist_offset, c.twist_count, closed, length, s, next)
-            || key_within(c.scale_offset, c.scale_count, closed, length, s, next);
+        let mu_next = key_measure(c, next).x;
+        let keyed = key_within(c.twist_offset, c.twist_count, closed, key_length, mu, mu_next)
+            || key_within(c.scale_offset, c.scale_count, closed, key_length, mu, mu_next)
+            || key_within(c.dtwist_offset, c.dtwist_count, false, key_length, mu, mu_next)
+            || key_within(c.dscale_offset, c.dscale_count, false, key_length, mu, mu_next)
+            || record_within(c, s, next);
         samples[base + k].exact = select(0u, 1u, keyed);
     }
+}
+
+// Arc length at t where t = 1 is the curve's end (closed curves too): where the local records
+// and corrections are placed.
+fn arc_to(c: Curve, t: f32, length: f32) -> f32 {
+    if t >= 1.0 {
+        return length;
+    }
+    return arc_length_at(c, t);
 }

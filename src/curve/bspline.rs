@@ -383,6 +383,60 @@ impl BSpline {
         Self { control_points, ..self.clone() }.with_taylor()
     }
 
+    /// Where distinct control point `j` has a say: its basis support `[lo, hi]` in t. On a
+    /// closed curve `lo` may be negative (the support crosses the seam: read it modulo 1), and
+    /// `hi − lo ≥ 1` means every t.
+    #[must_use]
+    pub fn support(&self, j: usize) -> (f64, f64) {
+        (self.knots[j], self.knots[j + self.degree + 1])
+    }
+
+    /// The same curve on twice as many knot spans: a knot inserted at the middle of every span
+    /// of the domain (Boehm's algorithm on open curves, whatever their knots; on closed uniform
+    /// curves the binomial subdivision mask, which keeps them uniform on 2m points). Exact in
+    /// exact arithmetic: the result traces the same curve to rounding (~1e-16 of its size). The
+    /// handle solve refines a curve when a handle's reach holds too few control points.
+    #[must_use]
+    pub fn refined(&self) -> Self {
+        let p = self.degree;
+        if self.closed {
+            // N_i = 2^-p Σ_r C(p+1, r) M_{2i−p+r}: basis i of the m-point curve in the 2m-point
+            // basis, so Q_k gathers the points whose basis contains M_k.
+            let points = self.distinct_points();
+            let m = points.len();
+            let mut q = vec![DVec3::ZERO; 2 * m];
+            let mut binomial = vec![1.0f64; p + 2];
+            for r in 1..=p + 1 {
+                binomial[r] = binomial[r - 1] * (p + 2 - r) as f64 / r as f64;
+            }
+            let scale = 0.5f64.powi(p as i32);
+            for (i, &pi) in points.iter().enumerate() {
+                for (r, &c) in binomial.iter().enumerate() {
+                    let k = (2 * i + r + 2 * m - p) % (2 * m);
+                    q[k] += pi * (c * scale);
+                }
+            }
+            return Self::from_control_points(&q, p, true).expect("a refined closed curve is a curve");
+        }
+        let mut points = self.control_points.clone();
+        let mut knots = self.knots.clone();
+        let mids: Vec<f64> = self.knots.windows(2).filter(|w| w[1] > w[0]).map(|w| 0.5 * (w[0] + w[1])).collect();
+        for u in mids {
+            // Span k with knots[k] ≤ u < knots[k+1]; the p points k−p+1..=k become blends.
+            let k = knots.partition_point(|&x| x <= u) - 1;
+            let mut next = Vec::with_capacity(points.len() + 1);
+            next.extend_from_slice(&points[..=k - p]);
+            for i in k - p + 1..=k {
+                let alpha = (u - knots[i]) / (knots[i + p] - knots[i]);
+                next.push(points[i - 1] * (1.0 - alpha) + points[i] * alpha);
+            }
+            next.extend_from_slice(&points[k..]);
+            points = next;
+            knots.insert(k + 1, u);
+        }
+        Self { degree: p, closed: false, control_points: points, knots, taylor: Vec::new() }.with_taylor()
+    }
+
     /// Position only.
     #[must_use]
     pub fn position(&self, t: f64) -> DVec3 {
@@ -562,6 +616,58 @@ mod tests {
                 let moved: Vec<DVec3> = c.distinct_points().iter().map(|v| *v * 2.0).collect();
                 let d = c.with_distinct_points(&moved);
                 assert!((d.position(0.3) - c.position(0.3) * 2.0).length() < 1e-12, "linear in the points");
+            }
+        }
+    }
+
+    #[test]
+    fn refinement_keeps_the_curve_and_doubles_its_spans() {
+        let q =
+            pts(&[[0., 0., 0.], [1., 2., 0.], [3., 2., 1.], [4., 0., 0.], [5., 1., 2.], [6., 3., 1.], [7., 0., 0.]]);
+        for closed in [false, true] {
+            for p in 1..=5 {
+                for through in [false, true] {
+                    let c = if through {
+                        BSpline::through_points(&q, p, closed).unwrap()
+                    } else {
+                        BSpline::from_control_points(&q, p, closed).unwrap()
+                    };
+                    let r = c.refined().refined();
+                    let spans =
+                        |s: &BSpline| s.knots.windows(2).filter(|w| w[1] > w[0] && w[0] >= 0.0 && w[1] <= 1.0).count();
+                    assert_eq!(spans(&r), 4 * spans(&c), "p={p} closed={closed}");
+                    for i in 0..=300 {
+                        let t = i as f64 / 300.0;
+                        let (a, b) = (c.evaluate(t), r.evaluate(t));
+                        assert!((a.position - b.position).length() < 1e-13, "p={p} closed={closed} t={t}");
+                        assert!((a.d1 - b.d1).length() < 1e-11 * (1.0 + a.d1.length()), "p={p} closed={closed} t={t}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_point_has_no_say_outside_its_support() {
+        let q =
+            pts(&[[0., 0., 0.], [1., 2., 0.], [3., 2., 1.], [4., 0., 0.], [5., 1., 2.], [6., 3., 1.], [7., 0., 0.]]);
+        for closed in [false, true] {
+            for p in 1..=4 {
+                let c = BSpline::from_control_points(&q, p, closed).unwrap();
+                for j in 0..c.distinct_points().len() {
+                    let (lo, hi) = c.support(j);
+                    for i in 0..=200 {
+                        let t = i as f64 / 200.0;
+                        let inside = (0..3).any(|n| {
+                            let u = t + n as f64 - 1.0;
+                            u >= lo && u <= hi
+                        });
+                        let weight = c.basis_row(t, 0).iter().find(|e| e.0 == j).map_or(0.0, |e| e.1);
+                        if !inside {
+                            assert!(weight.abs() < 1e-15, "p={p} closed={closed} j={j} t={t}: {weight}");
+                        }
+                    }
+                }
             }
         }
     }

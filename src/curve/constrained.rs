@@ -98,6 +98,175 @@ pub fn minimal_norm_change(points: &[DVec3], constraints: &[Constraint]) -> Resu
     Ok(out)
 }
 
+/// How a change ΔP of the control points is measured when it is made as small as possible
+/// (DESIGN.md §2 "Editing that stays where it is put").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Metric {
+    /// Σ|ΔPⱼ|²: a position handle moves only the points whose basis is non-zero at its t.
+    LeastChange,
+    /// Σ|ΔPⱼ|² + λ·Σ|ΔPⱼ₋₁ − 2ΔPⱼ + ΔPⱼ₊₁|² over the curve's distinct points (cyclically when
+    /// `closed`): the change spreads smoothly, one bump per lift.
+    Smooth { lambda: f64, closed: bool },
+}
+
+/// Constraints that share one set of control points they may move (a handle's reach).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Group {
+    /// Indices of the points this group may move, ascending.
+    pub movable: Vec<usize>,
+    /// Indices (into the constraint list) of the constraints this group meets.
+    pub own: Vec<usize>,
+}
+
+/// One group's constraints, together with the other groups' constraints it must hold, do not
+/// determine a change.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroupDependent {
+    /// Index of the group.
+    pub group: usize,
+    /// Condition number of the group's row-normalized Gram matrix.
+    pub condition: f64,
+    /// Constraint indices (into the list given) that take part, most involved first.
+    pub involved: Vec<usize>,
+}
+
+/// The change made of one change per group, each within its group's movable points, each the
+/// least under `metric` that meets the group's own constraints while holding every other
+/// constraint where it stands (its row of the change is zero): so a group's change never moves
+/// what another group's handles hold, whatever the order, and together they meet every
+/// constraint. With one group over every point this is [`minimal_norm_change`] itself
+/// (superposition: per-constraint changes of one shared metric sum to the joint solve).
+pub fn grouped_change(
+    points: &[DVec3],
+    constraints: &[Constraint],
+    groups: &[Group],
+    metric: Metric,
+) -> Result<Vec<DVec3>, GroupDependent> {
+    let m = points.len();
+    let residual: Vec<DVec3> =
+        constraints.iter().map(|c| c.target - c.row.iter().map(|&(j, w)| points[j] * w).sum::<DVec3>()).collect();
+    let energy = match metric {
+        Metric::LeastChange => None,
+        Metric::Smooth { lambda, closed } => Some(smoothness(m, lambda, closed)),
+    };
+    let mut out = points.to_vec();
+    for (g, group) in groups.iter().enumerate() {
+        let local: Vec<Option<usize>> = {
+            let mut map = vec![None; m];
+            for (l, &j) in group.movable.iter().enumerate() {
+                map[j] = Some(l);
+            }
+            map
+        };
+        let n = group.movable.len();
+        // The group's rows over its own points: its constraints at their residuals, then every
+        // other constraint that reaches these points, held (a zero change).
+        let mut rows: Vec<(usize, Vec<f64>, DVec3)> = Vec::new();
+        for (i, c) in constraints.iter().enumerate() {
+            let own = group.own.contains(&i);
+            let mut dense = vec![0.0; n];
+            for &(j, w) in &c.row {
+                if let Some(l) = local[j] {
+                    dense[l] += w;
+                }
+            }
+            if own || dense.iter().any(|w| *w != 0.0) {
+                rows.push((i, dense, if own { residual[i] } else { DVec3::ZERO }));
+            }
+        }
+        if rows.is_empty() || n == 0 {
+            continue;
+        }
+        // Smooth: with Q = L·Lᵀ the group's energy, y = Lᵀ·ΔP turns it into |y|², and the rows
+        // become rows of L⁻¹·a; least change: L = I.
+        let chol = energy.as_ref().map(|q| cholesky(&restrict(q, &group.movable)));
+        let sparse: Vec<Constraint> = rows
+            .iter()
+            .map(|(_, dense, target)| {
+                let row = match &chol {
+                    Some(l) => forward(l, dense),
+                    None => dense.clone(),
+                };
+                Constraint { row: row.into_iter().enumerate().filter(|e| e.1 != 0.0).collect(), target: *target }
+            })
+            .collect();
+        let y = minimal_norm_change(&vec![DVec3::ZERO; n], &sparse).map_err(|d| GroupDependent {
+            group: g,
+            condition: d.condition,
+            involved: d.involved.iter().map(|&r| rows[r].0).collect(),
+        })?;
+        let change = match &chol {
+            Some(l) => backward(l, &y),
+            None => y,
+        };
+        for (l, &j) in group.movable.iter().enumerate() {
+            out[j] += change[l];
+        }
+    }
+    Ok(out)
+}
+
+/// I + λ·DᵀD for second differences D over m points (cyclic when closed), dense.
+fn smoothness(m: usize, lambda: f64, closed: bool) -> Vec<Vec<f64>> {
+    let mut q = vec![vec![0.0; m]; m];
+    for (i, row) in q.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    let centres: Vec<usize> = if closed && m >= 3 { (0..m).collect() } else { (1..m.saturating_sub(1)).collect() };
+    for j in centres {
+        let idx = [(j + m - 1) % m, j, (j + 1) % m];
+        let w = [1.0, -2.0, 1.0];
+        for a in 0..3 {
+            for b in 0..3 {
+                q[idx[a]][idx[b]] += lambda * w[a] * w[b];
+            }
+        }
+    }
+    q
+}
+
+fn restrict(q: &[Vec<f64>], keep: &[usize]) -> Vec<Vec<f64>> {
+    keep.iter().map(|&a| keep.iter().map(|&b| q[a][b]).collect()).collect()
+}
+
+/// Lower-triangular L with L·Lᵀ = q (q symmetric positive definite: I + λ·DᵀD always is).
+fn cholesky(q: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let n = q.len();
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let sum: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                l[i][j] = (q[i][i] - sum).max(f64::MIN_POSITIVE).sqrt();
+            } else {
+                l[i][j] = (q[i][j] - sum) / l[j][j];
+            }
+        }
+    }
+    l
+}
+
+/// L⁻¹·b.
+fn forward(l: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
+    let mut x = b.to_vec();
+    for i in 0..x.len() {
+        let sum: f64 = (0..i).map(|k| l[i][k] * x[k]).sum();
+        x[i] = (x[i] - sum) / l[i][i];
+    }
+    x
+}
+
+/// L⁻ᵀ·y, per coordinate.
+fn backward(l: &[Vec<f64>], y: &[DVec3]) -> Vec<DVec3> {
+    let n = y.len();
+    let mut x = y.to_vec();
+    for i in (0..n).rev() {
+        let sum: DVec3 = (i + 1..n).map(|k| x[k] * l[k][i]).sum();
+        x[i] = (x[i] - sum) / l[i][i];
+    }
+    x
+}
+
 fn weight_of(row: &[(usize, f64)], index: usize) -> f64 {
     row.iter().find(|e| e.0 == index).map_or(0.0, |e| e.1)
 }
@@ -203,6 +372,69 @@ mod tests {
                 assert!((apply(&moved, c) - c.target).length() < 1e-12, "the step is in the null space");
             }
             assert!(norm(&moved) > norm(&out), "a null-space step grows the change");
+        }
+    }
+
+    #[test]
+    fn one_group_over_every_point_is_the_joint_solve_and_groups_hold_each_other() {
+        let p: Vec<DVec3> = (0..8).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
+        let cs = vec![
+            Constraint { row: vec![(1, 0.2), (2, 0.6), (3, 0.2)], target: DVec3::new(2.0, 1.0, 0.0) },
+            Constraint { row: vec![(4, 0.5), (5, 0.5)], target: DVec3::new(4.5, -1.0, 0.0) },
+        ];
+        let all: Vec<usize> = (0..8).collect();
+        let joint = minimal_norm_change(&p, &cs).unwrap();
+        let one =
+            grouped_change(&p, &cs, &[Group { movable: all.clone(), own: vec![0, 1] }], Metric::LeastChange).unwrap();
+        let split = grouped_change(
+            &p,
+            &cs,
+            &[Group { movable: all.clone(), own: vec![0] }, Group { movable: all, own: vec![1] }],
+            Metric::LeastChange,
+        )
+        .unwrap();
+        for j in 0..8 {
+            assert!((one[j] - joint[j]).length() < 1e-14 && (split[j] - joint[j]).length() < 1e-14, "{j}");
+        }
+        // A group confined to points 3..=6 meets its row and holds the other's (point 3 is in
+        // both rows), and nothing outside its points moves for it.
+        let local = grouped_change(
+            &p,
+            &cs,
+            &[Group { movable: vec![0, 1, 2, 3], own: vec![0] }, Group { movable: vec![3, 4, 5, 6], own: vec![1] }],
+            Metric::Smooth { lambda: 5.0, closed: false },
+        )
+        .unwrap();
+        for c in &cs {
+            assert!((apply(&local, c) - c.target).length() < 1e-12);
+        }
+        assert_eq!(local[7], p[7]);
+    }
+
+    #[test]
+    fn the_smooth_metric_trades_norm_for_flatness() {
+        // One point lifted in the middle of 9 with the ends held: the smooth change is lower in
+        // second differences than the least change, and higher in plain norm.
+        let p: Vec<DVec3> = (0..9).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
+        let cs = vec![
+            Constraint { row: vec![(4, 1.0)], target: DVec3::new(4.0, 1.0, 0.0) },
+            Constraint { row: vec![(0, 1.0)], target: p[0] },
+            Constraint { row: vec![(8, 1.0)], target: p[8] },
+        ];
+        let all: Vec<usize> = (0..9).collect();
+        let group = [Group { movable: all, own: vec![0, 1, 2] }];
+        let least = grouped_change(&p, &cs, &group, Metric::LeastChange).unwrap();
+        let smooth = grouped_change(&p, &cs, &group, Metric::Smooth { lambda: 10.0, closed: false }).unwrap();
+        let norm = |q: &[DVec3]| q.iter().zip(&p).map(|(a, b)| (*a - *b).length_squared()).sum::<f64>();
+        let bend = |q: &[DVec3]| (1..8).map(|j| (q[j - 1] - q[j] * 2.0 + q[j + 1]).length_squared()).sum::<f64>();
+        assert!(bend(&smooth) < 0.5 * bend(&least), "{} {}", bend(&smooth), bend(&least));
+        assert!(norm(&smooth) > norm(&least));
+        for c in &cs {
+            assert!((apply(&smooth, c) - c.target).length() < 1e-12);
+        }
+        // Symmetric, one bump: y rises to the middle and falls after it.
+        for j in 1..4 {
+            assert!(smooth[j].y > smooth[j - 1].y && (smooth[j].y - smooth[8 - j].y).abs() < 1e-12);
         }
     }
 

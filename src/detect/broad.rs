@@ -53,7 +53,7 @@ impl BroadPhase {
         let mut spheres = Vec::with_capacity(tables.len() * per_curve);
         let diag = scene_size(tables, sections);
         for (c, table) in tables.iter().enumerate() {
-            let scale_at = |k: usize| table.scale.value(table.samples[k].arc_length).abs();
+            let scale_at = |k: usize| table.scale_at_arc(table.samples[k].arc_length).abs();
             for k in 0..per_curve {
                 let a = &table.samples[k];
                 let reach = sections.max_at(c, k).max(sections.max_at(c, k + 1)) * scale_at(k).max(scale_at(k + 1));

@@ -75,7 +75,7 @@ pub fn thesis_flag_measured(
         let table = &tables[c];
         for k in [k0, k0 + 1] {
             let sample = &table.samples[k];
-            let reach = sections.max_at(c, k) * table.scale.value(sample.arc_length).abs();
+            let reach = sections.max_at(c, k) * table.scale_at_arc(sample.arc_length).abs();
             let (mut skipped, mut doubtful_skip) = (false, false);
             if c == own {
                 let mut d = (sample.arc_length - lcf.arc_length).abs();

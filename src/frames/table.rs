@@ -18,6 +18,7 @@
 use glam::DVec3;
 
 use super::keys::{KeyCurve, Keys};
+use super::local::{LocalKeys, Measure};
 use super::methods::{Frame, FrameMethod, FrameSettings, STRAIGHT, double_reflection, frenet, normal_projection};
 use crate::curve::BSpline;
 
@@ -83,16 +84,32 @@ pub struct FrameTable {
     pub samples: Vec<Sample>,
     /// Total arc length.
     pub length: f64,
-    /// Twist in radians over arc length.
+    /// The curve's own twist in radians over the key measure μ (the arc length unless the
+    /// handles have reaches, `super::local`).
     pub twist: KeyCurve,
-    /// Scale over arc length.
+    /// The curve's own scale over μ.
     pub scale: KeyCurve,
-    /// Closing angle φ of carried frames on closed curves (radians), spread as −φ·L(t)/L; 0 for
+    /// Closing angle φ of carried frames on closed curves (radians), spread as −φ·μ/μ(L); 0 for
     /// normal projection and open curves.
     pub closing: f64,
+    /// Where handles have reaches: the key measure and the corrections of the twist and scale
+    /// (`super::local`); `None`: μ is the arc length and nothing is added.
+    pub local: Option<LocalTable>,
+    /// μ at the curve's end: the period keys wrap with and the closing angle is spread over
+    /// (the arc length `length` without reaches).
+    pub key_length: f64,
     /// θ and scale at every sample with their t-derivatives, for the Hermite shortcut of
     /// [`FrameTable::lcf_at`].
     pub keyed: Vec<KeyedSample>,
+}
+
+/// The local additions of a posed table (`super::local`): the key measure with its records at
+/// this table's arc lengths, and the twist and scale corrections resolved over it.
+#[derive(Clone, Debug)]
+pub struct LocalTable {
+    pub measure: Measure,
+    pub twist: KeyCurve,
+    pub scale: KeyCurve,
 }
 
 /// Twist (closing angle included) and scale at one sample, with d/dt; `exact` marks the interval
@@ -183,6 +200,7 @@ pub fn scan_curve(
     settings: FrameSettings,
     twist_radians: &Keys,
     scale: &Keys,
+    local: Option<&LocalKeys>,
 ) -> FrameTable {
     let n = raw.len();
     let mut arc = vec![0.0; n];
@@ -251,26 +269,40 @@ pub fn scan_curve(
         length,
         twist: KeyCurve::resolve(&Keys::none(), Vec::new(), length, closed, 0.0),
         scale: KeyCurve::resolve(&Keys::none(), Vec::new(), length, closed, 1.0),
-        closing,
+        closing: local.map_or(closing, |l| l.closing),
+        local: None,
+        key_length: length,
         keyed: Vec::new(),
     };
-    let place = |keys: &Keys| keys.keys.iter().map(|k| table.arc_length_at(k.0)).collect();
+    if let Some(l) = local {
+        // t = 1 is the curve's end here, also on closed curves (a correction cut at the seam).
+        let arc_at = |t: f64| if t >= 1.0 { length } else { table.arc_length_at(t) };
+        let measure = Measure { records: l.measure.iter().map(|&(t, mu)| (arc_at(t), mu)).collect() };
+        let key_length = measure.at(length).0;
+        let place = |keys: &Keys| keys.keys.iter().map(|k| measure.at(arc_at(k.0)).0).collect();
+        let (twist_s, scale_s) = (place(&l.twist), place(&l.scale));
+        // Corrections never wrap: they are held constant outside the reaches.
+        let twist = KeyCurve::resolve(&l.twist, twist_s, key_length, false, 0.0);
+        let scale = KeyCurve::resolve(&l.scale, scale_s, key_length, false, 0.0);
+        table.key_length = key_length;
+        table.local = Some(LocalTable { measure, twist, scale });
+    }
+    let place = |keys: &Keys| keys.keys.iter().map(|k| table.measure_at(table.arc_length_at(k.0)).0).collect();
     let (twist_s, scale_s) = (place(twist_radians), place(scale));
-    table.twist = KeyCurve::resolve(twist_radians, twist_s, length, closed, 0.0);
-    table.scale = KeyCurve::resolve(scale, scale_s, length, closed, 1.0);
+    table.twist = KeyCurve::resolve(twist_radians, twist_s, table.key_length, closed, 0.0);
+    table.scale = KeyCurve::resolve(scale, scale_s, table.key_length, closed, 1.0);
     table.keyed = (0..n)
         .map(|k| {
             let (arc_k, speed) = (table.samples[k].arc_length, table.samples[k].d1.length());
-            let (theta, dtheta) = table.twist.value_and_slope(arc_k);
-            let (scale, dscale) = table.scale.value_and_slope(arc_k);
-            let spread = if length > 0.0 { -closing / length } else { 0.0 };
             let next = if k + 1 < n { table.samples[k + 1].arc_length } else { arc_k };
+            let (mu, slope) = table.measure_at(arc_k);
+            let (theta, dtheta, scale, dscale) = table.theta_and_scale_at(mu);
             KeyedSample {
-                theta: theta + spread * arc_k,
-                dtheta: (dtheta + spread) * speed,
+                theta,
+                dtheta: dtheta * slope * speed,
                 scale,
-                dscale: dscale * speed,
-                exact: table.twist.key_within(arc_k, next) || table.scale.key_within(arc_k, next),
+                dscale: dscale * slope * speed,
+                exact: table.keys_within(arc_k, next),
             }
         })
         .collect();
@@ -295,7 +327,70 @@ impl FrameTable {
     /// Samples the curve and walks it: the whole frames stage for one curve.
     #[must_use]
     pub fn build(curve: &BSpline, count: usize, settings: FrameSettings, twist_radians: &Keys, scale: &Keys) -> Self {
-        scan_curve(&sample_curve(curve, count, settings), curve.closed, settings, twist_radians, scale)
+        scan_curve(&sample_curve(curve, count, settings), curve.closed, settings, twist_radians, scale, None)
+    }
+
+    /// [`Self::build`] with the additions of a curve whose handles all have reaches
+    /// (`super::local`).
+    #[must_use]
+    pub fn build_local(
+        curve: &BSpline,
+        count: usize,
+        settings: FrameSettings,
+        twist_radians: &Keys,
+        scale: &Keys,
+        local: Option<&LocalKeys>,
+    ) -> Self {
+        scan_curve(&sample_curve(curve, count, settings), curve.closed, settings, twist_radians, scale, local)
+    }
+
+    /// The key measure μ at posed arc length `arc`, and dμ/dL (μ = L without reaches).
+    #[must_use]
+    pub fn measure_at(&self, arc: f64) -> (f64, f64) {
+        match &self.local {
+            Some(l) => l.measure.at(arc),
+            None => (arc, 1.0),
+        }
+    }
+
+    /// θ (closing spread included) and scale at key measure μ, with their μ-derivatives: the
+    /// curve's own keys, plus the corrections where handles have reaches.
+    #[must_use]
+    pub fn theta_and_scale_at(&self, mu: f64) -> (f64, f64, f64, f64) {
+        let spread = if self.key_length > 0.0 { -self.closing / self.key_length } else { 0.0 };
+        let (mut theta, mut dtheta) = self.twist.value_and_slope(mu);
+        let (mut scale, mut dscale) = self.scale.value_and_slope(mu);
+        if let Some(l) = &self.local {
+            let (t, dt) = l.twist.value_and_slope(mu);
+            let (s, ds) = l.scale.value_and_slope(mu);
+            (theta, dtheta, scale, dscale) = (theta + t, dtheta + dt, scale + s, dscale + ds);
+        }
+        (theta + spread * mu, dtheta + spread, scale, dscale)
+    }
+
+    /// The twist the keys give at arc length `arc` (without the closing spread), in radians.
+    #[must_use]
+    pub fn twist_at_arc(&self, arc: f64) -> f64 {
+        let mu = self.measure_at(arc).0;
+        self.twist.value(mu) + self.local.as_ref().map_or(0.0, |l| l.twist.value(mu))
+    }
+
+    /// The radial scale at arc length `arc`.
+    #[must_use]
+    pub fn scale_at_arc(&self, arc: f64) -> f64 {
+        let mu = self.measure_at(arc).0;
+        self.scale.value(mu) + self.local.as_ref().map_or(0.0, |l| l.scale.value(mu))
+    }
+
+    /// Whether a key, a correction key or a measure record sits between arc lengths lo and hi:
+    /// θ or scale may kink there, so the table marks the interval to be evaluated exactly.
+    fn keys_within(&self, lo: f64, hi: f64) -> bool {
+        let (a, b) = (self.measure_at(lo).0, self.measure_at(hi).0);
+        self.twist.key_within(a, b)
+            || self.scale.key_within(a, b)
+            || self.local.as_ref().is_some_and(|l| {
+                l.measure.record_within(lo, hi) || l.twist.key_within(a, b) || l.scale.key_within(a, b)
+            })
     }
 
     /// The rest table: frames only, no twist or scale.
@@ -346,8 +441,8 @@ impl FrameTable {
         let (ka, kb) = (&self.keyed[k], &self.keyed[k + 1]);
         let (theta, scale) = if ka.exact {
             // A key inside the interval: θ or scale may kink there, so from the keys.
-            let closing = if self.length > 0.0 { -self.closing * arc_length / self.length } else { 0.0 };
-            (self.twist.value(arc_length) + closing, self.scale.value(arc_length))
+            let (theta, _, scale, _) = self.theta_and_scale_at(self.measure_at(arc_length).0);
+            (theta, scale)
         } else {
             // Smooth across the interval: cubic Hermite in t from the samples' values and
             // t-derivatives (exact for linear keys, O(h⁴) otherwise, ~1e-12 at K = 1024).
@@ -415,6 +510,7 @@ mod tests {
                     let arc = table.arc_length_at(t);
                     let closing = -table.closing * arc / table.length;
                     let (theta, sc) = (table.twist.value(arc) + closing, table.scale.value(arc));
+                    assert!((table.theta_and_scale_at(arc).0 - theta).abs() < 1e-12, "one evaluator");
                     assert!(
                         (l.theta - theta).abs() < 1e-9,
                         "{interpolation:?} closed={closed} t={t}: {}",

@@ -26,10 +26,18 @@ pub struct GpuCurve {
     pub scale_offset: u32,
     pub scale_count: u32,
     pub scale_interp: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
+    pub measure_offset: u32,
+    pub measure_count: u32,
     pub up: [f32; 4],
     pub fallback: [f32; 4],
+    pub dtwist_offset: u32,
+    pub dtwist_count: u32,
+    pub dscale_offset: u32,
+    pub dscale_count: u32,
+    pub dtwist_interp: u32,
+    pub dscale_interp: u32,
+    pub local: u32,
+    pub local_closing: f32,
 }
 
 /// Mirrors `Sample`.
@@ -191,7 +199,7 @@ pub struct GpuFaceParams {
 
 const _: () = assert!(size_of::<GpuDetectParams>() == 64);
 const _: () = assert!(size_of::<GpuFaceParams>() == 48);
-const _: () = assert!(size_of::<GpuCurve>() == 96);
+const _: () = assert!(size_of::<GpuCurve>() == 128);
 const _: () = assert!(size_of::<GpuSample>() == 112);
 const _: () = assert!(size_of::<GpuSpan>() == 192);
 const _: () = assert!(size_of::<GpuListedVertex>() == 28);
@@ -248,6 +256,15 @@ impl CurveUpload {
             };
             let (twist_offset, twist_count, twist_interp) = push_keys(&mut up.keys, &pc.twist);
             let (scale_offset, scale_count, scale_interp) = push_keys(&mut up.keys, &pc.scale);
+            let none = Keys::none();
+            let local = pc.local.as_ref();
+            let (dtwist_offset, dtwist_count, dtwist_interp) =
+                push_keys(&mut up.keys, local.map_or(&none, |l| &l.twist));
+            let (dscale_offset, dscale_count, dscale_interp) =
+                push_keys(&mut up.keys, local.map_or(&none, |l| &l.scale));
+            let measure_offset = up.keys.len() as u32;
+            let records = local.map_or(&[][..], |l| &l.measure[..]);
+            up.keys.extend(records.iter().map(|&(t, mu)| GpuKey { t: t as f32, value: mu as f32, s: 0.0, m: 0.0 }));
             up.headers.push(GpuCurve {
                 degree: s.degree as u32,
                 n_ctrl: s.len() as u32,
@@ -263,10 +280,18 @@ impl CurveUpload {
                 scale_offset,
                 scale_count,
                 scale_interp,
-                _pad0: 0,
-                _pad1: 0,
+                measure_offset,
+                measure_count: records.len() as u32,
                 up: v4(pc.settings.up),
                 fallback: v4(pc.settings.fallback),
+                dtwist_offset,
+                dtwist_count,
+                dscale_offset,
+                dscale_count,
+                dtwist_interp,
+                dscale_interp,
+                local: u32::from(local.is_some()),
+                local_closing: local.map_or(0.0, |l| l.closing as f32),
             });
             up.ctrl.extend(s.control_points.iter().map(|&q| v4(q)));
             up.knots.extend(s.knots.iter().map(|&k| k as f32));

@@ -23,10 +23,10 @@ use std::f64::consts::{PI, TAU};
 use glam::DVec3;
 
 use crate::curve::BSpline;
-use crate::curve::constrained::{Constraint, minimal_norm_change};
+use crate::curve::constrained::{Constraint, Group, Metric, grouped_change, minimal_norm_change};
 use crate::frames::{FrameTable, KeyCurve, Keys};
 use crate::limits::MAX_KEYS;
-use crate::rig::{Handle, Turn};
+use crate::rig::{EditSettings, Handle, Turn, reach_contains};
 
 /// Why a curve's handles cannot be met: which handle, which of its keys (`None`: the handle as
 /// a whole), and what is wrong. The rig parser turns it into a JSON path
@@ -93,58 +93,271 @@ pub fn check(handles: &[Handle], closed: bool) -> Result<(), HandleError> {
         {
             return Err(HandleError::new(i, "scale", "scale must be finite and not negative"));
         }
+        if let Some((a, b)) = h.reach {
+            let inside = |x: f64| x.is_finite() && (0.0..=1.0).contains(&x) && !(closed && x >= 1.0);
+            if !inside(a) || !inside(b) {
+                return Err(HandleError::new(
+                    i,
+                    "reach",
+                    format!("reach [{a}, {b}] must lie in [0, 1] ([0, 1) on a closed curve)"),
+                ));
+            }
+            if !reach_contains((a, b), h.t, closed) {
+                return Err(HandleError::new(
+                    i,
+                    "reach",
+                    if !closed && a > b {
+                        format!("reach [{a}, {b}] runs backwards (a must not exceed b; only closed curves wrap)")
+                    } else {
+                        format!("reach [{a}, {b}] does not contain the handle's t = {}", h.t)
+                    },
+                ));
+            }
+        }
     }
     Ok(())
 }
 
-/// Step 1: the curve of least control-point change that meets every position and tangent.
-/// `curve` is the pose before handles (for a child, already carried by its parent).
-pub fn solve_curve(curve: &BSpline, handles: &[Handle]) -> Result<BSpline, HandleError> {
-    check(handles, curve.closed)?;
-    let mut constraints = Vec::new();
-    let mut owners: Vec<(usize, &'static str)> = Vec::new();
-    let size = curve.distinct_points().iter().map(|p| p.length()).fold(1.0, f64::max);
-    for (i, h) in handles.iter().enumerate() {
-        if let Some(p) = h.position {
-            constraints.push(Constraint { row: curve.basis_row(h.t, 0), target: p });
-            owners.push((i, "position"));
+/// Most distinct control points a curve is refined to so that every handle's reach holds
+/// control points to meet it (each refinement doubles the knot spans).
+pub const MAX_REFINED_POINTS: usize = 256;
+
+/// The distinct control points handle `reach` lets move on `curve`: those whose basis support,
+/// widened to the LCF table's sample grid (`samples` samples on [0, 1]), lies inside the reach.
+/// The widening is what keeps the table itself unchanged outside the reach: a sample interval
+/// that a moved point touches changes as a whole (its chord and its ends' Hermite data).
+/// `None`: every point.
+#[must_use]
+pub fn movable(curve: &BSpline, reach: Option<(f64, f64)>, samples: usize) -> Vec<usize> {
+    let m = curve.distinct_points().len();
+    let Some((a, b)) = reach else { return (0..m).collect() };
+    (0..m).filter(|&j| hull_within(support_hull(curve, j, samples), (a, b), curve.closed)).collect()
+}
+
+/// The support of point j rounded outwards to the sample grid: the last sample strictly before
+/// its start, the first strictly after its end (open curves clamp to [0, 1]).
+fn support_hull(curve: &BSpline, j: usize, samples: usize) -> (f64, f64) {
+    let (lo, hi) = curve.support(j);
+    let k = (samples - 1) as f64;
+    // A margin of 1e-9 samples, so a knot that rounds onto a sample still counts as on it.
+    let mut below = ((lo * k - 1e-9).ceil() - 1.0) / k;
+    let mut above = ((hi * k + 1e-9).floor() + 1.0) / k;
+    if !curve.closed {
+        below = if lo <= 0.0 { 0.0 } else { below.max(0.0) };
+        above = if hi >= 1.0 { 1.0 } else { above.min(1.0) };
+    }
+    (below, above)
+}
+
+/// Whether the interval `hull` (possibly past [0, 1] on closed curves) lies inside `reach`.
+fn hull_within((lo, hi): (f64, f64), (a, b): (f64, f64), closed: bool) -> bool {
+    if !closed {
+        return a <= lo && hi <= b;
+    }
+    let b = if b < a { b + 1.0 } else { b };
+    hi - lo < 1.0 && (-2..=2).any(|n| a <= lo + n as f64 && hi + n as f64 <= b)
+}
+
+/// A handle's position and tangent rows on `curve` (the tangent at the speed of `speed_of`, the
+/// curve before handles), with their field names.
+fn handle_rows(
+    curve: &BSpline,
+    speed_of: &BSpline,
+    i: usize,
+    h: &Handle,
+) -> Result<Vec<(Constraint, &'static str)>, HandleError> {
+    let size = speed_of.distinct_points().iter().map(|p| p.length()).fold(1.0, f64::max);
+    let mut rows = Vec::new();
+    if let Some(p) = h.position {
+        rows.push((Constraint { row: curve.basis_row(h.t, 0), target: p }, "position"));
+    }
+    if let Some(d) = h.tangent {
+        let speed = speed_of.evaluate(h.t).d1.length();
+        if speed <= 1e-12 * size {
+            return Err(HandleError::new(
+                i,
+                "tangent",
+                format!("the curve has no speed at t = {} before handles, so the tangent has no length to keep", h.t),
+            ));
         }
-        if let Some(d) = h.tangent {
-            let speed = curve.evaluate(h.t).d1.length();
-            if speed <= 1e-12 * size {
-                return Err(HandleError::new(
-                    i,
-                    "tangent",
-                    format!(
-                        "the curve has no speed at t = {} before handles, so the tangent has no length to keep",
-                        h.t
-                    ),
-                ));
+        rows.push((Constraint { row: curve.basis_row(h.t, 1), target: d.normalize() * speed }, "tangent"));
+    }
+    Ok(rows)
+}
+
+/// Whether `rows`, restricted to the points `keep`, still constrain independently (each keeps
+/// a real share of its weight, and two are not parallel).
+fn independent_on(rows: &[Constraint], keep: &[usize]) -> bool {
+    let restricted: Vec<Vec<(usize, f64)>> = rows
+        .iter()
+        .map(|c| {
+            let norm = c.row.iter().map(|e| e.1 * e.1).sum::<f64>().sqrt().max(f64::MIN_POSITIVE);
+            c.row.iter().filter(|e| keep.contains(&e.0)).map(|&(j, w)| (j, w / norm)).collect()
+        })
+        .collect();
+    let dot = |a: &[(usize, f64)], b: &[(usize, f64)]| -> f64 {
+        a.iter().map(|&(j, w)| w * b.iter().find(|e| e.0 == j).map_or(0.0, |e| e.1)).sum()
+    };
+    let norms: Vec<f64> = restricted.iter().map(|r| dot(r, r)).collect();
+    if norms.iter().any(|&n| n < 1e-12) {
+        return false;
+    }
+    if restricted.len() == 2 {
+        let c = dot(&restricted[0], &restricted[1]);
+        return norms[0] * norms[1] - c * c > 1e-10 * norms[0] * norms[1];
+    }
+    true
+}
+
+/// The narrowest reach around `t` whose points can meet `rows` on `curve`: over the runs of
+/// consecutive points with weight at t, the sample-grid hull of the narrowest run that holds
+/// independent rows. Rounded outwards to 1e-4.
+fn narrowest_reach(curve: &BSpline, rows: &[Constraint], t: f64, samples: usize) -> Option<(f64, f64)> {
+    let mut order: Vec<usize> = Vec::new();
+    for c in rows {
+        for &(j, _) in &c.row {
+            if !order.contains(&j) {
+                order.push(j);
             }
-            constraints.push(Constraint { row: curve.basis_row(h.t, 1), target: d.normalize() * speed });
-            owners.push((i, "tangent"));
         }
     }
-    if constraints.is_empty() {
+    let mut best: Option<(f64, f64)> = None;
+    for start in 0..order.len() {
+        for end in start..order.len() {
+            let run = &order[start..=end];
+            if !independent_on(rows, run) {
+                continue;
+            }
+            // The run's hull, each support placed around t (closed curves: modulo 1).
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &j in run {
+                let (a, b) = support_hull(curve, j, samples);
+                let shift = if curve.closed { (t - a).div_euclid(1.0) } else { 0.0 };
+                let (a, b) = if curve.closed && b + shift < t {
+                    (a + shift + 1.0, b + shift + 1.0)
+                } else {
+                    (a + shift, b + shift)
+                };
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+            if best.is_none_or(|(a, b)| hi - lo < b - a) {
+                best = Some((lo, hi));
+            }
+        }
+    }
+    best.map(|(lo, hi)| {
+        let (lo, hi) = ((lo * 1e4).floor() / 1e4, (hi * 1e4).ceil() / 1e4);
+        if curve.closed { (lo.rem_euclid(1.0), hi.rem_euclid(1.0)) } else { (lo.max(0.0), hi.min(1.0)) }
+    })
+}
+
+/// Step 1: the curve of least control-point change (or the smoothest, `edit.solve`) that meets
+/// every position and tangent. `curve` is the pose before handles (for a child, already carried
+/// by its parent); `samples` is the LCF table's sample count (reaches are kept on its grid).
+///
+/// Each handle changes the curve by the least change within its reach that meets its own
+/// constraints and holds every other handle's (their rows of its change are zero); the curve's
+/// change is the sum, so every handle is met and none moves what another's reach does not
+/// hold. Handles without a reach share one change over every point: today's joint solve.
+/// Where a reach holds too few control points for its handle, the curve is refined (knots
+/// inserted, the same curve on more points) until every reach does, up to
+/// [`MAX_REFINED_POINTS`].
+pub fn solve_curve(
+    curve: &BSpline,
+    handles: &[Handle],
+    edit: &EditSettings,
+    samples: usize,
+) -> Result<BSpline, HandleError> {
+    check(handles, curve.closed)?;
+    if !handles.iter().any(Handle::moves_curve) {
         return Ok(curve.clone());
     }
-    let points = minimal_norm_change(curve.distinct_points(), &constraints).map_err(|dep| {
-        let first = owners[dep.involved[0]];
-        let mut named: Vec<String> =
-            dep.involved.iter().map(|&c| format!("handles[{}].{}", owners[c].0, owners[c].1)).collect();
-        named.dedup();
+    let reached = handles.iter().any(|h| h.reach.is_some() && h.moves_curve());
+    // Refine until every reach holds points that can meet its handle alone.
+    let mut base = curve.clone();
+    loop {
+        let mut short = None;
+        for (i, h) in handles.iter().enumerate().filter(|(_, h)| h.reach.is_some() && h.moves_curve()) {
+            let rows: Vec<Constraint> = handle_rows(&base, curve, i, h)?.into_iter().map(|r| r.0).collect();
+            if !independent_on(&rows, &movable(&base, h.reach, samples)) {
+                short = Some((i, rows));
+                break;
+            }
+        }
+        let Some((i, rows)) = short else { break };
+        let next = base.refined();
+        if next.distinct_points().len() > MAX_REFINED_POINTS {
+            let h = &handles[i];
+            let (a, b) = h.reach.expect("only reached handles fall short");
+            let what = if h.position.is_some() && h.tangent.is_some() {
+                "position and tangent"
+            } else if h.position.is_some() {
+                "position"
+            } else {
+                "tangent"
+            };
+            let narrowest = narrowest_reach(&base, &rows, h.t, samples)
+                .map_or_else(String::new, |(x, y)| format!("; the narrowest reach that would do is [{x}, {y}]"));
+            return Err(HandleError::new(
+                i,
+                "reach",
+                format!(
+                    "reach [{a}, {b}] is too narrow to meet the {what} at t = {} (no control point's support fits inside it, even refined to {} points){narrowest}",
+                    h.t,
+                    base.distinct_points().len()
+                ),
+            ));
+        }
+        base = next;
+    }
+    let mut constraints = Vec::new();
+    let mut owners: Vec<(usize, &'static str)> = Vec::new();
+    let mut groups: Vec<Group> = Vec::new();
+    for (i, h) in handles.iter().enumerate() {
+        let rows = handle_rows(&base, curve, i, h)?;
+        if rows.is_empty() {
+            continue;
+        }
+        let points = movable(&base, h.reach, samples);
+        let g = match groups.iter().position(|g| g.movable == points) {
+            Some(g) => g,
+            None => {
+                groups.push(Group { movable: points, own: Vec::new() });
+                groups.len() - 1
+            }
+        };
+        for (row, field) in rows {
+            groups[g].own.push(constraints.len());
+            constraints.push(row);
+            owners.push((i, field));
+        }
+    }
+    let m = base.distinct_points().len();
+    let metric = edit.metric(m, base.closed);
+    let named = |involved: &[usize], condition: f64| {
+        let first = owners[involved[0]];
+        let mut names: Vec<String> =
+            involved.iter().map(|&c| format!("handles[{}].{}", owners[c].0, owners[c].1)).collect();
+        names.dedup();
         HandleError {
             handle: first.0,
             field: Some(first.1),
             message: format!(
-                "these constraints cannot all be met by moving the curve's {} control points: {} (condition number {:.1e}; two positions or tangents at one t, or more constraints than the control points can take)",
-                curve.distinct_points().len(),
-                named.join(", "),
-                dep.condition
+                "these constraints cannot all be met by moving the curve's {m} control points{}: {} (condition number {condition:.1e}; two positions or tangents at one t, or more constraints than the control points can take)",
+                if reached { " within the handles' reaches" } else { "" },
+                names.join(", "),
             ),
         }
-    })?;
-    Ok(curve.with_distinct_points(&points))
+    };
+    let points = if groups.len() == 1 && groups[0].movable.len() == m && metric == Metric::LeastChange {
+        // Every handle over every point by the least change: the joint solve itself.
+        minimal_norm_change(base.distinct_points(), &constraints).map_err(|d| named(&d.involved, d.condition))?
+    } else {
+        grouped_change(base.distinct_points(), &constraints, &groups, metric)
+            .map_err(|d| named(&d.involved, d.condition))?
+    };
+    Ok(base.with_distinct_points(&points))
 }
 
 /// Step 2: the curve's own twist and scale keys with the handles' keys merged in (sorted by t).
@@ -269,7 +482,7 @@ mod tests {
         let c = rod();
         let speed = c.evaluate(0.4).d1.length();
         let h = Handle::at(0.4).position(DVec3::new(1.5, 0.7, 0.2)).tangent(DVec3::new(1.0, 1.0, 0.0));
-        let s = solve_curve(&c, &[h]).unwrap();
+        let s = solve_curve(&c, &[h], &EditSettings::default(), 1024).unwrap();
         let at = s.evaluate(0.4);
         assert!((at.position - DVec3::new(1.5, 0.7, 0.2)).length() < 1e-12 * 1.7);
         assert!((at.d1.normalize() - DVec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-12);

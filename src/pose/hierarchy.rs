@@ -14,9 +14,10 @@
 //! consume: the solved spline and the key sets with the handles' keys merged in.
 
 use super::handles::{self, HandleError};
+use super::local;
 use crate::curve::BSpline;
 use crate::error::Error;
-use crate::frames::{FrameMethod, FrameSettings, FrameTable, Keys};
+use crate::frames::{FrameMethod, FrameSettings, FrameTable, Keys, LocalKeys};
 use crate::rig::Rig;
 
 /// One curve as posed, before its frames are computed: what the GPU frames pass is given.
@@ -30,6 +31,25 @@ pub struct PosedCurve {
     pub scale: Keys,
     /// The LCF samples the curve is tabled with (the rig's `samples_per_curve`).
     pub samples: usize,
+    /// Where every handle has a reach: the key measure and the twist and scale corrections that
+    /// keep the frames outside the reaches as they were (`crate::frames::local`); then `twist`
+    /// and `scale` are the curve's own keys alone.
+    pub local: Option<LocalKeys>,
+}
+
+impl PosedCurve {
+    /// The curve's LCF table (the CPU frames stage for this curve).
+    #[must_use]
+    pub fn table(&self) -> FrameTable {
+        FrameTable::build_local(
+            &self.spline,
+            self.samples,
+            self.settings,
+            &self.twist,
+            &self.scale,
+            self.local.as_ref(),
+        )
+    }
 }
 
 /// A curve whose handles cannot be met in this pose.
@@ -108,16 +128,21 @@ fn walk(
             }
         };
         let fail = |error| PoseError { curve: i, error };
-        let spline = handles::solve_curve(&carried, &c.handles).map_err(fail)?;
-        let (twist, scale) = if c.handles.iter().any(|h| h.turn.is_some() || h.scale.is_some()) {
+        let spline = handles::solve_curve(&carried, &c.handles, &c.edit, rig.samples_per_curve).map_err(fail)?;
+        let local =
+            local::local_keys(&carried, &spline, settings, rig.samples_per_curve, &c.twist, &c.scale, &c.handles)
+                .map_err(fail)?;
+        let (twist, scale) = if local.is_some() {
+            (c.twist.clone(), c.scale.clone())
+        } else if c.handles.iter().any(|h| h.turn.is_some() || h.scale.is_some()) {
             let keyless = || FrameTable::rest(&spline, rig.samples_per_curve, settings);
             handles::merge_keys(keyless, &c.twist, &c.scale, &c.handles).map_err(fail)?
         } else {
             (c.twist.clone(), c.scale.clone())
         };
-        let pc = PosedCurve { spline, settings, twist, scale, samples: rig.samples_per_curve };
+        let pc = PosedCurve { spline, settings, twist, scale, samples: rig.samples_per_curve, local };
         if all_tables || is_parent[i] {
-            tables[i] = Some(FrameTable::build(&pc.spline, rig.samples_per_curve, pc.settings, &pc.twist, &pc.scale));
+            tables[i] = Some(pc.table());
         }
         posed[i] = Some(pc);
     }

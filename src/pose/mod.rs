@@ -5,6 +5,7 @@
 
 pub mod handles;
 pub mod hierarchy;
+pub mod local;
 
 use std::path::Path;
 

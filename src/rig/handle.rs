@@ -24,6 +24,12 @@ pub struct Handle {
     pub turn: Option<Turn>,
     /// s(t), the radial scale there.
     pub scale: Option<f64>,
+    /// `reach: [a, b]` (DESIGN.md §2 "Editing that stays where it is put"): the part of the
+    /// curve this handle may change. Only control points whose basis support lies inside it move
+    /// for the handle, and where every handle of a curve has a reach the curve, its frames and
+    /// the vertices bound outside their union stay as they were. On a closed curve `a > b`
+    /// wraps across the seam. `None`: the whole curve.
+    pub reach: Option<(f64, f64)>,
 }
 
 impl Handle {
@@ -52,10 +58,23 @@ impl Handle {
     pub fn scale(self, s: f64) -> Self {
         Self { scale: Some(s), ..self }
     }
+    /// Confines the handle's change to t ∈ [a, b] (wrapping across the seam when a > b on a
+    /// closed curve).
+    #[must_use]
+    pub fn reach(self, a: f64, b: f64) -> Self {
+        Self { reach: Some((a, b)), ..self }
+    }
 
     /// Whether the handle changes the curve's shape (not only its keys).
     #[must_use]
     pub fn moves_curve(&self) -> bool {
         self.position.is_some() || self.tangent.is_some()
     }
+}
+
+/// Whether `t` lies in `reach` = [a, b] (on a closed curve a > b wraps across the seam; on an
+/// open one it contains nothing).
+#[must_use]
+pub fn reach_contains((a, b): (f64, f64), t: f64, closed: bool) -> bool {
+    if a <= b { a <= t && t <= b } else { closed && (t >= a || t <= b) }
 }

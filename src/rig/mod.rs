@@ -5,7 +5,7 @@ mod handle;
 pub mod json;
 mod parse;
 
-pub use handle::{Handle, Turn};
+pub use handle::{Handle, Turn, reach_contains};
 
 use glam::DVec3;
 
@@ -85,6 +85,61 @@ pub struct CurveRig {
     /// LCF handles (DESIGN.md §2), solved into the pose and the key sets when the pose is
     /// resolved (`pose::hierarchy`); set them on a rig value to move a frame without JSON.
     pub handles: Vec<Handle>,
+    /// How the handles change the control points (`edit`).
+    pub edit: EditSettings,
+}
+
+/// How a curve's handles change its control points (`curves[].edit`, DESIGN.md §2 "Editing
+/// that stays where it is put").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EditSettings {
+    pub solve: Solve,
+    /// Parameter length over which a handle's change fades with the smooth solve (the radius of
+    /// a DCC's proportional editing).
+    pub falloff: f64,
+}
+
+/// The rule a handle solve minimizes (`edit.solve`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Solve {
+    /// Σ|ΔPⱼ|²: the least change of the control points (a narrow bump under each handle).
+    LeastChange,
+    /// Σ|ΔPⱼ|² + λ·Σ|second differences of ΔP|², λ = (falloff·m/2)⁴: the change fades
+    /// smoothly over `falloff`, one bump per lift.
+    Smooth,
+}
+
+/// `edit.falloff` when the rig gives none.
+pub const DEFAULT_FALLOFF: f64 = 0.25;
+
+impl Solve {
+    /// The rig file's name for it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::LeastChange => "least_change",
+            Self::Smooth => "smooth",
+        }
+    }
+}
+
+impl Default for EditSettings {
+    fn default() -> Self {
+        Self { solve: Solve::LeastChange, falloff: DEFAULT_FALLOFF }
+    }
+}
+
+impl EditSettings {
+    /// The metric of the handle solve on a curve of `m` distinct control points.
+    #[must_use]
+    pub fn metric(&self, m: usize, closed: bool) -> crate::curve::constrained::Metric {
+        match self.solve {
+            Solve::LeastChange => crate::curve::constrained::Metric::LeastChange,
+            Solve::Smooth => {
+                crate::curve::constrained::Metric::Smooth { lambda: (self.falloff * m as f64 / 2.0).powi(4), closed }
+            }
+        }
+    }
 }
 
 /// Which local fold criterion to use (DESIGN.md §2 "Local self-intersection").
@@ -336,6 +391,7 @@ fn lerp_handle(a: &Handle, b: &Handle, x: f64) -> Handle {
     };
     Handle {
         t: a.t,
+        reach: a.reach,
         position: both(a.position, b.position, &|p, q| p.lerp(q, x)),
         tangent: both(a.tangent, b.tangent, &direction),
         turn,

@@ -118,7 +118,7 @@ fn same_key_ts(node: Node<'_>, given: &Keys, own: &Keys, what: &str) -> Result<(
     Ok(())
 }
 
-const HANDLE_KEYS: [&str; 6] = ["t", "position", "tangent", "x", "twist_degrees", "scale"];
+const HANDLE_KEYS: [&str; 7] = ["t", "position", "tangent", "x", "twist_degrees", "scale", "reach"];
 
 /// A curve's `handles` (DESIGN.md §2 "LCF handles", §3).
 fn parse_handles(node: Node<'_>, closed: bool) -> Result<Vec<Handle>, Error> {
@@ -161,9 +161,55 @@ fn parse_handles(node: Node<'_>, closed: bool) -> Result<Vec<Handle>, Error> {
             }
             h.scale = Some(s);
         }
+        if let Some(r) = o.get("reach") {
+            h.reach = Some(parse_reach(r.node(), t, closed)?);
+        }
         handles.push(h);
     }
     Ok(handles)
+}
+
+/// A handle's `reach: [a, b]`: two parameters of the curve with the handle's t between them
+/// (on a closed curve a > b wraps across the seam).
+fn parse_reach(node: Node<'_>, t: f64, closed: bool) -> Result<(f64, f64), Error> {
+    let items = node.array()?;
+    if items.len() != 2 {
+        return Err(node.error(format!("reach needs two parameters [a, b], got {}", items.len())));
+    }
+    let (a, b) = (unit_interval(items[0].node())?, unit_interval(items[1].node())?);
+    if closed && (a >= 1.0 || b >= 1.0) {
+        return Err(node.error("on a closed curve a reach's ends must be below 1 (t = 1 is t = 0)"));
+    }
+    if !reach_contains((a, b), t, closed) {
+        let why = if !closed && a > b {
+            format!("reach [{a}, {b}] runs backwards (a must not exceed b; only closed curves wrap)")
+        } else {
+            format!("reach [{a}, {b}] does not contain the handle's t = {t}")
+        };
+        return Err(node.error(why));
+    }
+    Ok((a, b))
+}
+
+/// A curve's `edit` settings: which solve its handles use and over what falloff.
+fn parse_edit(node: Node<'_>) -> Result<EditSettings, Error> {
+    let o = node.object(&["solve", "falloff"])?;
+    let mut e = EditSettings::default();
+    if let Some(v) = o.get("solve") {
+        e.solve = match v.node().string()? {
+            "least_change" => Solve::LeastChange,
+            "smooth" => Solve::Smooth,
+            other => return Err(v.node().error(format!("unknown solve `{other}` (least_change, smooth)"))),
+        };
+    }
+    if let Some(v) = o.get("falloff") {
+        let f = v.node().number()?;
+        if !(f > 0.0 && f <= 4.0) {
+            return Err(v.node().error(format!("falloff = {f} must be in (0, 4] (a parameter length)")));
+        }
+        e.falloff = f;
+    }
+    Ok(e)
 }
 
 /// A keyframe's handles must match the curve's own one for one: same t, same constraints (so a
@@ -198,11 +244,22 @@ fn check_keyframe_handles(node: Node<'_>, own: &[Handle], given: &[Handle]) -> R
                 .node()
                 .error(format!("handles[{i}] must give the same keys as the curve's own handles[{i}]")));
         }
+        if a.reach != b.reach {
+            let reach = o.get("reach");
+            let at = match &reach {
+                Some(r) => r.node(),
+                None => items[i].node(),
+            };
+            return Err(at.error(format!(
+                "handles[{i}] must give the same reach as the curve's own handles[{i}] ({}): a reach is not blended",
+                a.reach.map_or_else(|| "none".to_owned(), |(x, y)| format!("[{x}, {y}]"))
+            )));
+        }
     }
     Ok(())
 }
 
-const CURVE_KEYS: [&str; 12] = [
+const CURVE_KEYS: [&str; 13] = [
     "name",
     "degree",
     "closed",
@@ -215,6 +272,7 @@ const CURVE_KEYS: [&str; 12] = [
     "influence",
     "parent",
     "handles",
+    "edit",
 ];
 
 /// Parent as written: (name, t, JSON path of the `parent` object).
@@ -305,8 +363,13 @@ fn parse_curve(node: Node<'_>) -> Result<(CurveRig, ParentRef), Error> {
         Some(h) => parse_handles(h.node(), closed)?,
         None => Vec::new(),
     };
+    let edit = match obj.get("edit") {
+        Some(e) => parse_edit(e.node())?,
+        None => EditSettings::default(),
+    };
     let curve = CurveRig {
         handles,
+        edit,
         name,
         degree,
         closed,

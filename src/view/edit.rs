@@ -53,6 +53,10 @@ pub struct Edit {
     pub selected: Option<(usize, usize)>,
     /// Bumped whenever the pose changes (what the draw and detection key on).
     pub generation: u64,
+    /// Local editing (the default): a grabbed handle's reach is the span between its
+    /// neighbours, which are held ([`Edit::held`]); off ("whole curve"), a grab lets the
+    /// handle change the whole curve.
+    pub local: bool,
     undo: Vec<State>,
     redo: Vec<State>,
 }
@@ -68,6 +72,42 @@ pub fn default_ts(curve: &crate::rig::CurveRig) -> Vec<f64> {
         ts = if curve.closed { vec![0.0, 1.0 / 3.0, 2.0 / 3.0] } else { vec![0.0, 0.5, 1.0] };
     }
     ts
+}
+
+/// The handles before and after handle `h` on its curve (by t; cyclic on a closed curve, where
+/// a lone other handle is both).
+#[must_use]
+pub fn neighbours(curve: &crate::rig::CurveRig, h: usize) -> (Option<usize>, Option<usize>) {
+    let t = curve.handles[h].t;
+    let others: Vec<(usize, f64)> =
+        curve.handles.iter().enumerate().filter(|(i, _)| *i != h).map(|(i, o)| (i, o.t)).collect();
+    let before = others.iter().filter(|o| o.1 < t).max_by(|a, b| a.1.total_cmp(&b.1)).map(|o| o.0);
+    let after = others.iter().filter(|o| o.1 > t).min_by(|a, b| a.1.total_cmp(&b.1)).map(|o| o.0);
+    if !curve.closed {
+        return (before, after);
+    }
+    let last = || others.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|o| o.0);
+    let first = || others.iter().min_by(|a, b| a.1.total_cmp(&b.1)).map(|o| o.0);
+    (before.or_else(last), after.or_else(first))
+}
+
+/// The reach local editing gives handle `h`: from its neighbour before to its neighbour after
+/// (the curve's ends where it has none). On a closed curve with no other handle, or one other
+/// (both neighbours), the whole curve but for the point opposite, or but for the other handle.
+#[must_use]
+pub fn neighbour_reach(curve: &crate::rig::CurveRig, h: usize) -> Option<(f64, f64)> {
+    let t = curve.handles[h].t;
+    let (before, after) = neighbours(curve, h);
+    if !curve.closed {
+        return Some((before.map_or(0.0, |i| curve.handles[i].t), after.map_or(1.0, |i| curve.handles[i].t)));
+    }
+    let gap = 1e-3;
+    let (a, b) = match (before, after) {
+        (Some(i), Some(j)) if i != j => (curve.handles[i].t, curve.handles[j].t),
+        (Some(i), _) | (_, Some(i)) => (curve.handles[i].t + gap, curve.handles[i].t - gap),
+        (None, None) => (t + 0.5 + gap, t + 0.5 - gap),
+    };
+    Some((a.rem_euclid(1.0), b.rem_euclid(1.0)))
 }
 
 /// Whether the rig's animation keyframes give curve `c`'s handles.
@@ -97,6 +137,7 @@ impl Edit {
             message: None,
             selected: None,
             generation: 0,
+            local: true,
             undo: Vec::new(),
             redo: Vec::new(),
         })
@@ -192,6 +233,11 @@ impl Edit {
     /// animation keeps pairing its keys); else the handle's lx becomes an `x`, or its twist
     /// where an `x` would wrap onto another turn than the one shown.
     ///
+    /// Local editing (`self.local`, the default): the handle's reach becomes the span between
+    /// its neighbours on the curve (the curve's ends where it has none), and those neighbours
+    /// are held too, each with the reach of its own neighbours if it had none: a drag then
+    /// changes the curve, its frames and the mesh only between them (DESIGN.md §2).
+    ///
     /// Handles the rig's animation keyframes give (they must give the same constraints as the
     /// curve's own) are not held: a drag adds only what it moves, and a save that would break
     /// the pairing says so instead of writing.
@@ -201,11 +247,25 @@ impl Edit {
         if animated_handles(&rig, c) {
             return rig;
         }
-        let handle = rig.curves[c].handles[h];
+        let neighbours = if self.local { neighbours(&rig.curves[c], h) } else { (None, None) };
+        for i in [Some(h), neighbours.0, neighbours.1].into_iter().flatten() {
+            self.hold_one(scene, &mut rig, c, i);
+            if self.local && (i == h || rig.curves[c].handles[i].reach.is_none()) {
+                rig.curves[c].handles[i].reach = neighbour_reach(&rig.curves[c], i);
+            } else if !self.local && i == h {
+                rig.curves[c].handles[i].reach = None;
+            }
+        }
+        rig
+    }
+
+    /// Holds handle (c, i) of `rig` at its LCF in the current pose (see [`Self::held`]).
+    fn hold_one(&self, scene: &BoundScene, rig: &mut Rig, c: usize, i: usize) {
+        let handle = rig.curves[c].handles[i];
         let at = self.posed[c].spline.evaluate(handle.t);
-        let lcf = self.lcf(c, h);
+        let lcf = self.tables[c].lcf_at(handle.t);
         let table = &self.tables[c];
-        let theta = table.twist.value(table.arc_length_at(handle.t));
+        let theta = table.twist_at_arc(table.arc_length_at(handle.t));
         let curve = &mut rig.curves[c];
         let own_key = curve.twist.keys.iter().any(|k| k.0 == handle.t);
         let mut held = handle;
@@ -215,19 +275,17 @@ impl Edit {
         if needs_turn {
             held.turn = Some(Turn::X(lcf.frame.x));
         }
-        curve.handles[h] = held;
+        curve.handles[i] = held;
         if needs_turn {
             // Where the x key would wrap onto another turn than the twist shown, hold the twist.
             let x_ok = scene
-                .pose(&rig)
+                .pose(rig)
                 .ok()
-                .and_then(|(posed, _)| posed[c].twist.keys.iter().find(|k| k.0 == handle.t).map(|k| k.1))
-                .is_some_and(|key| (key - theta).abs() < 1e-6);
+                .is_some_and(|(_, tables)| (tables[c].lcf_at(handle.t).theta - lcf.theta).abs() < 1e-6);
             if !x_ok {
-                rig.curves[c].handles[h].turn = Some(Turn::Twist(theta));
+                rig.curves[c].handles[i].turn = Some(Turn::Twist(theta));
             }
         }
-        rig
     }
 
     /// `base` with handle (c, h)'s position moved by `delta` (base holds the handle).
@@ -420,6 +478,12 @@ mod tests {
         assert_eq!(e.add(&s, 0, 0.5), None);
         assert!(e.message.as_deref().unwrap().contains("already"));
         let at = e.add(&s, 0, 0.5 + 1e-7).unwrap();
+        // Local editing: the handle reaches only to its neighbour 1e-7 away, too narrow for its
+        // position and tangent, and says so.
+        assert!(!e.try_rig(&s, e.held(&s, 0, at)));
+        assert!(e.message.as_deref().unwrap().contains("too narrow"), "{:?}", e.message);
+        // The whole curve: held, but then no drag can pull the two apart.
+        e.local = false;
         let base = e.held(&s, 0, at);
         assert!(e.try_rig(&s, base));
         let base = e.held(&s, 0, 0);

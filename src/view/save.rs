@@ -38,6 +38,9 @@ pub fn handle_json(h: &Handle) -> Value {
     if let Some(s) = h.scale {
         o.insert("scale".into(), json!(s));
     }
+    if let Some((a, b)) = h.reach {
+        o.insert("reach".into(), json!([a, b]));
+    }
     Value::Object(o)
 }
 
@@ -55,6 +58,9 @@ pub fn saved_document(original: &Value, opened: &Rig, edit: &Edit) -> Value {
             let keys: Vec<Value> =
                 now.twist.keys.iter().map(|k| json!({"t": k.0, "degrees": k.1.to_degrees()})).collect();
             curve.insert("twist".into(), json!({"interpolation": now.twist.interpolation, "keys": keys}));
+        }
+        if now.edit != was.edit {
+            curve.insert("edit".into(), json!({"solve": now.edit.solve.name(), "falloff": now.edit.falloff}));
         }
         if now.frames.method != was.frames.method {
             let frames = curve.entry("frames").or_insert_with(|| json!({}));

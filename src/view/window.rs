@@ -34,7 +34,7 @@ use crate::detect::{Detection, Detector};
 use crate::error::Error;
 use crate::frames::{FrameMethod, Interpolation, Lcf};
 use crate::gpu::{GpuContext, GpuEngine};
-use crate::rig::{Rig, Turn};
+use crate::rig::{Rig, Solve, Turn};
 use crate::scene::BoundScene;
 
 /// The side panel's width in points.
@@ -500,6 +500,42 @@ impl Model {
             track(ui.add(egui::DragValue::new(&mut twist).speed(0.5).max_decimals(3)), 3, &mut changed);
             ui.end_row();
         });
+        // The reach: where this handle may change the curve (none: the whole curve).
+        let closed = edit.rig.curves[c].closed;
+        let mut has_reach = handle.reach.is_some();
+        let (mut a, mut b) = handle.reach.unwrap_or((0.0, if closed { 1.0 - 1e-6 } else { 1.0 }));
+        ui.horizontal(|ui| {
+            track(ui.checkbox(&mut has_reach, "reach"), 4, &mut changed);
+            let top = if closed { 1.0 - 1e-6 } else { 1.0 };
+            ui.add_enabled_ui(has_reach, |ui| {
+                track(
+                    ui.add(egui::DragValue::new(&mut a).speed(0.002).range(0.0..=top).max_decimals(4)),
+                    4,
+                    &mut changed,
+                );
+                track(
+                    ui.add(egui::DragValue::new(&mut b).speed(0.002).range(0.0..=top).max_decimals(4)),
+                    4,
+                    &mut changed,
+                );
+            });
+        });
+        if changed == Some(4) {
+            let reach = has_reach.then_some((a, b));
+            if reach.is_some_and(|r| !crate::rig::reach_contains(r, handle.t, closed)) {
+                self.session.edit.message = Some(format!("a reach must hold the handle's t = {:.4}", handle.t));
+                changed = None;
+            } else {
+                let mut rig = self.session.edit.held(&self.session.scene, c, h);
+                rig.curves[c].handles[h].reach = reach;
+                self.session.edit.checkpoint();
+                self.session.edit.touch(c);
+                if !self.session.edit.try_rig(&self.session.scene, rig) {
+                    self.session.edit.drop_checkpoint_if_unchanged();
+                }
+                return;
+            }
+        }
         if let Some(what) = changed {
             if !self.panel_editing {
                 self.session.edit.checkpoint();
@@ -544,6 +580,10 @@ impl Model {
     }
 
     fn curves_panel(&mut self, ui: &mut egui::Ui) {
+        let mut whole = !self.session.edit.local;
+        ui.checkbox(&mut whole, "whole curve (a grab lets the handle change all of its curve)")
+            .on_hover_text("off: a grabbed handle reaches only to its neighbours, which are held");
+        self.session.edit.local = !whole;
         let count = self.session.edit.rig.curves.len();
         for c in 0..count {
             let curve = &self.session.edit.rig.curves[c];
@@ -566,10 +606,31 @@ impl Model {
                     }
                 });
             });
-            if method != curve.frames.method || interpolation != curve.twist.interpolation {
+            let mut edit_settings = curve.edit;
+            ui.horizontal(|ui| {
+                ui.label("solve");
+                egui::ComboBox::from_id_salt(("solve", c)).selected_text(edit_settings.solve.name()).show_ui(
+                    ui,
+                    |ui| {
+                        for s in [Solve::LeastChange, Solve::Smooth] {
+                            ui.selectable_value(&mut edit_settings.solve, s, s.name());
+                        }
+                    },
+                );
+                ui.label("falloff");
+                ui.add_enabled(
+                    edit_settings.solve == Solve::Smooth,
+                    egui::DragValue::new(&mut edit_settings.falloff).speed(0.005).range(0.01..=4.0).max_decimals(3),
+                );
+            });
+            if method != curve.frames.method
+                || interpolation != curve.twist.interpolation
+                || edit_settings != curve.edit
+            {
                 let mut rig = self.session.edit.rig.clone();
                 rig.curves[c].frames.method = method;
                 rig.curves[c].twist.interpolation = interpolation;
+                rig.curves[c].edit = edit_settings;
                 self.session.edit.checkpoint();
                 if !self.session.edit.try_rig(&self.session.scene, rig) {
                     self.session.edit.drop_checkpoint_if_unchanged();

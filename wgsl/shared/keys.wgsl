@@ -90,3 +90,46 @@ fn key_within(off: u32, n: u32, closed: bool, length: f32, lo: f32, hi: f32) -> 
     }
     return false;
 }
+
+// The key measure μ at posed arc length `arc` and dμ/dL there (`Measure::at` in
+// `src/frames/local.rs`): records (s, value = μ) in pairs, one a piece; inside a piece the linear
+// map between its ends, elsewhere the arc length shifted by the last piece end before it. No
+// records: μ = arc.
+fn key_measure(c: Curve, arc: f32) -> vec2<f32> {
+    let n = c.measure_count;
+    if n == 0u {
+        return vec2<f32>(arc, 1.0);
+    }
+    let off = c.measure_offset;
+    for (var i = 0u; i + 1u < n; i += 2u) {
+        let r0 = keys[off + i];
+        let r1 = keys[off + i + 1u];
+        if arc < r0.s {
+            var r = r0;
+            if i > 0u {
+                r = keys[off + i - 1u];
+            }
+            return vec2<f32>(arc - r.s + r.value, 1.0);
+        }
+        if arc <= r1.s {
+            var slope = 1.0;
+            if r1.s > r0.s {
+                slope = (r1.value - r0.value) / (r1.s - r0.s);
+            }
+            return vec2<f32>(r0.value + (arc - r0.s) * slope, slope);
+        }
+    }
+    let last = keys[off + n - 1u];
+    return vec2<f32>(arc - last.s + last.value, 1.0);
+}
+
+// Whether a measure record sits in the arc-length interval [lo, hi] (μ kinks there).
+fn record_within(c: Curve, lo: f32, hi: f32) -> bool {
+    for (var i = 0u; i < c.measure_count; i++) {
+        let s = keys[c.measure_offset + i].s;
+        if s >= lo && s <= hi {
+            return true;
+        }
+    }
+    return false;
+}

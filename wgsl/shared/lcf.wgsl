@@ -53,15 +53,19 @@ fn lcf_at(ci: u32, t: f32) -> Lcf {
     var scale: f32;
     if a.exact == 1u {
         // A key inside the interval: from the keys at the arc length (see `FrameTable::lcf_at`).
-        let arc = hermite_arc(a, b, h, w);
+        // Over the key measure μ (the arc length unless handles have reaches); `st.length` is
+        // μ at the curve's end.
+        let mu = key_measure(c, hermite_arc(a, b, h, w)).x;
         let st = states[ci];
         var closing = 0.0;
         if st.length > 0.0 {
-            closing = -st.closing * arc / st.length;
+            closing = -st.closing * mu / st.length;
         }
         let closed = c.closed == 1u;
-        theta = key_value(c.twist_offset, c.twist_count, c.twist_interp, closed, st.length, 0.0, arc) + closing;
-        scale = key_value(c.scale_offset, c.scale_count, c.scale_interp, closed, st.length, 1.0, arc);
+        theta = key_value(c.twist_offset, c.twist_count, c.twist_interp, closed, st.length, 0.0, mu)
+            + key_value(c.dtwist_offset, c.dtwist_count, c.dtwist_interp, false, st.length, 0.0, mu) + closing;
+        scale = key_value(c.scale_offset, c.scale_count, c.scale_interp, closed, st.length, 1.0, mu)
+            + key_value(c.dscale_offset, c.dscale_count, c.dscale_interp, false, st.length, 0.0, mu);
     } else {
         // Smooth across the interval: cubic Hermite in t from the samples.
         theta = w.x * a.theta + w.y * h * a.dtheta + w.z * b.theta + w.w * h * b.dtheta;

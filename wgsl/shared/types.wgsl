@@ -17,10 +17,22 @@ struct Curve {
     scale_offset: u32,
     scale_count: u32,
     scale_interp: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // Where every handle has a reach (`src/frames/local.rs`): the key measure's records in
+    // `keys` (t, value = μ, s = the posed arc length at t, written by the scan), two a piece.
+    measure_offset: u32,
+    measure_count: u32,
     up: vec4<f32>,
     fallback: vec4<f32>,
+    // The twist and scale corrections (keys over μ, never wrapping) and how they blend.
+    dtwist_offset: u32,
+    dtwist_count: u32,
+    dscale_offset: u32,
+    dscale_count: u32,
+    dtwist_interp: u32,
+    dscale_interp: u32,
+    // 1: the closing angle is `local_closing` (the pre-handle curve's), not the scan's own.
+    local: u32,
+    local_closing: f32,
 }
 
 // One LCF table sample (`src/frames/table.rs`, `Sample`).

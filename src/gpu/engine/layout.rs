@@ -131,13 +131,21 @@ pub(super) fn keyed_spans(posed: &[PosedCurve], k: usize) -> Vec<u32> {
     let intervals = (k - 1) as i64;
     let mut spans = Vec::new();
     for (ci, c) in posed.iter().enumerate() {
+        // Where θ or scale may kink: the keys of sets that vary, and with reaches every
+        // correction key and measure record.
+        let mut ts: Vec<f64> = Vec::new();
         for keys in [&c.twist, &c.scale].into_iter().filter(|keys| keys.keys.len() >= 2) {
-            for &(t, _) in &keys.keys {
-                let at = (t * intervals as f64).floor() as i64;
-                for j in at - 1..=at + 1 {
-                    let j = if c.spline.closed { j.rem_euclid(intervals) } else { j.clamp(0, intervals - 1) };
-                    spans.push((ci * k) as u32 + j as u32);
-                }
+            ts.extend(keys.keys.iter().map(|k| k.0));
+        }
+        if let Some(l) = &c.local {
+            ts.extend(l.twist.keys.iter().chain(&l.scale.keys).map(|k| k.0));
+            ts.extend(l.measure.iter().map(|r| r.0));
+        }
+        for t in ts {
+            let at = (t * intervals as f64).floor() as i64;
+            for j in at - 1..=at + 1 {
+                let j = if c.spline.closed { j.rem_euclid(intervals) } else { j.clamp(0, intervals - 1) };
+                spans.push((ci * k) as u32 + j as u32);
             }
         }
     }

@@ -39,6 +39,11 @@ mod upload;
 pub use detect::PendingDetection;
 pub use layout::vertex_rings;
 use layout::{SpanIndex, compact_specials, keyed_spans, quad_stragglers};
+
+/// Key records a curve may upload: its own twist and scale keys, the two correction sets of
+/// handles with reaches, and the key measure's records (`crate::frames::local`; the pose
+/// refuses more, `crate::pose::local::MAX_RECORDS`).
+pub(super) const KEY_SLOTS: usize = 4 * MAX_KEYS + crate::pose::local::MAX_RECORDS;
 pub use readback::PendingRead;
 use upload::NormalsPass;
 
@@ -261,7 +266,7 @@ impl GpuEngine {
             let ctrl = zeroed(ctx, "axdeform.ctrl", (n_ctrl * 16) as u64);
             let knots = zeroed(ctx, "axdeform.knots", (n_knots * 4) as u64);
             let samples = zeroed(ctx, "axdeform.samples", (curve_count * k * size_of::<GpuSample>()) as u64);
-            let keys = zeroed(ctx, "axdeform.keys", (curve_count * 2 * MAX_KEYS * size_of::<GpuKey>()) as u64);
+            let keys = zeroed(ctx, "axdeform.keys", (curve_count * KEY_SLOTS * size_of::<GpuKey>()) as u64);
             let states = zeroed(ctx, "axdeform.states", (curve_count * size_of::<GpuCurveState>()) as u64);
             let frames_bg = p.frames.bind(&ctx.device, &[&frames_params, &headers, &ctrl, &knots, &samples]);
             let scan_bg = p.frames_scan.bind(&ctx.device, &[&frames_params, &headers, &samples, &keys, &states]);

@@ -57,6 +57,13 @@ impl GpuEngine {
             }
         }
         let up = CurveUpload::new(posed, self.samples_per_curve);
+        if up.keys.len() > self.curve_count * KEY_SLOTS {
+            return Err(Error::Gpu(format!(
+                "the pose's key records ({}) exceed the engine's {} a curve",
+                up.keys.len(),
+                KEY_SLOTS
+            )));
+        }
         let q = &self.ctx.queue;
         q.write_buffer(&self.headers, 0, bytemuck::cast_slice(&up.headers));
         q.write_buffer(&self.ctrl.borrow(), 0, bytemuck::cast_slice(&up.ctrl));
