@@ -125,7 +125,7 @@ fn rows(curve: &BSpline, handles: &[Handle]) -> Vec<Constraint> {
 fn the_solved_change_is_the_least_that_meets_the_handles() {
     let pts = wavy(12, false);
     let json = format!(
-        r#"{{"version":1,"curves":[{{"name":"c","control_points":{},"handles":[
+        r#"{{"version":1,"curves":[{{"name":"c","control_points":{},"edit":{{"solve":"least_change"}},"handles":[
         {{"t":0.25,"position":[1,1,0.5],"tangent":[1,0,1]}},{{"t":0.6,"position":[2.5,-0.5,0]}}]}}]}}"#,
         points_json(&pts)
     );
@@ -160,7 +160,7 @@ fn the_solved_change_is_the_least_that_meets_the_handles() {
 fn a_position_handle_moves_only_its_support_and_the_vertices_bound_there() {
     let pts: Vec<DVec3> = (0..16).map(|i| DVec3::new(i as f64 * 0.4, 0.0, 0.0)).collect();
     let json = format!(
-        r#"{{"version":1,"curves":[{{"name":"rod","control_points":{},"handles":[{{"t":0.5,"position":[3,0.6,0.3]}}]}}]}}"#,
+        r#"{{"version":1,"curves":[{{"name":"rod","control_points":{},"edit":{{"solve":"least_change"}},"handles":[{{"t":0.5,"position":[3,0.6,0.3]}}]}}]}}"#,
         points_json(&pts)
     );
     let r = rig(&json);
@@ -343,6 +343,43 @@ pub const HANDLE_CASES: &[(&str, &str, &str)] = &[
         "curves[0].handles[0].twist_degrees: give x or twist_degrees, not both",
     ),
     ("t outside [0, 1]", r#""handles":[{"t":1.5}]"#, "curves[0].handles[0].t: t = 1.5 is outside [0, 1]"),
+    (
+        "reach of one number",
+        r#""handles":[{"t":0.5,"position":[2,1,0],"reach":[0.2]}]"#,
+        "curves[0].handles[0].reach: reach needs two parameters [a, b], got 1",
+    ),
+    (
+        "reach without its handle's t",
+        r#""handles":[{"t":0.5,"twist_degrees":5,"reach":[0.6,0.9]}]"#,
+        "curves[0].handles[0].reach: reach [0.6, 0.9] does not contain the handle's t = 0.5",
+    ),
+    (
+        "backwards reach on an open curve",
+        r#""handles":[{"t":0.5,"position":[2,1,0],"reach":[0.8,0.2]}]"#,
+        "curves[0].handles[0].reach: reach [0.8, 0.2] runs backwards",
+    ),
+    (
+        "reach past the curve",
+        r#""handles":[{"t":0.5,"position":[2,1,0],"reach":[0.2,1.5]}]"#,
+        "curves[0].handles[0].reach[1]: t = 1.5 is outside [0, 1]",
+    ),
+    (
+        "reach too narrow",
+        r#""handles":[{"t":0.5,"position":[2,1,0],"tangent":[1,1,0],"reach":[0.499,0.501]}]"#,
+        "curves[0].handles[0].reach: reach [0.499, 0.501] is too narrow to meet the position and tangent at t = 0.5",
+    ),
+    (
+        "twist at its reach's end",
+        r#""handles":[{"t":0.5,"twist_degrees":30,"reach":[0.5,0.8]}]"#,
+        "curves[0].handles[0].reach: the handle's twist sits at its reach's end (t = 0.5)",
+    ),
+    (
+        "unknown solve",
+        r#""edit":{"solve":"fast"}"#,
+        "curves[0].edit.solve: unknown solve `fast` (least_change, smooth)",
+    ),
+    ("falloff out of range", r#""edit":{"falloff":0}"#, "curves[0].edit.falloff: falloff = 0 must be in (0, 4]"),
+    ("unknown edit key", r#""edit":{"radius":1}"#, "curves[0].edit.radius: unknown key"),
     ("missing t", r#""handles":[{"position":[1,1,0]}]"#, "curves[0].handles[0].t: missing required key"),
     ("negative scale", r#""handles":[{"t":0.5,"scale":-1}]"#, "curves[0].handles[0].scale: scale must not be negative"),
     (
@@ -418,6 +455,23 @@ fn lcf_prints_the_frames_deform_uses() {
     assert!((v3(&h["lx"]) - (x - lz * x.dot(lz)).normalize()).length() < 1e-12);
     assert!((v3(&h["origin"]) - DVec3::new(1.4, 0.8, 0.2)).length() < 1e-12);
     assert!((pose["curves"][0]["frames"][3]["theta_degrees"].as_f64().unwrap() + 70.0).abs() < 1e-9);
+    // Each handle's reach and the solve are printed with the frames.
+    let c = &pose["curves"][0];
+    assert_eq!(c["handle_reach"], serde_json::json!([null, null]));
+    assert_eq!(c["solve"], axdeform::rig::EditSettings::default().solve.name());
+    assert_eq!(c["local"], false);
+    let local = json
+        .replace(r#""x":[0,0.2,1]}"#, r#""x":[0,0.2,1],"reach":[0.1,0.6]}"#)
+        .replace(r#""twist_degrees":-70}"#, r#""twist_degrees":-70,"reach":[0.65,0.95]}"#)
+        .replace(r#""frames":"#, r#""edit":{"solve":"smooth","falloff":0.3},"frames":"#);
+    std::fs::write(dir.join("rig.json"), local).unwrap();
+    let c = read(&[])["curves"][0].clone();
+    assert_eq!(c["handle_reach"], serde_json::json!([[0.1, 0.6], [0.65, 0.95]]));
+    assert_eq!(
+        (c["solve"].as_str(), c["falloff"].as_f64(), c["local"].as_bool()),
+        (Some("smooth"), Some(0.3), Some(true))
+    );
+    assert!(c["control_points"].as_u64().unwrap() > 5, "the reach refined the curve: {}", c["control_points"]);
     // Bad arguments name the flag.
     let (code, err) = run(&["lcf", "--rig", &rig_arg, "--curve", "tail"]);
     assert!(code == 2 && err.contains("--curve: the rig has no curve `tail`"), "{err}");

@@ -304,3 +304,50 @@ fn a_smooth_lift_is_one_bump_with_less_curvature_than_the_least_change() {
     wider.curves[0].edit.falloff = 0.5;
     assert!(stats_of(&wider).0 < stats_of(&wide).0);
 }
+
+#[test]
+fn a_reach_too_narrow_names_the_narrowest_that_would_do_and_that_one_does() {
+    let rod = |reach: (f64, f64)| {
+        format!(
+            r#"{{"version":1,"curves":[{{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
+                "handles":[{{"t":0.5,"position":[2,1,0],"tangent":[1,1,0],"reach":[{},{}]}}]}}]}}"#,
+            reach.0, reach.1
+        )
+    };
+    let parse = |text: &str| axdeform::pose::parse_rig(std::path::Path::new("rod.json"), text);
+    let err = parse(&rod((0.499, 0.501))).unwrap_err().to_string();
+    assert!(err.starts_with("rod.json: curves[0].handles[0].reach: reach [0.499, 0.501] is too narrow"), "{err}");
+    let tail = &err[err.find("the narrowest reach that would do is [").expect("names one") + 38..];
+    let nums: Vec<f64> = tail.trim_end_matches(']').split(", ").map(|v| v.parse().unwrap()).collect();
+    assert!(nums[0] < 0.5 && nums[1] > 0.5 && nums[1] - nums[0] < 0.1, "{nums:?}");
+    let r = parse(&rod((nums[0], nums[1]))).unwrap_or_else(|e| panic!("the named reach does: {e}"));
+    let (posed, _) = hierarchy::pose(&r, &hierarchy::rest_tables(&r)).unwrap();
+    assert!((posed[0].spline.position(0.5) - DVec3::new(2.0, 1.0, 0.0)).length() < 1e-12);
+    assert!(parse(&rod((nums[0] + 0.003, nums[1] - 0.003))).is_err(), "a narrower one does not");
+}
+
+#[test]
+fn keyframe_handles_keep_their_reach_and_must_give_the_curves() {
+    let base = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0,0],[3.5,0,0],[4,0,0]],
+        "handles":[{"t":0.5,"position":[2,0,0],"reach":[0.25,0.75]}]}],
+      "animation":{"fps":10,"keyframes":[
+        {"time":0,"curves":{"rod":{"handles":[{"t":0.5,"position":[2,0,0],"reach":[0.25,0.75]}]}}},
+        {"time":1,"curves":{"rod":{"handles":[{"t":0.5,"position":[2,1,0],"REACH"}]}}}]}}"#;
+    let r = rig(&base.replace("\"REACH\"", r#""reach":[0.25,0.75]"#));
+    let at = r.at_time(0.5).unwrap();
+    assert_eq!(at.curves[0].handles[0].reach, Some((0.25, 0.75)));
+    let (posed, _) = hierarchy::pose(&at, &hierarchy::rest_tables(&at)).unwrap();
+    let s = &posed[0].spline;
+    assert!((s.position(0.5) - DVec3::new(2.0, 0.5, 0.0)).length() < 1e-12);
+    for t in [0.0, 0.1, 0.2, 0.8, 0.9, 1.0] {
+        assert!((s.position(t) - r.curves[0].pose.position(t)).length() < 1e-14, "t = {t} is outside the reach");
+    }
+    let err =
+        axdeform::pose::parse_rig(std::path::Path::new("r.json"), &base.replace("\"REACH\"", r#""reach":[0.3,0.7]"#))
+            .unwrap_err()
+            .to_string();
+    assert!(
+        err.contains("animation.keyframes[1].curves.rod.handles[0].reach: handles[0] must give the same reach"),
+        "{err}"
+    );
+}

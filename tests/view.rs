@@ -206,13 +206,14 @@ fn a_scripted_origin_drag_moves_the_handle_by_the_pixels_and_the_saved_rig_repro
     assert!((x1 - x0 - 80.0).abs() < 1.0 && (y1 - y0 + 50.0).abs() < 1.0, "moved by ({}, {})", x1 - x0, y1 - y0);
     assert!((p1 - p0).dot(camera.back()).abs() < 1e-9 * (p1 - p0).length().max(1.0));
     assert!((p1 - p0).length() > 0.1, "{p0} -> {p1}");
-    // The other handles were not touched: the same constraints, met where they were.
+    // The other handles were not moved: what they gave is kept (local editing held them,
+    // adding their tangent, turn and reach where they gave none), met where they were.
     for h in [0, 2] {
-        assert_eq!(
-            as_floats(&before["curves"][0]["handles"][h]),
-            as_floats(&after["curves"][0]["handles"][h]),
-            "handle {h}"
-        );
+        let (was, now) = (as_floats(&before["curves"][0]["handles"][h]), as_floats(&after["curves"][0]["handles"][h]));
+        for (key, value) in was.as_object().unwrap() {
+            assert_eq!(&now[key], value, "handle {h}: {key}");
+        }
+        assert!(now.get("reach").is_some(), "handle {h} was held with a reach: {now}");
         let t = before["curves"][0]["handles"][h]["t"].as_f64().unwrap();
         let (a, b) = (lcf(Path::new(ROD_HANDLES), t), lcf(&dir.join("after.json"), t));
         assert!((a.origin - b.origin).length() < 1e-9 && (a.frame.z - b.frame.z).length() < 1e-9, "handle {h}");
@@ -486,4 +487,45 @@ fn no_adapter_that_can_present_exits_3_with_one_line() {
     let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("axdeform:")).collect();
     assert_eq!(lines.len(), 1, "{err}");
     assert!(lines[0].contains("no GPU adapter") && lines[0].contains("no-such-adapter"), "{err}");
+}
+
+#[test]
+fn the_fish_tail_drag_of_the_readme_leaves_the_head_where_it_was() {
+    let Some(how) = display("the_fish_tail_drag_of_the_readme_leaves_the_head_where_it_was") else { return };
+    let dir = scratch("view_fish_local");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // examples/fish/view_session.json, with the mesh saved before and after.
+    let session = std::fs::read_to_string(root.join("examples/fish/view_session.json")).unwrap();
+    let script = session
+        .replace(r#"{ "screenshot": "fish_before.png" },"#, r#"{ "save_mesh": "before.ply" },"#)
+        .replace(r#"{ "screenshot": "fish_after.png" },"#, r#"{ "save_mesh": "after.ply" },"#);
+    assert!(script.contains("before.ply") && script.contains("after.ply"), "the session's shape changed: {session}");
+    let fish = root.join("examples/fish/fish.obj").display().to_string();
+    let (code, _, err) = scripted(&how, &dir, &fish, &root.join("examples/fish/swim.json"), &script, "");
+    assert_eq!(code, 0, "{err}");
+    let (before, after) = (read_positions(&dir.join("before.ply")), read_positions(&dir.join("after.ply")));
+    // The session holds the middle handle (t = 0.5) and drags the tail: every vertex bound
+    // below the held neighbour's t stays, the tail moves.
+    let rig = axdeform::pose::load_rig(&root.join("examples/fish/swim.json")).unwrap();
+    let scene = axdeform::BoundScene::bind(rig, axdeform::mesh::read_mesh(Path::new(&fish)).unwrap().positions);
+    let diagonal = axdeform::mesh::bbox_diagonal(&before);
+    let (mut head, mut tail_moved) = (0, 0);
+    for (i, b) in scene.bindings.iter().enumerate() {
+        let d = (before[i] - after[i]).length();
+        if b.t < 0.5 {
+            assert!(d <= 1e-6 * diagonal, "vertex {i} at t = {} moved by {d}", b.t);
+            head += 1;
+        } else if b.t > 0.6 && d > 0.05 * diagonal {
+            tail_moved += 1;
+        }
+    }
+    assert!(head > 500 && tail_moved > 300, "{head} head vertices, {tail_moved} tail vertices moved");
+    // The saved rig holds the middle handle with a reach, and `deform` reproduces the view.
+    let saved = read_json(&dir.join("fish_viewed.json"));
+    let handles = &saved["curves"][0]["handles"];
+    assert!(handles[0]["reach"].is_array() && handles[1]["reach"] == serde_json::json!([0.5, 1.0]), "{handles}");
+    let (code, err) = deform_cpu(Path::new(&fish), &dir.join("fish_viewed.json"), &dir.join("deformed.ply"), &[]);
+    assert_eq!(code, 0, "{err}");
+    let worst = crate::common::max_distance(&after, &read_positions(&dir.join("deformed.ply")));
+    assert!(worst <= 1e-5 * diagonal, "viewed vs deform: {worst}");
 }

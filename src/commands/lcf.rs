@@ -39,6 +39,16 @@ pub struct CurveFrames {
     pub closed: bool,
     /// The t of each of the curve's handles (their LCFs are among `frames` by default).
     pub handle_t: Vec<f64>,
+    /// Each handle's reach `[a, b]` (null: the whole curve), in the order of `handle_t`.
+    pub handle_reach: Vec<Option<[f64; 2]>>,
+    /// The handle solve the curve uses (`least_change` or `smooth`) and its falloff.
+    pub solve: &'static str,
+    pub falloff: f64,
+    /// Whether the frames outside the reaches are kept as before (every handle has a reach).
+    pub local: bool,
+    /// Distinct control points of the solved curve (more than the rig's where a reach needed
+    /// the curve refined).
+    pub control_points: usize,
     pub frames: Vec<FrameJson>,
 }
 
@@ -81,12 +91,9 @@ pub fn run(args: &LcfArgs) -> Result<LcfReport, Error> {
         None => (0..rig.curves.len()).collect(),
     };
     let rest = hierarchy::rest_tables(&rig);
-    let tables = if args.rest {
-        rest
-    } else {
-        // `load_rig` has solved the rig's handles already, naming the file on failure.
-        hierarchy::pose(&rig, &rest)?.1
-    };
+    // `load_rig` has solved the rig's handles already, naming the file on failure.
+    let (posed, posed_tables) = hierarchy::pose(&rig, &rest)?;
+    let tables = if args.rest { rest } else { posed_tables };
     let curves = chosen
         .into_iter()
         .map(|i| {
@@ -115,7 +122,17 @@ pub fn run(args: &LcfArgs) -> Result<LcfReport, Error> {
                     }
                 })
                 .collect();
-            CurveFrames { name: c.name.clone(), closed: c.closed, handle_t, frames }
+            CurveFrames {
+                name: c.name.clone(),
+                closed: c.closed,
+                handle_reach: c.handles.iter().map(|h| h.reach.map(|(a, b)| [a, b])).collect(),
+                solve: c.edit.solve.name(),
+                falloff: c.edit.falloff,
+                local: posed[i].local.is_some(),
+                control_points: posed[i].spline.distinct_points().len(),
+                handle_t,
+                frames,
+            }
         })
         .collect();
     Ok(LcfReport { pose: if args.rest { "rest" } else { "posed" }, curves })

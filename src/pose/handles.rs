@@ -122,6 +122,9 @@ pub fn check(handles: &[Handle], closed: bool) -> Result<(), HandleError> {
 /// control points to meet it (each refinement doubles the knot spans).
 pub const MAX_REFINED_POINTS: usize = 256;
 
+/// With the smooth solve and reaches, knot spans per falloff the curve is refined to.
+pub const SPANS_PER_FALLOFF: f64 = 4.0;
+
 /// The distinct control points handle `reach` lets move on `curve`: those whose basis support,
 /// widened to the LCF table's sample grid (`samples` samples on [0, 1]), lies inside the reach.
 /// The widening is what keeps the table itself unchanged outside the reach: a sample interval
@@ -310,6 +313,18 @@ pub fn solve_curve(
             ));
         }
         base = next;
+    }
+    // The smooth solve spreads a change over `falloff`: within reaches, the control net must
+    // resolve that, so the curve is refined until its knot spans are a quarter of it.
+    if reached && edit.solve == crate::rig::Solve::Smooth {
+        let widest = |c: &BSpline| c.knots.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+        while widest(&base) > edit.falloff / SPANS_PER_FALLOFF {
+            let next = base.refined();
+            if next.distinct_points().len() > MAX_REFINED_POINTS {
+                break;
+            }
+            base = next;
+        }
     }
     let mut constraints = Vec::new();
     let mut owners: Vec<(usize, &'static str)> = Vec::new();

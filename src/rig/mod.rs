@@ -124,8 +124,11 @@ impl Solve {
 }
 
 impl Default for EditSettings {
+    /// The smooth solve: on the README's bar the least change bends the curve into an S
+    /// between handles (peak κ 3.9) where the smooth one lifts it in one bend (κ 1.1), and on
+    /// the fish it curls the free head less; `least_change` stays for the thesis's own rule.
     fn default() -> Self {
-        Self { solve: Solve::LeastChange, falloff: DEFAULT_FALLOFF }
+        Self { solve: Solve::Smooth, falloff: DEFAULT_FALLOFF }
     }
 }
 
