@@ -136,10 +136,13 @@ fn gpu(c: &mut Criterion) {
 }
 
 /// The per-pose handle solve for one curve of 64 control points and 16 handles (a position and a
-/// tangent each: 32 constraint rows), beside the same curve resolved without handles; and with
-/// an `x` on every handle too, which adds a key-free table of the solved curve (1024 samples).
+/// tangent each: 32 constraint rows), beside the same curve resolved without handles: by the
+/// least change and by the smooth solve, over the whole curve and with each handle reaching to
+/// its neighbours (16 groups, each its own solve holding the others; with `x` handles the local
+/// frames' two key-free tables); and with an `x` on every handle, which adds a key-free table of
+/// the solved curve (1024 samples).
 fn handles(c: &mut Criterion) {
-    use axdeform::rig::Handle;
+    use axdeform::rig::{Handle, Solve};
     use glam::DVec3;
     let points: Vec<String> = (0..64).map(|i| format!("[{},0,0]", i as f64 / 16.0)).collect();
     let json = format!(
@@ -148,31 +151,38 @@ fn handles(c: &mut Criterion) {
     );
     let plain = parse_rig(std::path::Path::new("bench.json"), &json).expect("bench rig parses");
     let rest = hierarchy::rest_tables(&plain);
-    let with = |x: bool| {
+    let with = |x: bool, solve: Solve, reached: bool| {
         let mut r = plain.clone();
+        r.curves[0].edit.solve = solve;
         r.curves[0].handles = (0..16)
             .map(|i| {
                 let t = (i as f64 + 0.5) / 16.0;
                 let h = Handle::at(t)
                     .position(DVec3::new(4.0 * t, 0.3 * (7.0 * t).sin(), 0.2 * (5.0 * t).cos()))
                     .tangent(DVec3::new(1.0, 0.3 * (3.0 * t).cos(), 0.1));
+                let h = if reached { h.reach((t - 1.0 / 16.0).max(0.0), (t + 1.0 / 16.0).min(1.0)) } else { h };
                 if x { h.x(DVec3::new(0.0, (2.0 * t).cos(), (2.0 * t).sin())) } else { h }
             })
             .collect();
+        hierarchy::resolve(&r, &rest).expect("the bench's handles solve");
         r
     };
-    let (solve, solve_x) = (with(false), with(true));
     let mut g = c.benchmark_group("handles");
     g.sample_size(30).measurement_time(Duration::from_secs(5));
     g.bench_function("resolve_64_points_no_handles", |b| {
         b.iter(|| black_box(hierarchy::resolve(black_box(&plain), &rest).unwrap()))
     });
-    g.bench_function("solve_64_points_16_handles", |b| {
-        b.iter(|| black_box(hierarchy::resolve(black_box(&solve), &rest).unwrap()))
-    });
-    g.bench_function("solve_64_points_16_handles_with_x", |b| {
-        b.iter(|| black_box(hierarchy::resolve(black_box(&solve_x), &rest).unwrap()))
-    });
+    for (name, x, solve, reached) in [
+        ("least_change_64_points_16_handles", false, Solve::LeastChange, false),
+        ("smooth_64_points_16_handles", false, Solve::Smooth, false),
+        ("least_change_64_points_16_handles_reached", false, Solve::LeastChange, true),
+        ("smooth_64_points_16_handles_reached", false, Solve::Smooth, true),
+        ("least_change_64_points_16_handles_with_x", true, Solve::LeastChange, false),
+        ("smooth_64_points_16_handles_with_x_reached", true, Solve::Smooth, true),
+    ] {
+        let r = with(x, solve, reached);
+        g.bench_function(name, |b| b.iter(|| black_box(hierarchy::resolve(black_box(&r), &rest).unwrap())));
+    }
     g.finish();
 }
 

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use axdeform::BoundScene;
 use axdeform::commands::demo;
+use axdeform::glam::DVec3;
 use axdeform::gpu::GpuContext;
 use axdeform::mesh::{self, Mesh};
 use axdeform::render;
@@ -31,14 +32,10 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     let jobs: [(&str, &Mesh, &Rig); 3] =
         [("bar", &bar.mesh, &bar_rig), ("fish_whole", &fish, &whole), ("fish_local", &fish, &drag)];
-    println!("{:<28} {:>10} {:>14}", "picture", "peak κ", "Σκ²·ds");
+    println!("{:<34} {:>10} {:>14}", "picture", "peak κ", "Σκ²·ds");
     for (name, rest, rig) in jobs {
         let scene = BoundScene::bind(rig.clone(), rest.positions.clone());
-        // The fish is framed on its rest body and tail, so the two solves compare at one scale.
-        let framing = (
-            rest.positions.iter().fold(rest.positions[0], |a, p| a.min(*p)) - 0.6,
-            rest.positions.iter().fold(rest.positions[0], |a, p| a.max(*p)) + 0.6,
-        );
+        let mut shots = Vec::new();
         for solve in [Solve::LeastChange, Solve::Smooth] {
             let mut r = rig.clone();
             for c in &mut r.curves {
@@ -47,15 +44,23 @@ fn main() -> Result<(), Box<dyn Error>> {
             let (_, tables) = scene.pose(&r)?;
             let posed = Mesh { positions: scene.deform_cpu(&tables), triangles: rest.triangles.clone() };
             let lines = render::scene_lines(&scene, &r, &posed)?;
-            let path = out.join(format!("edit_{name}_{}.png", solve.name()));
-            let mut outputs = axdeform::output::Outputs::new();
-            render::stage_png(&mut outputs, &ctx, &posed, None, &lines, Some(framing), &path)?;
-            outputs.commit()?;
             let t = &tables[0];
             let peak = t.samples.iter().map(|s| s.curvature).fold(0.0, f64::max);
             let energy: f64 =
                 t.samples.windows(2).map(|w| w[0].curvature.powi(2) * (w[1].arc_length - w[0].arc_length)).sum();
-            println!("{:<28} {peak:>10.3} {energy:>14.3}", path.file_name().unwrap().to_string_lossy());
+            shots.push((solve, posed, lines, peak, energy));
+        }
+        // Both solves framed alike, so the pictures compare at one scale.
+        let framing = shots
+            .iter()
+            .map(|s| render::bounds(&s.1, &s.2))
+            .fold(None, |acc: Option<(DVec3, DVec3)>, b| Some(acc.map_or(b, |a| (a.0.min(b.0), a.1.max(b.1)))));
+        for (solve, posed, lines, peak, energy) in shots {
+            let path = out.join(format!("edit_{name}_{}.png", solve.name()));
+            let mut outputs = axdeform::output::Outputs::new();
+            render::stage_png(&mut outputs, &ctx, &posed, None, &lines, framing, &path)?;
+            outputs.commit()?;
+            println!("{:<34} {peak:>10.3} {energy:>14.3}", path.file_name().unwrap().to_string_lossy());
         }
     }
     Ok(())

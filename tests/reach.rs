@@ -116,14 +116,22 @@ fn open_cases(all: bool) -> Vec<Case> {
     let pose = wavy(12, 4.0, false);
     let mesh = shapes::tube(0.0, 4.0, 0.15, 200, 8);
     let mut out = Vec::new();
+    let kinds = [
+        (1, "control_points"),
+        (2, "control_points"),
+        (3, "control_points"),
+        (3, "through_points"),
+        (4, "through_points"),
+        (5, "control_points"),
+    ];
     for method in METHODS {
         for interp in ["cosine", "cubic", "linear"] {
-            for degree in [2, 3, 5] {
+            for (degree, kind) in kinds {
                 if !all && (degree != 3 || interp == "linear") {
                     continue;
                 }
                 let base = format!(
-                    r#"{{"version":1,"curves":[{{"name":"rod","degree":{degree},"control_points":{},"pose":{{"control_points":{}}},
+                    r#"{{"version":1,"curves":[{{"name":"rod","degree":{degree},"{kind}":{},"pose":{{"{kind}":{}}},
                         "frames":{{"method":"{method}"}},
                         "twist":{{"interpolation":"{interp}","keys":[{{"t":0.1,"degrees":20}},{{"t":0.9,"degrees":-70}}]}},
                         "scale":{{"interpolation":"{interp}","keys":[{{"t":0.15,"value":1.2}},{{"t":0.45,"value":1.0}},{{"t":0.85,"value":0.7}}]}}HANDLES}}]}}"#,
@@ -137,7 +145,7 @@ fn open_cases(all: bool) -> Vec<Case> {
                 ));
                 let scene = BoundScene::bind(without.clone(), mesh.positions.clone());
                 out.push(Case {
-                    what: format!("open {method} {interp} p={degree}"),
+                    what: format!("open {method} {interp} p={degree} {kind}"),
                     scene,
                     without,
                     with,

@@ -58,6 +58,142 @@ pub fn minimal_norm_change(points: &[DVec3], constraints: &[Constraint]) -> Resu
             gram[b][a] = dot;
         }
     }
+    let (values, vectors) = decompose(gram)?;
+    let mut out = points.to_vec();
+    // One solve, then one refinement step on the remaining residual: the constraints are met to
+    // rounding even when the Gram matrix is only moderately conditioned.
+    for _ in 0..2 {
+        let residual: Vec<DVec3> =
+            rows.iter().map(|(row, target)| *target - row.iter().map(|&(j, w)| out[j] * w).sum::<DVec3>()).collect();
+        let y = apply_inverse(&values, &vectors, &residual);
+        for (i, (row, _)) in rows.iter().enumerate() {
+            for &(j, w) in row {
+                out[j] += y[i] * w;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The least-norm y with B·y = d for dense rows B (what [`minimal_norm_change`] does for sparse
+/// ones, from y = 0): rows normalized, the Gram matrix decomposed, one refinement step.
+fn minimal_norm_dense(rows: &[Vec<f64>], targets: &[DVec3]) -> Result<Vec<DVec3>, Dependent> {
+    let k = rows.len();
+    let n = rows.first().map_or(0, Vec::len);
+    let scaled: Vec<(Vec<f64>, DVec3)> = rows
+        .iter()
+        .zip(targets)
+        .map(|(r, &t)| {
+            let norm = r.iter().map(|w| w * w).sum::<f64>().sqrt();
+            let s = if norm > 0.0 { 1.0 / norm } else { 0.0 };
+            (r.iter().map(|w| w * s).collect(), t * s)
+        })
+        .collect();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let mut gram = vec![vec![0.0; k]; k];
+    for a in 0..k {
+        for b in a..k {
+            let d = dot(&scaled[a].0, &scaled[b].0);
+            gram[a][b] = d;
+            gram[b][a] = d;
+        }
+    }
+    // Dense Gram matrices come from the smooth solve, whose every row reaches every point: a
+    // Cholesky factor solves them in O(k³/6), with the condition estimated from the extreme
+    // eigenvalues (power and inverse iteration). Only a matrix near the refusal bound, or one the
+    // factor fails on, goes through the Jacobi decomposition, which decides and names the rows.
+    let solver = match cholesky_checked(&gram) {
+        Some(l) if estimated_condition(&gram, &l) < MAX_CONDITION * 1e-2 => GramSolver::Cholesky(l),
+        _ => {
+            let (values, vectors) = decompose(gram)?;
+            GramSolver::Eigen(values, vectors)
+        }
+    };
+    let mut out = vec![DVec3::ZERO; n];
+    for _ in 0..2 {
+        let residual: Vec<DVec3> = scaled
+            .iter()
+            .map(|(row, target)| *target - row.iter().zip(&out).map(|(w, p)| *p * *w).sum::<DVec3>())
+            .collect();
+        let y = match &solver {
+            GramSolver::Cholesky(l) => backward(l, &forward_vec(l, &residual)),
+            GramSolver::Eigen(values, vectors) => apply_inverse(values, vectors, &residual),
+        };
+        for (i, (row, _)) in scaled.iter().enumerate() {
+            for (o, w) in out.iter_mut().zip(row) {
+                *o += y[i] * *w;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// How a dense Gram system is solved (see [`minimal_norm_dense`]).
+enum GramSolver {
+    Cholesky(Vec<Vec<f64>>),
+    Eigen(Vec<f64>, Vec<Vec<f64>>),
+}
+
+/// The Cholesky factor of a symmetric matrix, or `None` where a pivot is not positive.
+fn cholesky_checked(q: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = q.len();
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let sum: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                let d = q[i][i] - sum;
+                if !(d > 0.0) {
+                    return None;
+                }
+                l[i][j] = d.sqrt();
+            } else {
+                l[i][j] = (q[i][j] - sum) / l[j][j];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// λmax/λmin of the SPD matrix `q` (factor `l`), from 40 steps of power and inverse iteration:
+/// close enough to tell a matrix far from the refusal bound.
+fn estimated_condition(q: &[Vec<f64>], l: &[Vec<f64>]) -> f64 {
+    let n = q.len();
+    let normalize = |v: &mut Vec<f64>| {
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        v.iter_mut().for_each(|x| *x /= norm.max(f64::MIN_POSITIVE));
+    };
+    let multiply =
+        |v: &[f64]| -> Vec<f64> { q.iter().map(|row| row.iter().zip(v).map(|(a, b)| a * b).sum()).collect() };
+    let rayleigh = |v: &[f64]| multiply(v).iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
+    let start: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * ((i * 7 + 3) % 11) as f64).collect();
+    let (mut high, mut low) = (start.clone(), start);
+    normalize(&mut high);
+    normalize(&mut low);
+    for _ in 0..40 {
+        high = multiply(&high);
+        normalize(&mut high);
+        let as_vec3: Vec<DVec3> = low.iter().map(|&x| DVec3::new(x, 0.0, 0.0)).collect();
+        low = backward(l, &forward_vec(l, &as_vec3)).iter().map(|v| v.x).collect();
+        normalize(&mut low);
+    }
+    rayleigh(&high) / rayleigh(&low).max(f64::MIN_POSITIVE)
+}
+
+/// L⁻¹·r for 3-vector right-hand sides.
+fn forward_vec(l: &[Vec<f64>], r: &[DVec3]) -> Vec<DVec3> {
+    let mut x = r.to_vec();
+    for i in 0..x.len() {
+        let sum: DVec3 = (0..i).map(|k| x[k] * l[i][k]).sum();
+        x[i] = (x[i] - sum) / l[i][i];
+    }
+    x
+}
+
+/// The eigen-decomposition of a (row-normalized) Gram matrix, or the dependence it shows:
+/// refused above [`MAX_CONDITION`], naming the rows of the weakest direction.
+fn decompose(gram: Vec<Vec<f64>>) -> Result<(Vec<f64>, Vec<Vec<f64>>), Dependent> {
+    let k = gram.len();
     let (values, vectors) = symmetric_eigen(gram);
     let (low, high) = values
         .iter()
@@ -71,35 +207,24 @@ pub fn minimal_norm_change(points: &[DVec3], constraints: &[Constraint]) -> Resu
         involved.sort_by(|&a, &b| weakest[b].total_cmp(&weakest[a]));
         return Err(Dependent { condition, involved });
     }
-    // (A Aᵀ)⁻¹ r = V Λ⁻¹ Vᵀ r.
-    let solve = |r: &[DVec3]| -> Vec<DVec3> {
-        let mut y = vec![DVec3::ZERO; k];
-        for e in 0..k {
-            let proj: DVec3 = (0..k).map(|i| r[i] * vectors[i][e]).sum::<DVec3>() / values[e];
-            for i in 0..k {
-                y[i] += proj * vectors[i][e];
-            }
-        }
-        y
-    };
-    let mut out = points.to_vec();
-    // One solve, then one refinement step on the remaining residual: the constraints are met to
-    // rounding even when the Gram matrix is only moderately conditioned.
-    for _ in 0..2 {
-        let residual: Vec<DVec3> =
-            rows.iter().map(|(row, target)| *target - row.iter().map(|&(j, w)| out[j] * w).sum::<DVec3>()).collect();
-        let y = solve(&residual);
-        for (i, (row, _)) in rows.iter().enumerate() {
-            for &(j, w) in row {
-                out[j] += y[i] * w;
-            }
+    Ok((values, vectors))
+}
+
+/// (A Aᵀ)⁻¹ r = V Λ⁻¹ Vᵀ r.
+fn apply_inverse(values: &[f64], vectors: &[Vec<f64>], r: &[DVec3]) -> Vec<DVec3> {
+    let k = values.len();
+    let mut y = vec![DVec3::ZERO; k];
+    for e in 0..k {
+        let proj: DVec3 = (0..k).map(|i| r[i] * vectors[i][e]).sum::<DVec3>() / values[e];
+        for i in 0..k {
+            y[i] += proj * vectors[i][e];
         }
     }
-    Ok(out)
+    y
 }
 
 /// How a change ΔP of the control points is measured when it is made as small as possible
-/// (DESIGN.md §2 "Editing that stays where it is put").
+/// (docs/editing.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Metric {
     /// Σ|ΔPⱼ|²: a position handle moves only the points whose basis is non-zero at its t.
@@ -180,17 +305,15 @@ pub fn grouped_change(
         // Smooth: with Q = L·Lᵀ the group's energy, y = Lᵀ·ΔP turns it into |y|², and the rows
         // become rows of L⁻¹·a; least change: L = I.
         let chol = energy.as_ref().map(|q| cholesky(&restrict(q, &group.movable)));
-        let sparse: Vec<Constraint> = rows
+        let dense: Vec<Vec<f64>> = rows
             .iter()
-            .map(|(_, dense, target)| {
-                let row = match &chol {
-                    Some(l) => forward(l, dense),
-                    None => dense.clone(),
-                };
-                Constraint { row: row.into_iter().enumerate().filter(|e| e.1 != 0.0).collect(), target: *target }
+            .map(|(_, dense, _)| match &chol {
+                Some(l) => forward(l, dense),
+                None => dense.clone(),
             })
             .collect();
-        let y = minimal_norm_change(&vec![DVec3::ZERO; n], &sparse).map_err(|d| GroupDependent {
+        let targets: Vec<DVec3> = rows.iter().map(|r| r.2).collect();
+        let y = minimal_norm_dense(&dense, &targets).map_err(|d| GroupDependent {
             group: g,
             condition: d.condition,
             involved: d.involved.iter().map(|&r| rows[r].0).collect(),
@@ -288,7 +411,11 @@ fn symmetric_eigen(mut a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
         }
         for p in 0..n {
             for q in p + 1..n {
-                if a[p][q] == 0.0 {
+                // An entry at rounding level of its diagonal is done (else dense matrices, whose
+                // rounding never reaches zero, would sweep to the limit).
+                if a[p][q].abs() <= 1e-15 * (a[p][p] * a[q][q]).abs().sqrt() {
+                    a[p][q] = 0.0;
+                    a[q][p] = 0.0;
                     continue;
                 }
                 let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);

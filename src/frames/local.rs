@@ -1,4 +1,4 @@
-//! Frames that stay where a reach leaves them (DESIGN.md §2 "Editing that stays where it is put").
+//! Frames that stay where a reach leaves them (docs/editing.md).
 //!
 //! Where every handle of a curve has a `reach`, the curve outside their union is the pre-handle
 //! curve to the bit, but its frames would still change there: twist and scale interpolate over

@@ -1,5 +1,4 @@
-//! The frames of a curve whose handles all have reaches (DESIGN.md §2 "Editing that stays where
-//! it is put"): the key measure and the twist and scale corrections of
+//! The frames of a curve whose handles all have reaches (`docs/editing.md`): the key measure and the twist and scale corrections of
 //! [`crate::frames::LocalKeys`], built per pose from the curve before handles and the solved one.
 //! `crate::frames::local` says what they are; here is how each frame method is kept outside the
 //! reaches:

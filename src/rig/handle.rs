@@ -24,7 +24,7 @@ pub struct Handle {
     pub turn: Option<Turn>,
     /// s(t), the radial scale there.
     pub scale: Option<f64>,
-    /// `reach: [a, b]` (DESIGN.md §2 "Editing that stays where it is put"): the part of the
+    /// `reach: [a, b]` (docs/editing.md): the part of the
     /// curve this handle may change. Only control points whose basis support lies inside it move
     /// for the handle, and where every handle of a curve has a reach the curve, its frames and
     /// the vertices bound outside their union stay as they were. On a closed curve `a > b`

@@ -89,8 +89,7 @@ pub struct CurveRig {
     pub edit: EditSettings,
 }
 
-/// How a curve's handles change its control points (`curves[].edit`, DESIGN.md §2 "Editing
-/// that stays where it is put").
+/// How a curve's handles change its control points (`curves[].edit`, `docs/editing.md`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EditSettings {
     pub solve: Solve,

@@ -236,7 +236,7 @@ impl Edit {
     /// Local editing (`self.local`, the default): the handle's reach becomes the span between
     /// its neighbours on the curve (the curve's ends where it has none), and those neighbours
     /// are held too, each with the reach of its own neighbours if it had none: a drag then
-    /// changes the curve, its frames and the mesh only between them (DESIGN.md §2).
+    /// changes the curve, its frames and the mesh only between them (`docs/editing.md`).
     ///
     /// Handles the rig's animation keyframes give (they must give the same constraints as the
     /// curve's own) are not held: a drag adds only what it moves, and a save that would break
