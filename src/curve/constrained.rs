@@ -352,21 +352,10 @@ fn restrict(q: &[Vec<f64>], keep: &[usize]) -> Vec<Vec<f64>> {
     keep.iter().map(|&a| keep.iter().map(|&b| q[a][b]).collect()).collect()
 }
 
-/// Lower-triangular L with L·Lᵀ = q (q symmetric positive definite: I + λ·DᵀD always is).
+/// Lower-triangular L with L·Lᵀ = q, for the smooth metric I + λ·DᵀD (λ ≥ 0 finite: every
+/// eigenvalue is at least 1, so every pivot is positive).
 fn cholesky(q: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let n = q.len();
-    let mut l = vec![vec![0.0; n]; n];
-    for i in 0..n {
-        for j in 0..=i {
-            let sum: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
-            if i == j {
-                l[i][j] = (q[i][i] - sum).max(f64::MIN_POSITIVE).sqrt();
-            } else {
-                l[i][j] = (q[i][j] - sum) / l[j][j];
-            }
-        }
-    }
-    l
+    cholesky_checked(q).expect("I + λ·DᵀD is positive definite")
 }
 
 /// L⁻¹·b.

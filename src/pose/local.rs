@@ -264,15 +264,7 @@ pub fn local_keys(
         if !open_start(p) {
             keys.push((p.a, prev));
         }
-        let mut inside: Vec<(f64, &HandleKey)> = twist_keys
-            .iter()
-            .filter_map(|hk| {
-                let u = if crosses && hk.t < p.a { hk.t + 1.0 } else { hk.t };
-                (u >= p.a && u <= p.b).then_some((u, hk))
-            })
-            .collect();
-        inside.sort_by(|x, y| x.0.total_cmp(&y.0));
-        for (u, hk) in inside {
+        for (u, hk) in keys_in(p, &twist_keys) {
             let past = if u > 1.0 { jump } else { 0.0 };
             let m = mu(hk.t);
             let base = own_twist.value(m) + spread(m);
@@ -327,17 +319,10 @@ pub fn local_keys(
     let mut dscale: Vec<(f64, f64)> = Vec::new();
     for p in &pieces {
         let crosses = p.b > 1.0;
-        let mut inside: Vec<(f64, &HandleKey)> = scale_keys
-            .iter()
-            .filter_map(|hk| {
-                let u = if crosses && hk.t < p.a { hk.t + 1.0 } else { hk.t };
-                (u >= p.a && u <= p.b).then_some((u, hk))
-            })
-            .collect();
+        let inside = keys_in(p, &scale_keys);
         if inside.is_empty() {
             continue;
         }
-        inside.sort_by(|x, y| x.0.total_cmp(&y.0));
         let mut keys: Vec<(f64, f64)> = Vec::new();
         if !open_start(p) {
             keys.push((p.a, 0.0));
@@ -394,6 +379,20 @@ pub fn local_keys(
         scale: Keys { interpolation: twist_interp(scale.interpolation), keys: dscale },
         closing,
     }))
+}
+
+/// The handle keys inside piece `p`, with their u (t, or t + 1 past the seam of a piece that
+/// crosses it), in u order.
+fn keys_in<'a>(p: &Piece, keys: &'a [HandleKey]) -> Vec<(f64, &'a HandleKey)> {
+    let mut inside: Vec<(f64, &HandleKey)> = keys
+        .iter()
+        .filter_map(|hk| {
+            let u = if p.b > 1.0 && hk.t < p.a { hk.t + 1.0 } else { hk.t };
+            (u >= p.a && u <= p.b).then_some((u, hk))
+        })
+        .collect();
+    inside.sort_by(|x, y| x.0.total_cmp(&y.0));
+    inside
 }
 
 /// Corrections blend linearly where the curve's keys do, else by eq 16 (never the global
