@@ -25,6 +25,7 @@
 //! generated meshes: public so the CLI, the benches and the tests share them, not a stable API.
 
 pub mod bind;
+#[cfg(feature = "cli")]
 pub mod commands;
 pub mod constants;
 pub mod curve;
@@ -48,4 +49,6 @@ pub mod view;
 pub use error::{Error, Result};
 /// The vector types the API speaks (positions are `glam::DVec3`).
 pub use glam;
+/// The wgpu this crate is built on (its buffers, devices and encoders are this version's).
+pub use wgpu;
 pub use scene::BoundScene;

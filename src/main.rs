@@ -125,7 +125,8 @@ enum Command {
     /// (or shift + right) pans, the wheel zooms, F frames all; A adds a handle on the curve under
     /// the cursor, Delete deletes the selected one, Ctrl+Z / Ctrl+Shift+Z undo / redo, Ctrl+S
     /// writes the rig to --save-rig, Ctrl+Q quits. Needs a display and a GPU adapter that can
-    /// present to it (lavapipe under Xvfb works): without one, exit 3.
+    /// present to it (lavapipe under Xvfb works): without one, exit 3. (Feature `viewer`.)
+    #[cfg(feature = "viewer")]
     View {
         /// Rest mesh (.obj, .ply, .gltf or .glb).
         #[arg(long)]
@@ -192,6 +193,7 @@ fn main() -> ExitCode {
             .map(|r| {
                 println!("{}", serde_json::to_string_pretty(&r).expect("frames serialize"));
             }),
+        #[cfg(feature = "viewer")]
         Command::View { mesh, rig, detect, save_rig, size, script } => {
             axdeform::view::parse_size(&size).and_then(|size| {
                 axdeform::view::run(&axdeform::view::Options { mesh, rig, detect, save_rig, size, script })

@@ -17,7 +17,8 @@ use crate::pose::hierarchy;
 use crate::scene::BoundScene;
 
 /// Which engine runs the per-pose stages.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Backend {
     /// A GPU adapter when one opens, else the CPU path (and say which); falls back to the CPU

@@ -19,6 +19,7 @@ pub mod edit;
 pub mod gizmo;
 pub mod save;
 pub mod script;
+#[cfg(feature = "viewer")]
 pub mod window;
 
 use std::path::PathBuf;
@@ -52,8 +53,9 @@ pub fn parse_size(text: &str) -> Result<(u32, u32), Error> {
     Ok((w, h))
 }
 
-/// Runs the viewer: everything the files can get wrong is checked (exit 2) before a window
+/// Runs the viewer (feature `viewer`): everything the files can get wrong is checked (exit 2) before a window
 /// opens; no display or adapter is exit 3; Ctrl+Q, closing the window or a script's end is Ok.
+#[cfg(feature = "viewer")]
 pub fn run(options: &Options) -> Result<(), Error> {
     let session = window::Session::load(options)?;
     window::open(session)
