@@ -45,7 +45,7 @@ fn cpu(c: &mut Criterion) {
             black_box(binder.bind_all(black_box(&positions)))
         })
     });
-    let scene = BoundScene::bind(rig.clone(), positions.clone());
+    let scene = BoundScene::bind(rig.clone(), positions.clone()).unwrap();
     g.throughput(Throughput::Elements(rig.samples_per_curve as u64));
     g.bench_function("frames_1024_samples", |b| b.iter(|| black_box(scene.pose(black_box(&rig)))));
     let (_, tables) = scene.pose(&rig).unwrap();
@@ -84,10 +84,10 @@ fn gpu(c: &mut Criterion) {
         }
     };
     let (rig, mesh) = scene();
-    let scene = BoundScene::bind(rig.clone(), mesh.positions.clone());
+    let scene = BoundScene::bind(rig.clone(), mesh.positions.clone()).unwrap();
     let det = Detector::of_scene(&scene, &mesh.triangles);
     let (_, tables) = scene.pose(&rig).unwrap();
-    let mut engine = GpuEngine::new(&ctx, &rig, &scene.bindings, &scene.rest_positions).expect("engine");
+    let mut engine = GpuEngine::from_parts(&ctx, &rig, &scene.bindings, &scene.rest_positions).expect("engine");
     let posed = hierarchy::resolve(&rig, &scene.rest_tables).unwrap();
     engine.pose(&posed).expect("warm-up pose compiles the pipelines");
     let mut g = c.benchmark_group(format!("gpu [{}]", ctx.adapter_name()));

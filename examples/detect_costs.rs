@@ -69,7 +69,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         let mesh = axdeform::shapes::tube(0.0, 3.0, 0.25, n / around, around);
         let rig = parse_rig(std::path::Path::new("<detect_costs>"), &rig(case))?;
         let clock = Instant::now();
-        let scene = BoundScene::bind(rig, mesh.positions.clone());
+        let scene = BoundScene::bind(rig, mesh.positions.clone())?;
         let bind = ms(clock);
         let clock = Instant::now();
         let detector = Detector::of_scene(&scene, &mesh.triangles);
@@ -92,7 +92,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         println!("  cpu: first pose {cpu_first:.0} ms, again {cpu_again:.0} ms; {}", summary(&again));
         // The GPU engine, with a detector of its own (so the rest's contacts are built anew).
         let detector = Detector::of_scene(&scene, &mesh.triangles);
-        let mut engine = GpuEngine::new(&ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+        let mut engine = GpuEngine::new(&ctx, &scene)?;
         engine.set_faces(&mesh.triangles)?;
         engine.set_detection(true, &scene.rig);
         let clock = Instant::now();

@@ -34,7 +34,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         [("bar", &bar.mesh, &bar_rig), ("fish_whole", &fish, &whole), ("fish_local", &fish, &drag)];
     println!("{:<34} {:>10} {:>14}", "picture", "peak κ", "Σκ²·ds");
     for (name, rest, rig) in jobs {
-        let scene = BoundScene::bind(rig.clone(), rest.positions.clone());
+        let scene = BoundScene::bind(rig.clone(), rest.positions.clone())?;
         let mut shots = Vec::new();
         for solve in [Solve::LeastChange, Solve::Smooth] {
             let mut r = rig.clone();

@@ -12,8 +12,9 @@ use axdeform::BoundScene;
 use axdeform::glam::{DVec3, Vec3};
 use axdeform::gpu::{GpuContext, GpuEngine};
 use axdeform::pose::hierarchy;
-use axdeform::rig::Handle;
-use axdeform::rig::parse_rig;
+use axdeform::rig::{CurveBuilder, Handle, RigBuilder};
+// The wgpu axdeform is built on, re-exported: the app needs no guess at its version.
+use axdeform::wgpu;
 
 const WIDTH: u32 = 640;
 const HEIGHT: u32 = 480;
@@ -58,12 +59,11 @@ fn main() -> Result<(), Box<dyn Error>> {
 
     // Bind once: a tube along +X on a straight curve, and the tube's faces for the normals pass.
     let mesh = axdeform::shapes::tube(0.0, 4.0, 0.3, 160, 32);
-    let rig = parse_rig(
-        std::path::Path::new("<embed rig>"),
-        r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[0.5,0,0],[1,0,0],[1.5,0,0],[2,0,0],[2.5,0,0],[3,0,0],[3.5,0,0],[4,0,0]]}]}"#,
-    )?;
-    let mut scene = BoundScene::bind(rig, mesh.positions.clone());
-    let mut engine = GpuEngine::new(&ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    // The rig, built in code (no JSON): one straight curve of nine control points along the tube.
+    let points: Vec<DVec3> = (0..9).map(|i| DVec3::new(i as f64 * 0.5, 0.0, 0.0)).collect();
+    let rig = RigBuilder::new().curve(CurveBuilder::control_points("rod", &points)).build()?;
+    let mut scene = BoundScene::bind(rig, mesh.positions.clone())?;
+    let mut engine = GpuEngine::new(&ctx, &scene)?;
     engine.set_faces(&mesh.triangles)?;
 
     // The app's drawing: its own pipeline, reading the engine's buffers as vertex buffers.

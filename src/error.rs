@@ -21,6 +21,10 @@ pub enum Error {
     /// cannot be met. `place` is the JSON path of the handle (`curves[0].handles[1].x`).
     #[error("{place}: {message}")]
     Pose { place: String, message: String },
+    /// A rig value (built in code, or changed after parsing) breaks a rule of the rig file
+    /// ([`crate::rig::Rig::validate`]); `place` is the JSON path the field would have.
+    #[error("{place}: {message}")]
+    Invalid { place: String, message: String },
     /// A command-line argument is unusable (named in `place`).
     #[error("{place}: {message}")]
     Usage { place: String, message: String },
@@ -44,7 +48,7 @@ impl Error {
     #[must_use]
     pub fn exit_code(&self) -> i32 {
         match self {
-            Self::Rig { .. } | Self::Mesh { .. } | Self::Usage { .. } | Self::Pose { .. } => 2,
+            Self::Rig { .. } | Self::Mesh { .. } | Self::Usage { .. } | Self::Pose { .. } | Self::Invalid { .. } => 2,
             Self::Io { .. } => 2,
             Self::NoAdapter(_) | Self::NoWindow(_) => 3,
             Self::Gpu(_) | Self::NonFinite { .. } => 1,

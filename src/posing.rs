@@ -181,7 +181,7 @@ fn pose_gpu(
     notes: &mut Vec<String>,
 ) -> Result<Posed, Error> {
     let clock = Instant::now();
-    let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    let mut engine = GpuEngine::new(ctx, scene)?;
     // Normals on the GPU where the mesh fits one storage binding (else from the CPU, said).
     let gpu_normals = match engine.set_faces(triangles) {
         Ok(()) => true,

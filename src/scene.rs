@@ -18,15 +18,22 @@ pub struct BoundScene {
 }
 
 impl BoundScene {
-    /// Binds `rest_positions` to the rig's rest curves (stage 1).
-    #[must_use]
-    pub fn bind(rig: Rig, rest_positions: Vec<DVec3>) -> Self {
+    /// Binds `rest_positions` to the rig's rest curves (stage 1), after checking the rig
+    /// ([`Rig::validate`]) and the positions (finite).
+    pub fn bind(rig: Rig, rest_positions: Vec<DVec3>) -> Result<Self, crate::Error> {
+        rig.validate()?;
+        if let Some(i) = rest_positions.iter().position(|p| !p.is_finite()) {
+            return Err(crate::Error::Usage {
+                place: "BoundScene::bind".into(),
+                message: format!("rest position {i} is not finite"),
+            });
+        }
         let rest_tables = hierarchy::rest_tables(&rig);
         let splines: Vec<BSpline> = rig.curves.iter().map(|c| c.rest.clone()).collect();
         let influence = rig.curves.iter().map(|c| c.influence).collect();
         let binder = Binder::new(&splines, &rest_tables, influence);
         let (bindings, bind_stats) = binder.bind_all(&rest_positions);
-        Self { rig, rest_tables, bindings, rest_positions, bind_stats }
+        Ok(Self { rig, rest_tables, bindings, rest_positions, bind_stats })
     }
 
     /// The same rest state (rest tables, bindings, rest positions) for another pose of the rig.

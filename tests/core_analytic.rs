@@ -23,7 +23,7 @@ fn rest_pose_reproduces_the_input() {
             json = json.replace("\"degree\":", "\"closed\":true,\"degree\":");
         }
         let r = rig(&json);
-        let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
+        let scene = BoundScene::bind(r.clone(), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&r).unwrap();
         let out = scene.deform_cpu(&tables);
         let err = max_distance(&out, &mesh.positions);
@@ -60,7 +60,7 @@ fn straight_rod_under_pure_twist_rotates_by_theta() {
         );
         let r = rig(&json);
         let mesh = shapes::tube(0.0, 4.0, 0.25, 60, 12);
-        let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
+        let scene = BoundScene::bind(r.clone(), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&r).unwrap();
         let out = scene.deform_cpu(&tables);
         // Arc length of each key on the straight rod = x of its curve point (exact evaluation).
@@ -100,14 +100,14 @@ fn full_turn_is_identity_past_the_key() {
     let json = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],
         "twist":{"interpolation":"cosine","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":360},{"t":1,"degrees":360}]}}]}"#;
     let r = rig(json);
-    let (_, tables) = BoundScene::bind(r.clone(), vec![DVec3::ZERO]).pose(&r).unwrap();
+    let (_, tables) = BoundScene::bind(r.clone(), vec![DVec3::ZERO]).unwrap().pose(&r).unwrap();
     let past = shapes::tube(1.5, 3.0, 0.2, 10, 8);
-    let scene = BoundScene::bind(r.clone(), past.positions.clone());
+    let scene = BoundScene::bind(r.clone(), past.positions.clone()).unwrap();
     assert!(scene.bindings.iter().all(|b| b.t >= 0.5 - 1e-12), "the tube lies past the key");
     let out = scene.deform_cpu(&tables);
     assert!(max_distance(&out, &past.positions) < 1e-9, "a full turn is the identity");
     let before = shapes::tube(0.3, 1.2, 0.2, 10, 8);
-    let moved = BoundScene::bind(r, before.positions.clone()).deform_cpu(&tables);
+    let moved = BoundScene::bind(r, before.positions.clone()).unwrap().deform_cpu(&tables);
     assert!(max_distance(&moved, &before.positions) > 0.1, "the rod does turn before the key");
 }
 
@@ -148,7 +148,7 @@ fn child_curve_moves_rigidly_with_its_parent() {
     for p in &mut arm.positions {
         *p = DVec3::new(2.0 + p.z, p.x, p.y);
     }
-    let scene = BoundScene::bind(r.clone(), arm.positions.clone());
+    let scene = BoundScene::bind(r.clone(), arm.positions.clone()).unwrap();
     assert!(scene.bindings.iter().all(|b| b.curve == 1), "every arm vertex binds to the arm");
     let (_, tables) = scene.pose(&r).unwrap();
     let out = scene.deform_cpu(&tables);
@@ -184,7 +184,7 @@ fn binding_an_ordinary_mesh_takes_at_most_five_newton_steps() {
         let l = table.lcf_at(p.x / 4.0);
         *p = l.origin + l.frame.x * p.z + l.frame.y * p.y;
     }
-    let scene = BoundScene::bind(r, mesh.positions);
+    let scene = BoundScene::bind(r, mesh.positions).unwrap();
     assert!(scene.bind_stats.max_iterations <= 5, "{:?}", scene.bind_stats);
 }
 
@@ -196,7 +196,7 @@ fn influence_zone_blends_with_the_rest_position() {
         "influence":{"r_min":0.2,"r_max":0.5}}]}"#;
     let r = rig(json);
     let pts = vec![DVec3::new(1.5, 0.1, 0.0), DVec3::new(1.5, 0.35, 0.0), DVec3::new(1.5, 0.0, 0.8)];
-    let scene = BoundScene::bind(r.clone(), pts.clone());
+    let scene = BoundScene::bind(r.clone(), pts.clone()).unwrap();
     let (_, tables) = scene.pose(&r).unwrap();
     let out = scene.deform_cpu(&tables);
     assert_eq!(scene.bindings[0].weight, 1.0);
@@ -234,7 +234,7 @@ fn closed_ring_mesh_is_continuous_across_the_seam() {
         );
         let r = rig(&json);
         let torus = shapes::torus(2.0, 0.3, 256, 12);
-        let scene = BoundScene::bind(r.clone(), torus.positions.clone());
+        let scene = BoundScene::bind(r.clone(), torus.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&r).unwrap();
         let out = scene.deform_cpu(&tables);
         // The edges that cross the seam (one end bound just after t = 0, the other just before
@@ -272,7 +272,7 @@ fn random_rigs_give_orthonormal_frames_and_finite_output() {
     let mesh = shapes::tube(0.0, 3.0, 0.2, 24, 10);
     for case in 0..40 {
         let r = rig(&random_rig(&mut rng, 3.0));
-        let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
+        let scene = BoundScene::bind(r.clone(), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&r).unwrap();
         for table in &tables {
             for i in 0..=50 {
@@ -292,7 +292,7 @@ fn frames_near_up_are_warned_about() {
         {"name":"flat","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]},
         {"name":"riser","control_points":[[0,2,0],[0.001,3,0],[0,4,0],[0.5,5,0]]}]}"#;
     let r = rig(json);
-    let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
+    let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]).unwrap();
     let (posed, tables) = scene.pose(&r).unwrap();
     let w = axdeform::pose::hierarchy::frame_warnings(&r, &posed, &tables);
     assert_eq!(w.len(), 1, "{w:?}");

@@ -17,7 +17,7 @@ fn coincident_control_points_give_finite_frames_and_output() {
     for method in ["normal_projection", "frenet", "rotation_minimizing"] {
         let r = rig(&json.replace(r#""twist""#, &format!(r#""frames":{{"method":"{method}"}},"twist""#)));
         let mesh = axdeform::shapes::tube(0.0, 3.0, 0.2, 30, 8);
-        let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
+        let scene = BoundScene::bind(r.clone(), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&r).unwrap();
         for i in 0..=200 {
             let f = tables[0].lcf_at(i as f64 / 200.0).frame;
@@ -36,7 +36,7 @@ fn vertices_on_the_axis_follow_the_curve() {
         "pose":{"control_points":[[0,0,0],[1,1,0],[2,1,1],[3,0,0]]},"twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":400}]}}]}"#;
     let r = rig(json);
     let pts: Vec<DVec3> = (0..=30).map(|i| DVec3::new(3.0 * i as f64 / 30.0, 0.0, 0.0)).collect();
-    let scene = BoundScene::bind(r.clone(), pts);
+    let scene = BoundScene::bind(r.clone(), pts).unwrap();
     assert!(scene.bindings.iter().all(|b| b.u == 0.0 && b.v == 0.0));
     let (_, tables) = scene.pose(&r).unwrap();
     let out = scene.deform_cpu(&tables);
@@ -56,10 +56,10 @@ fn equidistant_vertices_bind_deterministically() {
         crate::common::points_json(&ring)
     );
     let r = rig(&json);
-    let first = BoundScene::bind(r.clone(), vec![DVec3::ZERO; 50]);
+    let first = BoundScene::bind(r.clone(), vec![DVec3::ZERO; 50]).unwrap();
     assert!(first.bindings.windows(2).all(|w| w[0] == w[1]), "same vertex, same binding, across threads");
     for _ in 0..5 {
-        let again = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
+        let again = BoundScene::bind(r.clone(), vec![DVec3::ZERO]).unwrap();
         assert_eq!(again.bindings[0], first.bindings[0]);
     }
     let b = first.bindings[0];
@@ -74,7 +74,7 @@ fn equidistant_vertices_bind_deterministically() {
     let pts: Vec<DVec3> = (0..40)
         .map(|i| DVec3::new(0.3 * (i as f64).cos(), 0.1 * (i % 5) as f64, 1.4 * (i as f64 * 0.7).sin()))
         .collect();
-    let scene = BoundScene::bind(twice, pts);
+    let scene = BoundScene::bind(twice, pts).unwrap();
     assert!(scene.bindings.iter().all(|b| b.curve == 0), "ties between curves go to the lower index");
 }
 
@@ -109,7 +109,7 @@ fn tangent_parallel_to_up_uses_the_fallback_and_deforms() {
     for p in &mut mesh.positions {
         *p = DVec3::new(p.y, p.x, p.z);
     }
-    let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
+    let scene = BoundScene::bind(r.clone(), mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&r).unwrap();
     let out = scene.deform_cpu(&tables);
     // The top ring turned 90° about +Y; the bottom ring stayed.

@@ -16,7 +16,7 @@ pub struct Scored {
 }
 
 pub fn score_scene(s: &Scene) -> Scored {
-    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let detector = Detector::of_scene(&scene, &s.mesh.triangles);
@@ -95,13 +95,13 @@ fn gpu_flags_match_cpu_on_every_scene() {
     for (name, mesh, rig_json) in runs {
         let s = axdeform::scenes::Scene { name: "scene", figure: "", mesh, rig_json, intersecting: false };
         let name = name.as_str();
-        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let cpu_positions = scene.deform_cpu(&tables);
         let detector = Detector::of_scene(&scene, &s.mesh.triangles);
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &cpu_positions, &broad);
-        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        let mut engine = GpuEngine::new(ctx, &scene).unwrap();
         let gpu = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &broad);
         let uncertain = cpu.len() - same_flags(&cpu, &gpu, name);
         // The rest of detection on the GPU is the CPU's finish of the GPU's flags and positions.
@@ -124,7 +124,7 @@ fn gpu_flags_match_cpu_on_every_scene() {
 /// Scores of one scene under the three detectors the README compares.
 fn variants(s: &Scene) -> [(f64, f64); 3] {
     use axdeform::rig::GlobalCriterion;
-    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let truth = oracle::truth(&positions, &s.mesh.triangles);
@@ -175,7 +175,7 @@ fn readme_table_of_detectors() {
 fn winding_count_on_parallel_legs_is_the_analytic_inside_test() {
     use axdeform::detect::winding::{INSIDE_MARGIN, OverlapInput, winding};
     let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
-    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let d = Detector::of_scene(&scene, &s.mesh.triangles);
@@ -214,7 +214,7 @@ fn winding_count_on_parallel_legs_is_the_analytic_inside_test() {
 fn the_thesis_test_misses_parallel_legs_and_the_winding_count_does_not() {
     use axdeform::rig::GlobalCriterion;
     let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
-    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let legs = |flagged: &[u32]| flagged.iter().filter(|&&v| positions[v as usize].x < 1.5).count();
@@ -238,7 +238,7 @@ fn the_broad_phase_keeps_per_vertex_work_local() {
         [("u_rod_gentle", 0.0), ("clean_ring", 0.0), ("twisted_ribbon", 0.0), ("u_rod_tight", 1.0)]
     {
         let s = detection_scenes().into_iter().find(|s| s.name == name).unwrap();
-        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let d = Detector::of_scene(&scene, &s.mesh.triangles);
         let broad = d.broad_phase(&tables);
@@ -261,7 +261,7 @@ fn coarse_meshes_get_the_density_warning() {
         "pose":{"through_points":[[0,0,0],[1,0,0.6],[3,0,0.6],[4,0,0]]}}]}"#;
     for (rings, warns) in [(5, true), (60, false)] {
         let mesh = axdeform::shapes::tube(0.0, 4.0, 0.3, rings, 12);
-        let scene = BoundScene::bind(rig(json), mesh.positions.clone());
+        let scene = BoundScene::bind(rig(json), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
         let w = density_warning(&scene.bindings, &tables, &positions, &mesh.triangles);
@@ -321,7 +321,7 @@ fn deform_detect_reports_overlaps_on_both_backends() {
     };
     let (cpu, _) = run("cpu");
     let truth = {
-        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone());
+        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         oracle::truth(&scene.deform_cpu(&tables), &s.mesh.triangles).vertices
     };
@@ -351,13 +351,13 @@ fn gpu_overlap_flags_match_cpu_on_random_rigs() {
         let criterion = ["winding", "thesis"][n % 2];
         let mut json: serde_json::Value = serde_json::from_str(&crate::common::random_rig(&mut rng, 4.0)).unwrap();
         json["detect"]["global_criterion"] = serde_json::json!(criterion);
-        let scene = BoundScene::bind(rig(&json.to_string()), mesh.positions.clone());
+        let scene = BoundScene::bind(rig(&json.to_string()), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
         let detector = Detector::of_scene(&scene, &mesh.triangles);
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
-        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        let mut engine = GpuEngine::new(ctx, &scene).unwrap();
         let gpu = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &broad);
         let same = same_flags(&cpu, &gpu, &format!("rig {n} ({criterion})"));
         crate::common::assert_gpu_detection(&format!("rig {n} ({criterion})"), &mut engine, &detector, &gpu);
@@ -381,7 +381,7 @@ fn detection_handles_point_clouds_sheets_and_disabled_tests() {
     let tube = axdeform::shapes::tube(0.0, 3.0, 0.3, 90, 16);
     let ribbon = axdeform::shapes::ribbon(0.0, 3.0, 0.6, 90, 7);
     for (name, mesh) in [("tube", &tube), ("ribbon", &ribbon)] {
-        let scene = BoundScene::bind(rig(json), mesh.positions.clone());
+        let scene = BoundScene::bind(rig(json), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
         let full = Detector::of_scene(&scene, &mesh.triangles).detect_cpu(&scene.bindings, &tables, &positions);
@@ -411,7 +411,7 @@ fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
     };
     let s = detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
     let json = s.rig_json.replacen(r#"{"version":1,"#, r#"{"version":1,"samples_per_curve":64,"#, 1);
-    let scene = BoundScene::bind(rig(&json), s.mesh.positions.clone());
+    let scene = BoundScene::bind(rig(&json), s.mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     let detector = Detector::of_scene(&scene, &s.mesh.triangles);
@@ -440,10 +440,10 @@ fn gpu_detection_with_tests_turned_off_is_the_cpus() {
         let mut v: serde_json::Value = serde_json::from_str(&s.rig_json).unwrap();
         v["detect"]["local"] = serde_json::json!(local);
         v["detect"]["global"] = serde_json::json!(global);
-        let scene = BoundScene::bind(rig(&v.to_string()), s.mesh.positions.clone());
+        let scene = BoundScene::bind(rig(&v.to_string()), s.mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let detector = Detector::of_scene(&scene, &s.mesh.triangles);
-        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        let mut engine = GpuEngine::new(ctx, &scene).unwrap();
         let gpu = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
         let what = format!("local {local}, global {global}");
         crate::common::assert_gpu_detection(&what, &mut engine, &detector, &gpu);

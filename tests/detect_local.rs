@@ -29,7 +29,7 @@ fn bent_rod() -> (BoundScene, Vec<DVec3>) {
         points_json(&pose)
     );
     let mesh = shapes::tube(0.2, length - 0.2, ROD, 30, 24);
-    (BoundScene::bind(rig(&json), mesh.positions.clone()), mesh.positions)
+    (BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap(), mesh.positions)
 }
 
 #[test]
@@ -70,7 +70,7 @@ fn fold_flags_match_the_half_circle_analytically() {
 #[test]
 fn a_gentle_bend_has_no_folds() {
     let (scene, _) = bent_rod();
-    let thin = BoundScene::bind(scene.rig.clone(), shapes::tube(0.2, 1.3, 0.3, 20, 12).positions);
+    let thin = BoundScene::bind(scene.rig.clone(), shapes::tube(0.2, 1.3, 0.3, 20, 12).positions).unwrap();
     let (_, tables) = thin.pose(&thin.rig).unwrap();
     assert!(fold_vertices(&thin.bindings, &tables, LocalCriterion::PrincipalNormal).is_empty());
     // The measure is the axial map's: a straight rest rod never folds.
@@ -181,13 +181,14 @@ fn gpu_fold_flags_match_cpu() {
     let mut rng = crate::common::Rng(77);
     for _ in 0..6 {
         let r = rig(&crate::common::random_rig(&mut rng, 4.0));
-        scenes.push(BoundScene::bind(r, shapes::tube(0.0, 4.0, 0.6, 30, 12).positions));
+        scenes.push(BoundScene::bind(r, shapes::tube(0.0, 4.0, 0.6, 30, 12).positions).unwrap());
     }
     for (si, scene) in scenes.into_iter().enumerate() {
         for criterion in [LocalCriterion::PrincipalNormal, LocalCriterion::Conservative] {
             let mut r = scene.rig.clone();
             r.detect.local_criterion = criterion;
-            let mut engine = axdeform::gpu::GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+            let mut engine =
+                axdeform::gpu::GpuEngine::from_parts(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
             engine.set_detection(true, &r);
             let posed = axdeform::pose::hierarchy::resolve(&r, &scene.rest_tables).unwrap();
             ctx.checked("detect", || {

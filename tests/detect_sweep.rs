@@ -83,7 +83,7 @@ fn parts_crossing_at_rest_are_rest_crossings_and_only_what_a_pose_adds_is_flagge
         format!(r#"{{"version":1,"curves":[{},{}]}}"#, body.replace("POSE", pose), pin_curve.replace("PIN", pin_pose))
     };
     let detect = |rig_json: &str| {
-        let scene = BoundScene::bind(crate::common::rig(rig_json), mesh.positions.clone());
+        let scene = BoundScene::bind(crate::common::rig(rig_json), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let posed = scene.deform_cpu(&tables);
         let d = Detector::of_scene(&scene, &mesh.triangles);
@@ -123,10 +123,10 @@ fn gpu_detection_reports_rest_crossings_and_every_exact_mode_as_the_cpu() {
         return;
     };
     let run = |name: &str, mesh: &axdeform::mesh::Mesh, rig_json: &str| {
-        let scene = BoundScene::bind(crate::common::rig(rig_json), mesh.positions.clone());
+        let scene = BoundScene::bind(crate::common::rig(rig_json), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let detector = Detector::of_scene(&scene, &mesh.triangles);
-        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        let mut engine = GpuEngine::new(ctx, &scene).unwrap();
         let flags = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
         assert!(!engine.rest_zone_ready(), "{name}: the rest's contacts wait for a pose that needs them");
         let marginal = crate::common::assert_gpu_detection(name, &mut engine, &detector, &flags);

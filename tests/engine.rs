@@ -16,8 +16,8 @@ fn one_engine_follows_poses_that_change_anything_the_rig_can() {
     let base = rig(
         r#"{"version":1,"samples_per_curve":512,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#,
     );
-    let scene = BoundScene::bind(base.clone(), mesh.positions.clone());
-    let engine = GpuEngine::new(ctx, &base, &scene.bindings, &scene.rest_positions).unwrap();
+    let scene = BoundScene::bind(base.clone(), mesh.positions.clone()).unwrap();
+    let engine = GpuEngine::from_parts(ctx, &base, &scene.bindings, &scene.rest_positions).unwrap();
     // Each pose is a rig value of the same curve with something else changed: more control
     // points and another degree, another frame method, keys added, moved and removed, handles.
     let poses = [
@@ -76,8 +76,8 @@ fn gpu_normals_equal_the_cpus_on_smooth_surfaces() {
         ),
     );
     for (name, mesh, json) in [("tube", tube, rods.to_owned()), ("torus", torus, ring)] {
-        let scene = BoundScene::bind(rig(&json), mesh.positions.clone());
-        let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
+        let mut engine = GpuEngine::new(ctx, &scene).unwrap();
         engine.set_faces(&mesh.triangles).unwrap();
         engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
         let gpu_normals = engine.read_normals().unwrap();
@@ -96,8 +96,8 @@ fn gpu_normals_equal_the_cpus_on_smooth_surfaces() {
         assert!(gpu_normals.iter().all(|n| (v3(*n).length() - 1.0).abs() < 1e-5), "{name}: unit normals");
     }
     // A triangle naming a vertex past the mesh is refused.
-    let scene = BoundScene::bind(rig(rods), shapes::tube(0.0, 4.0, 0.3, 4, 4).positions);
-    let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    let scene = BoundScene::bind(rig(rods), shapes::tube(0.0, 4.0, 0.3, 4, 4).positions).unwrap();
+    let mut engine = GpuEngine::new(ctx, &scene).unwrap();
     let e = engine.set_faces(&[[0, 1, 999]]).unwrap_err().to_string();
     assert!(e.contains("GpuEngine::set_faces: triangle [0, 1, 999] names a vertex past the engine's 18"), "{e}");
     assert!(engine.read_normals().is_err(), "no normals before faces");
@@ -126,8 +126,9 @@ fn an_app_owns_its_engine_on_its_own_device_and_poses_without_waiting() {
     let scene = BoundScene::bind(
         rig(r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#),
         mesh.positions.clone(),
-    );
-    let mut engine = GpuEngine::new(&ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    )
+    .unwrap();
+    let mut engine = GpuEngine::new(&ctx, &scene).unwrap();
     engine.set_faces(&mesh.triangles).unwrap();
     drop(ctx); // the engine keeps its own handle
     let mut app = App { engine, device, queue, scene };
@@ -201,9 +202,9 @@ fn detection_calls_out_of_order_are_errors_that_say_what_to_do() {
     let Some(ctx) = gpu("detection_calls_out_of_order_are_errors_that_say_what_to_do") else { return };
     let mesh = shapes::tube(0.0, 3.0, 0.25, 40, 12);
     let json = r#"{"version":1,"samples_per_curve":64,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#;
-    let scene = BoundScene::bind(rig(json), mesh.positions.clone());
+    let scene = BoundScene::bind(rig(json), mesh.positions.clone()).unwrap();
     let detector = Detector::of_scene(&scene, &mesh.triangles);
-    let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    let mut engine = GpuEngine::new(ctx, &scene).unwrap();
     let usage = |r: Result<(), Error>, place: &str, says: &str| match r {
         Err(Error::Usage { place: p, message }) => {
             assert_eq!(p, place);
@@ -219,7 +220,7 @@ fn detection_calls_out_of_order_are_errors_that_say_what_to_do() {
     assert!(!engine.detection_prepared());
     // A detector of another rig's sampling.
     let other = rig(&json.replace("64", "128"));
-    let other_scene = BoundScene::bind(other, mesh.positions.clone());
+    let other_scene = BoundScene::bind(other, mesh.positions.clone()).unwrap();
     let wrong = Detector::of_scene(&other_scene, &mesh.triangles);
     engine.set_faces(&mesh.triangles).unwrap();
     usage(engine.prepare_detection(&wrong), "GpuEngine::prepare_detection", "curve segments");

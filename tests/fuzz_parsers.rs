@@ -70,7 +70,7 @@ fn mutated_rigs_never_panic() {
             match axdeform::pose::parse_rig(Path::new("fuzz.json"), &text) {
                 Ok(rig) => {
                     // A rig that parses must pose without panicking or producing NaN.
-                    let scene = axdeform::BoundScene::bind(rig.clone(), vec![glam::DVec3::new(1.0, 0.1, 0.0)]);
+                    let scene = axdeform::BoundScene::bind(rig.clone(), vec![glam::DVec3::new(1.0, 0.1, 0.0)]).unwrap();
                     let (_, tables) = scene.pose(&rig).unwrap();
                     prop_assert!(scene.deform_cpu(&tables).iter().all(|p| p.is_finite()));
                 }
@@ -160,7 +160,7 @@ fn reliability_rows_name_real_tests() {
     let root = env!("CARGO_MANIFEST_DIR");
     let table = std::fs::read_to_string(format!("{root}/RELIABILITY.md")).unwrap();
     let mut sources = String::new();
-    for dir in ["tests", "src/bind", "src/frames", "src/curve", "src/view"] {
+    for dir in ["tests", "src/bind", "src/frames", "src/curve", "src/view", "src/rig", "src/pose"] {
         for entry in std::fs::read_dir(format!("{root}/{dir}")).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "rs") {

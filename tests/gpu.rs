@@ -21,7 +21,7 @@ fn check_scene(what: &str, ctx: &axdeform::gpu::GpuContext, scene: &BoundScene, 
     let cpu = scene.deform_cpu(&tables);
     let engine = match max_chunk {
         Some(m) => GpuEngine::with_chunk_limit(ctx, rig, &scene.bindings, &scene.rest_positions, m),
-        None => GpuEngine::new(ctx, rig, &scene.bindings, &scene.rest_positions),
+        None => GpuEngine::from_parts(ctx, rig, &scene.bindings, &scene.rest_positions),
     }
     .unwrap();
     let posed = hierarchy::resolve(rig, &scene.rest_tables).unwrap();
@@ -41,7 +41,7 @@ fn gpu_matches_cpu_on_random_rigs() {
             json = json.replace("\"degree\":", "\"closed\":true,\"degree\":");
         }
         let r = rig(&json);
-        let scene = BoundScene::bind(r, mesh.positions.clone());
+        let scene = BoundScene::bind(r, mesh.positions.clone()).unwrap();
         check_scene(&format!("case {case}: {json}"), ctx, &scene, None);
     }
 }
@@ -104,7 +104,7 @@ fn gpu_matches_cpu_on_random_rigs_with_handles() {
             refused += 1;
             continue;
         }
-        let scene = BoundScene::bind(r, mesh.positions.clone());
+        let scene = BoundScene::bind(r, mesh.positions.clone()).unwrap();
         check_scene(&format!("case {case}: {json}"), ctx, &scene, None);
         checked += 1;
     }
@@ -144,7 +144,7 @@ fn gpu_matches_cpu_on_hierarchies_and_influence() {
         let mut pts = shapes::tube(0.0, 5.0, 0.3, 60, 12).positions;
         pts.extend(shapes::tube(0.5, 2.3, 0.25, 20, 10).positions.iter().map(|p| DVec3::new(2.5 + p.z, p.x, p.y)));
         pts.extend(shapes::tube(0.0, 1.0, 0.1, 10, 8).positions.iter().map(|p| DVec3::new(2.5 + p.x, 2.6 + p.y, p.z)));
-        let scene = BoundScene::bind(r, pts);
+        let scene = BoundScene::bind(r, pts).unwrap();
         check_scene(&format!("hierarchy case {case}"), ctx, &scene, None);
     }
 }
@@ -165,9 +165,9 @@ fn gpu_frames_table_matches_cpu_table() {
             json = json.replace("\"degree\":", "\"closed\":true,\"degree\":");
         }
         let r = rig(&json);
-        let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
+        let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]).unwrap();
         let (_, tables) = scene.pose(&r).unwrap();
-        let engine = GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+        let engine = GpuEngine::from_parts(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
         engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
         let samples = engine.read_samples().unwrap();
         let states = engine.read_states().unwrap();
@@ -211,7 +211,7 @@ fn chunked_dispatch_matches_cpu() {
     let json = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]],
         "pose":{"control_points":[[0,0,0],[1,0.8,0],[2,0,0.8],[3,-0.8,0],[4,0,0]]},
         "twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":300}]}}]}"#;
-    let scene = BoundScene::bind(rig(json), shapes::tube(0.0, 4.0, 0.3, 400, 64).positions);
+    let scene = BoundScene::bind(rig(json), shapes::tube(0.0, 4.0, 0.3, 400, 64).positions).unwrap();
     let engine = GpuEngine::with_chunk_limit(ctx, &scene.rig, &scene.bindings, &scene.rest_positions, 1000).unwrap();
     // 25,602 vertices in chunks of at most 1000, rounded down to whole 64-vertex workgroups
     // (so each chunk's part of the output buffers is 256-byte aligned): 26 of 960 and one of 642.
@@ -231,7 +231,7 @@ fn ten_million_vertices_in_chunks_match_cpu() {
         "frames":{"method":"rotation_minimizing"},
         "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":200},{"t":1,"degrees":90}]}}]}"#;
     let r = rig(json);
-    let scene = BoundScene::bind(r.clone(), Vec::new());
+    let scene = BoundScene::bind(r.clone(), Vec::new()).unwrap();
     let n = 10_000_000;
     let mut rng = Rng(10);
     let bindings: Vec<Binding> = (0..n)
@@ -241,7 +241,7 @@ fn ten_million_vertices_in_chunks_match_cpu() {
             Binding { curve: 0, t: rng.unit(), u: rad * a.cos(), v: rad * a.sin(), w: 0.0, weight: 1.0 }
         })
         .collect();
-    let engine = GpuEngine::new(ctx, &r, &bindings, &[]).unwrap();
+    let engine = GpuEngine::from_parts(ctx, &r, &bindings, &[]).unwrap();
     assert!(engine.chunk_count() >= 2, "10 M vertices must not fit one binding on this adapter");
     engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
     let gpu_out = engine.read_positions().unwrap();
@@ -288,8 +288,9 @@ fn lost_device_is_an_error_not_a_hang() {
     let scene = BoundScene::bind(
         rig(r#"{"version":1,"curves":[{"name":"c","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#),
         shapes::tube(0.0, 3.0, 0.2, 10, 8).positions,
-    );
-    let engine = GpuEngine::new(&ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    )
+    .unwrap();
+    let engine = GpuEngine::new(&ctx, &scene).unwrap();
     ctx.device.destroy();
     let clock = std::time::Instant::now();
     let r =
@@ -316,7 +317,7 @@ fn gpu_matches_cpu_on_every_method_interpolation_and_closure() {
                     "twist":{{"interpolation":"{interp}","keys":[{{"t":0.1,"degrees":-30}},{{"t":0.45,"degrees":200}},{{"t":0.8,"degrees":60}}]}},
                     "scale":{{"interpolation":"{interp}","keys":[{{"t":0.2,"value":1.2}},{{"t":0.7,"value":0.6}}]}}}}]}}"#
                 );
-                let scene = BoundScene::bind(rig(&json), mesh.positions.clone());
+                let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
                 check_scene(&format!("{method} {interp} closed={closed}"), ctx, &scene, None);
             }
         }
@@ -337,8 +338,8 @@ fn gpu_spans_match_their_cpu_twin() {
             json = json.replace("\"degree\":", "\"closed\":true,\"degree\":");
         }
         let r = rig(&json);
-        let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]);
-        let engine = GpuEngine::new(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+        let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]).unwrap();
+        let engine = GpuEngine::from_parts(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
         engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
         let samples = engine.read_samples().unwrap();
         let spans = engine.read_spans().unwrap();
@@ -420,8 +421,8 @@ fn keyed_intervals_follow_the_keys_across_poses() {
     };
     // Rings ~0.002 apart: several in every table interval (0.004 long).
     let mesh = shapes::tube(0.0, 4.0, 0.3, 2000, 8);
-    let first = BoundScene::bind(rig(&json(0.5)), mesh.positions.clone());
-    let engine = GpuEngine::new(ctx, &first.rig, &first.bindings, &first.rest_positions).unwrap();
+    let first = BoundScene::bind(rig(&json(0.5)), mesh.positions.clone()).unwrap();
+    let engine = GpuEngine::new(ctx, &first).unwrap();
     for at in [0.5, 0.31, 0.5] {
         let r = rig(&json(at));
         let scene = BoundScene { rig: r.clone(), ..first.clone_rest() };
@@ -441,7 +442,7 @@ fn memory_floor_pass_reads_every_binding_field() {
     let Some(ctx) = gpu("memory_floor_pass_reads_every_binding_field") else { return };
     let mut rng = Rng(4);
     let r = rig(&random_rig(&mut rng, 4.0));
-    let scene = BoundScene::bind(r.clone(), shapes::tube(-0.2, 4.2, 0.3, 40, 10).positions);
+    let scene = BoundScene::bind(r.clone(), shapes::tube(-0.2, 4.2, 0.3, 40, 10).positions).unwrap();
     let engine = GpuEngine::with_chunk_limit(ctx, &r, &scene.bindings, &scene.rest_positions, 150).unwrap();
     engine.run(|e| engine.encode_memory_floor(e)).unwrap();
     let out = engine.read_positions().unwrap();
@@ -482,8 +483,8 @@ fn quads_straddling_spans_are_placed_from_their_own_spans() {
     let mut positions = tube.clone();
     positions.extend(tube.iter().map(|p| *p + DVec3::new(0.0, 3.0, 0.0)));
 
-    let ordered = BoundScene::bind(r.clone(), positions.clone());
-    let engine = GpuEngine::new(ctx, &r, &ordered.bindings, &ordered.rest_positions).unwrap();
+    let ordered = BoundScene::bind(r.clone(), positions.clone()).unwrap();
+    let engine = GpuEngine::from_parts(ctx, &r, &ordered.bindings, &ordered.rest_positions).unwrap();
     let (one_span, stragglers) = engine.quad_layout()[0];
     assert!(one_span && stragglers >= 4, "one span a quad, with the straddling quads listed: {stragglers}");
     check_scene("ordered", ctx, &ordered, None);
@@ -492,8 +493,8 @@ fn quads_straddling_spans_are_placed_from_their_own_spans() {
     for i in (1..positions.len()).rev() {
         positions.swap(i, (rng.next_u64() % (i as u64 + 1)) as usize);
     }
-    let shuffled = BoundScene::bind(r.clone(), positions);
-    let engine = GpuEngine::new(ctx, &r, &shuffled.bindings, &shuffled.rest_positions).unwrap();
+    let shuffled = BoundScene::bind(r.clone(), positions).unwrap();
+    let engine = GpuEngine::from_parts(ctx, &r, &shuffled.bindings, &shuffled.rest_positions).unwrap();
     assert_eq!(engine.quad_layout(), vec![(false, 0)], "shuffled: the span-sharing build");
     check_scene("shuffled", ctx, &shuffled, None);
 }
@@ -538,8 +539,8 @@ fn compact_bindings_place_every_vertex_as_the_cpu_does() {
         ),
     ];
     for (what, positions, json) in cases {
-        let scene = BoundScene::bind(rig(&json), positions);
-        let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+        let scene = BoundScene::bind(rig(&json), positions).unwrap();
+        let engine = GpuEngine::new(ctx, &scene).unwrap();
         let layout = engine.compact_layout();
         assert!(layout.iter().all(|&(compact, _)| compact), "{what}: {layout:?}");
         let specials: usize = layout.iter().map(|l| l.1).sum();
@@ -551,8 +552,8 @@ fn compact_bindings_place_every_vertex_as_the_cpu_does() {
     two.append(&shapes::tube(0.0, 4.0, 0.3, 40, 12), |p| p + DVec3::new(0.0, 3.0, 0.0));
     let json = r#"{"version":1,"curves":[{"name":"a","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0]]},
         {"name":"b","control_points":[[0,3,0],[1,3,0],[2,3,0],[3,3,0],[4,3,0]],"pose":{"control_points":[[0,3,0],[1,3.5,0],[2,3,0.5],[3,3,0],[4,3,0]]}}]}"#;
-    let scene = BoundScene::bind(rig(json), two.positions);
-    let engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions).unwrap();
+    let scene = BoundScene::bind(rig(json), two.positions).unwrap();
+    let engine = GpuEngine::new(ctx, &scene).unwrap();
     assert_eq!(engine.compact_layout(), vec![(false, 0)]);
     check_scene("two curves", ctx, &scene, None);
 }

@@ -180,7 +180,7 @@ fn a_position_handle_moves_only_its_support_and_the_vertices_bound_there() {
     let (lo, hi) = (support[0], *support.last().unwrap());
     let (t_lo, t_hi) = (curve.knots[lo], curve.knots[hi + curve.degree + 1]);
     let mesh = shapes::tube(0.0, 6.0, 0.2, 120, 8);
-    let scene = BoundScene::bind(r.clone(), mesh.positions.clone());
+    let scene = BoundScene::bind(r.clone(), mesh.positions.clone()).unwrap();
     let (_, rest_pose) =
         scene.pose(&rig(&json.replace(r#","handles":[{"t":0.5,"position":[3,0.6,0.3]}]"#, ""))).unwrap();
     let (_, with_handle) = scene.pose(&scene.rig).unwrap();
@@ -544,7 +544,9 @@ fn animate_refuses_a_blend_no_curve_can_meet_before_writing_a_frame() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains("curves[0].handles[0].tangent (animation frame 5, time 0.500 s): curve `rod`: tangent must not be the zero vector"),
+        err.contains(
+            "curves[0].handles[0].tangent (animation frame 5, time 0.500 s): tangent must not be the zero vector"
+        ),
         "{err}"
     );
     let written = std::fs::read_dir(&out).map(|d| d.count()).unwrap_or(0);

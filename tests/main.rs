@@ -21,4 +21,5 @@ mod mesh_io;
 mod reach;
 mod reliability;
 mod rig_errors;
+mod rig_values;
 mod view;

@@ -69,7 +69,7 @@ fn check_cpu(case: &Case) {
 
 /// GPU positions of the scene posed by `r`.
 fn gpu_positions(ctx: &axdeform::gpu::GpuContext, scene: &BoundScene, r: &Rig) -> Vec<DVec3> {
-    let engine = GpuEngine::new(ctx, r, &scene.bindings, &scene.rest_positions).unwrap();
+    let engine = GpuEngine::from_parts(ctx, r, &scene.bindings, &scene.rest_positions).unwrap();
     let posed = hierarchy::resolve(r, &scene.rest_tables).unwrap();
     engine.pose(&posed).unwrap();
     engine.read_positions().unwrap().iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
@@ -79,7 +79,7 @@ fn gpu_positions(ctx: &axdeform::gpu::GpuContext, scene: &BoundScene, r: &Rig) -
 /// handles equals its pose without them to f32 rounding.
 fn check_gpu(ctx: &axdeform::gpu::GpuContext, case: &Case) {
     let cpu = cpu_positions(&case.scene, &case.with);
-    let engine = GpuEngine::new(ctx, &case.with, &case.scene.bindings, &case.scene.rest_positions).unwrap();
+    let engine = GpuEngine::from_parts(ctx, &case.with, &case.scene.bindings, &case.scene.rest_positions).unwrap();
     engine.pose(&hierarchy::resolve(&case.with, &case.scene.rest_tables).unwrap()).unwrap();
     let with = engine.read_positions().unwrap();
     assert_close(&case.what, &cpu, &with, 1e-5 * diagonal(&cpu));
@@ -143,7 +143,7 @@ fn open_cases(all: bool) -> Vec<Case> {
                     "HANDLES",
                     r#","handles":[{"t":0.5,"position":[2.1,0.8,0.4],"tangent":[1,0.5,0.2],"x":[0,0,1],"scale":1.5,"reach":[0.3,0.7]}]"#,
                 ));
-                let scene = BoundScene::bind(without.clone(), mesh.positions.clone());
+                let scene = BoundScene::bind(without.clone(), mesh.positions.clone()).unwrap();
                 out.push(Case {
                     what: format!("open {method} {interp} p={degree} {kind}"),
                     scene,
@@ -186,7 +186,7 @@ fn closed_cases() -> Vec<Case> {
                 reach.1
             );
             let with = rig(&base.replace("HANDLES", &handles));
-            let scene = BoundScene::bind(without.clone(), mesh.positions.clone());
+            let scene = BoundScene::bind(without.clone(), mesh.positions.clone()).unwrap();
             out.push(Case { what: format!("closed {method} t={t}"), scene, without, with, reach, curve: 0 });
         }
     }
@@ -211,7 +211,7 @@ fn child_case() -> Case {
         points_json(&arm_pose)
     );
     let without = rig(&base.replace("HANDLES", ""));
-    let scene0 = BoundScene::bind(without.clone(), Vec::new());
+    let scene0 = BoundScene::bind(without.clone(), Vec::new()).unwrap();
     let (_, tables) = scene0.pose(&without).unwrap();
     let at = tables[1].lcf_at(0.6);
     let handles = format!(
@@ -228,7 +228,7 @@ fn child_case() -> Case {
     for p in &mut mesh.positions {
         p.y += 1.5;
     }
-    let scene = BoundScene::bind(without.clone(), mesh.positions);
+    let scene = BoundScene::bind(without.clone(), mesh.positions).unwrap();
     Case { what: "child curve".into(), scene, without, with, reach: (0.4, 0.8), curve: 1 }
 }
 

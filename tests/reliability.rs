@@ -206,14 +206,14 @@ fn mismatched_engine_calls_are_errors_not_panics() {
     // With an influence zone the deform pass blends towards the rest positions: too few is refused.
     let zoned = crate::common::rig(&ROD.replace(r#""pose""#, r#""influence":{"r_min":0.1,"r_max":0.3},"pose""#));
     let mesh = shapes::tube(0.0, 3.0, 0.2, 24, 8);
-    let scene = axdeform::BoundScene::bind(zoned.clone(), mesh.positions.clone());
+    let scene = axdeform::BoundScene::bind(zoned.clone(), mesh.positions.clone()).unwrap();
     assert!(scene.bindings.iter().any(|b| b.weight < 1.0));
     let short = &scene.rest_positions[..10];
-    let e = axdeform::gpu::GpuEngine::new(ctx, &zoned, &scene.bindings, short).err().expect("refused");
+    let e = axdeform::gpu::GpuEngine::from_parts(ctx, &zoned, &scene.bindings, short).err().expect("refused");
     assert!(e.to_string().contains("10 rest positions for"), "{e}");
     let rig = crate::common::rig(ROD);
-    let scene = axdeform::BoundScene::bind(rig.clone(), mesh.positions.clone());
-    let engine = axdeform::gpu::GpuEngine::new(ctx, &rig, &scene.bindings, &scene.rest_positions).unwrap();
+    let scene = axdeform::BoundScene::bind(rig.clone(), mesh.positions.clone()).unwrap();
+    let engine = axdeform::gpu::GpuEngine::from_parts(ctx, &rig, &scene.bindings, &scene.rest_positions).unwrap();
     // A pose of another rig: more curves than the engine's bindings know, or another sample count.
     let two = crate::common::rig(
         &ROD.replace(r#"}]}"#, r#"},{"name":"b","control_points":[[0,1,0],[1,1,0],[2,1,0],[3,1,0]]}]}"#),

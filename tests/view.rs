@@ -507,7 +507,8 @@ fn the_fish_tail_drag_of_the_readme_leaves_the_head_where_it_was() {
     // The session holds the middle handle (t = 0.5) and drags the tail: every vertex bound
     // below the held neighbour's t stays, the tail moves.
     let rig = axdeform::pose::load_rig(&root.join("examples/fish/swim.json")).unwrap();
-    let scene = axdeform::BoundScene::bind(rig, axdeform::mesh::read_mesh(Path::new(&fish)).unwrap().positions);
+    let scene =
+        axdeform::BoundScene::bind(rig, axdeform::mesh::read_mesh(Path::new(&fish)).unwrap().positions).unwrap();
     let diagonal = axdeform::mesh::bbox_diagonal(&before);
     let (mut head, mut tail_moved) = (0, 0);
     for (i, b) in scene.bindings.iter().enumerate() {

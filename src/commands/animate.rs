@@ -63,7 +63,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
     let ctx = open_backend(args.backend, &mut notes)?;
     // Pictures need wgpu's render pipeline whatever the backend (as in `deform`).
     let picture = if args.png { Some(picture_context(ctx.as_ref())?) } else { None };
-    let base = BoundScene::bind(rig.clone(), rest.positions.clone());
+    let base = BoundScene::bind(rig.clone(), rest.positions.clone())?;
     // Every frame's pose is resolved (handles solved) before any frame is written: per curve, no
     // vertex, cheap. A blend between keyframes that cannot be built or met is an error naming
     // the place and the time, with nothing on disk.
@@ -144,7 +144,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         &mut notes,
         |ctx| {
             // Bindings are uploaded once; each frame uploads only its posed curves.
-            let engine = GpuEngine::new(ctx, &rig, &base.bindings, &base.rest_positions)?;
+            let engine = GpuEngine::from_parts(ctx, &rig, &base.bindings, &base.rest_positions)?;
             run(Some(&engine))
         },
         || run(None),
@@ -159,7 +159,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
 /// A pose error at one frame, named with the rig file, the place and the time.
 fn at_frame(args: &AnimateArgs, e: Error, i: usize, time: f64) -> Error {
     match e {
-        Error::Pose { place, message } => Error::Rig {
+        Error::Pose { place, message } | Error::Invalid { place, message } => Error::Rig {
             file: args.rig.clone(),
             place: format!("{place} (animation frame {i}, time {time:.3} s)"),
             message,

@@ -139,7 +139,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
     let mesh = shapes::tube(0.0, 5.0, 0.3, (vertices / segments).max(2), segments);
     let n = mesh.positions.len();
     let clock = Instant::now();
-    let scene = BoundScene::bind(rig(0), mesh.positions);
+    let scene = BoundScene::bind(rig(0), mesh.positions)?;
     let bind_ms = clock.elapsed().as_secs_f64() * 1e3;
     // Sections and face adjacency: once per rest state, like binding (not timed per pose).
     let detector = Detector::of_scene(&scene, &mesh.triangles);
@@ -222,7 +222,7 @@ fn bench_gpu(
     // Shader compilation is start-up, not upload.
     ctx.pipelines();
     let clock = Instant::now();
-    let mut engine = GpuEngine::new(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+    let mut engine = GpuEngine::new(ctx, scene)?;
     engine.set_faces(triangles)?;
     // Detection on: the deform pass writes the fold bits (timed as deform).
     engine.set_detection(true, &scene.rig);

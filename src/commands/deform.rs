@@ -49,7 +49,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     timings.insert("read".to_owned(), ms(clock));
 
     let clock = Instant::now();
-    let scene = BoundScene::bind(rig, rest.positions.clone());
+    let scene = BoundScene::bind(rig, rest.positions.clone())?;
     timings.insert("bind".to_owned(), ms(clock));
 
     let mut notes = Vec::new();

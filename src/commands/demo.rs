@@ -199,7 +199,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
     for s in scenes() {
         let clock = Instant::now();
         let rig = parse_rig(Path::new(&format!("<embedded scene {}>", s.name)), &s.rig_json)?;
-        let scene = BoundScene::bind(rig, s.mesh.positions.clone());
+        let scene = BoundScene::bind(rig, s.mesh.positions.clone())?;
         let detector = Detector::of_scene(&scene, &s.mesh.triangles);
         let mut timings = std::collections::BTreeMap::new();
         let mut notes = opening.clone();

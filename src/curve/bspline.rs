@@ -383,6 +383,26 @@ impl BSpline {
         Self { control_points, ..self.clone() }.with_taylor()
     }
 
+    /// Whether the fields (public, so an application can read them) still make a curve the
+    /// engine can evaluate: a degree in range, one knot more than points plus degree, finite
+    /// and non-decreasing knots over [0, 1], finite points, the per-span cache of the same
+    /// length, and on closed curves the first `degree` points repeated at the end.
+    #[must_use]
+    pub fn is_consistent(&self) -> bool {
+        let (p, n) = (self.degree, self.control_points.len());
+        let knots_ok = self.knots.len() == n + p + 1
+            && self.knots.iter().all(|k| k.is_finite())
+            && self.knots.windows(2).all(|w| w[0] <= w[1])
+            && self.knots.get(p) == Some(&0.0)
+            && self.knots.get(n) == Some(&1.0);
+        (1..=MAX_DEGREE).contains(&p)
+            && n > p
+            && knots_ok
+            && self.control_points.iter().all(|q| q.is_finite())
+            && self.taylor.len() == n - p
+            && (!self.closed || (0..p).all(|j| self.control_points[j] == self.control_points[n - p + j]))
+    }
+
     /// Where distinct control point `j` has a say: its basis support `[lo, hi]` in t. On a
     /// closed curve `lo` may be negative (the support crosses the seam: read it modulo 1), and
     /// `hi − lo ≥ 1` means every t.

@@ -131,7 +131,7 @@ mod tests {
     /// `thesis_flag` over every vertex of `mesh` posed by `rig_json` (thesis criterion).
     fn flags(mesh: &Mesh, rig_json: &str) -> Vec<bool> {
         let rig = crate::rig::parse_rig(std::path::Path::new("t.json"), rig_json).unwrap();
-        let scene = BoundScene::bind(rig, mesh.positions.clone());
+        let scene = BoundScene::bind(rig, mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
         let det = Detector::of_scene(&scene, &mesh.triangles);

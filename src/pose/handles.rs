@@ -26,7 +26,7 @@ use crate::curve::BSpline;
 use crate::curve::constrained::{Constraint, Group, Metric, grouped_change, minimal_norm_change};
 use crate::frames::{FrameTable, KeyCurve, Keys};
 use crate::limits::MAX_KEYS;
-use crate::rig::{EditSettings, Handle, Turn, reach_contains};
+use crate::rig::{EditSettings, Handle, Turn};
 
 /// Why a curve's handles cannot be met: which handle, which of its keys (`None`: the handle as
 /// a whole), and what is wrong. The rig parser turns it into a JSON path
@@ -57,65 +57,10 @@ impl HandleError {
 /// normal plane (`x` runs along the tangent).
 pub const X_ALONG_TANGENT: f64 = 1e-6;
 
-/// Checks what can be checked of handles without solving: t in range, finite numbers, non-zero
-/// directions, scale not negative.
+/// Checks what can be checked of handles without solving ([`crate::rig::handle::check`]):
+/// t in range, finite numbers, non-zero directions, scale not negative, reaches that hold t.
 pub fn check(handles: &[Handle], closed: bool) -> Result<(), HandleError> {
-    for (i, h) in handles.iter().enumerate() {
-        if !h.t.is_finite() || !(0.0..=1.0).contains(&h.t) {
-            return Err(HandleError::new(i, "t", format!("t = {} is outside [0, 1]", h.t)));
-        }
-        if closed && h.t >= 1.0 {
-            return Err(HandleError::new(i, "t", "on a closed curve t must be below 1 (t = 1 is t = 0)"));
-        }
-        if h.position.is_some_and(|p| !p.is_finite()) {
-            return Err(HandleError::new(i, "position", "position is not finite"));
-        }
-        if let Some(d) = h.tangent {
-            if !d.is_finite() {
-                return Err(HandleError::new(i, "tangent", "tangent is not finite"));
-            }
-            if d.length() < 1e-12 {
-                return Err(HandleError::new(i, "tangent", "tangent must not be the zero vector"));
-            }
-        }
-        match h.turn {
-            Some(Turn::X(x)) if !x.is_finite() => return Err(HandleError::new(i, "x", "x is not finite")),
-            Some(Turn::X(x)) if x.length() < 1e-12 => {
-                return Err(HandleError::new(i, "x", "x must not be the zero vector"));
-            }
-            Some(Turn::Twist(a)) if !a.is_finite() => {
-                return Err(HandleError::new(i, "twist_degrees", "twist_degrees is not finite"));
-            }
-            _ => {}
-        }
-        if let Some(s) = h.scale
-            && !(s.is_finite() && s >= 0.0)
-        {
-            return Err(HandleError::new(i, "scale", "scale must be finite and not negative"));
-        }
-        if let Some((a, b)) = h.reach {
-            let inside = |x: f64| x.is_finite() && (0.0..=1.0).contains(&x) && !(closed && x >= 1.0);
-            if !inside(a) || !inside(b) {
-                return Err(HandleError::new(
-                    i,
-                    "reach",
-                    format!("reach [{a}, {b}] must lie in [0, 1] ([0, 1) on a closed curve)"),
-                ));
-            }
-            if !reach_contains((a, b), h.t, closed) {
-                return Err(HandleError::new(
-                    i,
-                    "reach",
-                    if !closed && a > b {
-                        format!("reach [{a}, {b}] runs backwards (a must not exceed b; only closed curves wrap)")
-                    } else {
-                        format!("reach [{a}, {b}] does not contain the handle's t = {}", h.t)
-                    },
-                ));
-            }
-        }
-    }
-    Ok(())
+    crate::rig::check_handles(handles, closed).map_err(|(i, field, message)| HandleError::new(i, field, message))
 }
 
 /// Most distinct control points a curve is refined to so that every handle's reach holds

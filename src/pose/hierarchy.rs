@@ -87,6 +87,7 @@ pub fn rest_tables(rig: &Rig) -> Vec<FrameTable> {
 /// keys, plus the posed tables (parents' tables are needed to place children, so both come out
 /// together).
 pub fn pose(rig: &Rig, rest: &[FrameTable]) -> Result<(Vec<PosedCurve>, Vec<FrameTable>), Error> {
+    check_inputs(rig, rest)?;
     let (posed, tables) = walk(rig, rest, true).map_err(|e| e.into_error(rig))?;
     Ok((posed, tables.into_iter().map(|t| t.expect("every curve tabled")).collect()))
 }
@@ -95,11 +96,29 @@ pub fn pose(rig: &Rig, rest: &[FrameTable]) -> Result<(Vec<PosedCurve>, Vec<Fram
 /// CPU just for curves that have children (O(K) each), to place those children, and for curves
 /// with `x` handles (their keys are angles measured on the solved curve's frames).
 pub fn resolve(rig: &Rig, rest: &[FrameTable]) -> Result<Vec<PosedCurve>, Error> {
+    check_inputs(rig, rest)?;
     Ok(walk(rig, rest, false).map_err(|e| e.into_error(rig))?.0)
 }
 
-/// [`resolve`] with the failing curve and handle as data (the rig parser names the JSON path).
-pub fn resolve_handles(rig: &Rig, rest: &[FrameTable]) -> Result<Vec<PosedCurve>, PoseError> {
+/// The rig is valid ([`Rig::validate`]) and `rest` has a table for each of its curves.
+fn check_inputs(rig: &Rig, rest: &[FrameTable]) -> Result<(), Error> {
+    rig.validate()?;
+    if rest.len() != rig.curves.len() {
+        return Err(Error::Usage {
+            place: "pose::hierarchy".into(),
+            message: format!(
+                "{} rest tables for a rig of {} curves (pass the scene's rest_tables)",
+                rest.len(),
+                rig.curves.len()
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// [`resolve`] with the failing curve and handle as data (the rig parser names the JSON path);
+/// for rigs the parser has validated.
+pub(crate) fn resolve_handles(rig: &Rig, rest: &[FrameTable]) -> Result<Vec<PosedCurve>, PoseError> {
     Ok(walk(rig, rest, false)?.0)
 }
 

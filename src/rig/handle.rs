@@ -78,3 +78,65 @@ impl Handle {
 pub fn reach_contains((a, b): (f64, f64), t: f64, closed: bool) -> bool {
     if a <= b { a <= t && t <= b } else { closed && (t >= a || t <= b) }
 }
+
+fn bad(i: usize, field: &'static str, message: impl Into<String>) -> (usize, &'static str, String) {
+    (i, field, message.into())
+}
+
+/// Checks what can be checked of handles without solving: t in range, finite numbers, non-zero
+/// directions, scale not negative, reaches in range that hold t. The failing handle's index,
+/// field and why.
+pub fn check(handles: &[Handle], closed: bool) -> Result<(), (usize, &'static str, String)> {
+    for (i, h) in handles.iter().enumerate() {
+        if !h.t.is_finite() || !(0.0..=1.0).contains(&h.t) {
+            return Err(bad(i, "t", format!("t = {} is outside [0, 1]", h.t)));
+        }
+        if closed && h.t >= 1.0 {
+            return Err(bad(i, "t", "on a closed curve t must be below 1 (t = 1 is t = 0)"));
+        }
+        if h.position.is_some_and(|p| !p.is_finite()) {
+            return Err(bad(i, "position", "position is not finite"));
+        }
+        if let Some(d) = h.tangent {
+            if !d.is_finite() {
+                return Err(bad(i, "tangent", "tangent is not finite"));
+            }
+            if d.length() < 1e-12 {
+                return Err(bad(i, "tangent", "tangent must not be the zero vector"));
+            }
+        }
+        match h.turn {
+            Some(Turn::X(x)) if !x.is_finite() => return Err(bad(i, "x", "x is not finite")),
+            Some(Turn::X(x)) if x.length() < 1e-12 => {
+                return Err(bad(i, "x", "x must not be the zero vector"));
+            }
+            Some(Turn::Twist(a)) if !a.is_finite() => {
+                return Err(bad(i, "twist_degrees", "twist_degrees is not finite"));
+            }
+            _ => {}
+        }
+        if let Some(s) = h.scale
+            && !(s.is_finite() && s >= 0.0)
+        {
+            return Err(bad(i, "scale", "scale must be finite and not negative"));
+        }
+        if let Some((a, b)) = h.reach {
+            let inside = |x: f64| x.is_finite() && (0.0..=1.0).contains(&x) && !(closed && x >= 1.0);
+            if !inside(a) || !inside(b) {
+                return Err(bad(i, "reach", format!("reach [{a}, {b}] must lie in [0, 1] ([0, 1) on a closed curve)")));
+            }
+            if !reach_contains((a, b), h.t, closed) {
+                return Err(bad(
+                    i,
+                    "reach",
+                    if !closed && a > b {
+                        format!("reach [{a}, {b}] runs backwards (a must not exceed b; only closed curves wrap)")
+                    } else {
+                        format!("reach [{a}, {b}] does not contain the handle's t = {}", h.t)
+                    },
+                ));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,11 +1,15 @@
 //! The rig file, version 1 (DESIGN.md §3, a contract): curves, their poses, frames, keys,
 //! influence zones, hierarchy, detection settings and animation keyframes.
 
+mod builder;
 mod handle;
 pub mod json;
 mod parse;
+mod validate;
 
-pub use handle::{Handle, Turn, reach_contains};
+pub use builder::{CurveBuilder, RigBuilder};
+pub use handle::{Handle, Turn, check as check_handles, reach_contains};
+pub use validate::SAMPLES;
 
 use glam::DVec3;
 
@@ -296,17 +300,25 @@ impl CurvePoints {
 }
 
 impl Rig {
-    /// Curve indices ordered so every parent comes before its children (cycles are refused at load).
+    /// Curve indices ordered so every parent comes before its children. A rig with a parent
+    /// cycle or a parent index out of range ([`Rig::validate`] refuses both) gets the curves it
+    /// cannot place appended in index order, so this never loops.
     #[must_use]
     pub fn topological_order(&self) -> Vec<usize> {
-        let mut order = Vec::with_capacity(self.curves.len());
-        let mut placed = vec![false; self.curves.len()];
-        while order.len() < self.curves.len() {
+        let n = self.curves.len();
+        let mut order = Vec::with_capacity(n);
+        let mut placed = vec![false; n];
+        while order.len() < n {
+            let before = order.len();
             for (i, c) in self.curves.iter().enumerate() {
-                if !placed[i] && c.parent.is_none_or(|p| placed[p.curve]) {
+                if !placed[i] && c.parent.is_none_or(|p| placed.get(p.curve).copied().unwrap_or(false)) {
                     placed[i] = true;
                     order.push(i);
                 }
+            }
+            if order.len() == before {
+                order.extend((0..n).filter(|&i| !placed[i]));
+                break;
             }
         }
         order
@@ -318,6 +330,13 @@ impl Rig {
     /// a blend of valid poses that is itself no curve (every point in one place, say) is an
     /// error naming the curve and the keyframes, never a silently kept base pose.
     pub fn at_time(&self, time: f64) -> Result<Rig, crate::Error> {
+        self.validate()?;
+        if !time.is_finite() {
+            return Err(crate::Error::Usage {
+                place: "Rig::at_time".into(),
+                message: format!("time {time} is not finite"),
+            });
+        }
         let mut out = self.clone();
         let Some(anim) = &self.animation else { return Ok(out) };
         if anim.keyframes.is_empty() {

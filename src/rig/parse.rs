@@ -94,7 +94,14 @@ pub fn parse_rig(file: &Path, text: &str) -> Result<Rig, Error> {
         Some(a) => Some(parse_animation(a.node(), &curves)?),
         None => None,
     };
-    Ok(Rig { samples_per_curve, curves, detect, animation })
+    let rig = Rig { samples_per_curve, curves, detect, animation };
+    // Every rule once more on the value: what the checks above may not have caught, the
+    // rules a rig built in code must keep too.
+    rig.validate().map_err(|e| match e {
+        Error::Invalid { place, message } => Error::Rig { file: file.to_owned(), place, message },
+        other => other,
+    })?;
+    Ok(rig)
 }
 
 fn kind_name(kind: PointKind) -> &'static str {

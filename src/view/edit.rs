@@ -390,7 +390,7 @@ mod tests {
         )
         .unwrap();
         let mesh = crate::shapes::tube(0.0, 5.0, 0.2, 50, 8);
-        BoundScene::bind(rig, mesh.positions)
+        BoundScene::bind(rig, mesh.positions).unwrap()
     }
 
     #[test]
@@ -424,7 +424,7 @@ mod tests {
         let mut rig = s.rig.clone();
         rig.curves[0].twist.keys.clear();
         rig.curves[0].handles = vec![Handle::at(0.5).twist_degrees(300.0), Handle::at(0.6)];
-        let s2 = BoundScene::bind(rig, s.rest_positions.clone());
+        let s2 = BoundScene::bind(rig, s.rest_positions.clone()).unwrap();
         let e2 = Edit::new(&s2).unwrap();
         let held = e2.held(&s2, 0, 1);
         match held.curves[0].handles[1].turn {

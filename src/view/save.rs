@@ -102,7 +102,7 @@ mod tests {
 
     fn session() -> (Value, Rig, BoundScene, Edit) {
         let rig = crate::pose::parse_rig(Path::new("r.json"), RIG).unwrap();
-        let scene = BoundScene::bind(rig.clone(), crate::shapes::tube(0.0, 4.0, 0.2, 40, 8).positions);
+        let scene = BoundScene::bind(rig.clone(), crate::shapes::tube(0.0, 4.0, 0.2, 40, 8).positions).unwrap();
         let edit = Edit::new(&scene).unwrap();
         (serde_json::from_str(RIG).unwrap(), rig, scene, edit)
     }
@@ -127,8 +127,14 @@ mod tests {
     #[test]
     fn a_rig_that_would_not_load_is_not_saved() {
         let (original, opened, scene, mut edit) = session();
-        // A second handle: the keyframes still give one, so the file would not load.
-        edit.add(&scene, 0, 0.75).unwrap();
+        // A second handle while the keyframes still give one: the viewer refuses to add it (the
+        // rig would not load) and says why...
+        assert_eq!(edit.add(&scene, 0, 0.75), None);
+        assert!(edit.message.as_deref().is_some_and(|m| m.contains("keyframe")), "{:?}", edit.message);
+        // ...and a session state that got there anyway is not saved.
+        edit.checkpoint();
+        edit.rig.curves[0].handles.push(Handle::at(0.75));
+        edit.touch(0);
         let dir = std::env::temp_dir().join(format!("axdeform_save_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("saved.json");

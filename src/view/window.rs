@@ -154,7 +154,7 @@ impl Session {
                 });
             }
         }
-        let scene = BoundScene::bind(rig.clone(), mesh.positions.clone());
+        let scene = BoundScene::bind(rig.clone(), mesh.positions.clone())?;
         let edit = Edit::new(&scene)?;
         let mut lo = DVec3::splat(f64::INFINITY);
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
@@ -750,7 +750,7 @@ impl App {
         };
         surface.configure(&ctx.device, &config);
         let scene = &session.scene;
-        let mut engine = GpuEngine::new(&ctx, &scene.rig, &scene.bindings, &scene.rest_positions)?;
+        let mut engine = GpuEngine::new(&ctx, scene)?;
         // A mesh too large for the normals pass (one storage binding) is drawn flat-shaded.
         match engine.set_faces(&session.triangles) {
             Ok(()) | Err(Error::Usage { .. }) => {}

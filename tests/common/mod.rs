@@ -163,7 +163,7 @@ pub fn assert_close(what: &str, cpu: &[DVec3], gpu: &[[f32; 3]], tolerance: f64)
 /// Detection of `mesh` posed by `rig_json`, through the library on the CPU path: what a report
 /// of `deform --detect` must say, computed without the command line.
 pub fn library_detection(mesh: &axdeform::mesh::Mesh, rig_json: &str) -> axdeform::detect::Detection {
-    let scene = axdeform::BoundScene::bind(rig(rig_json), mesh.positions.clone());
+    let scene = axdeform::BoundScene::bind(rig(rig_json), mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
     axdeform::detect::Detector::of_scene(&scene, &mesh.triangles).detect_cpu(&scene.bindings, &tables, &positions)

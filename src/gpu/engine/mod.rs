@@ -208,13 +208,20 @@ pub fn max_chunk_vertices(limits: &wgpu::Limits) -> usize {
 }
 
 impl GpuEngine {
-    /// Uploads a bound scene: the bindings, and the rest positions (one a vertex; they may be left
-    /// out, `&[]`, when no binding has an influence weight below 1, since only those read them).
-    pub fn new(ctx: &GpuContext, rig: &Rig, bindings: &[Binding], rest: &[DVec3]) -> Result<Self, Error> {
+    /// Uploads a bound scene: its bindings and rest positions, sized for its rig.
+    pub fn new(ctx: &GpuContext, scene: &crate::scene::BoundScene) -> Result<Self, Error> {
+        Self::from_parts(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)
+    }
+
+    /// [`GpuEngine::new`] from a scene's parts: a rig (checked, [`Rig::validate`]), bindings made
+    /// for it, and the rest positions (one a vertex; they may be left out, `&[]`, when no binding
+    /// has an influence weight below 1, since only those read them).
+    pub fn from_parts(ctx: &GpuContext, rig: &Rig, bindings: &[Binding], rest: &[DVec3]) -> Result<Self, Error> {
         Self::with_chunk_limit(ctx, rig, bindings, rest, max_chunk_vertices(&ctx.limits))
     }
 
-    /// As [`GpuEngine::new`], with chunks of at most `max_chunk` vertices.
+    /// As [`GpuEngine::from_parts`], with chunks of at most `max_chunk` vertices (what the
+    /// adapter's storage-binding limit sets otherwise; tests choose small chunks).
     pub fn with_chunk_limit(
         ctx: &GpuContext,
         rig: &Rig,
@@ -225,6 +232,7 @@ impl GpuEngine {
         if bindings.len() > u32::MAX as usize {
             return Err(Error::Gpu(format!("{} vertices exceed the u32 index range", bindings.len())));
         }
+        rig.validate()?;
         let mismatch = |message: String| Error::Usage { place: "GpuEngine::new".into(), message };
         // Rest positions are read only where an influence weight blends towards them.
         if rest.len() < bindings.len() && bindings.iter().any(|b| b.weight < 1.0) {
