@@ -28,6 +28,11 @@ pub enum Error {
     /// A command-line argument is unusable (named in `place`).
     #[error("{place}: {message}")]
     Usage { place: String, message: String },
+    /// The job does not fit this GPU adapter (a binding past its storage limit, more keys than
+    /// the engine holds): the one engine error after which the CPU path is the answer
+    /// ([`crate::posing::run_with_fallback`] falls back on it; `place` names the call).
+    #[error("{place}: {message}")]
+    Unsupported { place: String, message: String },
     /// `--backend gpu` was asked for and no adapter exists.
     #[error("no GPU adapter: {0}")]
     NoAdapter(String),
@@ -50,7 +55,7 @@ impl Error {
         match self {
             Self::Rig { .. } | Self::Mesh { .. } | Self::Usage { .. } | Self::Pose { .. } | Self::Invalid { .. } => 2,
             Self::Io { .. } => 2,
-            Self::NoAdapter(_) | Self::NoWindow(_) => 3,
+            Self::NoAdapter(_) | Self::NoWindow(_) | Self::Unsupported { .. } => 3,
             Self::Gpu(_) | Self::NonFinite { .. } => 1,
         }
     }

@@ -31,8 +31,10 @@ pub enum Backend {
 }
 
 /// Runs `gpu` on `ctx` when there is one, else `cpu`. Under [`Backend::Auto`] a GPU failure
-/// (validation, out of memory, a lost device) is noted and `cpu` runs instead; under
-/// [`Backend::Gpu`] it is the answer. `cpu` must redo the whole job: what `gpu` did is dropped.
+/// (validation, out of memory, a lost device) or a job that does not fit the adapter
+/// ([`Error::Unsupported`]) is noted and `cpu` runs instead; under [`Backend::Gpu`] it is the
+/// answer. Every other error (bad input, a misuse of the engine, [`Error::Usage`]) is the answer
+/// on every backend: a mistake is never hidden as a fallback. `cpu` must redo the whole job: what `gpu` did is dropped.
 pub fn run_with_fallback<T>(
     backend: Backend,
     ctx: Option<&GpuContext>,
@@ -45,6 +47,9 @@ pub fn run_with_fallback<T>(
             Ok(v) => return Ok(v),
             Err(e @ Error::Gpu(_)) if backend == Backend::Auto => {
                 notes.push(format!("backend auto: GPU failed ({e}); using the CPU reference path"));
+            }
+            Err(e @ Error::Unsupported { .. }) if backend == Backend::Auto => {
+                notes.push(format!("backend auto: the job does not fit the GPU ({e}); using the CPU reference path"));
             }
             Err(e) => return Err(e),
         }
@@ -185,7 +190,7 @@ fn pose_gpu(
     // Normals on the GPU where the mesh fits one storage binding (else from the CPU, said).
     let gpu_normals = match engine.set_faces(triangles) {
         Ok(()) => true,
-        Err(e @ Error::Usage { .. }) => {
+        Err(e @ Error::Unsupported { .. }) => {
             notes.push(format!("{e}"));
             false
         }
@@ -261,7 +266,7 @@ fn pose_gpu(
 pub fn prepare_detection(engine: &mut GpuEngine, detector: &Detector) -> Result<Option<String>, Error> {
     match engine.prepare_detection(detector) {
         Ok(()) => Ok(None),
-        Err(e @ Error::Usage { .. }) => Ok(Some(e.to_string())),
+        Err(e @ Error::Unsupported { .. }) => Ok(Some(e.to_string())),
         Err(e) => Err(e),
     }
 }

@@ -230,3 +230,68 @@ fn detection_calls_out_of_order_are_errors_that_say_what_to_do() {
     engine.set_faces(&mesh.triangles).unwrap();
     assert!(!engine.detection_prepared());
 }
+
+#[test]
+fn the_engine_and_its_context_are_send_and_sync() {
+    // An app keeps them in shared state (an ECS resource) without a wrapper.
+    fn shared<T: Send + Sync>() {}
+    shared::<GpuEngine>();
+    shared::<axdeform::gpu::GpuContext>();
+    shared::<BoundScene>();
+}
+
+#[test]
+fn async_read_backs_see_what_was_submitted_before_them() {
+    let Some(ctx) = gpu("async_read_backs_see_what_was_submitted_before_them") else { return };
+    let mesh = shapes::tube(0.0, 3.0, 0.2, 30, 8);
+    let straight = rig(r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#);
+    let bent = rig(
+        r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],"pose":{"control_points":[[0,0,0],[1,1,0],[2,1,0],[3,0,0]]}}]}"#,
+    );
+    let scene = BoundScene::bind(straight.clone(), mesh.positions.clone()).unwrap();
+    let engine = GpuEngine::new(ctx, &scene).unwrap();
+    engine.pose(&hierarchy::resolve(&straight, &scene.rest_tables).unwrap()).unwrap();
+    let first = engine.read_positions().unwrap();
+    // The bent pose recorded into the app's encoder, not submitted: the read-back started now
+    // sees the pose submitted before it.
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    engine.encode_pose(&mut encoder, &hierarchy::resolve(&bent, &scene.rest_tables).unwrap()).unwrap();
+    let pending = engine.read_positions_async();
+    let seen = loop {
+        if let Some(v) = pending.poll() {
+            break v.unwrap();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    };
+    assert_eq!(seen, first, "an unsubmitted pose is not seen");
+    // Submitted, the next read-back sees it.
+    ctx.queue.submit([encoder.finish()]);
+    let pending = engine.read_positions_async();
+    let after = loop {
+        if let Some(v) = pending.poll() {
+            break v.unwrap();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    };
+    let (_, tables) = scene.pose(&bent).unwrap();
+    let cpu = scene.deform_cpu(&tables);
+    assert_close("submitted pose", &cpu, &after, 1e-5 * bbox_diagonal(&cpu));
+}
+
+#[test]
+fn only_what_does_not_fit_the_adapter_falls_back_a_misuse_is_an_error() {
+    use axdeform::Error;
+    use axdeform::posing::{Backend, run_with_fallback};
+    let Some(ctx) = gpu("only_what_does_not_fit_the_adapter_falls_back_a_misuse_is_an_error") else { return };
+    let unsupported = || Error::Unsupported { place: "GpuEngine::set_faces".into(), message: "too large".into() };
+    let usage = || Error::Usage { place: "GpuEngine::prepare_detection".into(), message: "no faces given".into() };
+    let mut notes = Vec::new();
+    let r = run_with_fallback(Backend::Auto, Some(ctx), &mut notes, |_| Err::<u32, _>(unsupported()), || Ok(7));
+    assert_eq!(r.unwrap(), 7);
+    assert!(notes[0].contains("does not fit the GPU"), "{notes:?}");
+    let r = run_with_fallback(Backend::Auto, Some(ctx), &mut notes, |_| Err::<u32, _>(usage()), || Ok(7));
+    assert!(matches!(r, Err(Error::Usage { .. })), "a misuse is the answer, not a fallback: {r:?}");
+    let r = run_with_fallback(Backend::Gpu, Some(ctx), &mut notes, |_| Err::<u32, _>(unsupported()), || Ok(7));
+    assert!(matches!(r, Err(Error::Unsupported { .. })), "--backend gpu gets the answer: {r:?}");
+    assert_eq!(unsupported().exit_code(), 3);
+}

@@ -407,7 +407,8 @@ fn one_set(
                 // The later handle is the one that meets a key already set.
                 (Some(a), Some(b)) => (a.max(b), format!("handles[{}]", a.min(b))),
                 (Some(h), None) | (None, Some(h)) => (h, format!("a {what} key of the curve")),
-                (None, None) => unreachable!("own keys are distinct (checked at load)"),
+                // Own keys are distinct in a valid rig (`Rig::validate`); named all the same.
+                (None, None) => (0, format!("the curve's own {what} keys (twice at one t)")),
             };
             return Err(HandleError::new(
                 handle,
@@ -417,7 +418,7 @@ fn one_set(
         }
     }
     if keys.len() > MAX_KEYS {
-        let handle = keys.iter().filter_map(|k| k.2).max().expect("only handles add keys past the limit");
+        let handle = keys.iter().filter_map(|k| k.2).max().unwrap_or(0);
         return Err(HandleError::new(
             handle,
             field(handle),

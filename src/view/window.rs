@@ -753,7 +753,7 @@ impl App {
         let mut engine = GpuEngine::new(&ctx, scene)?;
         // A mesh too large for the normals pass (one storage binding) is drawn flat-shaded.
         match engine.set_faces(&session.triangles) {
-            Ok(()) | Err(Error::Usage { .. }) => {}
+            Ok(()) | Err(Error::Unsupported { .. }) => {}
             Err(e) => return Err(e),
         }
         let vertex_count = scene.rest_positions.len();

@@ -93,6 +93,16 @@ impl GpuEngine {
         self.upload_segments(detector);
         self.overlap_enabled = detector.settings.global;
         let Some(normals) = &self.normals else {
+            let limit = self.ctx.limits.max_storage_buffer_binding_size;
+            if self.positions.size() > limit {
+                return Err(Error::Unsupported {
+                    place: place.into(),
+                    message: format!(
+                        "the positions ({} bytes) exceed one storage binding ({limit} bytes), so the face passes cannot run here: the overlap pass is prepared, the flags are finished on the CPU",
+                        self.positions.size()
+                    ),
+                });
+            }
             return Err(Error::Usage {
                 place: place.into(),
                 message: "no faces given (set_faces): the overlap pass is prepared, the face passes are not".into(),
@@ -113,7 +123,7 @@ impl GpuEngine {
         let largest =
             [mesh_bytes, heads_bytes, lists_bytes, pairs_bytes, boxes_bytes].into_iter().max().unwrap_or(0) as u64;
         if largest > limit {
-            return Err(Error::Usage {
+            return Err(Error::Unsupported {
                 place: place.into(),
                 message: format!(
                     "{f} faces need a {largest}-byte storage binding for the GPU face pass (the adapter allows {limit}): the flags are finished on the CPU"
@@ -360,8 +370,10 @@ impl GpuEngine {
         Ok(self.detection_of(fp, &flags, &region, &self.read_state(fp)?))
     }
 
-    /// Starts reading the detection of the pose last recorded back without waiting (flags,
-    /// region and counters); poll the returned [`PendingDetection`].
+    /// Starts reading the detection of the pose last submitted back without waiting (flags,
+    /// region and counters); poll the returned [`PendingDetection`]. Like
+    /// [`GpuEngine::read_positions_async`] the copy is submitted in a command buffer of its
+    /// own: passes the caller recorded but has not submitted are not seen.
     pub fn read_detection_async(&self) -> Result<PendingDetection, Error> {
         let fp = self.prepared("GpuEngine::read_detection_async")?;
         Ok(PendingDetection {

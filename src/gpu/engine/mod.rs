@@ -14,8 +14,8 @@
 //! 24 bytes each) are split into chunks with their own buffers and bind groups; each chunk is
 //! dispatched in two dimensions past 65,535 workgroups.
 
-use std::cell::{Cell, RefCell};
-use std::sync::OnceLock;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 use glam::DVec3;
 
@@ -98,7 +98,7 @@ struct Chunk {
     _compact: Option<wgpu::Buffer>,
     /// The listed deform pass over this chunk's vertices in intervals holding a key, and its
     /// stragglers (None: none).
-    listed: RefCell<Option<ListedPass>>,
+    listed: Slot<Option<ListedPass>>,
 }
 
 /// One chunk's listed deform pass (`wgsl/deform_listed.wgsl`): its vertex list and parameters.
@@ -143,15 +143,15 @@ pub struct GpuEngine {
     vertex_count: usize,
     headers: wgpu::Buffer,
     /// Control points and knots of the pose: grown when a pose has more than the last.
-    ctrl: RefCell<wgpu::Buffer>,
-    knots: RefCell<wgpu::Buffer>,
+    ctrl: Slot<wgpu::Buffer>,
+    knots: Slot<wgpu::Buffer>,
     samples: wgpu::Buffer,
     /// One `GpuSpan` per sample (the last of each curve unused): what the deform pass reads.
     spans: wgpu::Buffer,
     keys: wgpu::Buffer,
     states: wgpu::Buffer,
     /// The frames pass's bind group (rebuilt when a pose outgrows `ctrl` or `knots`).
-    frames_bg: RefCell<wgpu::BindGroup>,
+    frames_bg: Slot<wgpu::BindGroup>,
     frames_params: wgpu::Buffer,
     scan_bg: wgpu::BindGroup,
     spans_bg: wgpu::BindGroup,
@@ -168,10 +168,10 @@ pub struct GpuEngine {
     detect_layout: DetectLayout,
     /// The spans (curve·K + k) whose interval holds a key in the pose last uploaded, which the
     /// chunks' listed passes were built for (None: not built yet).
-    keyed_spans: RefCell<Option<Vec<u32>>>,
+    keyed_spans: Slot<Option<Vec<u32>>>,
     /// Whether a curve of the pose last uploaded carries its frames (Frenet,
     /// rotation-minimizing): picks the deform build.
-    carried: Cell<bool>,
+    carried: Flag,
     /// The memory-floor pass and its bind group per chunk, built on first use (benchmarks).
     floor: OnceLock<(Stage, Vec<wgpu::BindGroup>)>,
     /// Whether the overlap pass runs (the rig's global test, either criterion).
@@ -207,6 +207,46 @@ pub fn max_chunk_vertices(limits: &wgpu::Limits) -> usize {
     (by_size.min(by_dispatch) / WG_SIZE as usize) * WG_SIZE as usize
 }
 
+/// What a pose upload replaces behind `&self` (buffers that grow, the frames bind group, the
+/// listed passes): a lock, so that the engine is `Send + Sync` and lives in an app's shared
+/// state (an ECS resource) as it is. One pose at a time is uploaded; the lock is never
+/// contended in the engine's own use.
+#[derive(Debug)]
+pub(super) struct Slot<T>(RwLock<T>);
+
+impl<T> Slot<T> {
+    pub(super) fn new(value: T) -> Self {
+        Self(RwLock::new(value))
+    }
+
+    /// Reads the value (a poisoned lock, left by a panic elsewhere, still holds a whole value).
+    pub(super) fn borrow(&self) -> RwLockReadGuard<'_, T> {
+        self.0.read().unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    pub(super) fn borrow_mut(&self) -> RwLockWriteGuard<'_, T> {
+        self.0.write().unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+/// A flag a pose upload sets behind `&self`.
+#[derive(Debug)]
+pub(super) struct Flag(AtomicBool);
+
+impl Flag {
+    fn new(value: bool) -> Self {
+        Self(AtomicBool::new(value))
+    }
+
+    pub(super) fn get(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    pub(super) fn set(&self, value: bool) {
+        self.0.store(value, Ordering::Relaxed);
+    }
+}
+
 impl GpuEngine {
     /// Uploads a bound scene: its bindings and rest positions, sized for its rig.
     pub fn new(ctx: &GpuContext, scene: &crate::scene::BoundScene) -> Result<Self, Error> {
@@ -230,7 +270,10 @@ impl GpuEngine {
         max_chunk: usize,
     ) -> Result<Self, Error> {
         if bindings.len() > u32::MAX as usize {
-            return Err(Error::Gpu(format!("{} vertices exceed the u32 index range", bindings.len())));
+            return Err(Error::Unsupported {
+                place: "GpuEngine::new".into(),
+                message: format!("{} vertices exceed the u32 index range", bindings.len()),
+            });
         }
         rig.validate()?;
         let mismatch = |message: String| Error::Usage { place: "GpuEngine::new".into(), message };
@@ -433,7 +476,7 @@ impl GpuEngine {
                     build,
                     specials,
                     _compact: compact,
-                    listed: RefCell::new(None),
+                    listed: Slot::new(None),
                 });
                 start += len;
             }
@@ -443,13 +486,13 @@ impl GpuEngine {
                 samples_per_curve: k,
                 vertex_count: bindings.len(),
                 headers,
-                ctrl: RefCell::new(ctrl),
-                knots: RefCell::new(knots),
+                ctrl: Slot::new(ctrl),
+                knots: Slot::new(knots),
                 samples,
                 spans,
                 keys,
                 states,
-                frames_bg: RefCell::new(frames_bg),
+                frames_bg: Slot::new(frames_bg),
                 frames_params,
                 scan_bg,
                 spans_bg,
@@ -459,8 +502,8 @@ impl GpuEngine {
                 normals: None,
                 detect_data,
                 detect_layout: layout,
-                keyed_spans: RefCell::new(None),
-                carried: Cell::new(carried),
+                keyed_spans: Slot::new(None),
+                carried: Flag::new(carried),
                 floor: OnceLock::new(),
                 overlap_enabled: rig.detect.global,
                 face_pass: None,
@@ -513,7 +556,9 @@ impl GpuEngine {
     }
 
     /// For each chunk, whether it uses the one-span build of the deform pass, and its
-    /// stragglers (the vertices the listed pass places instead).
+    /// stragglers (the vertices the listed pass places instead). Not part of the API: a probe
+    /// for the crate's tests.
+    #[doc(hidden)]
     #[must_use]
     pub fn quad_layout(&self) -> Vec<(bool, usize)> {
         self.chunks.iter().map(|c| (c.stragglers.is_some(), c.stragglers.as_ref().map_or(0, Vec::len))).collect()

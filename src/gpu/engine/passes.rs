@@ -112,7 +112,9 @@ impl GpuEngine {
     }
 
     /// Records the memory-floor pass over every chunk (`wgsl/memory_floor.wgsl`): the deform
-    /// pass's reads and writes without its math, for benchmarks. Overwrites the positions.
+    /// pass's reads and writes without its math, for benchmarks. Overwrites the positions. Not
+    /// part of the API: a probe for the crate's benches.
+    #[doc(hidden)]
     pub fn encode_memory_floor(&self, encoder: &mut wgpu::CommandEncoder) {
         let (stage, groups) = self.floor.get_or_init(|| {
             let stage = Stage::new(

@@ -79,11 +79,17 @@ impl GpuEngine {
     /// buffer, submits it, and asks for the mapping. Poll the returned [`PendingRead`] (it polls
     /// the device without blocking) once a frame; it yields the positions, in mesh order, when the
     /// GPU has got there.
+    ///
+    /// **Ordering:** the copy goes in a command buffer of its own, submitted now, so it reads
+    /// what the queue has been given before this call: a pose recorded into the caller's encoder
+    /// ([`GpuEngine::encode_pose`]) that is not submitted yet is *not* seen — submit it first
+    /// (tested: `async_read_backs_see_what_was_submitted_before_them`).
     pub fn read_positions_async(&self) -> PendingRead<[f32; 3]> {
         self.read_async(&self.positions, self.vertex_count)
     }
 
-    /// [`GpuEngine::read_positions_async`] for the detect flags.
+    /// [`GpuEngine::read_positions_async`] for the detect flags (the same ordering: what was
+    /// submitted before the call).
     pub fn read_flags_async(&self) -> PendingRead<u32> {
         self.read_async(&self.flags, self.vertex_count)
     }
@@ -143,7 +149,9 @@ impl GpuEngine {
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
-    /// The posed LCF tables, `samples_per_curve` samples per curve.
+    /// The posed LCF tables, `samples_per_curve` samples per curve. Not part of the API: a
+    /// probe for the crate's tests.
+    #[doc(hidden)]
     pub fn read_samples(&self) -> Result<Vec<GpuSample>, Error> {
         let bytes = self
             .read_buffer(&self.samples, (self.curve_count * self.samples_per_curve * size_of::<GpuSample>()) as u64)?;

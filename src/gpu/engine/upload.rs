@@ -37,7 +37,7 @@ impl GpuEngine {
         let ctrl: usize = posed.iter().map(|c| c.spline.len()).sum();
         let knots: usize = posed.iter().map(|c| c.spline.knots.len()).sum();
         if (ctrl * 16) as u64 > self.ctrl.borrow().size() || (knots * 4) as u64 > self.knots.borrow().size() {
-            let grow = |label: &str, bytes: u64, old: &RefCell<wgpu::Buffer>| {
+            let grow = |label: &str, bytes: u64, old: &Slot<wgpu::Buffer>| {
                 if bytes > old.borrow().size() {
                     *old.borrow_mut() = zeroed(&self.ctx, label, bytes.next_multiple_of(256));
                 }
@@ -53,16 +53,18 @@ impl GpuEngine {
         self.carried.set(posed.iter().any(|c| c.settings.method != FrameMethod::NormalProjection));
         for (i, c) in posed.iter().enumerate() {
             if c.twist.keys.len() > MAX_KEYS || c.scale.keys.len() > MAX_KEYS {
-                return Err(Error::Gpu(format!("curve {i} has more than {MAX_KEYS} keys")));
+                return Err(Error::Unsupported {
+                    place: "GpuEngine::upload_pose".into(),
+                    message: format!("curve {i} has more than {MAX_KEYS} keys in a set"),
+                });
             }
         }
         let up = CurveUpload::new(posed, self.samples_per_curve);
         if up.keys.len() > self.curve_count * KEY_SLOTS {
-            return Err(Error::Gpu(format!(
-                "the pose's key records ({}) exceed the engine's {} a curve",
-                up.keys.len(),
-                KEY_SLOTS
-            )));
+            return Err(Error::Unsupported {
+                place: "GpuEngine::upload_pose".into(),
+                message: format!("the pose's key records ({}) exceed the engine's {KEY_SLOTS} a curve", up.keys.len()),
+            });
         }
         let q = &self.ctx.queue;
         q.write_buffer(&self.headers, 0, bytemuck::cast_slice(&up.headers));
@@ -92,7 +94,7 @@ impl GpuEngine {
         }
         let limit = self.ctx.limits.max_storage_buffer_binding_size;
         if self.positions.size() > limit {
-            return Err(Error::Usage {
+            return Err(Error::Unsupported {
                 place: "GpuEngine::set_faces".into(),
                 message: format!(
                     "{n} vertices' positions ({} bytes) exceed one storage binding ({limit} bytes): normals of this mesh come from the CPU",
