@@ -552,3 +552,58 @@ fn animate_refuses_a_blend_no_curve_can_meet_before_writing_a_frame() {
     let written = std::fs::read_dir(&out).map(|d| d.count()).unwrap_or(0);
     assert_eq!(written, 0, "no frame written");
 }
+
+#[test]
+fn nearly_dependent_handles_are_refused_above_a_condition_of_1e8_and_met_below() {
+    // Two positions at t and t + δ on one curve: their rows grow parallel as δ shrinks. With
+    // rows a, b normalized and c = a·b, the singular values are √(1 ± c), so the condition the
+    // solve must report is √((1 + c)/(1 − c)).
+    let pts: Vec<DVec3> = (0..5).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
+    let curve = BSpline::from_control_points(&pts, 3, false).unwrap();
+    let unit_row = |t: f64| {
+        let mut r = vec![0.0; 5];
+        for (j, w) in curve.basis_row(t, 0) {
+            r[j] = w;
+        }
+        let n = r.iter().map(|w| w * w).sum::<f64>().sqrt();
+        r.into_iter().map(|w| w / n).collect::<Vec<f64>>()
+    };
+    let (mut met, mut refused) = (0, 0);
+    for delta in [1e-2, 1e-4, 1e-6, 1e-8, 1e-10] {
+        let (a, b) = (unit_row(0.4), unit_row(0.4 + delta));
+        // √((1 + c)/(1 − c)) = |a + b| / |a − b| for unit rows, without the cancellation of 1 − c.
+        let norm = |f: &dyn Fn(f64, f64) -> f64| a.iter().zip(&b).map(|(x, y)| f(*x, *y).powi(2)).sum::<f64>().sqrt();
+        let expected = norm(&|x, y| x + y) / norm(&|x, y| x - y);
+        let json = format!(
+            r#"{{"version":1,"curves":[{{"name":"rod","control_points":{},"edit":{{"solve":"least_change"}},
+               "handles":[{{"t":0.4,"position":[1.6,0.3,0]}},{{"t":{},"position":[1.6,0.31,0]}}]}}]}}"#,
+            points_json(&pts),
+            0.4 + delta
+        );
+        match axdeform::pose::parse_rig(Path::new("near.json"), &json) {
+            Ok(r) => {
+                assert!(expected < 1e8 * 1.01, "δ = {delta}: condition {expected:.2e} was accepted");
+                let (posed, _) = posed(&r);
+                let s = &posed[0].spline;
+                assert!((s.position(0.4) - DVec3::new(1.6, 0.3, 0.0)).length() < 1e-9, "δ = {delta}");
+                assert!((s.position(0.4 + delta) - DVec3::new(1.6, 0.31, 0.0)).length() < 1e-9, "δ = {delta}");
+                met += 1;
+            }
+            Err(e) => {
+                let e = e.to_string();
+                assert!(expected > 1e8 * 0.99, "δ = {delta}: condition {expected:.2e} was refused: {e}");
+                assert!(e.contains("handles[0].position") && e.contains("handles[1].position"), "{e}");
+                let at = e.find("condition number ").unwrap() + 17;
+                let reported: f64 = e[at..].split([';', ')']).next().unwrap().parse().unwrap();
+                if expected.is_finite() && expected < 1e15 {
+                    assert!(
+                        (reported / expected - 1.0).abs() < 0.1,
+                        "δ = {delta}: reported {reported:.2e}, expected {expected:.2e}"
+                    );
+                }
+                refused += 1;
+            }
+        }
+    }
+    assert!(met >= 2 && refused >= 1, "{met} met, {refused} refused");
+}

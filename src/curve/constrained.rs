@@ -6,17 +6,20 @@
 //! ΔP = Aᵀ (A Aᵀ)⁻¹ (b − A·P)
 //! ```
 //!
-//! is the change of least Σ|ΔPⱼ|² with A·(P + ΔP) = b. The same A serves x, y and z, so the
-//! k × k Gram matrix A·Aᵀ (k constraints, a few dozen at most) is decomposed once. Each row is
-//! scaled to unit length first: that changes neither the constraint set nor its minimal-norm
-//! solution, and keeps derivative rows (weights ~ number of spans) from inflating the condition
-//! number that decides whether the constraints are independent.
+//! is the change of least Σ|ΔPⱼ|² with A·(P + ΔP) = b. It is computed without forming A·Aᵀ
+//! (which would square the condition number): Householder QR of the rows themselves,
+//! Aᵀ = Q·R, gives ΔP = Q·R⁻ᵀ·(b − A·P), one triangular solve and Q applied, for x, y and z at
+//! once. Each row is scaled to unit length first: that changes neither the constraint set nor
+//! its minimal-norm solution, and keeps derivative rows (weights ~ number of spans) from
+//! inflating the condition number that decides whether the constraints are independent — that
+//! of the scaled A, from R (power and inverse iteration), refused above [`MAX_CONDITION`].
 
 use glam::DVec3;
 
-/// Above this condition number of the (row-normalized) Gram matrix the constraints are treated
-/// as dependent (DESIGN.md §2: two positions at one t, more constraints than control points).
-pub const MAX_CONDITION: f64 = 1e12;
+/// Above this condition number of the (row-normalized) constraint rows A the constraints are
+/// treated as dependent (DESIGN.md §2: two positions at one t, more constraints than control
+/// points): the change would grow as its inverse allows, throwing the curve far for tiny gaps.
+pub const MAX_CONDITION: f64 = 1e8;
 
 /// One linear constraint `Σ weight·P[index] = target`.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,202 +28,221 @@ pub struct Constraint {
     pub target: DVec3,
 }
 
-/// The constraints do not determine a change: the Gram matrix is singular or nearly so.
+/// The constraints do not determine a change: the rows are dependent or nearly so.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dependent {
-    /// Condition number of the row-normalized Gram matrix (infinite when singular).
+    /// Condition number of the row-normalized rows (infinite when dependent).
     pub condition: f64,
     /// The constraints that take part in the dependence (indices into the list given), most
-    /// involved first: the entries of the weakest eigenvector above a tenth of its largest.
+    /// involved first: the entries of the weakest direction above a tenth of its largest.
     pub involved: Vec<usize>,
 }
 
 /// The constrained points P + ΔP (same length as `points`), or why no unique change exists.
 pub fn minimal_norm_change(points: &[DVec3], constraints: &[Constraint]) -> Result<Vec<DVec3>, Dependent> {
-    let k = constraints.len();
-    if k == 0 {
+    if constraints.is_empty() {
         return Ok(points.to_vec());
     }
-    // Normalized rows and targets.
-    let rows: Vec<(Vec<(usize, f64)>, DVec3)> = constraints
+    let m = points.len();
+    let rows: Vec<Vec<f64>> = constraints
         .iter()
         .map(|c| {
-            let norm = c.row.iter().map(|e| e.1 * e.1).sum::<f64>().sqrt();
-            let s = if norm > 0.0 { 1.0 / norm } else { 0.0 };
-            (c.row.iter().map(|&(j, w)| (j, w * s)).collect(), c.target * s)
+            let mut dense = vec![0.0; m];
+            for &(j, w) in &c.row {
+                dense[j] += w;
+            }
+            dense
         })
         .collect();
-    let mut gram = vec![vec![0.0; k]; k];
-    for a in 0..k {
-        for b in a..k {
-            let dot: f64 = rows[a].0.iter().map(|&(j, w)| w * weight_of(&rows[b].0, j)).sum();
-            gram[a][b] = dot;
-            gram[b][a] = dot;
-        }
-    }
-    let (values, vectors) = decompose(gram)?;
-    let mut out = points.to_vec();
-    // One solve, then one refinement step on the remaining residual: the constraints are met to
-    // rounding even when the Gram matrix is only moderately conditioned.
-    for _ in 0..2 {
-        let residual: Vec<DVec3> =
-            rows.iter().map(|(row, target)| *target - row.iter().map(|&(j, w)| out[j] * w).sum::<DVec3>()).collect();
-        let y = apply_inverse(&values, &vectors, &residual);
-        for (i, (row, _)) in rows.iter().enumerate() {
-            for &(j, w) in row {
-                out[j] += y[i] * w;
-            }
-        }
-    }
-    Ok(out)
+    let residual: Vec<DVec3> = constraints
+        .iter()
+        .zip(&rows)
+        .map(|(c, row)| c.target - row.iter().zip(points).map(|(w, p)| *p * *w).sum::<DVec3>())
+        .collect();
+    let change = minimal_norm_dense(&rows, &residual)?;
+    Ok(points.iter().zip(&change).map(|(p, d)| *p + *d).collect())
 }
 
-/// The least-norm y with B·y = d for dense rows B (what [`minimal_norm_change`] does for sparse
-/// ones, from y = 0): rows normalized, the Gram matrix decomposed, one refinement step.
+/// The least-norm y with B·y = d for dense rows B: rows normalized, Householder QR of Bᵀ, the
+/// condition of B checked, then y = Q·R⁻ᵀ·d with one refinement step on the residual.
 fn minimal_norm_dense(rows: &[Vec<f64>], targets: &[DVec3]) -> Result<Vec<DVec3>, Dependent> {
+    // Only the columns some row reaches can take part: the least-norm change leaves the others
+    // exactly where they are (the reflectors would otherwise leave rounding there).
+    let width = rows.first().map_or(0, Vec::len);
+    let used: Vec<usize> = (0..width).filter(|&j| rows.iter().any(|r| r[j] != 0.0)).collect();
+    if used.len() < width {
+        let compact: Vec<Vec<f64>> = rows.iter().map(|r| used.iter().map(|&j| r[j]).collect()).collect();
+        let y = minimal_norm_used(&compact, targets)?;
+        let mut out = vec![DVec3::ZERO; width];
+        for (&j, v) in used.iter().zip(y) {
+            out[j] = v;
+        }
+        return Ok(out);
+    }
+    minimal_norm_used(rows, targets)
+}
+
+/// [`minimal_norm_dense`] on rows that each column takes part in.
+fn minimal_norm_used(rows: &[Vec<f64>], targets: &[DVec3]) -> Result<Vec<DVec3>, Dependent> {
     let k = rows.len();
     let n = rows.first().map_or(0, Vec::len);
-    let scaled: Vec<(Vec<f64>, DVec3)> = rows
-        .iter()
-        .zip(targets)
-        .map(|(r, &t)| {
-            let norm = r.iter().map(|w| w * w).sum::<f64>().sqrt();
-            let s = if norm > 0.0 { 1.0 / norm } else { 0.0 };
-            (r.iter().map(|w| w * s).collect(), t * s)
-        })
-        .collect();
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let mut gram = vec![vec![0.0; k]; k];
-    for a in 0..k {
-        for b in a..k {
-            let d = dot(&scaled[a].0, &scaled[b].0);
-            gram[a][b] = d;
-            gram[b][a] = d;
-        }
+    let mut scaled: Vec<Vec<f64>> = Vec::with_capacity(k);
+    let mut d: Vec<DVec3> = Vec::with_capacity(k);
+    for (r, &t) in rows.iter().zip(targets) {
+        let norm = r.iter().map(|w| w * w).sum::<f64>().sqrt();
+        let s = if norm > 0.0 { 1.0 / norm } else { 0.0 };
+        scaled.push(r.iter().map(|w| w * s).collect());
+        d.push(t * s);
     }
-    // Dense Gram matrices come from the smooth solve, whose every row reaches every point: a
-    // Cholesky factor solves them in O(k³/6), with the condition estimated from the extreme
-    // eigenvalues (power and inverse iteration). Only a matrix near the refusal bound, or one the
-    // factor fails on, goes through the Jacobi decomposition, which decides and names the rows.
-    let solver = match cholesky_checked(&gram) {
-        Some(l) if estimated_condition(&gram, &l) < MAX_CONDITION * 1e-2 => GramSolver::Cholesky(l),
-        _ => {
-            let (values, vectors) = decompose(gram)?;
-            GramSolver::Eigen(values, vectors)
-        }
-    };
-    let mut out = vec![DVec3::ZERO; n];
+    if k > n {
+        // More constraints than unknowns: dependent whatever they are; the weakest direction is
+        // not needed to say so, but name them all.
+        return Err(Dependent { condition: f64::INFINITY, involved: (0..k).collect() });
+    }
+    let qr = Qr::of_rows(&scaled);
+    let (condition, weakest) = qr.condition();
+    if !condition.is_finite() || condition > MAX_CONDITION {
+        let top = weakest.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let mut involved: Vec<usize> = (0..k).filter(|&i| weakest[i].abs() >= 0.1 * top).collect();
+        involved.sort_by(|&a, &b| weakest[b].abs().total_cmp(&weakest[a].abs()));
+        return Err(Dependent { condition, involved });
+    }
+    let mut y = vec![DVec3::ZERO; n];
     for _ in 0..2 {
         let residual: Vec<DVec3> = scaled
             .iter()
-            .map(|(row, target)| *target - row.iter().zip(&out).map(|(w, p)| *p * *w).sum::<DVec3>())
+            .zip(&d)
+            .map(|(row, t)| *t - row.iter().zip(&y).map(|(w, p)| *p * *w).sum::<DVec3>())
             .collect();
-        let y = match &solver {
-            GramSolver::Cholesky(l) => backward(l, &forward_vec(l, &residual)),
-            GramSolver::Eigen(values, vectors) => apply_inverse(values, vectors, &residual),
-        };
-        for (i, (row, _)) in scaled.iter().enumerate() {
-            for (o, w) in out.iter_mut().zip(row) {
-                *o += y[i] * *w;
-            }
+        for (yi, step) in y.iter_mut().zip(qr.least_norm(&residual)) {
+            *yi += step;
         }
     }
-    Ok(out)
+    Ok(y)
 }
 
-/// How a dense Gram system is solved (see [`minimal_norm_dense`]).
-enum GramSolver {
-    Cholesky(Vec<Vec<f64>>),
-    Eigen(Vec<f64>, Vec<Vec<f64>>),
+/// Steps of power and inverse iteration for the condition estimate: each error shrinks by the
+/// ratio of the two largest (smallest) singular values squared a step; the estimate only has to
+/// tell a set of constraints from one near [`MAX_CONDITION`].
+const CONDITION_STEPS: usize = 24;
+
+/// Householder QR of Bᵀ (n × k, n ≥ k): reflectors below the diagonal, R on and above it.
+struct Qr {
+    /// Column i: the i-th reflector v (v[i..], unit-normalized) — stored as n × k, column-major.
+    v: Vec<Vec<f64>>,
+    /// R, k × k upper triangular.
+    r: Vec<Vec<f64>>,
 }
 
-/// The Cholesky factor of a symmetric matrix, or `None` where a pivot is not positive.
-fn cholesky_checked(q: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
-    let n = q.len();
-    let mut l = vec![vec![0.0; n]; n];
-    for i in 0..n {
-        for j in 0..=i {
-            let sum: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
-            if i == j {
-                let d = q[i][i] - sum;
-                if d.is_nan() || d <= 0.0 {
-                    return None;
-                }
-                l[i][j] = d.sqrt();
-            } else {
-                l[i][j] = (q[i][j] - sum) / l[j][j];
-            }
-        }
-    }
-    Some(l)
-}
-
-/// λmax/λmin of the SPD matrix `q` (factor `l`), from 40 steps of power and inverse iteration:
-/// close enough to tell a matrix far from the refusal bound.
-fn estimated_condition(q: &[Vec<f64>], l: &[Vec<f64>]) -> f64 {
-    let n = q.len();
-    let normalize = |v: &mut Vec<f64>| {
-        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        v.iter_mut().for_each(|x| *x /= norm.max(f64::MIN_POSITIVE));
-    };
-    let multiply =
-        |v: &[f64]| -> Vec<f64> { q.iter().map(|row| row.iter().zip(v).map(|(a, b)| a * b).sum()).collect() };
-    let rayleigh = |v: &[f64]| multiply(v).iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
-    let start: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * ((i * 7 + 3) % 11) as f64).collect();
-    let (mut high, mut low) = (start.clone(), start);
-    normalize(&mut high);
-    normalize(&mut low);
-    for _ in 0..40 {
-        high = multiply(&high);
-        normalize(&mut high);
-        let as_vec3: Vec<DVec3> = low.iter().map(|&x| DVec3::new(x, 0.0, 0.0)).collect();
-        low = backward(l, &forward_vec(l, &as_vec3)).iter().map(|v| v.x).collect();
-        normalize(&mut low);
-    }
-    rayleigh(&high) / rayleigh(&low).max(f64::MIN_POSITIVE)
-}
-
-/// L⁻¹·r for 3-vector right-hand sides.
-fn forward_vec(l: &[Vec<f64>], r: &[DVec3]) -> Vec<DVec3> {
-    let mut x = r.to_vec();
-    for i in 0..x.len() {
-        let sum: DVec3 = (0..i).map(|k| x[k] * l[i][k]).sum();
-        x[i] = (x[i] - sum) / l[i][i];
-    }
-    x
-}
-
-/// The eigen-decomposition of a (row-normalized) Gram matrix, or the dependence it shows:
-/// refused above [`MAX_CONDITION`], naming the rows of the weakest direction.
-fn decompose(gram: Vec<Vec<f64>>) -> Result<(Vec<f64>, Vec<Vec<f64>>), Dependent> {
-    let k = gram.len();
-    let (values, vectors) = symmetric_eigen(gram);
-    let (low, high) = values
-        .iter()
-        .enumerate()
-        .fold((0, 0), |(lo, hi), (i, v)| (if *v < values[lo] { i } else { lo }, if *v > values[hi] { i } else { hi }));
-    let condition = if values[low] > 0.0 { values[high] / values[low] } else { f64::INFINITY };
-    if !condition.is_finite() || condition > MAX_CONDITION {
-        let weakest: Vec<f64> = (0..k).map(|i| vectors[i][low].abs()).collect();
-        let top = weakest.iter().copied().fold(0.0, f64::max);
-        let mut involved: Vec<usize> = (0..k).filter(|&i| weakest[i] >= 0.1 * top).collect();
-        involved.sort_by(|&a, &b| weakest[b].total_cmp(&weakest[a]));
-        return Err(Dependent { condition, involved });
-    }
-    Ok((values, vectors))
-}
-
-/// (A Aᵀ)⁻¹ r = V Λ⁻¹ Vᵀ r.
-fn apply_inverse(values: &[f64], vectors: &[Vec<f64>], r: &[DVec3]) -> Vec<DVec3> {
-    let k = values.len();
-    let mut y = vec![DVec3::ZERO; k];
-    for e in 0..k {
-        let proj: DVec3 = (0..k).map(|i| r[i] * vectors[i][e]).sum::<DVec3>() / values[e];
+impl Qr {
+    fn of_rows(rows: &[Vec<f64>]) -> Self {
+        let k = rows.len();
+        let n = rows[0].len();
+        // Columns of Bᵀ are the rows of B.
+        let mut a: Vec<Vec<f64>> = rows.to_vec();
+        let mut v = vec![vec![0.0; n]; k];
+        let mut r = vec![vec![0.0; k]; k];
         for i in 0..k {
-            y[i] += proj * vectors[i][e];
+            let norm = a[i][i..].iter().map(|x| x * x).sum::<f64>().sqrt();
+            let alpha = if a[i][i] > 0.0 { -norm } else { norm };
+            let mut vi = vec![0.0; n];
+            vi[i..].copy_from_slice(&a[i][i..]);
+            vi[i] -= alpha;
+            let vnorm = vi[i..].iter().map(|x| x * x).sum::<f64>().sqrt();
+            if vnorm > 0.0 {
+                for x in &mut vi[i..] {
+                    *x /= vnorm;
+                }
+                for col in a.iter_mut().skip(i) {
+                    let dot: f64 = vi[i..].iter().zip(&col[i..]).map(|(p, q)| p * q).sum();
+                    for (c, p) in col[i..].iter_mut().zip(&vi[i..]) {
+                        *c -= 2.0 * dot * p;
+                    }
+                }
+            }
+            v[i] = vi;
+            for (j, col) in a.iter().enumerate().skip(i) {
+                r[i][j] = col[i];
+            }
         }
+        Self { v, r }
     }
-    y
+
+    /// Rᵀ·z = d (forward substitution), per coordinate.
+    fn solve_rt(&self, d: &[DVec3]) -> Vec<DVec3> {
+        let k = d.len();
+        let mut z = d.to_vec();
+        for i in 0..k {
+            let sum: DVec3 = (0..i).map(|j| z[j] * self.r[j][i]).sum();
+            z[i] = (z[i] - sum) / self.r[i][i];
+        }
+        z
+    }
+
+    /// The least-norm y with B·y = d: y = Q·[R⁻ᵀ·d; 0].
+    fn least_norm(&self, d: &[DVec3]) -> Vec<DVec3> {
+        let n = self.v.first().map_or(0, Vec::len);
+        let mut y = vec![DVec3::ZERO; n];
+        y[..d.len()].copy_from_slice(&self.solve_rt(d));
+        for vi in self.v.iter().rev() {
+            let dot: DVec3 = vi.iter().zip(&y).map(|(p, q)| *q * *p).sum();
+            for (yj, p) in y.iter_mut().zip(vi) {
+                *yj -= dot * (2.0 * p);
+            }
+        }
+        y
+    }
+
+    /// cond(B) = σmax/σmin of R (power iteration on RᵀR, inverse iteration through the two
+    /// triangular solves, [`CONDITION_STEPS`] steps each), and the weakest direction in constraint space (the
+    /// right singular vector of Rᵀ for σmin: which constraints depend on each other).
+    fn condition(&self) -> (f64, Vec<f64>) {
+        let k = self.r.len();
+        let r = &self.r;
+        if (0..k).any(|i| r[i][i] == 0.0 || !r[i][i].is_finite()) {
+            let weak: Vec<f64> = (0..k).map(|i| if r[i][i] == 0.0 { 1.0 } else { 0.0 }).collect();
+            return (f64::INFINITY, weak);
+        }
+        let normalize = |x: &mut Vec<f64>| {
+            let n = x.iter().map(|v| v * v).sum::<f64>().sqrt().max(f64::MIN_POSITIVE);
+            x.iter_mut().for_each(|v| *v /= n);
+            n
+        };
+        // Rᵀ·R·x and (Rᵀ·R)⁻¹·x.
+        let rx = |x: &[f64]| -> Vec<f64> { (0..k).map(|i| (i..k).map(|j| r[i][j] * x[j]).sum()).collect() };
+        let rtx = |x: &[f64]| -> Vec<f64> { (0..k).map(|j| (0..=j).map(|i| r[i][j] * x[i]).sum()).collect() };
+        let solve_r = |b: &[f64]| -> Vec<f64> {
+            let mut x = b.to_vec();
+            for i in (0..k).rev() {
+                let s: f64 = (i + 1..k).map(|j| r[i][j] * x[j]).sum();
+                x[i] = (x[i] - s) / r[i][i];
+            }
+            x
+        };
+        let solve_rt = |b: &[f64]| -> Vec<f64> {
+            let mut x = b.to_vec();
+            for i in 0..k {
+                let s: f64 = (0..i).map(|j| r[j][i] * x[j]).sum();
+                x[i] = (x[i] - s) / r[i][i];
+            }
+            x
+        };
+        let start: Vec<f64> = (0..k).map(|i| 1.0 + 0.37 * ((i * 7 + 3) % 11) as f64).collect();
+        let (mut hi, mut lo) = (start.clone(), start);
+        let (mut big, mut small) = (0.0, 0.0);
+        normalize(&mut hi);
+        normalize(&mut lo);
+        for _ in 0..CONDITION_STEPS {
+            hi = rtx(&rx(&hi));
+            big = normalize(&mut hi);
+            // (RᵀR)⁻¹ = R⁻¹·R⁻ᵀ, acting in the space R's rows live in (constraint space is
+            // that of Rᵀ's columns: A = Rᵀ·Qᵀ, so A·Aᵀ = Rᵀ·R).
+            lo = solve_r(&solve_rt(&lo));
+            small = normalize(&mut lo);
+        }
+        // big ≈ σmax², small ≈ 1/σmin².
+        ((big * small).sqrt(), lo)
+    }
 }
 
 /// How a change ΔP of the control points is measured when it is made as small as possible
@@ -355,7 +377,19 @@ fn restrict(q: &[Vec<f64>], keep: &[usize]) -> Vec<Vec<f64>> {
 /// Lower-triangular L with L·Lᵀ = q, for the smooth metric I + λ·DᵀD (λ ≥ 0 finite: every
 /// eigenvalue is at least 1, so every pivot is positive).
 fn cholesky(q: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    cholesky_checked(q).expect("I + λ·DᵀD is positive definite")
+    let n = q.len();
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let sum: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                l[i][j] = (q[i][i] - sum).max(f64::MIN_POSITIVE).sqrt();
+            } else {
+                l[i][j] = (q[i][j] - sum) / l[j][j];
+            }
+        }
+    }
+    l
 }
 
 /// L⁻¹·b.
@@ -379,74 +413,12 @@ fn backward(l: &[Vec<f64>], y: &[DVec3]) -> Vec<DVec3> {
     x
 }
 
-fn weight_of(row: &[(usize, f64)], index: usize) -> f64 {
-    row.iter().find(|e| e.0 == index).map_or(0.0, |e| e.1)
-}
-
-/// Eigenvalues and eigenvectors (columns: `vectors[i][e]` is component i of vector e) of a
-/// symmetric matrix by cyclic Jacobi rotations: plain, accurate to rounding relative to the
-/// largest eigenvalue, and fast at the sizes handles give (k ≤ a few dozen).
-fn symmetric_eigen(mut a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let n = a.len();
-    let mut v: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect()).collect();
-    for _sweep in 0..64 {
-        let off: f64 = (0..n)
-            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-            .map(|(i, j)| a[i][j] * a[i][j])
-            .sum();
-        let diag: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum();
-        if off <= 1e-32 * diag || off == 0.0 {
-            break;
-        }
-        for p in 0..n {
-            for q in p + 1..n {
-                // An entry at rounding level of its diagonal is done (else dense matrices, whose
-                // rounding never reaches zero, would sweep to the limit).
-                if a[p][q].abs() <= 1e-15 * (a[p][p] * a[q][q]).abs().sqrt() {
-                    a[p][q] = 0.0;
-                    a[q][p] = 0.0;
-                    continue;
-                }
-                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let sign = if theta >= 0.0 { 1.0 } else { -1.0 };
-                let t = sign / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..n {
-                    let (akp, akq) = (a[k][p], a[k][q]);
-                    a[k][p] = c * akp - s * akq;
-                    a[k][q] = s * akp + c * akq;
-                }
-                for k in 0..n {
-                    let (apk, aqk) = (a[p][k], a[q][k]);
-                    a[p][k] = c * apk - s * aqk;
-                    a[q][k] = s * apk + c * aqk;
-                }
-                for k in 0..n {
-                    let (vkp, vkq) = (v[k][p], v[k][q]);
-                    v[k][p] = c * vkp - s * vkq;
-                    v[k][q] = s * vkp + c * vkq;
-                }
-            }
-        }
-    }
-    ((0..n).map(|i| a[i][i]).collect(), v)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn apply(points: &[DVec3], c: &Constraint) -> DVec3 {
         c.row.iter().map(|&(j, w)| points[j] * w).sum()
-    }
-
-    #[test]
-    fn jacobi_diagonalizes_a_known_matrix() {
-        // [[2,1],[1,2]] has eigenvalues 1 and 3.
-        let (mut values, _) = symmetric_eigen(vec![vec![2.0, 1.0], vec![1.0, 2.0]]);
-        values.sort_by(f64::total_cmp);
-        assert!((values[0] - 1.0).abs() < 1e-15 && (values[1] - 3.0).abs() < 1e-15, "{values:?}");
     }
 
     #[test]
