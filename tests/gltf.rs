@@ -148,10 +148,10 @@ fn bad_gltf_is_one_line_naming_the_place_and_nothing_is_written() {
             "bad.gltf",
             good.replace(
                 r#""componentType":5126,"count":3,"type":"VEC3""#,
-                r#""componentType":5121,"count":3,"type":"VEC3""#,
+                r#""componentType":5125,"count":3,"type":"VEC3""#,
             )
             .into_bytes(),
-            "meshes[0].primitives[0].attributes.POSITION: positions must be float VEC3",
+            "meshes[0].primitives[0].attributes.POSITION: positions must be VEC3 of floats or (KHR_mesh_quantization) 8/16-bit integers",
         ),
     ];
     for (case, name, bytes, want) in cases {
@@ -215,6 +215,17 @@ fn glb_json(bytes: &[u8]) -> serde_json::Value {
     serde_json::from_slice(&bytes[20..20 + len]).unwrap()
 }
 
+/// A float VEC3 accessor of a GLB (tightly packed, in its binary chunk).
+fn glb_vec3s(bytes: &[u8], json: &serde_json::Value, accessor: usize) -> Vec<DVec3> {
+    let a = &json["accessors"][accessor];
+    assert_eq!((a["componentType"].as_u64(), a["type"].as_str()), (Some(5126), Some("VEC3")));
+    let view = &json["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+    let bin = 20 + u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize + 8;
+    let at = bin + view["byteOffset"].as_u64().unwrap() as usize;
+    let f = |k: usize| f64::from(f32::from_le_bytes(bytes[at + 4 * k..at + 4 * k + 4].try_into().unwrap()));
+    (0..a["count"].as_u64().unwrap() as usize).map(|i| DVec3::new(f(3 * i), f(3 * i + 1), f(3 * i + 2))).collect()
+}
+
 /// Validates a file with the Khronos validator when it is installed (see
 /// `written_glb_passes_the_khronos_validator`): Some((errors, warnings)), or None when skipped.
 fn validate(path: &Path) -> Option<(u64, u64)> {
@@ -275,25 +286,245 @@ fn animate_glb_bakes_one_morph_target_per_kept_frame() {
     let rest = mesh::read_mesh(&fish.join("fish.obj")).unwrap();
     let base = mesh::read_mesh(&path).unwrap();
     close(&base.positions, &rest.positions, "base = rest");
-    let floats = |accessor: usize| -> Vec<DVec3> {
-        let a = &json["accessors"][accessor];
-        let view = &json["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
-        let bin = 20 + u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize + 8;
-        let at = bin + view["byteOffset"].as_u64().unwrap() as usize;
-        (0..a["count"].as_u64().unwrap() as usize)
-            .map(|i| {
-                let f = |c: usize| {
-                    f32::from_le_bytes(bytes[at + 12 * i + 4 * c..at + 12 * i + 4 * c + 4].try_into().unwrap())
-                };
-                DVec3::new(f(0).into(), f(1).into(), f(2).into())
-            })
-            .collect()
-    };
+    let floats = |accessor: usize| glb_vec3s(&bytes, &json, accessor);
     for k in [0usize, 5, 12] {
         let delta = floats(primitive["targets"][k]["POSITION"].as_u64().unwrap() as usize);
         let frame = mesh::read_mesh(&out.join(format!("frame_{:04}.ply", 2 * k))).unwrap();
         let posed: Vec<DVec3> = base.positions.iter().zip(&delta).map(|(b, d)| *b + *d).collect();
         close(&posed, &frame.positions, &format!("target {k} = frame {}", 2 * k));
+    }
+    if let Some(result) = validate(&path) {
+        assert_eq!(result, (0, 0), "the validator's errors and warnings on animation.glb");
+    }
+}
+
+/// A textured, mirrored, quantized model the tests build themselves: two cubes drawn from one
+/// mesh of 24 vertices (4 a face: the vertices split at the UV seams, as glTF exporters write
+/// them) with `KHR_mesh_quantization` positions (normalized i16, required), `TEXCOORD_0`, a
+/// material with an embedded PNG texture; node `left` at x = −1.5, node `right (mirrored)` at
+/// x = +1.5 with scale (−0.5, 0.5, 0.5), both children of node `pair`.
+fn textured_pair() -> String {
+    // Faces as (axis, sign): corners counter-clockwise seen from outside.
+    let mut positions: Vec<[i16; 3]> = Vec::new();
+    let mut uvs: Vec<[f32; 2]> = Vec::new();
+    let mut indices: Vec<u16> = Vec::new();
+    for axis in 0..3 {
+        for sign in [1i16, -1] {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let base = positions.len() as u16;
+            let corners = [(-1i16, -1i16), (1, -1), (1, 1), (-1, 1)];
+            for (cu, cv) in corners {
+                let mut p = [0i16; 3];
+                p[axis] = sign * 32767;
+                p[u] = cu * 32767;
+                p[v] = cv * sign * 32767;
+                positions.push(p);
+                uvs.push([(cu + 1) as f32 / 2.0, (cv + 1) as f32 / 2.0]);
+            }
+            indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+    }
+    let mut bytes: Vec<u8> = positions.iter().flat_map(|p| [p[0], p[1], p[2], 0]).flat_map(i16::to_le_bytes).collect();
+    let uv_at = bytes.len();
+    bytes.extend(uvs.iter().flatten().flat_map(|f| f.to_le_bytes()));
+    let index_at = bytes.len();
+    bytes.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    while !bytes.len().is_multiple_of(4) {
+        bytes.push(0);
+    }
+    let mut png = Vec::new();
+    axdeform::render::encode_png(&mut png, 2, 2, &[200, 40, 40, 255].repeat(4)).unwrap();
+    let b64 = |b: &[u8]| base64::engine::general_purpose::STANDARD.encode(b);
+    format!(
+        r#"{{"asset":{{"version":"2.0","generator":"axdeform tests"}},
+  "extensionsUsed":["KHR_mesh_quantization"],"extensionsRequired":["KHR_mesh_quantization"],
+  "buffers":[{{"byteLength":{len},"uri":"data:application/octet-stream;base64,{data}"}}],
+  "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":{uv_at},"byteStride":8,"target":34962}},
+                 {{"buffer":0,"byteOffset":{uv_at},"byteLength":{uv_len},"target":34962}},
+                 {{"buffer":0,"byteOffset":{index_at},"byteLength":{index_len},"target":34963}}],
+  "accessors":[{{"bufferView":0,"componentType":5122,"normalized":true,"count":24,"type":"VEC3","min":[-32767,-32767,-32767],"max":[32767,32767,32767]}},
+               {{"bufferView":1,"componentType":5126,"count":24,"type":"VEC2"}},
+               {{"bufferView":2,"componentType":5123,"count":36,"type":"SCALAR"}}],
+  "images":[{{"uri":"data:image/png;base64,{png}"}}],
+  "samplers":[{{}}],"textures":[{{"source":0,"sampler":0}}],
+  "materials":[{{"name":"painted","pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}}}}],
+  "meshes":[{{"name":"cube","primitives":[{{"attributes":{{"POSITION":0,"TEXCOORD_0":1}},"indices":2,"material":0}}]}}],
+  "nodes":[{{"name":"pair","children":[1,2]}},
+           {{"name":"left","mesh":0,"translation":[-1.5,0,0],"scale":[0.5,0.5,0.5]}},
+           {{"name":"right (mirrored)","mesh":0,"translation":[1.5,0,0],"scale":[-0.5,0.5,0.5]}}],
+  "scenes":[{{"nodes":[0]}}],"scene":0}}"#,
+        len = bytes.len(),
+        data = b64(&bytes),
+        uv_len = index_at - uv_at,
+        index_len = indices.len() * 2,
+        png = b64(&png),
+    )
+}
+
+/// Signed volume enclosed by `triangles` (positive: faces wound counter-clockwise seen from
+/// outside).
+fn signed_volume(m: &Mesh, triangles: &[[u32; 3]]) -> f64 {
+    triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum()
+}
+
+#[test]
+fn quantized_mirrored_and_sparse_gltf_reads_right_and_its_seams_weld_closed() {
+    let m = parse(&textured_pair()).unwrap();
+    assert_eq!(m.positions.len(), 48);
+    // Dequantized (±1 · 0.5) and placed: the left cube spans x ∈ [−2, −1], the right [1, 2].
+    for (i, p) in m.positions.iter().enumerate() {
+        let centre = if i < 24 { -1.5 } else { 1.5 };
+        assert!(((p.x - centre).abs() - 0.5).abs() < 1e-4 || ((p.y.abs() - 0.5).abs() < 1e-4), "{i}: {p}");
+        assert!(p.y.abs() <= 0.5 + 1e-4 && p.z.abs() <= 0.5 + 1e-4 && (p.x - centre).abs() <= 0.5 + 1e-4);
+    }
+    // The mirrored cube's faces still face out: its winding was flipped with its transform.
+    let (left, right) = m.triangles.split_at(12);
+    assert!((signed_volume(&m, left) - 1.0).abs() < 1e-3, "{}", signed_volume(&m, left));
+    assert!((signed_volume(&m, right) - 1.0).abs() < 1e-3, "{}", signed_volume(&m, right));
+    // Split at every seam, the mesh is not closed as given; welded by position for topology, it is.
+    assert!(!axdeform::detect::oracle::is_closed(&m.triangles));
+    let first = mesh::weld_by_position(&m.positions);
+    let welded: Vec<[u32; 3]> = m.triangles.iter().map(|t| t.map(|v| first[v as usize])).collect();
+    assert!(axdeform::detect::oracle::is_closed(&welded));
+    // ...and detection welds it itself, so its inside test runs on glTF models.
+    let r = crate::common::rig(
+        r#"{"version":1,"curves":[{"name":"c","control_points":[[-2.5,0,0],[-1,0,0],[1,0,0],[2.5,0,0]]}]}"#,
+    );
+    let scene = axdeform::BoundScene::bind(r, m.positions.clone()).unwrap();
+    assert!(axdeform::detect::Detector::of_scene(&scene, &m.triangles).is_closed());
+    // A sparse accessor: the triangle's third vertex substituted to (0, 2, 0).
+    let sparse = gltf_json(
+        &[TRI_FLOATS.as_slice(), &[0.0, 2.0, 0.0]].concat(),
+        &[0, 1, 2, 2],
+        r#""bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},{"buffer":0,"byteOffset":48,"byteLength":12},
+            {"buffer":0,"byteOffset":36,"byteLength":12},{"buffer":0,"byteOffset":60,"byteLength":4}],
+          "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,2,0],
+              "sparse":{"count":1,"indices":{"bufferView":3,"componentType":5125},"values":{"bufferView":2}}},
+            {"bufferView":1,"componentType":5125,"count":3,"type":"SCALAR"}],
+          "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],"nodes":[{"mesh":0}]"#,
+    );
+    let t = parse(&sparse).unwrap();
+    close(&t.positions, &[DVec3::ZERO, DVec3::X, DVec3::new(0.0, 2.0, 0.0)], "sparse substitution");
+}
+
+#[test]
+fn a_gltf_deformed_to_glb_keeps_its_document_and_passes_the_validator() {
+    let dir = scratch("gltf_keeps");
+    std::fs::write(dir.join("pair.gltf"), textured_pair()).unwrap();
+    std::fs::write(
+        dir.join("rig.json"),
+        r#"{"version":1,"curves":[{"name":"c","control_points":[[-2.5,0,0],[-1,0,0],[1,0,0],[2.5,0,0]],
+            "pose":{"control_points":[[-2.5,0,0],[-1,0.6,0],[1,0.6,0],[2.5,0,0]]},"twist":{"keys":[{"t":0,"degrees":0},{"t":1,"degrees":40}]}}]}"#,
+    )
+    .unwrap();
+    let (code, err) =
+        crate::cli::deform_cpu(&dir.join("pair.gltf"), &dir.join("rig.json"), &dir.join("out.glb"), &["--detect"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, err) = crate::cli::deform_cpu(&dir.join("pair.gltf"), &dir.join("rig.json"), &dir.join("out.ply"), &[]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(dir.join("out.glb")).unwrap();
+    let doc = glb_json(&bytes);
+    let input: serde_json::Value = serde_json::from_str(&textured_pair()).unwrap();
+    // Names, hierarchy, materials, textures, samplers, extensions: as given.
+    for key in ["materials", "textures", "samplers", "scenes", "scene", "extensionsUsed", "extensionsRequired", "asset"]
+    {
+        assert_eq!(doc[key], input[key], "{key}");
+    }
+    let names =
+        |d: &serde_json::Value| d["nodes"].as_array().unwrap().iter().map(|n| n["name"].clone()).collect::<Vec<_>>();
+    assert_eq!(names(&doc), names(&input));
+    assert_eq!(doc["nodes"][0]["children"], input["nodes"][0]["children"]);
+    // The mesh drawn twice is written once per node, each primitive keeping its UVs, indices
+    // and material, with posed float positions (bounded), normals and colours.
+    let meshes = doc["meshes"].as_array().unwrap();
+    assert_eq!(meshes.len(), 2);
+    assert_ne!(doc["nodes"][1]["mesh"], doc["nodes"][2]["mesh"]);
+    for mesh in meshes {
+        assert_eq!(mesh["name"], "cube");
+        let p = &mesh["primitives"][0];
+        assert_eq!(
+            (&p["attributes"]["TEXCOORD_0"], &p["indices"], &p["material"]),
+            (&serde_json::json!(1), &serde_json::json!(2), &serde_json::json!(0))
+        );
+        let position = &doc["accessors"][p["attributes"]["POSITION"].as_u64().unwrap() as usize];
+        assert_eq!((position["componentType"].as_u64(), position["min"].is_array()), (Some(5126), true));
+        assert!(p["attributes"]["NORMAL"].is_u64() && p["attributes"]["COLOR_0"].is_u64());
+    }
+    assert!(doc["images"][0]["bufferView"].is_u64() || doc["images"][0]["uri"].is_string());
+    // Read back, it is the posed mesh (world space), the same as the PLY written beside it.
+    let back = mesh::read_mesh(&dir.join("out.glb")).unwrap();
+    let ply = mesh::read_mesh(&dir.join("out.ply")).unwrap();
+    close(&back.positions, &ply.positions, "the glb's world positions");
+    assert_eq!(back.triangles, ply.triangles, "faces and winding as read from the input");
+    if let Some((errors, warnings)) = validate(&dir.join("out.glb")) {
+        assert_eq!((errors, warnings), (0, 0), "the written document passes the validator");
+    }
+}
+
+#[test]
+fn an_animated_gltf_keeps_its_document_with_a_morph_target_per_frame_on_each_node() {
+    let dir = scratch("gltf_animate_like");
+    std::fs::write(dir.join("pair.gltf"), textured_pair()).unwrap();
+    std::fs::write(
+        dir.join("rig.json"),
+        r#"{"version":1,"curves":[{"name":"c","control_points":[[-2.5,0,0],[-1,0,0],[1,0,0],[2.5,0,0]]}],
+            "animation":{"fps":8,"keyframes":[
+              {"time":0,"curves":{"c":{"pose":{"control_points":[[-2.5,0,0],[-1,0,0],[1,0,0],[2.5,0,0]]}}}},
+              {"time":0.25,"curves":{"c":{"pose":{"control_points":[[-2.5,0,0],[-1,0.6,0],[1,0.6,0],[2.5,0,0]]}}}}]}}"#,
+    )
+    .unwrap();
+    let out = dir.join("anim");
+    let (code, err) = run(&[
+        "animate",
+        "--mesh",
+        &dir.join("pair.gltf").display().to_string(),
+        "--rig",
+        &dir.join("rig.json").display().to_string(),
+        "--out-dir",
+        &out.display().to_string(),
+        "--backend",
+        "cpu",
+        "--glb",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let path = out.join("animation.glb");
+    let bytes = std::fs::read(&path).unwrap();
+    let doc = glb_json(&bytes);
+    let input: serde_json::Value = serde_json::from_str(&textured_pair()).unwrap();
+    for key in ["materials", "textures", "samplers", "scenes", "extensionsRequired"] {
+        assert_eq!(doc[key], input[key], "{key}");
+    }
+    // 0.25 s at 8 fps: frames 0, 1, 2. Each node's own copy of the cube has 3 targets and one
+    // weights channel; the rest is the base.
+    let frames = 3;
+    assert_eq!(doc["meshes"].as_array().unwrap().len(), 2);
+    let channels = doc["animations"][0]["channels"].as_array().unwrap();
+    let animated: Vec<u64> = channels.iter().map(|c| c["target"]["node"].as_u64().unwrap()).collect();
+    assert_eq!(animated, [1, 2]);
+    let rest = mesh::read_mesh(&dir.join("pair.gltf")).unwrap();
+    let base = mesh::read_mesh(&path).unwrap();
+    close(&base.positions, &rest.positions, "base = rest");
+    assert_eq!(base.triangles, rest.triangles);
+    // Base + target k, carried to world space by each node's scale, is frame k.
+    for (node, first, scale) in [(1usize, 0usize, DVec3::splat(0.5)), (2, 24, DVec3::new(-0.5, 0.5, 0.5))] {
+        let m = doc["nodes"][node]["mesh"].as_u64().unwrap() as usize;
+        let p = &doc["meshes"][m]["primitives"][0];
+        assert_eq!(p["targets"].as_array().unwrap().len(), frames);
+        assert_eq!(doc["meshes"][m]["weights"].as_array().unwrap().len(), frames);
+        assert_eq!(p["attributes"]["TEXCOORD_0"], 1);
+        for k in 0..frames {
+            let delta = glb_vec3s(&bytes, &doc, p["targets"][k]["POSITION"].as_u64().unwrap() as usize);
+            let frame = mesh::read_mesh(&out.join(format!("frame_{k:04}.ply"))).unwrap();
+            let posed: Vec<DVec3> =
+                base.positions[first..first + 24].iter().zip(&delta).map(|(b, d)| *b + *d * scale).collect();
+            close(&posed, &frame.positions[first..first + 24], &format!("node {node}, frame {k}"));
+        }
     }
     if let Some(result) = validate(&path) {
         assert_eq!(result, (0, 0), "the validator's errors and warnings on animation.glb");

@@ -42,7 +42,7 @@ pub fn frame_count(duration: f64, fps: f64) -> usize {
 pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
     require_file(&args.mesh)?;
     require_file(&args.rig)?;
-    let rest = mesh::read_mesh(&args.mesh)?;
+    let (rest, source) = mesh::read_mesh_with_source(&args.mesh)?;
     let rig = load_rig(&args.rig)?;
     let Some(animation) = rig.animation.clone() else {
         return Err(Error::Rig {
@@ -131,8 +131,10 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         }
         if args.glb {
             let rest_normals = rest.vertex_normals();
-            outputs.stage(&args.out_dir.join("animation.glb"), |w| {
-                mesh::gltf::write_animation_glb(w, &rest, &rest_normals, &baked)
+            // A mesh read from glTF keeps its document (materials, UVs, nodes); others get one.
+            outputs.stage(&args.out_dir.join("animation.glb"), |w| match &source {
+                Some(s) => mesh::gltf::write_animation_glb_like(w, s, &rest, &rest_normals, &baked),
+                None => mesh::gltf::write_animation_glb(w, &rest, &rest_normals, &baked),
             })?;
         }
         bar.finish_and_clear();

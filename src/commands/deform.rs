@@ -44,7 +44,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     require_file(&args.mesh)?;
     require_file(&args.rig)?;
     let clock = Instant::now();
-    let rest = mesh::read_mesh(&args.mesh)?;
+    let (rest, source) = mesh::read_mesh_with_source(&args.mesh)?;
     let rig = load_rig(&args.rig)?;
     timings.insert("read".to_owned(), ms(clock));
 
@@ -90,7 +90,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     report.detection = detection;
     // All outputs or none: each is written to a temporary file, and they are renamed together.
     let mut outputs = crate::output::Outputs::new();
-    mesh::stage_mesh_with_normals(&mut outputs, &args.out, &out_mesh, &normals, colors.as_deref())?;
+    mesh::stage_mesh_like(&mut outputs, &args.out, &out_mesh, &normals, colors.as_deref(), source.as_ref())?;
     if let (Some(png), Some(ctx)) = (&args.png, &picture) {
         crate::render::stage_scene_png(&mut outputs, ctx, &scene, &scene.rig, &out_mesh, colors.as_deref(), None, png)?;
     }

@@ -52,7 +52,10 @@ pub const FLAG_UNCERTAIN: u32 = 4;
 pub struct Detector {
     pub settings: DetectSettings,
     pub sections: Sections,
+    /// The mesh's faces, each corner its position's first vertex ([`crate::mesh::weld_by_position`]).
     pub triangles: Vec<[u32; 3]>,
+    /// (vertex, the first vertex at its position) for every vertex welded onto another.
+    pub duplicates: Vec<(u32, u32)>,
     adjacency: Adjacency,
     /// Vertices (influence weight 1) by their curve segment, CSR: segment g holds
     /// `segment_vertices[segment_offsets[g]..segment_offsets[g+1]]`, sorted.
@@ -132,6 +135,18 @@ fn max_abs_coordinate(positions: &[DVec3]) -> f64 {
     positions.iter().fold(0.0, |m, p| m.max(p.abs().max_element()))
 }
 
+/// Adds to the sorted `flagged` every welded vertex whose first vertex is in it.
+pub fn spread_to_duplicates(flagged: &mut Vec<u32>, duplicates: &[(u32, u32)]) {
+    if duplicates.is_empty() || flagged.is_empty() {
+        return;
+    }
+    let added: Vec<u32> =
+        duplicates.iter().filter(|(_, first)| flagged.binary_search(first).is_ok()).map(|(v, _)| *v).collect();
+    flagged.extend(added);
+    flagged.sort_unstable();
+    flagged.dedup();
+}
+
 impl Detector {
     /// Prepares detection for a bound rest mesh.
     #[must_use]
@@ -159,10 +174,20 @@ impl Detector {
             segment_vertices[fill[g] as usize] = i as u32;
             fill[g] += 1;
         }
+        // Topology from the mesh welded by position (a glTF's seams split vertices): faces keep
+        // their indices, with each corner its position's first vertex; the others are reported
+        // as their first's.
+        let first = crate::mesh::weld_by_position(rest_positions);
+        let duplicates: Vec<(u32, u32)> =
+            first.iter().enumerate().filter(|(i, f)| **f as usize != *i).map(|(i, f)| (i as u32, *f)).collect();
+        let triangles: Vec<[u32; 3]> =
+            triangles.iter().map(|t| t.map(|v| first.get(v as usize).copied().unwrap_or(v))).collect();
+        let triangles = &triangles[..];
         let mut detector = Self {
             settings,
             sections: Sections::build(bindings, rest_tables, edge),
             triangles: triangles.to_vec(),
+            duplicates,
             adjacency: Adjacency::new(rest_positions.len(), triangles),
             segment_offsets,
             segment_vertices,
@@ -328,6 +353,14 @@ impl Detector {
     /// rest's own crossing pairs.
     #[must_use]
     pub fn finish_with(&self, flags: &[u32], positions: &[DVec3], exact_pass: bool) -> Detection {
+        let mut found = self.finish_welded(flags, positions, exact_pass);
+        spread_to_duplicates(&mut found.flagged, &self.duplicates);
+        found
+    }
+
+    /// [`Detector::finish_with`] on the welded topology, before welded vertices get their
+    /// first's flags.
+    fn finish_welded(&self, flags: &[u32], positions: &[DVec3], exact_pass: bool) -> Detection {
         let (folds, overlaps, rest_crossing_faces) = self.seeds(flags);
         let mut found = Detection { exact: self.settings.exact, rest_crossing_faces, ..Detection::default() };
         if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {

@@ -80,6 +80,24 @@ pub fn too_large(vertices: usize) -> String {
     )
 }
 
+/// For each vertex, the first vertex at exactly its position: the mesh welded by position, for
+/// topology only (the vertices themselves stay). glTF splits a vertex wherever its UV or normal
+/// changes, so a closed model read from glTF has seams of coincident vertices that only this
+/// makes closed again.
+#[must_use]
+pub fn weld_by_position(positions: &[DVec3]) -> Vec<u32> {
+    let mut first: std::collections::HashMap<[u64; 3], u32> = std::collections::HashMap::with_capacity(positions.len());
+    positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            // −0.0 and 0.0 are one place.
+            let key = [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits);
+            *first.entry(key).or_insert(i as u32)
+        })
+        .collect()
+}
+
 /// Bounding-box diagonal of a point set.
 #[must_use]
 pub fn bbox_diagonal(points: &[DVec3]) -> f64 {
@@ -99,6 +117,15 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, Error> {
             place: path.display().to_string(),
             message: format!("unknown mesh format `.{other}` (use .obj, .ply, .gltf or .glb)"),
         }),
+    }
+}
+
+/// [`read_mesh`], with the glTF document kept when the file is one (so `.glb` outputs can be
+/// written back as the same document, [`stage_mesh_with_normals`]).
+pub fn read_mesh_with_source(path: &Path) -> Result<(Mesh, Option<gltf::GltfSource>), Error> {
+    match extension(path).as_str() {
+        "gltf" | "glb" => gltf::read_gltf_source(path).map(|(m, s)| (m, Some(s))),
+        _ => read_mesh(path).map(|m| (m, None)),
     }
 }
 
@@ -144,11 +171,25 @@ pub fn stage_mesh_with_normals(
     normals: &[DVec3],
     colors: Option<&[[f32; 3]]>,
 ) -> Result<(), Error> {
+    stage_mesh_like(outputs, path, mesh, normals, colors, None)
+}
+
+/// [`stage_mesh_with_normals`]; a `.glb` of a mesh read from glTF (`source`) is the same document
+/// with the posed positions and normals ([`gltf::write_glb_like`]).
+pub fn stage_mesh_like(
+    outputs: &mut crate::output::Outputs,
+    path: &Path,
+    mesh: &Mesh,
+    normals: &[DVec3],
+    colors: Option<&[[f32; 3]]>,
+    source: Option<&gltf::GltfSource>,
+) -> Result<(), Error> {
     check_output_path(path)?;
     let ext = extension(path);
-    outputs.stage(path, |w| match ext.as_str() {
-        "obj" => obj::write_obj(w, mesh, normals, colors),
-        "glb" => gltf::write_glb(w, mesh, normals, colors),
+    outputs.stage(path, |w| match (ext.as_str(), source) {
+        ("obj", _) => obj::write_obj(w, mesh, normals, colors),
+        ("glb", Some(s)) => gltf::write_glb_like(w, s, &mesh.positions, normals, colors),
+        ("glb", None) => gltf::write_glb(w, mesh, normals, colors),
         _ => ply::write_ply(w, mesh, normals, colors),
     })
 }

@@ -19,6 +19,8 @@ use crate::rig::{ExactMode, GlobalCriterion};
 
 /// The region and face passes' buffers and bind groups.
 pub(super) struct FacePass {
+    /// (vertex, the first at its position): welded vertices get their first's flag.
+    duplicates: Vec<(u32, u32)>,
     values: GpuFaceParams,
     params: wgpu::Buffer,
     /// The rest mesh's largest |coordinate| (with the pose's segment spheres: `far`).
@@ -216,6 +218,7 @@ impl GpuEngine {
                 rest_pairs: rest.map_or(0, |r| r.pairs.len()),
                 zone_ready: rest.is_some(),
                 exact: settings.exact,
+                duplicates: detector.duplicates.clone(),
             })
         })?;
         self.face_pass = Some(pass);
@@ -416,10 +419,12 @@ impl GpuEngine {
         let raw_overlaps = state[STATE_OVERLAPS as usize] > 0;
         let pairs = state[STATE_PAIRS as usize] as usize;
         let judged = raw_overlaps || pairs + state[STATE_REST_PAIRS as usize] as usize > 0;
+        let mut flagged: Vec<u32> = with(region, REGION_FLAGGED).collect();
+        crate::detect::spread_to_duplicates(&mut flagged, &fp.duplicates);
         Detection {
             folds: with(flags, FLAG_FOLD).collect(),
             overlaps: with(flags, FLAG_OVERLAP).filter(|v| fp.zone_vertices.binary_search(v).is_err()).collect(),
-            flagged: with(region, REGION_FLAGGED).collect(),
+            flagged,
             crossing_faces: pairs,
             rest_crossing_faces: judged.then_some(fp.rest_pairs),
             exact: fp.exact,
