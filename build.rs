@@ -1,4 +1,4 @@
-//! Validates every WGSL stage with naga at build time (STYLE.md §2) and generates
+//! Validates every WGSL stage with naga at build time (docs/design.md §5) and generates
 //! `$OUT_DIR/shaders.rs`: each stage's source, its shared files prepended (WGSL has no includes).
 
 use std::fmt::Write as _;
@@ -144,6 +144,8 @@ fn main() {
                 }
             }
         }
+        let sources: Vec<String> = files.iter().map(|f| format!("`wgsl/{f}`")).collect();
+        writeln!(generated, "/// The `{name}` shader: {}, in that order.", sources.join(", ")).unwrap();
         writeln!(generated, "pub const {name}: &str = {source:?};").unwrap();
     }
     if !failures.is_empty() {

@@ -1,4 +1,4 @@
-//! Per-stage throughput, CPU and GPU apart (STYLE.md §14). Inputs are built before the timed
+//! Per-stage throughput, CPU and GPU apart (docs/design.md §7). Inputs are built before the timed
 //! loops. Run: `cargo bench --bench stages`. GPU groups name their adapter, or skip with a message.
 
 use std::hint::black_box;

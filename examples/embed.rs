@@ -1,4 +1,4 @@
-//! An application embedding axdeform on its own device (DESIGN.md §8): it opens the GPU itself,
+//! An application embedding axdeform on its own device (docs/design.md §8): it opens the GPU itself,
 //! hands axdeform a context built from that device, binds a generated tube once, then every
 //! frame moves an LCF handle, records the pose into its own command encoder and draws the mesh
 //! with its own render pipeline straight from the engine's position and normal buffers — no

@@ -10,29 +10,68 @@ pub enum Error {
     /// A rig file is malformed; `place` is a JSON path (`curves[1].twist.keys[2].t`) or
     /// `line L column C` for syntax errors.
     #[error("{}: {place}: {message}", file.display())]
-    Rig { file: PathBuf, place: String, message: String },
+    Rig {
+        /// The rig file.
+        file: PathBuf,
+        /// Where in it.
+        place: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A mesh file is malformed; `place` is `line N` or a description of the element.
     #[error("{}: {place}: {message}", file.display())]
-    Mesh { file: PathBuf, place: String, message: String },
+    Mesh {
+        /// The mesh file.
+        file: PathBuf,
+        /// Where in it.
+        place: String,
+        /// What is wrong.
+        message: String,
+    },
     /// Reading or writing a file failed.
     #[error("{}: {source}", file.display())]
-    Io { file: PathBuf, source: std::io::Error },
+    Io {
+        /// The file read or written.
+        file: PathBuf,
+        /// The system's error.
+        source: std::io::Error,
+    },
     /// A pose (a rig value, or a rig at an animation time) cannot be resolved: an LCF handle
     /// cannot be met. `place` is the JSON path of the handle (`curves[0].handles[1].x`).
     #[error("{place}: {message}")]
-    Pose { place: String, message: String },
+    Pose {
+        /// The JSON path of the handle.
+        place: String,
+        /// Why it cannot be met.
+        message: String,
+    },
     /// A rig value (built in code, or changed after parsing) breaks a rule of the rig file
     /// ([`crate::rig::Rig::validate`]); `place` is the JSON path the field would have.
     #[error("{place}: {message}")]
-    Invalid { place: String, message: String },
+    Invalid {
+        /// The JSON path of the field.
+        place: String,
+        /// The rule it breaks.
+        message: String,
+    },
     /// A command-line argument is unusable (named in `place`).
     #[error("{place}: {message}")]
-    Usage { place: String, message: String },
+    Usage {
+        /// The argument or call.
+        place: String,
+        /// Why it is unusable.
+        message: String,
+    },
     /// The job does not fit this GPU adapter (a binding past its storage limit, more keys than
     /// the engine holds): the one engine error after which the CPU path is the answer
     /// ([`crate::posing::run_with_fallback`] falls back on it; `place` names the call).
     #[error("{place}: {message}")]
-    Unsupported { place: String, message: String },
+    Unsupported {
+        /// The call that found it.
+        place: String,
+        /// The limit and what was asked.
+        message: String,
+    },
     /// `--backend gpu` was asked for and no adapter exists.
     #[error("no GPU adapter: {0}")]
     NoAdapter(String),
@@ -42,14 +81,19 @@ pub enum Error {
     /// A deformed vertex came out non-finite (a numerical failure, not bad input): names the
     /// path that computed it.
     #[error("deformed vertex {vertex} is not finite ({backend} path)")]
-    NonFinite { backend: String, vertex: usize },
+    NonFinite {
+        /// `cpu` or `gpu`.
+        backend: String,
+        /// The first such vertex.
+        vertex: usize,
+    },
     /// The GPU failed during a run (validation, device lost, out of memory).
     #[error("GPU error: {0}")]
     Gpu(String),
 }
 
 impl Error {
-    /// The process exit code the CLI uses for this error (DESIGN.md §4).
+    /// The process exit code the CLI uses for this error (docs/design.md §4).
     #[must_use]
     pub fn exit_code(&self) -> i32 {
         match self {

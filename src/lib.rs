@@ -1,7 +1,8 @@
 //! # axdeform
 //!
 //! Axial deformation of triangle meshes along B-spline curves whose local coordinate frames (LCFs)
-//! the user controls directly, after the MPhil thesis in `shared/thesis.txt` (equation numbers in
+//! the user controls directly, after the MPhil thesis *Axial Deformation with Controllable Local Coordinate Frames*
+//! (Chow Yuk Pui, CUHK 2010; equation numbers in
 //! the docs are the thesis's). The pipeline, one module per stage:
 //!
 //! 1. [`bind`] — once per rest state, on the CPU: every vertex to axial coordinates (curve, t, u, v, w).
@@ -20,9 +21,11 @@
 //! draws straight from GPU buffers) and [`output`] (all-or-nothing files).
 //!
 //! An application embeds [`gpu::GpuEngine`] on its own device ([`gpu::GpuContext::from_device`];
-//! `examples/embed.rs`). [`commands`] is the `axdeform` command line's (each command a function
+//! `examples/embed.rs`). `commands` is the `axdeform` command line's (each command a function
 //! the tests drive), [`scenes`] and [`shapes`] are the demo's and the tests' embedded scenes and
 //! generated meshes: public so the CLI, the benches and the tests share them, not a stable API.
+
+#![warn(missing_docs)]
 
 pub mod bind;
 #[cfg(feature = "cli")]

@@ -1,4 +1,4 @@
-//! The `axdeform` command line (DESIGN.md §4).
+//! The `axdeform` command line (docs/design.md §4).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -143,7 +143,7 @@ enum Command {
         /// Window size in pixels, WIDTHxHEIGHT.
         #[arg(long, default_value = "1200x800")]
         size: String,
-        /// Replay a session (DESIGN.md §9: waits, handle drags, mouse, keys, screenshots, rig
+        /// Replay a session (docs/design.md §9: waits, handle drags, mouse, keys, screenshots, rig
         /// saves, quit), then exit 0. A JSON line per step is printed on stdout.
         #[arg(long)]
         script: Option<PathBuf>,

@@ -1,4 +1,4 @@
-//! A run's output files, written all or none (DESIGN.md §4: "a failed run never leaves a partial
+//! A run's output files, written all or none (docs/design.md §4: "a failed run never leaves a partial
 //! output file behind"). Each output is written in full to a temporary file beside its
 //! destination as the run produces it; only when every one is written does [`Outputs::commit`]
 //! rename them into place. A run that fails before then drops its `Outputs`, which removes the
@@ -27,6 +27,7 @@ fn temporary(path: &Path, n: usize) -> PathBuf {
 
 impl Outputs {
     #[must_use]
+    /// No outputs staged yet.
     pub fn new() -> Self {
         Self::default()
     }

@@ -1,5 +1,5 @@
 //! Posing a bound scene on the backend the user chose: the one place that picks the GPU or the
-//! CPU reference path and falls back from one to the other (DESIGN.md §4: `auto` uses a GPU
+//! CPU reference path and falls back from one to the other (docs/design.md §4: `auto` uses a GPU
 //! adapter when one exists, else the CPU path, and says which). Every command — `deform`,
 //! `demo`, `animate`, `bench` — runs its per-pose work through [`run_with_fallback`], so a GPU
 //! that fails mid-run under `auto` is a note and a CPU result, never an error, in all of them.
@@ -104,8 +104,11 @@ pub fn open_backend(backend: Backend, notes: &mut Vec<String>) -> Result<Option<
 
 /// What the per-pose stages produced.
 pub struct Posed {
+    /// `cpu` or `gpu`: the path that posed.
     pub backend: String,
+    /// The GPU adapter's name (None on the CPU path).
     pub adapter: Option<String>,
+    /// Posed positions, mesh order.
     pub positions: Vec<DVec3>,
     /// The posed surface's area-weighted vertex normals, from the same path as the positions
     /// (the GPU's normals pass, or `Mesh::vertex_normals` on the CPU).

@@ -11,7 +11,7 @@ use crate::frames::FrameTable;
 use crate::gpu::{GpuContext, shaders};
 use crate::mesh::Mesh;
 
-/// Colour of vertices where only the local fold condition holds (DESIGN.md §4).
+/// Colour of vertices where only the local fold condition holds (docs/design.md §4).
 pub const FOLD: [f32; 3] = [1.0, 0.55, 0.0];
 /// Colour of vertices in self-intersecting regions (the thesis's figures).
 pub const FLAGGED: [f32; 3] = [0.9, 0.05, 0.05];
@@ -23,8 +23,11 @@ pub const BACKGROUND: [u8; 3] = [250, 250, 250];
 /// A line segment with a colour.
 #[derive(Clone, Copy, Debug)]
 pub struct Line {
+    /// One end.
     pub a: DVec3,
+    /// The other end.
     pub b: DVec3,
+    /// Linear RGB.
     pub color: [f32; 3],
 }
 

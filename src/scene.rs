@@ -10,10 +10,15 @@ use crate::rig::Rig;
 
 /// The rest state: rig, rest LCF tables and every vertex's axial coordinates.
 pub struct BoundScene {
+    /// The rig as bound.
     pub rig: Rig,
+    /// The rest curves' LCF tables.
     pub rest_tables: Vec<FrameTable>,
+    /// Every vertex's axial coordinates.
     pub bindings: Vec<Binding>,
+    /// The rest mesh's positions.
     pub rest_positions: Vec<DVec3>,
+    /// How the binding went.
     pub bind_stats: BindStats,
 }
 

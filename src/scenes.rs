@@ -1,4 +1,4 @@
-//! The thesis's self-intersection experiments (§4.6, DETECTION-NOTES.md) as embedded scenes:
+//! The thesis's self-intersection experiments (§4.6) as embedded scenes:
 //! used by `axdeform demo` and scored against the exact oracle by the test suite.
 //!
 //! Every pose lies in the XZ plane, so the default normal projection (up +Y) is never singular.
@@ -10,9 +10,13 @@ use crate::shapes;
 
 /// One scene: a rest mesh, a rig, and whether its pose truly intersects.
 pub struct Scene {
+    /// The scene's name.
     pub name: &'static str,
+    /// The thesis figure it recreates.
     pub figure: &'static str,
+    /// The rest mesh.
     pub mesh: Mesh,
+    /// Its rig, as JSON.
     pub rig_json: String,
     /// True when the posed surface runs into itself (the oracle must agree).
     pub intersecting: bool,
@@ -223,6 +227,7 @@ fn elbow_path(length: f64, bend: f64) -> impl Fn(f64) -> DVec3 {
 pub struct SweepScene {
     /// `open|closed  bend/r  density  method`.
     pub label: String,
+    /// The scene.
     pub scene: Scene,
 }
 

@@ -1,4 +1,4 @@
-//! The engine as a library (DESIGN.md §8): one engine on a device, posed with whatever the rig
+//! The engine as a library (docs/design.md §8): one engine on a device, posed with whatever the rig
 //! can change, output buffers in mesh order, normals on the GPU, read-backs blocking and not.
 
 use axdeform::BoundScene;

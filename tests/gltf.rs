@@ -1,4 +1,4 @@
-//! glTF 2.0 in and `.glb` out (DESIGN.md §4): round trips keep positions and faces, nodes'
+//! glTF 2.0 in and `.glb` out (docs/design.md §4): round trips keep positions and faces, nodes'
 //! transforms are applied, strips and fans become triangles, bad files are one-line errors, and
 //! what axdeform writes passes the Khronos validator.
 

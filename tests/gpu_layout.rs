@@ -1,4 +1,4 @@
-//! Rust/WGSL struct layouts are checked, not assumed (STYLE.md §4): every struct in
+//! Rust/WGSL struct layouts are checked, not assumed (docs/design.md §7): every struct in
 //! `wgsl/shared/types.wgsl` is read through naga and compared with its `Gpu*` mirror.
 
 use std::mem::{offset_of, size_of};

@@ -1,4 +1,4 @@
-//! LCF handles (thesis §3.6.1, DESIGN.md §2): the solved curve meets every handle, the change is
+//! LCF handles (thesis §3.6.1, docs/design.md §2): the solved curve meets every handle, the change is
 //! the least one, it stays local, frames turn as asked, hierarchies carry handles, errors name
 //! the JSON path, and `lcf` prints the frames `deform` uses.
 

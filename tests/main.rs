@@ -1,4 +1,4 @@
-//! Integration tests, one binary (STYLE.md §10).
+//! Integration tests, one binary (docs/design.md §7).
 
 mod common;
 

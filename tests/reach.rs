@@ -1,4 +1,4 @@
-//! Editing that stays where it is put (DESIGN.md §2): a handle's `reach` keeps the curve, its
+//! Editing that stays where it is put (docs/design.md §2): a handle's `reach` keeps the curve, its
 //! frames and every vertex bound outside the reaches where they were, on every frame method,
 //! with twist and scale keys on both sides, open and closed, on a child curve; the smooth solve
 //! makes one bump where the least change wiggles.

@@ -1,4 +1,4 @@
-//! Every malformed rig gives one error naming the file and the JSON path (DESIGN.md §3).
+//! Every malformed rig gives one error naming the file and the JSON path (docs/design.md §3).
 
 use std::path::Path;
 
@@ -181,7 +181,7 @@ fn detect_and_animation_errors_name_the_path() {
 
 #[test]
 fn the_design_example_parses() {
-    // DESIGN.md §3's example, verbatim: both curves, the child's pose, handles (a moved, tilted,
+    // The design contract's example rig: both curves, the child's pose, handles (a moved, tilted,
     // turned frame and a twisted, scaled one) and keyframes that blend the handles.
     let json = r#"{
   "version": 1,

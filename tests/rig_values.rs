@@ -1,4 +1,4 @@
-//! Rig values built or changed in code (DESIGN.md §8): `RigBuilder` gives what the parser gives,
+//! Rig values built or changed in code (docs/design.md §8): `RigBuilder` gives what the parser gives,
 //! and every entry point that takes a `Rig` answers `Ok` or an `Err` naming the place for any
 //! value — cycles, bad parents, unsorted, duplicate or too many keys, non-finite numbers, bad
 //! handles — never a panic or a hang.

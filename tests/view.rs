@@ -1,4 +1,4 @@
-//! `axdeform view` in a real window (DESIGN.md §9): scripted sessions and real key events under
+//! `axdeform view` in a real window (docs/design.md §9): scripted sessions and real key events under
 //! an X server (`xvfb-run`, from the `xvfb` package that CI installs; else the `DISPLAY` given),
 //! on the GPU the engine picks (lavapipe here). Without a display these tests skip loudly, and
 //! fail under `AXDEFORM_REQUIRE_GPU=1` like the GPU tests. The bad-input rows need no display.

@@ -1,4 +1,4 @@
-// The posed surface's area-weighted vertex normals (DESIGN.md §8); CPU twin `Mesh::vertex_normals`
+// The posed surface's area-weighted vertex normals (docs/design.md §8); CPU twin `Mesh::vertex_normals`
 // in src/mesh/mod.rs. Each vertex sums (b − p) × (c − p) over the faces around it — twice the
 // face's area along its normal, the same vector from any of its corners — and normalizes the sum
 // (zero where the faces around a vertex have no area). The faces around every vertex are

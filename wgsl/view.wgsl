@@ -1,6 +1,6 @@
 // The viewer's window (`src/view/draw.rs`): the posed mesh straight from the engine's buffers —
 // positions, normals and detect flags as three vertex buffers — lit from the eye, flagged
-// vertices red and fold-only vertices orange (DESIGN.md §4's colours), and coloured lines for the
+// vertices red and fold-only vertices orange (docs/design.md §4's colours), and coloured lines for the
 // curves and the handles' gizmos drawn over it. A twin of nothing on the CPU: the screenshots
 // the viewer tests take check it.
 

@@ -26,7 +26,9 @@ pub struct Binding {
     pub t: f64,
     /// Offset along the rest lx, ly, lz at t (eq 5); w ≠ 0 only past the ends.
     pub u: f64,
+    /// See `u`.
     pub v: f64,
+    /// See `u`.
     pub w: f64,
     /// Influence weight in [0, 1] (1 without an influence zone).
     pub weight: f64,
@@ -56,7 +58,9 @@ pub struct Binder<'a> {
 /// Binding statistics, for tests and the report.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BindStats {
+    /// Most Newton steps any vertex took.
     pub max_iterations: u32,
+    /// Mean Newton steps a vertex.
     pub mean_iterations: f64,
 }
 

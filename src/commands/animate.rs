@@ -1,4 +1,4 @@
-//! `axdeform animate`: the rig's animation keyframes (DESIGN.md §3) played at its fps, one posed
+//! `axdeform animate`: the rig's animation keyframes (docs/design.md §3) played at its fps, one posed
 //! mesh per frame (and optionally a PNG), binding once and posing every frame.
 
 use std::path::{Path, PathBuf};
@@ -19,10 +19,15 @@ use crate::scene::BoundScene;
 /// Arguments of `animate`.
 #[derive(Clone, Debug)]
 pub struct AnimateArgs {
+    /// The rest mesh.
     pub mesh: PathBuf,
+    /// The rig with an `animation`.
     pub rig: PathBuf,
+    /// Where the frames are written (`frame_0000.ply`, …).
     pub out_dir: PathBuf,
+    /// Which path poses.
     pub backend: Backend,
+    /// Also render each frame to a PNG beside it.
     pub png: bool,
     /// Also write `DIR/animation.glb`: the rest mesh with a morph target per kept frame.
     pub glb: bool,

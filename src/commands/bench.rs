@@ -1,5 +1,5 @@
 //! `axdeform bench`: per-stage throughput on a generated dense rod, beside the memory-bandwidth
-//! ceiling measured in the same run (DESIGN.md §4, §7).
+//! ceiling measured in the same run (docs/design.md §4; the numbers in BENCHMARKS.md).
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -27,17 +27,24 @@ pub const DEFORM_BYTES_PER_VERTEX: u64 = 24 + 12 + 4;
 /// One stage's median time and throughput.
 #[derive(Clone, Debug, Serialize)]
 pub struct StageTime {
+    /// Median milliseconds.
     pub ms: f64,
+    /// Vertices per second at the median.
     pub vertices_per_s: f64,
 }
 
 /// What `bench --json` prints.
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchReport {
+    /// `cpu` or `gpu`.
     pub backend: String,
+    /// The GPU adapter's name (None on the CPU path).
     pub adapter: Option<String>,
+    /// Vertices of the benched mesh.
     pub vertices: usize,
+    /// Poses timed.
     pub frames: usize,
+    /// Each stage's median, by name (`bind`, `upload`, `frames`, `deform`, `detect`, `readback`, …).
     pub stages: BTreeMap<String, StageTime>,
     /// Median of frames + deform + detect per new pose.
     pub pose_ms: f64,
@@ -47,14 +54,17 @@ pub struct BenchReport {
     pub frame_ms: f64,
     /// The same frame with detection on (its flags are read back: the CPU finishes detection).
     pub frame_ms_with_detection: f64,
+    /// Bytes each vertex must move per pose (the ceiling's unit).
     pub bytes_per_vertex: u64,
     /// Copy bandwidth measured in this run (read + write bytes per second / 1e9).
     pub bandwidth_gbs: f64,
+    /// Vertices per second the bandwidth allows at `bytes_per_vertex`.
     pub ceiling_vertices_per_s: f64,
     /// What the ceiling's bandwidth is: the host's copy bandwidth with every core busy (the CPU
     /// path, and software adapters such as lavapipe, which run on the host's cores), or the
     /// device's buffer-to-buffer copy (hardware GPUs).
     pub ceiling_source: String,
+    /// What the run noticed (fallbacks, skipped stages).
     pub notes: Vec<String>,
 }
 

@@ -17,10 +17,15 @@ use crate::scene::BoundScene;
 /// Arguments of `deform`.
 #[derive(Clone, Debug)]
 pub struct DeformArgs {
+    /// The rest mesh (OBJ, PLY, glTF).
     pub mesh: PathBuf,
+    /// The rig file.
     pub rig: PathBuf,
+    /// The posed mesh (OBJ, PLY or GLB by extension).
     pub out: PathBuf,
+    /// Which path poses.
     pub backend: Backend,
+    /// Write the run's report here.
     pub report: Option<PathBuf>,
     /// Render the posed mesh to this PNG too.
     pub png: Option<PathBuf>,
@@ -32,7 +37,9 @@ pub use crate::render::{FLAGGED, FOLD};
 
 /// What a deform run produced.
 pub struct DeformOutcome {
+    /// The posed mesh.
     pub mesh: Mesh,
+    /// The run's report.
     pub report: Report,
 }
 

@@ -20,14 +20,19 @@ use crate::shapes;
 /// A row of the closing table.
 #[derive(Clone, Debug)]
 pub struct DemoRow {
+    /// The scene's name.
     pub name: &'static str,
+    /// The thesis figure it recreates.
     pub figure: &'static str,
+    /// Vertices of its mesh.
     pub vertices: usize,
     /// Vertices where the local fold test holds.
     pub folds: usize,
     /// Vertices in self-intersecting regions (None where the rig turns the global test off).
     pub flagged: Option<usize>,
+    /// The path that posed it.
     pub backend: String,
+    /// Milliseconds of its pose and detection.
     pub ms: f64,
 }
 

@@ -15,6 +15,7 @@ use crate::pose::load_rig;
 /// Arguments of `lcf`.
 #[derive(Clone, Debug, Default)]
 pub struct LcfArgs {
+    /// The rig file.
     pub rig: PathBuf,
     /// Only this curve (default: every curve).
     pub curve: Option<String>,
@@ -29,13 +30,16 @@ pub struct LcfArgs {
 pub struct LcfReport {
     /// `posed` or `rest`.
     pub pose: &'static str,
+    /// One entry a curve.
     pub curves: Vec<CurveFrames>,
 }
 
 /// One curve's frames.
 #[derive(Clone, Debug, Serialize)]
 pub struct CurveFrames {
+    /// The curve's name.
     pub name: String,
+    /// Whether it is closed.
     pub closed: bool,
     /// The t of each of the curve's handles (their LCFs are among `frames` by default).
     pub handle_t: Vec<f64>,
@@ -43,22 +47,27 @@ pub struct CurveFrames {
     pub handle_reach: Vec<Option<[f64; 2]>>,
     /// The handle solve the curve uses (`least_change` or `smooth`) and its falloff.
     pub solve: &'static str,
+    /// See `solve`.
     pub falloff: f64,
     /// Whether the frames outside the reaches are kept as before (every handle has a reach).
     pub local: bool,
     /// Distinct control points of the solved curve (more than the rig's where a reach needed
     /// the curve refined).
     pub control_points: usize,
+    /// The LCFs asked for.
     pub frames: Vec<FrameJson>,
 }
 
 /// The LCF at one t.
 #[derive(Clone, Debug, Serialize)]
 pub struct FrameJson {
+    /// The curve parameter.
     pub t: f64,
     /// c(t).
     pub origin: [f64; 3],
+    /// The frame's x axis (twist applied).
     pub lx: [f64; 3],
+    /// The frame's y axis (twist applied).
     pub ly: [f64; 3],
     /// The unit tangent.
     pub lz: [f64; 3],

@@ -1,4 +1,4 @@
-//! The command-line jobs (DESIGN.md §4, a contract). `main.rs` parses arguments and maps errors to
+//! The command-line jobs (docs/design.md §4, a contract). `main.rs` parses arguments and maps errors to
 //! exit codes; everything else lives here so tests can drive it.
 
 pub mod animate;

@@ -1,4 +1,4 @@
-//! The `--report` JSON (DESIGN.md §4).
+//! The `--report` JSON (docs/design.md §4).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -11,13 +11,19 @@ use crate::error::Error;
 /// What a run reports.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
+    /// `cpu` or `gpu`.
     pub backend: String,
+    /// The GPU adapter's name (None on the CPU path).
     pub adapter: Option<String>,
+    /// Vertices of the mesh.
     pub vertices: usize,
+    /// Faces of the mesh.
     pub faces: usize,
+    /// Curves of the rig.
     pub curves: usize,
     /// Largest and mean Newton steps of the binding.
     pub bind_newton_steps_max: u32,
+    /// See `bind_newton_steps_max`.
     pub bind_newton_steps_mean: f64,
     /// Detection results; null when `--detect` was not asked for.
     pub detection: Option<serde_json::Value>,
@@ -28,7 +34,7 @@ pub struct Report {
 }
 
 /// Per-vertex colours: vertices in self-intersecting regions red, fold-only vertices orange
-/// (DESIGN.md §4), the rest the plain surface.
+/// (docs/design.md §4), the rest the plain surface.
 #[must_use]
 pub fn detection_colors(vertices: usize, found: &Detection) -> Vec<[f32; 3]> {
     let mut c = vec![crate::render::SURFACE; vertices];
@@ -53,7 +59,7 @@ pub fn density_note(
         .map(|w| w.message(&names))
 }
 
-/// The report's `detection` object (DESIGN.md §4).
+/// The report's `detection` object (docs/design.md §4).
 #[must_use]
 pub fn detection_json(
     found: &Detection,

@@ -1,4 +1,4 @@
-//! B-spline axial curves (thesis eq 3, closed curves eq 18; DESIGN.md §2 "Curves").
+//! B-spline axial curves (thesis eq 3, closed curves eq 18; docs/design.md §2 "Curves").
 //!
 //! Open curves use the clamped uniform knot vector on [0, 1], so the curve meets its end control
 //! points. Closed curves are uniform periodic B-splines: the user's m distinct points P0..Pm-1 are
@@ -6,7 +6,7 @@
 
 use glam::DVec3;
 
-/// Highest degree a curve may have (DESIGN.md §2).
+/// Highest degree a curve may have (docs/design.md §2).
 pub const MAX_DEGREE: usize = crate::constants::MAX_DEGREE as usize;
 
 /// A B-spline curve in f64, with everything needed to evaluate it and its first two derivatives.
@@ -31,8 +31,11 @@ pub struct BSpline {
 /// Position and first two derivatives of a curve at one parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CurvePoint {
+    /// c(t).
     pub position: DVec3,
+    /// c′(t).
     pub d1: DVec3,
+    /// c″(t).
     pub d2: DVec3,
 }
 
@@ -51,9 +54,16 @@ impl CurvePoint {
 /// Why a set of points does not make a curve. The rig parser turns these into path-named errors.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum CurveDefectKind {
+    /// The degree is outside 1–5.
     DegreeOutOfRange,
-    TooFewPoints { needed: usize },
+    /// Fewer points than the degree needs.
+    TooFewPoints {
+        /// How many it needs.
+        needed: usize,
+    },
+    /// The points all coincide.
     ZeroLength,
+    /// The interpolation system for `through_points` is singular.
     SingularInterpolation,
 }
 
@@ -71,7 +81,7 @@ impl std::fmt::Display for CurveDefectKind {
 }
 
 impl BSpline {
-    /// Builds a curve on control points (DESIGN.md §2).
+    /// Builds a curve on control points (docs/design.md §2).
     pub fn from_control_points(points: &[DVec3], degree: usize, closed: bool) -> Result<Self, CurveDefectKind> {
         if degree == 0 || degree > MAX_DEGREE {
             return Err(CurveDefectKind::DegreeOutOfRange);
@@ -104,7 +114,7 @@ impl BSpline {
 
     /// Builds a curve passing through `points` (global interpolation). Open curves use chord-length
     /// parameters and knots by averaging (Piegl & Tiller eq 9.8); closed curves keep the uniform
-    /// periodic knots of DESIGN.md §2 and pass through the points at the parameters
+    /// periodic knots of docs/design.md §2 and pass through the points at the parameters
     /// `(i + shift)/m` (shift ½ for even degrees, where the knot-sampled system is singular).
     pub fn through_points(points: &[DVec3], degree: usize, closed: bool) -> Result<Self, CurveDefectKind> {
         if degree == 0 || degree > MAX_DEGREE {

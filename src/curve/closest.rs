@@ -16,6 +16,7 @@ const NEWTON_MAX_STEPS: u32 = 40;
 /// Result of a closest-point search on one curve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Closest {
+    /// Parameter of the closest point.
     pub t: f64,
     /// Squared distance.
     pub distance2: f64,

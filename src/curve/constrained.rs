@@ -1,4 +1,4 @@
-//! The smallest change of a curve's control points that meets linear constraints (DESIGN.md §2
+//! The smallest change of a curve's control points that meets linear constraints (docs/design.md §2
 //! "LCF handles"): with A the constraint rows (basis or basis-derivative weights at the handles'
 //! t) and b their targets, per coordinate
 //!
@@ -17,14 +17,16 @@
 use glam::DVec3;
 
 /// Above this condition number of the (row-normalized) constraint rows A the constraints are
-/// treated as dependent (DESIGN.md §2: two positions at one t, more constraints than control
+/// treated as dependent (docs/design.md §2: two positions at one t, more constraints than control
 /// points): the change would grow as its inverse allows, throwing the curve far for tiny gaps.
 pub const MAX_CONDITION: f64 = 1e8;
 
 /// One linear constraint `Σ weight·P[index] = target`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Constraint {
+    /// (control point index, weight) pairs.
     pub row: Vec<(usize, f64)>,
+    /// What the weighted sum must equal.
     pub target: DVec3,
 }
 
@@ -253,7 +255,12 @@ pub enum Metric {
     LeastChange,
     /// Σ|ΔPⱼ|² + λ·Σ|ΔPⱼ₋₁ − 2ΔPⱼ + ΔPⱼ₊₁|² over the curve's distinct points (cyclically when
     /// `closed`): the change spreads smoothly, one bump per lift.
-    Smooth { lambda: f64, closed: bool },
+    Smooth {
+        /// The weight λ of the second differences.
+        lambda: f64,
+        /// Whether the differences run round a closed curve.
+        closed: bool,
+    },
 }
 
 /// Constraints that share one set of control points they may move (a handle's reach).

@@ -25,8 +25,11 @@ use crate::frames::FrameTable;
 /// `candidates[offsets[g]..offsets[g+1]]` (global segment indices, sorted); empty = clean.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BroadPhase {
+    /// Segments per curve (K − 1).
     pub segments_per_curve: usize,
+    /// CSR offsets, one a segment plus one.
     pub offsets: Vec<u32>,
+    /// Candidate segments of every segment, one after the other.
     pub candidates: Vec<u32>,
     /// Bounding sphere of every segment (centre, radius): a vertex outside a candidate's sphere
     /// can be neither crossed inside its sections nor be its own crossing, so the per-vertex

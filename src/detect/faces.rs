@@ -1,6 +1,6 @@
 //! Exact face tests shared by the detector's last pass and the test suite's oracle: a bounding
 //! volume hierarchy over triangles, and triangle–triangle intersection with the rules for faces
-//! that share mesh vertices (DESIGN.md §6).
+//! that share mesh vertices (docs/design.md §6).
 //!
 //! Two faces that share an edge never count (they meet along it by construction). Two faces that
 //! share one vertex count only when they cross away from it: generically their intersection then

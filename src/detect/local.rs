@@ -1,8 +1,8 @@
-//! The **local fold** test (eq 31–32, DESIGN.md §2). A vertex at posed offset o = p − c(t) from
+//! The **local fold** test (eq 31–32, docs/design.md §2). A vertex at posed offset o = p − c(t) from
 //! its curve point folds when κ(t)·(o·N(t)) ≥ 1, N the principal normal: the axial map's Jacobian
 //! along N is 1 − κ·(o·N), so at 1 the cross-section's material crosses the curve's centre of
 //! curvature and turns inside out. The thesis's conservative form κ·|o| ≥ 1 flags every
-//! direction at that distance. Folds are reported apart from overlaps (DESIGN.md §4
+//! direction at that distance. Folds are reported apart from overlaps (docs/design.md §4
 //! `fold_vertices`). Twin of the fold bit the deform pass writes (`wgsl/deform.wgsl`).
 
 use crate::bind::Binding;

@@ -44,13 +44,16 @@ use winding::OverlapInput;
 
 /// Per-vertex flag bits written by the detect pass (`src/constants.rs`, shared with the WGSL).
 pub const FLAG_FOLD: u32 = crate::constants::FLAG_FOLD;
+/// Overlap bit: the vertex lies where the surface covers itself twice.
 pub const FLAG_OVERLAP: u32 = crate::constants::FLAG_OVERLAP;
 /// CPU reference only: a decision in this vertex's test was within the documented margin.
 pub const FLAG_UNCERTAIN: u32 = 4;
 
 /// What stays fixed across poses: the sections and the mesh's face adjacency.
 pub struct Detector {
+    /// What the rig asked detection to do.
     pub settings: DetectSettings,
+    /// The cross-sections the overlap test measures against.
     pub sections: Sections,
     /// The mesh's faces, each corner its position's first vertex ([`crate::mesh::weld_by_position`]).
     pub triangles: Vec<[u32; 3]>,
@@ -86,6 +89,7 @@ pub struct RestContacts {
     /// between two zone faces, or an overlap at a zone vertex, is the rest's contact, not one
     /// the pose adds.
     pub zone_faces: Vec<u32>,
+    /// Vertices of the rest's contact zone (sorted).
     pub zone_vertices: Vec<u32>,
 }
 
@@ -114,6 +118,7 @@ pub struct Detection {
     pub rest_crossing_faces: Option<usize>,
     /// Which faces the exact pass tested, and how many.
     pub exact: ExactMode,
+    /// See `exact`.
     pub exact_faces: usize,
 }
 

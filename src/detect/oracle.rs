@@ -1,4 +1,4 @@
-//! The exact self-intersection oracle that scores the fast detector (DESIGN.md §6): slow, exact,
+//! The exact self-intersection oracle that scores the fast detector (docs/design.md §6): slow, exact,
 //! independent of curves and frames — it sees only the posed triangles.
 //!
 //! A vertex truly lies in a self-intersecting region when
@@ -24,6 +24,7 @@ pub struct Truth {
     pub crossing_pairs: usize,
     /// Vertices inside another part (closed meshes only).
     pub inside: usize,
+    /// Whether the mesh is closed (and the inside test ran).
     pub closed: bool,
 }
 

@@ -3,7 +3,7 @@
 //! (unscaled) units. Built once per rest state from the bindings; the GPU gets the same numbers.
 //!
 //! Why not one radius per sample: a single maximum turns a ribbon into a disc and fills every
-//! concavity, so the far side of a flat part would count as "inside" (DETECTION-NOTES.md). So the
+//! concavity, so the far side of a flat part would count as "inside". So the
 //! section is a star-shaped polygon: radius `r_j` at angle `2πj/KNOTS` of the (twisted) LCF, the
 //! radius in between linear in the angle. Because twist is part of the posed frame and scale
 //! multiplies the offset, a vertex's angle and unscaled radius in the posed LCF are its rest
@@ -20,12 +20,13 @@
 use crate::bind::Binding;
 use crate::frames::FrameTable;
 
-/// Directions per section (DETECTION-NOTES.md: 16 worked).
+/// Directions per section (16 were enough on the thesis's scenes).
 pub const KNOTS: usize = crate::constants::KNOTS as usize;
 
 /// All sections of all curves.
 #[derive(Clone, Debug)]
 pub struct Sections {
+    /// Samples per curve (K).
     pub samples_per_curve: usize,
     /// `radii[(curve·K + k)·KNOTS + j]`: reach of the surface at sample k in direction j.
     pub radii: Vec<f64>,

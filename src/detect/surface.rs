@@ -3,7 +3,7 @@
 //! dilation, the exact triangle pass on candidate faces, and the mesh-density condition (eq 34).
 //!
 //! - **Dilation.** A tenth to a third of the vertices of truly crossing faces lie just outside the
-//!   other part, where no inside test can see them (DETECTION-NOTES.md); every vertex sharing a
+//!   other part, where no inside test can see them (measured on the thesis's scenes); every vertex sharing a
 //!   face with an overlap vertex is flagged too.
 //! - **Exact pass.** Faces within two rings of an overlap or fold vertex ([`candidate_faces`]; or
 //!   every face, `detect.exact: "all"`) are tested against each other exactly

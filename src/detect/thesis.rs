@@ -10,7 +10,7 @@
 //! below the diameter 2r_i (eq 29–30) — and against the other section's disc — distance from c_k
 //! to L below its reach R_k. Both hold: flagged.
 //!
-//! As the thesis says (§4.2.1.3) and DETECTION-NOTES.md measured, this misses parallel planes
+//! As the thesis says (§4.2.1.3) and the README's detection table shows, this misses parallel planes
 //! (a U's legs, a ring's ends) and flags whole cross-sections where it fires.
 
 use glam::DVec3;

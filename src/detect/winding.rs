@@ -32,7 +32,7 @@ use crate::frames::FrameTable;
 
 /// Sections are shrunk by this fraction for the inside test: material bound to a child curve
 /// near its joint sinks slightly into the parent's idealised tube and must not count
-/// (DETECTION-NOTES.md: 1–2 %).
+/// (1–2 % was enough on the thesis's scenes).
 pub const INSIDE_MARGIN: f64 = crate::constants::INSIDE_MARGIN as f64;
 /// Relative distance to a decision (inside test, or the sign of f at a sample) within which the
 /// f32 GPU pass and this f64 reference may decide differently.
@@ -41,9 +41,11 @@ pub const DECISION_MARGIN: f64 = 1e-4;
 /// The count at one vertex and whether any decision in it was within [`DECISION_MARGIN`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Winding {
+    /// The signed count: the degree of the axial map at the vertex.
     pub count: i32,
     /// Crossings counted without sign (own included): how many sheets of material cover p.
     pub sheets: i32,
+    /// Whether a decision in it was within the margin.
     pub uncertain: bool,
 }
 
@@ -58,10 +60,15 @@ impl Winding {
 
 /// What the per-vertex test reads.
 pub struct OverlapInput<'a> {
+    /// Every vertex's binding.
     pub bindings: &'a [Binding],
+    /// The posed positions.
     pub positions: &'a [DVec3],
+    /// The posed curves' LCF tables.
     pub tables: &'a [FrameTable],
+    /// The rest sections.
     pub sections: &'a Sections,
+    /// The pose's broad phase.
     pub broad: &'a BroadPhase,
 }
 

@@ -1,4 +1,4 @@
-//! Twist and scale keys interpolated by arc length (thesis eq 14, 16; DESIGN.md §2 "Twist keys").
+//! Twist and scale keys interpolated by arc length (thesis eq 14, 16; docs/design.md §2 "Twist and scale keys").
 //!
 //! A key sits at a curve parameter t but is interpolated over the *posed* arc length: the rig's key
 //! positions are turned into arc lengths `s_i = L(t_i)` once per pose ([`KeyCurve::resolve`]), then
@@ -35,6 +35,7 @@ impl Interpolation {
 /// Keys as the rig gives them: sorted, distinct parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Keys {
+    /// How values blend between keys.
     pub interpolation: Interpolation,
     /// (t, value) pairs, t strictly increasing in [0, 1] ([0, 1) on closed curves).
     pub keys: Vec<(f64, f64)>,
@@ -51,7 +52,9 @@ impl Keys {
 /// Keys resolved on one posed curve: arc-length positions and, for cubics, second derivatives.
 #[derive(Clone, Debug, PartialEq)]
 pub struct KeyCurve {
+    /// How values blend between keys.
     pub interpolation: Interpolation,
+    /// Whether the curve is closed (keys wrap).
     pub closed: bool,
     /// Total arc length of the curve (the period on closed curves).
     pub length: f64,

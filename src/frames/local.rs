@@ -39,6 +39,7 @@ pub struct LocalKeys {
 /// piece (twin of `key_measure` in `wgsl/shared/keys.wgsl`). Empty: μ = L.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Measure {
+    /// (s, μ) records, two a piece.
     pub records: Vec<(f64, f64)>,
 }
 

@@ -1,10 +1,10 @@
-//! Frame constructions (thesis §3.3–3.4, DESIGN.md §2 "Frames"). `lz` is always the unit tangent and
+//! Frame constructions (thesis §3.3–3.4, docs/design.md §2 "Frames"). `lz` is always the unit tangent and
 //! every frame is right-handed: `lx × ly = lz`. Twin of the frame helpers in `wgsl/shared/lcf.wgsl`.
 
 use glam::DVec3;
 use serde::Serialize;
 
-/// Below this relative size a projection counts as vanished (DESIGN.md §2).
+/// Below this relative size a projection counts as vanished (docs/design.md §2).
 pub const VANISH: f64 = crate::constants::VANISH as f64;
 
 /// Below this relative size |c' × c''| / (|c'|·max(|c'|, |c''|)) a curve counts as straight for
@@ -50,6 +50,7 @@ impl FrameMethod {
 /// Frame settings of one curve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameSettings {
+    /// How frames are built along the curve.
     pub method: FrameMethod,
     /// Projected onto the normal plane to give `ly` (default +Y).
     pub up: DVec3,
@@ -66,8 +67,11 @@ impl Default for FrameSettings {
 /// An orthonormal frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Frame {
+    /// lx.
     pub x: DVec3,
+    /// ly.
     pub y: DVec3,
+    /// lz, the unit tangent.
     pub z: DVec3,
 }
 
@@ -79,7 +83,7 @@ impl Frame {
         Self { x, y: z.cross(x), z }
     }
 
-    /// Rotates (x, y) about z by θ: x' = cosθ·x + sinθ·y, y' = −sinθ·x + cosθ·y (DESIGN.md §2).
+    /// Rotates (x, y) about z by θ: x' = cosθ·x + sinθ·y, y' = −sinθ·x + cosθ·y (docs/design.md §2).
     #[must_use]
     pub fn twisted(&self, theta: f64) -> Self {
         let (s, c) = theta.sin_cos();

@@ -20,11 +20,15 @@ use super::table::{KeyedSample, Sample};
 /// Power-basis coefficients of one interval's interpolants (index = power of s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Span {
+    /// c(s) = Σ origin\[i\]·sⁱ.
     pub origin: [DVec3; 4],
-    /// dc/ds = tangent[0] + s(tangent[1] + s·tangent[2]), from the chord.
+    /// dc/ds = tangent\[0\] + s(tangent\[1\] + s·tangent\[2\]), from the chord.
     pub tangent: [DVec3; 3],
+    /// θ(s) = Σ theta\[i\]·sⁱ.
     pub theta: [f64; 4],
+    /// scale(s) = Σ scale\[i\]·sⁱ.
     pub scale: [f64; 4],
+    /// Arc length from t = 0, as a polynomial in s.
     pub arc_length: [f64; 4],
 }
 

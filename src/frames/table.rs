@@ -7,7 +7,7 @@
 //! backends: position and arc length by cubic Hermite interpolation from the samples' values and
 //! derivatives (error O(h⁴), ~1e-12 of the curve size at K = 1024), the tangent from the Hermite
 //! derivative, then the frame: normal projection exactly at t; Frenet and rotation-minimizing frames
-//! by one more double-reflection step from the sample below t (DESIGN.md §2). Twist and scale are
+//! by one more double-reflection step from the sample below t (docs/design.md §2). Twist and scale are
 //! evaluated from the keys at the arc length L(t) in the intervals that hold a key (where they may
 //! kink), and elsewhere by cubic Hermite in t from their values and t-derivatives at the samples
 //! (exact for linear keys, O(h⁴) for cosine and cubic ones): the same on both backends, and it
@@ -25,7 +25,9 @@ use crate::curve::BSpline;
 /// One table sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
+    /// The sample's parameter.
     pub t: f64,
+    /// c(t).
     pub position: DVec3,
     /// dc/dt.
     pub d1: DVec3,
@@ -44,10 +46,15 @@ pub struct Sample {
 /// What [`sample_curve`] computes per sample, before the serial walk.
 #[derive(Clone, Copy, Debug)]
 pub struct RawSample {
+    /// The sample's parameter.
     pub t: f64,
+    /// c(t).
     pub position: DVec3,
+    /// c′(t).
     pub d1: DVec3,
+    /// c″(t).
     pub d2: DVec3,
+    /// Unit tangent (the chord's direction where c′ vanishes).
     pub tangent: DVec3,
     /// Arc length of [t_k, t_{k+1}] (0 on the last sample).
     pub segment_length: f64,
@@ -56,7 +63,9 @@ pub struct RawSample {
     /// The frame this curve's method starts from here: normal projection for normal projection
     /// and rotation-minimizing frames, the Frenet frame (None where undefined) for Frenet.
     pub initial: Option<Frame>,
+    /// Curvature κ.
     pub curvature: f64,
+    /// Principal normal (zero where the curve is straight).
     pub normal: DVec3,
 }
 
@@ -71,16 +80,22 @@ pub struct Lcf {
     pub theta: f64,
     /// Scale s(t) of the radial offset.
     pub scale: f64,
+    /// Arc length from t = 0.
     pub arc_length: f64,
+    /// Curvature κ(t).
     pub curvature: f64,
+    /// Principal normal N(t) (zero where κ = 0).
     pub normal: DVec3,
 }
 
 /// The sampled LCFs of one (rest or posed) curve.
 #[derive(Clone, Debug)]
 pub struct FrameTable {
+    /// Whether the curve is closed.
     pub closed: bool,
+    /// The curve's frame method, up and fallback.
     pub settings: FrameSettings,
+    /// The samples, t = k/(K − 1).
     pub samples: Vec<Sample>,
     /// Total arc length.
     pub length: f64,
@@ -107,8 +122,11 @@ pub struct FrameTable {
 /// this table's arc lengths, and the twist and scale corrections resolved over it.
 #[derive(Clone, Debug)]
 pub struct LocalTable {
+    /// The key measure μ as records at this table's arc lengths.
     pub measure: Measure,
+    /// The twist correction over μ.
     pub twist: KeyCurve,
+    /// The scale correction over μ.
     pub scale: KeyCurve,
 }
 
@@ -116,10 +134,15 @@ pub struct LocalTable {
 /// from this sample to the next as holding a key, where they are evaluated from the keys.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct KeyedSample {
+    /// θ at the sample (radians).
     pub theta: f64,
+    /// dθ/dt.
     pub dtheta: f64,
+    /// Scale at the sample.
     pub scale: f64,
+    /// d(scale)/dt.
     pub dscale: f64,
+    /// Whether the interval to the next sample holds a key.
     pub exact: bool,
 }
 
@@ -399,7 +422,7 @@ impl FrameTable {
         Self::build(curve, count, settings, &Keys::none(), &Keys::none())
     }
 
-    /// Clamps (open) or wraps (closed) t, then finds the sample interval k and the local s ∈ [0,1].
+    /// Clamps (open) or wraps (closed) t, then finds the sample interval k and the local s ∈ \[0, 1\].
     #[must_use]
     pub fn interval(&self, t: f64) -> (f64, usize, f64) {
         let t = if self.closed { t - t.floor() } else { t.clamp(0.0, 1.0) };

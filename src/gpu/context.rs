@@ -1,4 +1,4 @@
-//! Device setup, apart from the work (STYLE.md §7): one [`GpuContext`] picks the adapter
+//! Device setup, apart from the work (docs/design.md §7): one [`GpuContext`] picks the adapter
 //! (honouring `WGPU_ADAPTER_NAME`), opens a device with the adapter's own limits, and holds the
 //! compiled pipelines — or wraps a device an application opened itself
 //! ([`GpuContext::from_device`]), so the engine and the app's drawing share one device.
@@ -27,8 +27,11 @@ pub struct GpuContext {
 pub struct Shared {
     /// The adapter, where axdeform opened the device itself (None for an app's own device).
     pub adapter: Option<wgpu::Adapter>,
+    /// The device the engine records on.
     pub device: wgpu::Device,
+    /// Its queue.
     pub queue: wgpu::Queue,
+    /// What the adapter says of itself (name, backend, driver).
     pub info: wgpu::AdapterInfo,
     /// The device's limits (what chunking and dispatch sizes follow).
     pub limits: wgpu::Limits,

@@ -1,4 +1,4 @@
-//! Compute pipelines built from declared binding lists (STYLE.md §6): each stage names its
+//! Compute pipelines built from declared binding lists (docs/design.md §7): each stage names its
 //! bindings in order, the bind-group layout is generated from that list, index = position.
 
 use super::shaders;
@@ -6,8 +6,11 @@ use super::shaders;
 /// What one binding of a stage is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Slot {
+    /// A uniform buffer.
     Uniform,
+    /// A read-only storage buffer.
     ReadOnly,
+    /// A read-write storage buffer.
     ReadWrite,
 }
 
@@ -15,6 +18,7 @@ pub enum Slot {
 /// part of the engine's output buffers).
 #[derive(Clone, Copy, Debug)]
 pub enum Part<'a> {
+    /// The whole buffer.
     Whole(&'a wgpu::Buffer),
     /// (buffer, offset, size) in bytes.
     Range(&'a wgpu::Buffer, u64, u64),
@@ -33,20 +37,29 @@ pub enum DeformBuild {
 
 /// One compute stage: its pipeline and the layout of its bind group 0.
 pub struct Stage {
+    /// The compute pipeline.
     pub pipeline: wgpu::ComputePipeline,
+    /// The layout of its bind group 0.
     pub layout: wgpu::BindGroupLayout,
+    /// Its name in GPU labels and errors.
     pub label: &'static str,
 }
 
 /// The per-pose stages.
 pub struct Pipelines {
+    /// Per sample: positions, derivatives, start frames (`wgsl/frames.wgsl`).
     pub frames: Stage,
+    /// Per curve: the serial walk — arc length, carried frames, keys (`wgsl/frames_scan.wgsl`).
     pub frames_scan: Stage,
+    /// Per interval: the spans the deform pass reads (`wgsl/frames_spans.wgsl`).
     pub frames_spans: Stage,
     /// The deform pass in its six builds, by [`Pipelines::deform`].
     deform: [[Stage; 3]; 2],
+    /// The deform pass for listed vertices (`wgsl/deform_listed.wgsl`).
     pub deform_listed: Stage,
+    /// The per-vertex overlap test (`wgsl/detect_overlap.wgsl`).
     pub detect_overlap: Stage,
+    /// The posed surface's vertex normals (`wgsl/normals.wgsl`).
     pub normals: Stage,
     /// Detection's region pass in its three phases (seed count, region, clear):
     /// `wgsl/detect_region.wgsl`.
@@ -56,6 +69,7 @@ pub struct Pipelines {
     /// The exact face pass: clear and insert (`wgsl/detect_faces.wgsl`), then the pairs
     /// (`wgsl/detect_pairs.wgsl`).
     pub faces: [Stage; 2],
+    /// The crossing tests of the inserted faces (`wgsl/detect_pairs.wgsl`).
     pub pairs: Stage,
     /// The inside test around crossing faces: ring, winding (`wgsl/detect_inside.wgsl`).
     pub inside: [Stage; 2],

@@ -1,6 +1,6 @@
 //! Plain mirrors of the WGSL structs in `wgsl/shared/types.wgsl` (kept in sync with it; the test
 //! `gpu_layouts_match_wgsl` compares sizes and member offsets through naga). No glam types inside:
-//! conversion happens at one boundary, [`GpuCurve::new`] and friends.
+//! conversion happens at one boundary, [`CurveUpload::new`] and [`GpuBinding::new`].
 
 use bytemuck::{Pod, Zeroable};
 
@@ -12,31 +12,57 @@ use crate::pose::hierarchy::PosedCurve;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuCurve {
+    /// B-spline degree p.
     pub degree: u32,
+    /// Control points of the posed spline (a closed curve's repeated ones included).
     pub n_ctrl: u32,
+    /// First control point in the shared control-point array.
     pub ctrl_offset: u32,
+    /// First knot in the shared knot array.
     pub knot_offset: u32,
+    /// First LCF table sample in the samples buffer.
     pub sample_offset: u32,
+    /// LCF table samples of this curve.
     pub sample_count: u32,
+    /// Frame method (`METHOD_*`).
     pub method: u32,
+    /// 1 on a closed curve.
     pub closed: u32,
+    /// First twist key (radians) in the keys buffer.
     pub twist_offset: u32,
+    /// Twist keys, handles' included.
     pub twist_count: u32,
+    /// How twist keys blend (`INTERP_*`).
     pub twist_interp: u32,
+    /// First scale key in the keys buffer.
     pub scale_offset: u32,
+    /// Scale keys, handles' included.
     pub scale_count: u32,
+    /// How scale keys blend (`INTERP_*`).
     pub scale_interp: u32,
+    /// First record of the key measure μ where every handle has a reach (`crate::frames::local`).
     pub measure_offset: u32,
+    /// Records of the key measure (two a piece; 0: keys blend over the posed arc length).
     pub measure_count: u32,
+    /// Normal projection's up vector (xyz).
     pub up: [f32; 4],
+    /// Normal projection's fallback where up runs along the tangent (xyz).
     pub fallback: [f32; 4],
+    /// First twist-correction key (over μ) in the keys buffer.
     pub dtwist_offset: u32,
+    /// Twist-correction keys.
     pub dtwist_count: u32,
+    /// First scale-correction key (over μ) in the keys buffer.
     pub dscale_offset: u32,
+    /// Scale-correction keys.
     pub dscale_count: u32,
+    /// How twist corrections blend (`INTERP_*`).
     pub dtwist_interp: u32,
+    /// How scale corrections blend (`INTERP_*`).
     pub dscale_interp: u32,
+    /// 1: the closing angle is `local_closing`, not the scan's own.
     pub local: u32,
+    /// The pre-handle curve's closing angle (radians), used where `local` is 1.
     pub local_closing: f32,
 }
 
@@ -44,21 +70,37 @@ pub struct GpuCurve {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuSample {
+    /// c(t_k).
     pub position: [f32; 3],
+    /// Arc length from t = 0 to t_k.
     pub arc_length: f32,
+    /// c′(t_k).
     pub d1: [f32; 3],
+    /// κ(t_k).
     pub curvature: f32,
+    /// lx before twist (the frames pass's start value, the scan's final one).
     pub frame_x: [f32; 3],
+    /// Arc length of [t_k, t_k+1].
     pub segment: f32,
+    /// lz, the unit tangent.
     pub frame_z: [f32; 3],
+    /// Twist θ(t_k), radians.
     pub theta: f32,
+    /// Principal normal N(t_k) (zero where undefined).
     pub normal: [f32; 3],
+    /// Scale s(t_k).
     pub scale: f32,
+    /// c(t_k+1) − c(t_k), integrated from c′ (zero on the last sample).
     pub chord: [f32; 3],
+    /// dθ/dt at t_k.
     pub dtheta: f32,
+    /// ds/dt at t_k.
     pub dscale: f32,
+    /// 1 where the interval to the next sample holds a key (its vertices are placed exactly).
     pub exact: u32,
+    /// cos θ(t_k).
     pub cos_theta: f32,
+    /// sin θ(t_k).
     pub sin_theta: f32,
 }
 
@@ -66,17 +108,29 @@ pub struct GpuSample {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuSpan {
+    /// xyz: c(s) = c0 + s(c1 + s(c2 + s·c3)) on s ∈ [0, 1]; w: θ(s) likewise.
     pub c0: [f32; 4],
+    /// Linear coefficients of c(s) and θ(s).
     pub c1: [f32; 4],
+    /// Quadratic coefficients of c(s) and θ(s).
     pub c2: [f32; 4],
+    /// Cubic coefficients of c(s) and θ(s).
     pub c3: [f32; 4],
+    /// xyz: dc/ds = c1 + s(d1 + s·d2); w: scale(s)'s constant term.
     pub d1: [f32; 4],
+    /// xyz: see `d1`; w: scale(s)'s linear term.
     pub d2: [f32; 4],
+    /// scale(s)'s quadratic and cubic terms, then cos θ and sin θ at t_k.
     pub more: [f32; 4],
+    /// Normal projection: the up vector; carried frames: lx at t_k before twist.
     pub axis: [f32; 4],
+    /// lz at t_k (the carried frames' start, the tangent where dc/ds vanishes).
     pub frame_z: [f32; 4],
+    /// Principal normal (xyz) and curvature (w) at t_k, for the fold test.
     pub normal_a: [f32; 4],
+    /// Principal normal (xyz) and curvature (w) at t_k+1.
     pub normal_b: [f32; 4],
+    /// Frame method, the curve's index, two unused words.
     pub kind: [u32; 4],
 }
 
@@ -84,9 +138,13 @@ pub struct GpuSpan {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuKey {
+    /// Curve parameter of the key (μ for corrections and measure records).
     pub t: f32,
+    /// Twist (radians) or scale at the key.
     pub value: f32,
+    /// Arc length at t (written by the scan pass).
     pub s: f32,
+    /// The cubic spline's second derivative at the key (written by the scan pass).
     pub m: f32,
 }
 
@@ -94,9 +152,13 @@ pub struct GpuKey {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuCurveState {
+    /// Posed arc length of the curve.
     pub length: f32,
+    /// Closing angle of carried frames on a closed curve (radians).
     pub closing: f32,
+    /// Padding to 16 bytes.
     pub _pad0: f32,
+    /// Padding to 16 bytes.
     pub _pad1: f32,
 }
 
@@ -104,11 +166,17 @@ pub struct GpuCurveState {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuBinding {
+    /// Index of the curve the vertex is bound to.
     pub curve: u32,
+    /// Parameter of its closest point (wrapped into [0, 1) on a closed curve).
     pub t: f32,
+    /// Offset along the rest lx.
     pub u: f32,
+    /// Offset along the rest ly.
     pub v: f32,
+    /// Offset along the rest lz (non-zero past an open end).
     pub w: f32,
+    /// Influence weight in [0, 1].
     pub weight: f32,
 }
 
@@ -119,6 +187,7 @@ pub struct GpuBinding {
 pub struct GpuListedVertex {
     /// Index in its chunk.
     pub index: u32,
+    /// Its binding.
     pub binding: GpuBinding,
 }
 
@@ -126,9 +195,13 @@ pub struct GpuListedVertex {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuFramesParams {
+    /// Posed curves.
     pub curve_count: u32,
+    /// LCF table samples per curve (K).
     pub samples_per_curve: u32,
+    /// Padding to 16 bytes.
     pub _pad0: u32,
+    /// Padding to 16 bytes.
     pub _pad1: u32,
 }
 
@@ -136,6 +209,7 @@ pub struct GpuFramesParams {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuDeformParams {
+    /// Vertices of the chunk.
     pub vertex_count: u32,
     /// What deform writes to the detect flags: `FLAGS_*` in `wgsl/deform.wgsl`.
     pub flags_mode: u32,
@@ -146,8 +220,11 @@ pub struct GpuDeformParams {
     /// The one curve of a chunk whose bindings are compact (the deform pass's
     /// `COMPACT_BINDINGS` build).
     pub curve: u32,
+    /// Padding to 32 bytes.
     pub _pad0: u32,
+    /// Padding to 32 bytes.
     pub _pad1: u32,
+    /// Padding to 32 bytes.
     pub _pad2: u32,
 }
 
@@ -155,25 +232,37 @@ pub struct GpuDeformParams {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuDetectParams {
+    /// Vertices of the chunk.
     pub vertex_count: u32,
     /// 0 principal normal, 1 conservative (`CRITERION_*` in the WGSL).
     pub criterion: u32,
+    /// 1 where the fold test runs.
     pub local_enabled: u32,
+    /// 1 where the overlap test runs.
     pub global_enabled: u32,
+    /// Segments per curve (K − 1): segment g = curve·(K − 1) + k.
     pub segments_per_curve: u32,
+    /// Where the end caps start in `detect_data` (two f32 a curve).
     pub caps_offset: u32,
+    /// Where the broad phase's segment spheres start (centre and radius, four f32 a segment).
     pub spheres_offset: u32,
+    /// Where the broad phase's CSR offsets start (one a segment, plus one).
     pub offsets_offset: u32,
+    /// Where the broad phase's candidate segments start.
     pub candidates_offset: u32,
+    /// Where the list of segments the overlap pass visits starts.
     pub work_offset: u32,
+    /// Segments the overlap pass visits (one workgroup each).
     pub work_count: u32,
     /// `GLOBAL_*` (winding count or the thesis's test).
     pub global_criterion: u32,
     /// The chunk's vertices by segment (CSR in `detect_data`): offsets, then vertices.
     pub segment_offsets: u32,
+    /// Where the chunk's vertices by segment start (the CSR's values).
     pub segment_vertices: u32,
     /// Where the sections' radii start in `detect_data`.
     pub radii_offset: u32,
+    /// Padding to 16-byte multiples.
     pub _pad0: u32,
 }
 
@@ -181,17 +270,27 @@ pub struct GpuDetectParams {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuFaceParams {
+    /// Vertices of the mesh.
     pub vertex_count: u32,
+    /// Faces of the mesh.
     pub face_count: u32,
+    /// Hash table size − 1 (a power of two).
     pub heads_mask: u32,
     /// `EXACT_*`.
     pub exact_mode: u32,
+    /// 1: the flagged set is the overlaps grown by one face ring.
     pub dilate: u32,
+    /// 1 on a closed mesh: the ring around crossing faces gets the inside test.
     pub closed: u32,
+    /// Crossing pairs the pairs buffer holds (the count goes on past it).
     pub pairs_capacity: u32,
+    /// Workgroups per dimension of a dispatch.
     pub max_groups: u32,
+    /// Side of a level-0 grid cell.
     pub cell: f32,
+    /// Where the rest's contact zone's face bits start in the mesh buffer (u32 index).
     pub face_zone: u32,
+    /// Where its vertex bits start.
     pub vertex_zone: u32,
     /// Beyond every posed vertex's |coordinate| (written per pose).
     pub far: f32,
@@ -213,9 +312,13 @@ const _: () = assert!(size_of::<GpuDeformParams>() == 32);
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuNormalsParams {
+    /// Vertices of the mesh.
     pub vertex_count: u32,
+    /// Padding to 16 bytes.
     pub _pad0: u32,
+    /// Padding to 16 bytes.
     pub _pad1: u32,
+    /// Padding to 16 bytes.
     pub _pad2: u32,
 }
 
@@ -236,9 +339,13 @@ fn v4(v: glam::DVec3) -> [f32; 4] {
 /// Everything the frames passes need about the posed curves, flattened into GPU arrays.
 #[derive(Clone, Debug, Default)]
 pub struct CurveUpload {
+    /// One header a curve.
     pub headers: Vec<GpuCurve>,
+    /// Every curve's control points (xyz, w unused), one after the other.
     pub ctrl: Vec<[f32; 4]>,
+    /// Every curve's knots.
     pub knots: Vec<f32>,
+    /// Every curve's twist, scale and correction keys and measure records.
     pub keys: Vec<GpuKey>,
 }
 

@@ -1,4 +1,4 @@
-//! glTF 2.0 in (`.gltf` with external or embedded buffers, `.glb`) and `.glb` out (DESIGN.md §4).
+//! glTF 2.0 in (`.gltf` with external or embedded buffers, `.glb`) and `.glb` out (docs/design.md §4).
 //!
 //! In: every mesh primitive of the default scene (or of the first scene, or of every root node
 //! when there is none) merged in world space with its nodes' transforms applied; triangles only
@@ -38,11 +38,17 @@ pub fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<Mesh, Error> {
 /// vertices start in the merged mesh, how many, and the node's world transform.
 #[derive(Clone, Debug)]
 pub struct Instance {
+    /// The node that draws it.
     pub node: usize,
+    /// The mesh that node draws.
     pub mesh: usize,
+    /// The primitive's index in that mesh.
     pub primitive: usize,
+    /// Its first vertex in the merged mesh.
     pub first: usize,
+    /// Its vertex count.
     pub count: usize,
+    /// The node's world transform.
     pub world: DMat4,
 }
 
@@ -51,9 +57,13 @@ pub struct Instance {
 /// the folder its external files are in.
 #[derive(Clone, Debug)]
 pub struct GltfSource {
+    /// The document as read.
     pub json: serde_json::Value,
+    /// Every buffer's bytes.
     pub buffers: Vec<Vec<u8>>,
+    /// The triangle primitives in merged order.
     pub instances: Vec<Instance>,
+    /// The folder relative URIs resolve against.
     pub folder: std::path::PathBuf,
 }
 
@@ -789,8 +799,11 @@ pub fn write_animation_glb_like(
 
 /// One frame of a baked animation: posed positions and their normals, one a vertex.
 pub struct BakedFrame {
+    /// Seconds from the animation's start.
     pub time: f64,
+    /// Posed positions.
     pub positions: Vec<DVec3>,
+    /// Their vertex normals.
     pub normals: Vec<DVec3>,
 }
 

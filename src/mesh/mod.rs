@@ -13,7 +13,9 @@ use crate::error::Error;
 /// A triangle mesh in f64.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
+    /// Vertex positions.
     pub positions: Vec<DVec3>,
+    /// Faces, counter-clockwise seen from outside.
     pub triangles: Vec<[u32; 3]>,
 }
 

@@ -1,7 +1,7 @@
 //! Wavefront OBJ in and out.
 //!
 //! Reading keeps the file's vertex order and every face (polygons fan-triangulated), which the
-//! output contract needs (DESIGN.md §4). tobj renumbers vertices in first-use order per object,
+//! output contract needs (docs/design.md §4). tobj renumbers vertices in first-use order per object,
 //! so the reader here walks the file itself and reports the line of every defect; the test suite
 //! cross-checks its triangles against tobj's.
 
@@ -104,7 +104,7 @@ pub fn read_obj_from(path: &Path, reader: impl BufRead) -> Result<Mesh, Error> {
     Ok(Mesh { positions, triangles })
 }
 
-/// Writes OBJ, with `v x y z r g b` colours when given (DESIGN.md §4) and vertex normals.
+/// Writes OBJ, with `v x y z r g b` colours when given (docs/design.md §4) and vertex normals.
 pub fn write_obj(
     out: &mut impl Write,
     mesh: &Mesh,

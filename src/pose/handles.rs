@@ -1,4 +1,4 @@
-//! LCF handles (thesis §3.6.1; DESIGN.md §2 "LCF handles"): the user grabs the frame at a
+//! LCF handles (thesis §3.6.1; docs/design.md §2 "LCF handles"): the user grabs the frame at a
 //! parameter t of a curve and says where it must be and how it must point; the curve and the
 //! frames between follow.
 //!
@@ -33,8 +33,11 @@ use crate::rig::{EditSettings, Handle, Turn};
 /// (`curves[0].handles[1].x: x runs along the tangent`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct HandleError {
+    /// Index into the curve's handles.
     pub handle: usize,
+    /// The handle's field at fault (`x`, `reach`, …).
     pub field: Option<&'static str>,
+    /// What is wrong.
     pub message: String,
 }
 
@@ -57,7 +60,7 @@ impl HandleError {
 /// normal plane (`x` runs along the tangent).
 pub const X_ALONG_TANGENT: f64 = 1e-6;
 
-/// Checks what can be checked of handles without solving ([`crate::rig::handle::check`]):
+/// Checks what can be checked of handles without solving ([`crate::rig::check_handles`]):
 /// t in range, finite numbers, non-zero directions, scale not negative, reaches that hold t.
 pub fn check(handles: &[Handle], closed: bool) -> Result<(), HandleError> {
     crate::rig::check_handles(handles, closed).map_err(|(i, field, message)| HandleError::new(i, field, message))

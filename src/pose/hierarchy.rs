@@ -1,4 +1,4 @@
-//! Posing a rig: LCF handles (thesis §3.6.1), curve hierarchies (thesis eq 19, DESIGN.md §2
+//! Posing a rig: LCF handles (thesis §3.6.1), curve hierarchies (thesis eq 19, docs/design.md §2
 //! "Hierarchy") and the posed LCF tables of every curve.
 //!
 //! A child's pose is given in its parent's rest configuration. The rigid motion of the parent's
@@ -23,7 +23,9 @@ use crate::rig::Rig;
 /// One curve as posed, before its frames are computed: what the GPU frames pass is given.
 #[derive(Clone, Debug)]
 pub struct PosedCurve {
+    /// The posed spline, handles solved.
     pub spline: BSpline,
+    /// Its frame method, up and fallback.
     pub settings: FrameSettings,
     /// Twist keys in radians: the curve's own and its handles'.
     pub twist: Keys,
@@ -57,6 +59,7 @@ impl PosedCurve {
 pub struct PoseError {
     /// Index into `Rig::curves`.
     pub curve: usize,
+    /// Which handle and why.
     pub error: HandleError,
 }
 

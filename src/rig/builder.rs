@@ -1,4 +1,4 @@
-//! Building a rig in code, without JSON (DESIGN.md §8): [`RigBuilder`] and [`CurveBuilder`]
+//! Building a rig in code, without JSON (docs/design.md §8): [`RigBuilder`] and [`CurveBuilder`]
 //! gather what a rig file says, and [`RigBuilder::build`] makes the splines, resolves parent
 //! names and ends in [`Rig::validate`], so a built rig is one the parser would have given.
 //!

@@ -1,4 +1,4 @@
-//! An LCF handle as the rig holds it (DESIGN.md §2 "LCF handles", §3): a parameter of a curve
+//! An LCF handle as the rig holds it (docs/design.md §2 "LCF handles", §3): a parameter of a curve
 //! and what the frame there must become. The solve that meets it is `crate::pose::handles`.
 
 use glam::DVec3;
@@ -21,6 +21,7 @@ pub struct Handle {
     pub position: Option<DVec3>,
     /// lz(t) must point along this (not necessarily unit) direction.
     pub tangent: Option<DVec3>,
+    /// lx at t (`x`) or the twist there (`twist_degrees`).
     pub turn: Option<Turn>,
     /// s(t), the radial scale there.
     pub scale: Option<f64>,
@@ -39,22 +40,27 @@ impl Handle {
         Self { t, ..Self::default() }
     }
     #[must_use]
+    /// Moves c(t) to `p`.
     pub fn position(self, p: DVec3) -> Self {
         Self { position: Some(p), ..self }
     }
     #[must_use]
+    /// Turns lz(t) along `d`.
     pub fn tangent(self, d: DVec3) -> Self {
         Self { tangent: Some(d), ..self }
     }
     #[must_use]
+    /// Turns lx(t) towards `x`.
     pub fn x(self, x: DVec3) -> Self {
         Self { turn: Some(Turn::X(x)), ..self }
     }
     #[must_use]
+    /// Sets the twist θ(t), in degrees.
     pub fn twist_degrees(self, degrees: f64) -> Self {
         Self { turn: Some(Turn::Twist(degrees.to_radians())), ..self }
     }
     #[must_use]
+    /// Sets the radial scale at t.
     pub fn scale(self, s: f64) -> Self {
         Self { scale: Some(s), ..self }
     }

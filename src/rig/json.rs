@@ -11,10 +11,15 @@ use crate::error::Error;
 /// A parsed JSON value.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Json {
+    /// `null`.
     Null,
+    /// `true` or `false`.
     Bool(bool),
+    /// A number.
     Number(f64),
+    /// A string.
     String(String),
+    /// An array.
     Array(Vec<Json>),
     /// Members in file order, duplicates kept.
     Object(Vec<(String, Json)>),
@@ -100,7 +105,9 @@ fn strip_position(msg: &str) -> String {
 /// A value and the JSON path that reached it.
 #[derive(Clone, Copy)]
 pub struct Node<'a> {
+    /// The file the value came from.
     pub file: &'a Path,
+    /// The value.
     pub value: &'a Json,
     path: &'a str,
 }
@@ -198,6 +205,7 @@ impl<'a> Node<'a> {
         Ok(v)
     }
 
+    /// The value as a boolean, or an error naming its path.
     pub fn boolean(&self) -> Result<bool, Error> {
         match self.value {
             Json::Bool(b) => Ok(*b),
@@ -205,6 +213,7 @@ impl<'a> Node<'a> {
         }
     }
 
+    /// The value as a string, or an error naming its path.
     pub fn string(&self) -> Result<&'a str, Error> {
         match self.value {
             Json::String(s) => Ok(s),

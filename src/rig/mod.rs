@@ -1,4 +1,4 @@
-//! The rig file, version 1 (DESIGN.md §3, a contract): curves, their poses, frames, keys,
+//! The rig file, version 1 (docs/design.md §3, a contract): curves, their poses, frames, keys,
 //! influence zones, hierarchy, detection settings and animation keyframes.
 
 mod builder;
@@ -33,14 +33,18 @@ pub enum PointKind {
 /// A curve's geometry as given: the points and how to read them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CurvePoints {
+    /// Control points or points to pass through.
     pub kind: PointKind,
+    /// The points.
     pub points: Vec<DVec3>,
 }
 
 /// The Lazarus influence zone of a curve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Influence {
+    /// Full influence within this distance of the rest curve.
     pub r_min: f64,
+    /// No influence beyond this distance.
     pub r_max: f64,
 }
 
@@ -72,21 +76,31 @@ pub struct ParentLink {
 /// One axial curve of the rig.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CurveRig {
+    /// The curve's name (unique in the rig).
     pub name: String,
+    /// B-spline degree (1–5).
     pub degree: usize,
+    /// Whether the curve is closed.
     pub closed: bool,
+    /// Rest geometry as given.
     pub rest_points: CurvePoints,
     /// Pose points (the rest points when the rig gives no pose).
     pub pose_points: CurvePoints,
+    /// The rest spline.
     pub rest: BSpline,
+    /// The pose spline, before handles.
     pub pose: BSpline,
+    /// Frame method, up and fallback.
     pub frames: FrameSettings,
     /// Twist keys, values in radians.
     pub twist: Keys,
+    /// Scale keys.
     pub scale: Keys,
+    /// The influence zone, if any.
     pub influence: Option<Influence>,
+    /// The parent curve and where it hangs from, if any.
     pub parent: Option<ParentLink>,
-    /// LCF handles (DESIGN.md §2), solved into the pose and the key sets when the pose is
+    /// LCF handles (docs/design.md §2), solved into the pose and the key sets when the pose is
     /// resolved (`pose::hierarchy`); set them on a rig value to move a frame without JSON.
     pub handles: Vec<Handle>,
     /// How the handles change the control points (`edit`).
@@ -96,6 +110,7 @@ pub struct CurveRig {
 /// How a curve's handles change its control points (`curves[].edit`, `docs/editing.md`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EditSettings {
+    /// Least change or smooth.
     pub solve: Solve,
     /// Parameter length over which a handle's change fades with the smooth solve (the radius of
     /// a DCC's proportional editing).
@@ -148,7 +163,7 @@ impl EditSettings {
     }
 }
 
-/// Which local fold criterion to use (DESIGN.md §2 "Local self-intersection").
+/// Which local fold criterion to use (docs/design.md §2 "Fold test").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LocalCriterion {
     /// κ·(o·N) ≥ 1: exact for the axial map.
@@ -160,9 +175,13 @@ pub enum LocalCriterion {
 /// Detection settings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct DetectSettings {
+    /// Whether the fold test runs.
     pub local: bool,
+    /// Whether the overlap test runs.
     pub global: bool,
+    /// Which fold test.
     pub local_criterion: LocalCriterion,
+    /// Which overlap test.
     pub global_criterion: GlobalCriterion,
     /// Which faces the exact triangle–triangle pass tests (`detect.exact`).
     pub exact: ExactMode,
@@ -257,8 +276,11 @@ impl Default for DetectSettings {
 /// What one keyframe sets for one curve.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct CurveKey {
+    /// The pose points at this keyframe.
     pub pose: Option<CurvePoints>,
+    /// The twist keys at this keyframe.
     pub twist: Option<Keys>,
+    /// The scale keys at this keyframe.
     pub scale: Option<Keys>,
     /// The curve's handles at this keyframe: as many as the curve's own, at the same t, giving
     /// the same constraints (checked at load).
@@ -268,6 +290,7 @@ pub struct CurveKey {
 /// One animation keyframe.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Keyframe {
+    /// Seconds from the start.
     pub time: f64,
     /// (curve index, what it sets).
     pub curves: Vec<(usize, CurveKey)>,
@@ -276,16 +299,22 @@ pub struct Keyframe {
 /// The rig's animation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Animation {
+    /// Frames per second played.
     pub fps: f64,
+    /// Keyframes in time order.
     pub keyframes: Vec<Keyframe>,
 }
 
 /// A whole rig.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rig {
+    /// LCF table samples per curve (K).
     pub samples_per_curve: usize,
+    /// The curves.
     pub curves: Vec<CurveRig>,
+    /// What detection does.
     pub detect: DetectSettings,
+    /// The keyframe animation, if any.
     pub animation: Option<Animation>,
 }
 
@@ -393,7 +422,7 @@ impl Rig {
 }
 
 /// Blends two keyframes' versions of one handle (same t and constraints, checked at load):
-/// positions, twist and scale linearly, directions linearly then renormalized (DESIGN.md §3).
+/// positions, twist and scale linearly, directions linearly then renormalized (docs/design.md §3).
 /// A blend of opposite directions passes through zero; the solve then refuses it, naming the
 /// handle, rather than inventing a direction.
 fn lerp_handle(a: &Handle, b: &Handle, x: f64) -> Handle {

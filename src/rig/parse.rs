@@ -1,4 +1,4 @@
-//! Reading rig files: every error names the file and the JSON path (DESIGN.md §3).
+//! Reading rig files: every error names the file and the JSON path (docs/design.md §3).
 
 use std::path::Path;
 
@@ -127,7 +127,7 @@ fn same_key_ts(node: Node<'_>, given: &Keys, own: &Keys, what: &str) -> Result<(
 
 const HANDLE_KEYS: [&str; 7] = ["t", "position", "tangent", "x", "twist_degrees", "scale", "reach"];
 
-/// A curve's `handles` (DESIGN.md §2 "LCF handles", §3).
+/// A curve's `handles` (docs/design.md §2 "LCF handles", §3).
 fn parse_handles(node: Node<'_>, closed: bool) -> Result<Vec<Handle>, Error> {
     let mut handles = Vec::new();
     for item in node.array()? {

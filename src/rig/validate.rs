@@ -20,7 +20,7 @@ fn invalid(place: impl Into<String>, message: impl Into<String>) -> Error {
 }
 
 impl Rig {
-    /// Checks every rule of the rig file (DESIGN.md §3) on this value: sample count, curve names,
+    /// Checks every rule of the rig file (docs/design.md §3) on this value: sample count, curve names,
     /// degrees, points and splines (finite, consistent with the points, as many pose as rest
     /// points), frames, key sets (t in range, strictly increasing, at most [`MAX_KEYS`], finite,
     /// scales not negative), influence radii, parents (in range, no cycle), handles (t, finite

@@ -8,9 +8,13 @@ use glam::{DMat4, DVec3, DVec4};
 /// A rectangle of the window in physical pixels (origin top-left, y down).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rect {
+    /// Left edge.
     pub x: f64,
+    /// Top edge.
     pub y: f64,
+    /// Width.
     pub width: f64,
+    /// Height.
     pub height: f64,
 }
 
@@ -18,10 +22,15 @@ pub struct Rect {
 /// and `pitch` (above the XZ plane), +Y up on screen, perspective with vertical field `fov_y`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
+    /// The point looked at.
     pub target: DVec3,
+    /// Distance from the target to the eye.
     pub distance: f64,
+    /// Angle about +Y (radians).
     pub yaw: f64,
+    /// Angle above the XZ plane (radians).
     pub pitch: f64,
+    /// Vertical field of view (radians).
     pub fov_y: f64,
     /// The part of the window the 3D view fills.
     pub view: Rect,
@@ -51,6 +60,7 @@ impl Camera {
     }
 
     #[must_use]
+    /// Width over height of the view.
     pub fn aspect(&self) -> f64 {
         self.view.width.max(1.0) / self.view.height.max(1.0)
     }
@@ -62,6 +72,7 @@ impl Camera {
     }
 
     #[must_use]
+    /// The eye's position.
     pub fn eye(&self) -> DVec3 {
         self.target + self.back() * self.distance
     }
@@ -141,7 +152,7 @@ impl Camera {
     }
 
     /// The world motion of a point at `anchor` dragged on screen from pixel `from` to `to`, in
-    /// the screen-parallel plane through it (DESIGN.md §9).
+    /// the screen-parallel plane through it (docs/design.md §9).
     #[must_use]
     pub fn drag_in_plane(&self, anchor: DVec3, from: (f64, f64), to: (f64, f64)) -> DVec3 {
         self.on_plane_through(anchor, to.0, to.1) - self.on_plane_through(anchor, from.0, from.1)

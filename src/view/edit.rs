@@ -1,7 +1,7 @@
 //! What the user edits in the viewer, without a window: the rig with the handles shown, the
 //! last pose that solved, the selection, and undo / redo. Every gesture (drag an origin, turn a
 //! ring, tilt an arrow, add, delete, a number typed in the panel) builds a candidate rig from
-//! the state at the gesture's start and is kept only if its pose solves (DESIGN.md §9): an
+//! the state at the gesture's start and is kept only if its pose solves (docs/design.md §9): an
 //! over-constrained drag keeps the last good pose and says why.
 //!
 //! A handle grabbed for the first time is *held*: its position and tangent become constraints
@@ -28,7 +28,7 @@ pub enum Part {
     Tangent,
 }
 
-/// Twist per pixel of horizontal drag on a ring (DESIGN.md §9).
+/// Twist per pixel of horizontal drag on a ring (docs/design.md §9).
 pub const DEGREES_PER_PIXEL: f64 = 0.5;
 
 /// One undoable state: the rig as edited and which curves' handles a saved rig writes.
@@ -47,9 +47,11 @@ pub struct Edit {
     pub explicit: Vec<bool>,
     /// The last pose that solved: effective curves (what the engine is given) and LCF tables.
     pub posed: Vec<PosedCurve>,
+    /// See `posed`.
     pub tables: Vec<FrameTable>,
     /// Why the last gesture's pose did not solve (shown in the panel), if it did not.
     pub message: Option<String>,
+    /// The selected handle: (curve, handle).
     pub selected: Option<(usize, usize)>,
     /// Bumped whenever the pose changes (what the draw and detection key on).
     pub generation: u64,
@@ -186,10 +188,12 @@ impl Edit {
         }
     }
 
+    /// Whether a step can be undone.
     pub fn can_undo(&self) -> bool {
         !self.undo.is_empty()
     }
 
+    /// Whether an undone step can be redone.
     pub fn can_redo(&self) -> bool {
         !self.redo.is_empty()
     }

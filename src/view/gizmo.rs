@@ -23,9 +23,13 @@ pub const RING_RADIUS: f64 = 0.6;
 /// A handle's gizmo in world space.
 #[derive(Clone, Copy, Debug)]
 pub struct Gizmo {
+    /// The handle's origin c(t).
     pub origin: DVec3,
+    /// lx.
     pub x: DVec3,
+    /// ly.
     pub y: DVec3,
+    /// lz.
     pub z: DVec3,
     /// Arrow length (world).
     pub size: f64,
@@ -33,6 +37,7 @@ pub struct Gizmo {
 
 impl Gizmo {
     #[must_use]
+    /// The gizmo of curve `c`'s handle `h` with arrows `size` long.
     pub fn of(edit: &Edit, c: usize, h: usize, size: f64) -> Self {
         let l = edit.lcf(c, h);
         Self { origin: l.origin, x: l.frame.x, y: l.frame.y, z: l.frame.z, size }
@@ -45,6 +50,7 @@ impl Gizmo {
     }
 
     #[must_use]
+    /// Point `i` of the twist ring's polyline.
     pub fn ring_point(&self, i: usize) -> DVec3 {
         let a = std::f64::consts::TAU * i as f64 / RING as f64;
         self.origin + (self.x * a.cos() + self.y * a.sin()) * (RING_RADIUS * self.size)
@@ -98,7 +104,7 @@ pub fn pick(edit: &Edit, camera: &Camera, size: f64, at: (f64, f64)) -> Option<(
     best.map(|b| b.1)
 }
 
-/// Where a script presses to grab a part (DESIGN.md §9: "at the part's current screen
+/// Where a script presses to grab a part (docs/design.md §9: "at the part's current screen
 /// position"): the origin, the arrow's tip, or the ring point that picks as this ring and lies
 /// farthest on screen from the origin and the tip.
 #[must_use]

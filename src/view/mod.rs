@@ -1,4 +1,4 @@
-//! `axdeform view` (DESIGN.md §9): one window on the GPU the engine picks, one device shared by
+//! `axdeform view` (docs/design.md §9): one window on the GPU the engine picks, one device shared by
 //! the engine and the drawing. The posed mesh is drawn straight from the engine's buffers, with
 //! its curves and every handle as an LCF gizmo; dragging a gizmo's origin, ring or arrow edits
 //! the handle, and the curve, the frames between and the mesh follow in the next frame.
@@ -9,7 +9,7 @@
 //! - [`edit`]: the rig as edited, the last pose that solved, undo / redo (no window needed).
 //! - [`gizmo`]: what the gizmos are in world space and what a pixel grabs.
 //! - [`script`]: `--script EVENTS.json`, checked before a window opens.
-//! - [`window`]: the winit application: input (real or scripted) → gestures → a pose per
+//! - `window`: the winit application: input (real or scripted) → gestures → a pose per
 //!   frame at most → draw ([`draw`]) → egui panel → present; detection settles on a still pose.
 //! - [`save`]: Ctrl+S, the rig a later `axdeform deform` reproduces the view with.
 
@@ -29,12 +29,17 @@ use crate::error::Error;
 /// What `axdeform view` was asked for.
 #[derive(Clone, Debug)]
 pub struct Options {
+    /// The rest mesh.
     pub mesh: PathBuf,
+    /// The rig file.
     pub rig: PathBuf,
+    /// Draw the detection colours live.
     pub detect: bool,
+    /// Where Ctrl+S writes the rig.
     pub save_rig: Option<PathBuf>,
     /// Window size in physical pixels.
     pub size: (u32, u32),
+    /// Replay this session script, then exit.
     pub script: Option<PathBuf>,
 }
 

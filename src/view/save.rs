@@ -14,7 +14,7 @@ use super::edit::Edit;
 use crate::error::Error;
 use crate::rig::{Handle, Rig, Turn};
 
-/// A handle as the rig file writes it (DESIGN.md §3).
+/// A handle as the rig file writes it (docs/design.md §3).
 #[must_use]
 pub fn handle_json(h: &Handle) -> Value {
     let v = |p: glam::DVec3| json!([p.x, p.y, p.z]);

@@ -1,4 +1,4 @@
-//! `--script EVENTS.json` (DESIGN.md §9): a session replayed through the viewer's own input
+//! `--script EVENTS.json` (docs/design.md §9): a session replayed through the viewer's own input
 //! handling — waits, handle drags by pixels, raw mouse presses / moves / releases, keys,
 //! screenshots of the frame as presented, rig saves, quit. Parsed (and every event checked)
 //! before a window opens, so a bad script is one line naming its JSON path and exit 2.
@@ -12,16 +12,22 @@ use crate::rig::json::{Node, parse_document};
 /// A mouse button.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Button {
+    /// The left button.
     Left,
+    /// The right button.
     Right,
+    /// The middle button.
     Middle,
 }
 
 /// A key with its modifiers, as `"ctrl+shift+z"` names it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Chord {
+    /// Ctrl held.
     pub ctrl: bool,
+    /// Shift held.
     pub shift: bool,
+    /// Alt held.
     pub alt: bool,
     /// Lower-case key name: a letter or digit, `delete`, `escape`, `f`…
     pub key: String,
@@ -58,8 +64,11 @@ impl Chord {
 /// A raw mouse action.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Mouse {
+    /// A press of a button at a point.
     Press(Button, (f64, f64)),
+    /// A move to a point.
     Move((f64, f64)),
+    /// A release of a button at a point.
     Release(Button, (f64, f64)),
     /// Wheel lines at a point (positive: zoom in).
     Wheel(f64, (f64, f64)),
@@ -68,21 +77,31 @@ pub enum Mouse {
 /// One scripted event.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Event {
+    /// Wait for this many presented frames.
     WaitFrames(u64),
+    /// Save the presented frame as PNG.
     Screenshot(PathBuf),
     /// Press at the part's current screen position, move by the pixels in ten steps, release.
     DragHandle {
+        /// The curve's name.
         curve: String,
+        /// The handle index (the curve's handles, then its shown defaults).
         handle: usize,
+        /// Which part to grab.
         part: Part,
+        /// How far to drag, in pixels.
         by_pixels: (f64, f64),
     },
+    /// A raw mouse action.
     Mouse(Mouse),
+    /// A key chord.
     Key(Chord),
+    /// Write the rig with its handles here.
     SaveRig(PathBuf),
     /// The posed mesh as drawn, read back from the engine's buffers (OBJ, PLY or GLB by
     /// extension): what a later `deform` with the saved rig must reproduce.
     SaveMesh(PathBuf),
+    /// Quit with exit 0.
     Quit,
 }
 

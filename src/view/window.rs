@@ -1,7 +1,7 @@
 //! The viewer's window: a winit application on one wgpu device shared by the engine, the 3D
 //! view and egui.
 //!
-//! Input, real or scripted, becomes one [`Input`] and goes through [`Model::on_input`]. Pointer
+//! Input, real or scripted, becomes one [`Input`] and goes through `Model::on_input`. Pointer
 //! motion only records the cursor: the gesture it drives (a handle drag, an orbit) is applied
 //! once per frame from where it began to where the cursor is now, so a pose slower than a frame
 //! never leaves a queue of moves behind it — the next frame simply jumps to the latest cursor.
@@ -45,19 +45,30 @@ const PANEL_POINTS: f32 = 300.0;
 pub enum Input {
     /// A press; `grab` forces the handle part a scripted drag names.
     Press {
+        /// Which button.
         button: Button,
+        /// Where (physical pixels).
         at: (f64, f64),
+        /// The handle part to grab, if forced.
         grab: Option<(usize, usize, Part)>,
     },
+    /// The pointer moved to here.
     Move((f64, f64)),
+    /// A release.
     Release {
+        /// Which button.
         button: Button,
+        /// Where.
         at: (f64, f64),
     },
+    /// A wheel turn.
     Wheel {
+        /// Lines turned (positive: zoom in).
         lines: f64,
+        /// Where the pointer is.
         at: (f64, f64),
     },
+    /// A key chord.
     Key(Chord),
 }
 

@@ -133,7 +133,7 @@ pub fn gpu(test: &str) -> Option<&'static axdeform::gpu::GpuContext> {
     }
 }
 
-/// Element-wise comparison with a named tolerance (STYLE.md §9): panics with the count, the
+/// Element-wise comparison with a named tolerance (docs/design.md §7): panics with the count, the
 /// largest error and the first ten mismatches.
 pub fn assert_close(what: &str, cpu: &[DVec3], gpu: &[[f32; 3]], tolerance: f64) {
     assert_eq!(cpu.len(), gpu.len(), "{what}: lengths differ");

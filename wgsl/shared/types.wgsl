@@ -206,7 +206,7 @@ struct FaceParams {
 
 
 const PI: f32 = 3.14159265358979;
-// Relative size below which a projection or a curvature counts as vanished (DESIGN.md §2).
+// Relative size below which a projection or a curvature counts as vanished (docs/design.md §2).
 // Relative |c' × c''| below which a curve counts as straight (Frenet, principal normal): chosen
 // above f32 rounding so both backends agree (`STRAIGHT` in `src/frames/methods.rs`).
 

@@ -52,7 +52,9 @@ pub const WG_SIZE: u32 = crate::constants::WG_SIZE;
 /// `flags_mode` of the deform pass (`FLAGS_*` in `wgsl/deform.wgsl`; `tests/gpu_layout.rs`
 /// checks every constant the WGSL shares with Rust).
 pub const FLAGS_NONE: u32 = crate::constants::FLAGS_NONE;
+/// The deform pass writes the fold bit.
 pub const FLAGS_FOLD: u32 = crate::constants::FLAGS_FOLD;
+/// The deform pass clears the flags.
 pub const FLAGS_CLEAR: u32 = crate::constants::FLAGS_CLEAR;
 /// Vertices per invocation of the deform pass and its memory floor (`wgsl/shared/quads.wgsl`).
 const QUAD: usize = 4;
