@@ -105,6 +105,9 @@ pub const STATE_LEVELS: u32 = 4;
 pub const STATE_RING: u32 = 5;
 /// State word: vertices the overlap pass flagged.
 pub const STATE_OVERLAPS: u32 = 6;
+/// State word: vertices the overlap pass flagged outside the rest's contact zone (what the
+/// flagged set grows from; with `STATE_PAIRS`, zero exactly when nothing is flagged).
+pub const STATE_COUNTED: u32 = 7;
 /// Words of the state buffer.
 pub const STATE_WORDS: u32 = 8;
 /// Arguments offset: the region pass.

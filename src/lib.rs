@@ -17,7 +17,8 @@
 //! [`gpu`]; the CPU path is the judge of the GPU path. Below them: [`curve`] and [`mesh`]
 //! (geometry and files), [`constants`] and [`limits`] (the numbers Rust and WGSL share), [`rig`]
 //! (the rig value and its parser). Above them: [`scene`] (a rig bound to a mesh), [`posing`]
-//! (a scene posed on the chosen backend, with the one fallback rule), [`render`] (pictures, and
+//! (a scene posed on the chosen backend, with the one fallback rule), [`prevent`] (a pose
+//! that would run into itself stopped at the contact), [`render`] (pictures, and
 //! draws straight from GPU buffers) and [`output`] (all-or-nothing files).
 //!
 //! An application embeds [`gpu::GpuEngine`] on its own device ([`gpu::GpuContext::from_device`];
@@ -42,6 +43,7 @@ pub mod mesh;
 pub mod output;
 pub mod pose;
 pub mod posing;
+pub mod prevent;
 pub mod render;
 pub mod rig;
 pub mod scene;

@@ -42,6 +42,11 @@ enum Command {
         /// both listed in the report.
         #[arg(long)]
         detect: bool,
+        /// Stop a pose that would run into itself at the contact (as `detect.prevent` in the rig):
+        /// the output is the furthest blend from the rest towards the pose, to 1/256, that
+        /// detection finds clean (implies --detect; the report's `prevent` says how far).
+        #[arg(long)]
+        prevent: bool,
     },
     /// Run the embedded demo scenes (the thesis's experiments, with detection) and write a mesh,
     /// a report and, where a GPU adapter opens, a picture of each, with a summary table.
@@ -78,6 +83,11 @@ enum Command {
         /// With --glb, keep every Nth frame (the file grows with vertices × kept frames × 24 bytes).
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
         glb_every: u64,
+        /// Stop each frame that would run into itself at the contact (as `detect.prevent`): a
+        /// frame is the furthest blend from the previous output frame towards its keyframe pose
+        /// that detection finds clean; DIR/animation.json lists each frame's fraction.
+        #[arg(long)]
+        prevent: bool,
     },
     /// Time every stage on a generated dense rod, beside the measured bandwidth ceiling.
     Bench {
@@ -153,14 +163,23 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Deform { mesh, rig, out, backend, report, png, detect } => commands::deform::run(
-            &commands::deform::DeformArgs { mesh, rig, out, backend, report, png, detect },
-        )
-        .map(|o| {
-            for n in &o.report.notes {
-                eprintln!("axdeform: {n}");
-            }
-        }),
+        Command::Deform { mesh, rig, out, backend, report, png, detect, prevent } => {
+            commands::deform::run(&commands::deform::DeformArgs {
+                mesh,
+                rig,
+                out,
+                backend,
+                report,
+                png,
+                detect,
+                prevent,
+            })
+            .map(|o| {
+                for n in &o.report.notes {
+                    eprintln!("axdeform: {n}");
+                }
+            })
+        }
         Command::Demo { out, backend } => commands::demo::run(&out, backend).map(|rows| {
             print!("{}", commands::demo::table(&rows));
             println!("meshes and reports written to {}", out.display());
@@ -174,7 +193,7 @@ fn main() -> ExitCode {
                 }
             })
         }
-        Command::Animate { mesh, rig, out_dir, backend, png, glb, glb_every } => {
+        Command::Animate { mesh, rig, out_dir, backend, png, glb, glb_every, prevent } => {
             let args = commands::animate::AnimateArgs {
                 mesh,
                 rig,
@@ -183,6 +202,7 @@ fn main() -> ExitCode {
                 png,
                 glb,
                 glb_every: glb_every as usize,
+                prevent,
                 progress: true,
             };
             commands::animate::run(&args)

@@ -18,6 +18,7 @@ mod gpu_layout;
 mod handles;
 mod house;
 mod mesh_io;
+mod prevent;
 mod reach;
 mod reliability;
 mod rig_errors;

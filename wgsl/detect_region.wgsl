@@ -59,6 +59,9 @@ fn main(
             if (flags[j] & FLAG_OVERLAP) != 0u {
                 atomicAdd(&state[STATE_OVERLAPS], 1u);
             }
+            if counted_overlap(j) {
+                atomicAdd(&state[STATE_COUNTED], 1u);
+            }
         }
         return;
     }

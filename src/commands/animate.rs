@@ -1,6 +1,7 @@
 //! `axdeform animate`: the rig's animation keyframes (docs/design.md §3) played at its fps, one posed
 //! mesh per frame (and optionally a PNG), binding once and posing every frame.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::Backend;
@@ -14,6 +15,7 @@ use crate::output::Outputs;
 use crate::pose::hierarchy;
 use crate::pose::load_rig;
 use crate::posing::{fault_point, open_backend, picture_context, run_with_fallback};
+use crate::rig::Rig;
 use crate::scene::BoundScene;
 
 /// Arguments of `animate`.
@@ -35,6 +37,21 @@ pub struct AnimateArgs {
     pub glb_every: usize,
     /// Draw a progress bar on stderr.
     pub progress: bool,
+    /// Stop each frame at the contact ([`crate::prevent`]; also on with `detect.prevent`) and
+    /// write `DIR/animation.json` with each frame's fraction.
+    pub prevent: bool,
+}
+
+/// One frame's prevention, as `animation.json` lists it.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FramePrevention {
+    /// The frame's index.
+    pub frame: usize,
+    /// Its time (seconds).
+    pub time: f64,
+    /// What prevention did to its requested pose.
+    #[serde(flatten)]
+    pub prevented: crate::prevent::Prevented,
 }
 
 /// Number of frames an animation of `duration` seconds at `fps` plays: both ends included.
@@ -73,13 +90,75 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
     // vertex, cheap. A blend between keyframes that cannot be built or met is an error naming
     // the place and the time, with nothing on disk.
     let mut poses = Vec::with_capacity(frames);
-    let mut resolved = Vec::with_capacity(frames);
     for i in 0..frames {
         let time = i as f64 / animation.fps;
         let at = rig.at_time(time).map_err(|e| at_frame(args, e, i, time))?;
-        resolved.push(hierarchy::resolve(&at, &base.rest_tables).map_err(|e| at_frame(args, e, i, time))?);
+        hierarchy::resolve(&at, &base.rest_tables).map_err(|e| at_frame(args, e, i, time))?;
         poses.push(at);
     }
+    // Prevention: frame by frame, from the previous output frame (the rest before the first)
+    // towards the frame's own pose, on the backend that poses.
+    let prevention = if args.prevent || rig.detect.prevent {
+        if !rig.detect.local && !rig.detect.global {
+            return Err(Error::Usage {
+                place: "--prevent".into(),
+                message: format!(
+                    "{}: the rig turns detection off (detect.local and detect.global are false): prevention stops at what detection finds",
+                    args.rig.display()
+                ),
+            });
+        }
+        let first = crate::prevent::rest_pose(&rig, &base.rest_tables);
+        let bar = progress_bar(args.progress, frames, 1);
+        if args.progress {
+            // The bar says how many frames were held back as it goes.
+            let template = "prevent {bar:40} {pos}/{len} frames, {elapsed} elapsed {msg}";
+            bar.set_style(indicatif::ProgressStyle::with_template(template).expect("progress template"));
+        }
+        let hold_back = |p: &mut crate::prevent::Preventer<'_>| -> Result<(Vec<Rig>, Vec<FramePrevention>), Error> {
+            let (mut stopped, mut list) = (Vec::with_capacity(frames), Vec::with_capacity(frames));
+            let mut held = 0;
+            for (i, pose) in poses.iter().enumerate() {
+                let time = i as f64 / animation.fps;
+                let last = stopped.last().unwrap_or(&first);
+                let (out, prevented) = p.stop_at_contact(last, pose).map_err(|e| at_frame(args, e, i, time))?;
+                if !prevented.requested_clean {
+                    held += 1;
+                    bar.set_message(format!(
+                        "{held} held back at the contact (frame {i}: {:.3} of the way)",
+                        prevented.fraction
+                    ));
+                }
+                stopped.push(out);
+                list.push(FramePrevention { frame: i, time, prevented });
+                bar.inc(1);
+            }
+            bar.finish_and_clear();
+            Ok((stopped, list))
+        };
+        let (stopped, list) = run_with_fallback(
+            args.backend,
+            ctx.as_ref(),
+            &mut notes,
+            |ctx| hold_back(&mut crate::prevent::Preventer::gpu(ctx, &base, &rest.triangles)?),
+            || hold_back(&mut crate::prevent::Preventer::cpu(&base, &rest.triangles)),
+        )?;
+        let held = list.iter().filter(|f| !f.prevented.requested_clean).count();
+        if held > 0 {
+            notes.push(format!("prevent: {held} of {frames} frames held back at the contact (animation.json)"));
+        }
+        poses = stopped;
+        Some(list)
+    } else {
+        None
+    };
+    let resolved: Vec<_> = poses
+        .iter()
+        .enumerate()
+        .map(|(i, at)| {
+            hierarchy::resolve(at, &base.rest_tables).map_err(|e| at_frame(args, e, i, i as f64 / animation.fps))
+        })
+        .collect::<Result<_, _>>()?;
     let run = |engine: Option<&GpuEngine>| -> Result<(Outputs, Vec<PathBuf>), Error> {
         let mut outputs = Outputs::new();
         outputs.make_folder(&args.out_dir)?;
@@ -140,6 +219,17 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             outputs.stage(&args.out_dir.join("animation.glb"), |w| match &source {
                 Some(s) => mesh::gltf::write_animation_glb_like(w, s, &rest, &rest_normals, &baked),
                 None => mesh::gltf::write_animation_glb(w, &rest, &rest_normals, &baked),
+            })?;
+        }
+        if let Some(list) = &prevention {
+            let json = serde_json::json!({
+                "fps": animation.fps,
+                "frames_held_back": list.iter().filter(|f| !f.prevented.requested_clean).count(),
+                "frames": list,
+            });
+            outputs.stage(&args.out_dir.join("animation.json"), |w| {
+                serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::other)?;
+                w.write_all(b"\n")
             })?;
         }
         bar.finish_and_clear();

@@ -10,8 +10,8 @@ use crate::error::Error;
 use crate::mesh::{self, Mesh};
 use crate::pose::hierarchy;
 use crate::pose::load_rig;
-use crate::posing::picture_context;
 pub use crate::posing::{Posed, open_backend, pose_on};
+use crate::posing::{picture_context, run_with_fallback};
 use crate::scene::BoundScene;
 
 /// Arguments of `deform`.
@@ -31,6 +31,8 @@ pub struct DeformArgs {
     pub png: Option<PathBuf>,
     /// Run detection: colour flagged vertices red, fold-only vertices orange, and report them.
     pub detect: bool,
+    /// Stop the pose at the contact ([`crate::prevent`]; also on with `detect.prevent`).
+    pub prevent: bool,
 }
 
 pub use crate::render::{FLAGGED, FOLD};
@@ -55,27 +57,69 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     let rig = load_rig(&args.rig)?;
     timings.insert("read".to_owned(), ms(clock));
 
+    let prevent = args.prevent || rig.detect.prevent;
+    if args.prevent && !rig.detect.local && !rig.detect.global {
+        return Err(Error::Usage {
+            place: "--prevent".into(),
+            message: format!(
+                "{}: the rig turns detection off (detect.local and detect.global are false): prevention stops at what detection finds",
+                args.rig.display()
+            ),
+        });
+    }
     let clock = Instant::now();
-    let scene = BoundScene::bind(rig, rest.positions.clone())?;
+    let mut scene = BoundScene::bind(rig, rest.positions.clone())?;
     timings.insert("bind".to_owned(), ms(clock));
 
     let mut notes = Vec::new();
+    // The requested pose must be one (handles met) before anything is weighed against it.
+    scene.pose(&scene.rig)?;
+    let ctx = open_backend(args.backend, &mut notes)?;
+    let clock = std::time::Instant::now();
+    let detector = (args.detect || prevent).then(|| Detector::of_scene(&scene, &rest.triangles));
+    if detector.is_some() {
+        // Once per rest state: sections, adjacency, and what already crosses at rest.
+        timings.insert("detect_setup".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
+    }
+    let mut prevented = None;
+    if prevent {
+        // From the rest (clean by definition: detection counts what the pose adds) towards the
+        // requested pose, on the backend that poses.
+        let clock = Instant::now();
+        let from = crate::prevent::rest_pose(&scene.rig, &scene.rest_tables);
+        let (pose, done) = run_with_fallback(
+            args.backend,
+            ctx.as_ref(),
+            &mut notes,
+            |ctx| crate::prevent::Preventer::gpu(ctx, &scene, &rest.triangles)?.stop_at_contact(&from, &scene.rig),
+            || crate::prevent::Preventer::cpu(&scene, &rest.triangles).stop_at_contact(&from, &scene.rig),
+        )
+        .map_err(|e| match e {
+            // A pose on the way that cannot be built names the rig file and the place.
+            Error::Pose { place, message } | Error::Invalid { place, message } => {
+                Error::Rig { file: args.rig.clone(), place: format!("{place} (prevent)"), message }
+            }
+            other => other,
+        })?;
+        timings.insert("prevent".to_owned(), ms(clock));
+        if !done.requested_clean {
+            notes.push(format!(
+                "prevent: the requested pose runs into itself; stopped at fraction {} of the way from the rest ({} steps)",
+                done.fraction, done.steps
+            ));
+            scene.rig = pose;
+        }
+        prevented = Some(done);
+    }
     // Frame warnings read the posed tables on the CPU whichever backend runs the pose: O(K) per
     // curve, a fraction of a millisecond, and the CPU path builds its own tables again (timed).
     let (posed, tables) = scene.pose(&scene.rig)?;
     notes.extend(hierarchy::frame_warnings(&scene.rig, &posed, &tables));
-    let ctx = open_backend(args.backend, &mut notes)?;
     // The picture needs wgpu's render pipeline whatever the backend: open it before any work.
     let picture = match &args.png {
         Some(_) => Some(picture_context(ctx.as_ref())?),
         None => None,
     };
-    let clock = std::time::Instant::now();
-    let detector = args.detect.then(|| Detector::of_scene(&scene, &rest.triangles));
-    if detector.is_some() {
-        // Once per rest state: sections, adjacency, and what already crosses at rest.
-        timings.insert("detect_setup".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
-    }
     let done =
         pose_on(args.backend, ctx.as_ref(), &scene, &rest.triangles, detector.as_ref(), &mut timings, &mut notes)?;
     let normals = done.normals;
@@ -95,6 +139,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     }
     let mut report = Report::of_scene(&scene, done.backend, done.adapter, out_mesh.triangles.len(), timings, notes);
     report.detection = detection;
+    report.prevent = prevented;
     // All outputs or none: each is written to a temporary file, and they are renamed together.
     let mut outputs = crate::output::Outputs::new();
     mesh::stage_mesh_like(&mut outputs, &args.out, &out_mesh, &normals, colors.as_deref(), source.as_ref())?;

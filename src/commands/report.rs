@@ -27,6 +27,9 @@ pub struct Report {
     pub bind_newton_steps_mean: f64,
     /// Detection results; null when `--detect` was not asked for.
     pub detection: Option<serde_json::Value>,
+    /// What prevention did (`--prevent` or `detect.prevent`); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prevent: Option<crate::prevent::Prevented>,
     /// Wall time per stage in milliseconds.
     pub timings_ms: BTreeMap<String, f64>,
     /// Anything the user should know (fallbacks taken, frame warnings).
@@ -111,6 +114,7 @@ impl Report {
             bind_newton_steps_max: scene.bind_stats.max_iterations,
             bind_newton_steps_mean: scene.bind_stats.mean_iterations,
             detection: None,
+            prevent: None,
             timings_ms,
             notes,
         }

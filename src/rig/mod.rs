@@ -185,6 +185,9 @@ pub struct DetectSettings {
     pub global_criterion: GlobalCriterion,
     /// Which faces the exact triangle–triangle pass tests (`detect.exact`).
     pub exact: ExactMode,
+    /// Stop a pose that would run into itself at the contact (`detect.prevent`,
+    /// [`crate::prevent`]); needs `local` or `global`.
+    pub prevent: bool,
 }
 
 /// The faces the exact face pass tests against each other (`detect.exact`).
@@ -269,6 +272,7 @@ impl Default for DetectSettings {
             local_criterion: LocalCriterion::PrincipalNormal,
             global_criterion: GlobalCriterion::Winding,
             exact: ExactMode::Candidates,
+            prevent: false,
         }
     }
 }

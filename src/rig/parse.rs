@@ -498,7 +498,7 @@ fn parse_keys(
 }
 
 fn parse_detect(node: Node<'_>) -> Result<DetectSettings, Error> {
-    let o = node.object(&["local", "global", "local_criterion", "global_criterion", "exact"])?;
+    let o = node.object(&["local", "global", "local_criterion", "global_criterion", "exact", "prevent"])?;
     let mut d = DetectSettings::default();
     if let Some(v) = o.get("local") {
         d.local = v.node().boolean()?;
@@ -532,6 +532,14 @@ fn parse_detect(node: Node<'_>) -> Result<DetectSettings, Error> {
             "all" => ExactMode::All,
             other => return Err(v.node().error(format!("unknown exact `{other}` (candidates, all)"))),
         };
+    }
+    if let Some(v) = o.get("prevent") {
+        d.prevent = v.node().boolean()?;
+        if d.prevent && !d.local && !d.global {
+            return Err(v
+                .node()
+                .error("prevention stops at what detection finds: turn detect.local or detect.global on"));
+        }
     }
     Ok(d)
 }

@@ -37,6 +37,12 @@ impl Rig {
         if self.curves.is_empty() {
             return Err(invalid("curves", "a rig needs at least one curve"));
         }
+        if self.detect.prevent && !self.detect.local && !self.detect.global {
+            return Err(invalid(
+                "detect.prevent",
+                "prevention stops at what detection finds: turn detect.local or detect.global on",
+            ));
+        }
         for (i, c) in self.curves.iter().enumerate() {
             if self.curves[..i].iter().any(|o| o.name == c.name) {
                 return Err(invalid(format!("curves[{i}].name"), format!("duplicate curve name `{}`", c.name)));

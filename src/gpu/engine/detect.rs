@@ -364,6 +364,25 @@ impl GpuEngine {
         self.read_detection()
     }
 
+    /// How much the pose last run intersects, read back as two counters and nothing else (what
+    /// prevention's bisection reads per step): the overlap vertices outside the rest's contact
+    /// zone plus the crossing face pairs the pose makes. Zero exactly when the detection's
+    /// `flagged` is empty. The rest's contacts are built first where this pose is the first to
+    /// need them, as in [`GpuEngine::read_detection_of`].
+    pub fn read_intersection_count_of(&mut self, detector: &Detector) -> Result<u64, Error> {
+        let fp = self.prepared("GpuEngine::read_intersection_count_of")?;
+        let state = self.read_state(fp)?;
+        let count = |state: &[u32]| u64::from(state[STATE_COUNTED as usize]) + u64::from(state[STATE_PAIRS as usize]);
+        let judged =
+            state[STATE_OVERLAPS as usize] > 0 || state[STATE_PAIRS as usize] + state[STATE_REST_PAIRS as usize] > 0;
+        if fp.zone_ready || !judged {
+            return Ok(count(&state));
+        }
+        self.read_detection_of(detector)?;
+        let fp = self.prepared("GpuEngine::read_intersection_count_of")?;
+        Ok(count(&self.read_state(fp)?))
+    }
+
     /// The detection of the pose last run, read back (blocking): the same fields as
     /// [`Detector::finish`] computes on the CPU. The rest's contacts are left out as far as the
     /// engine has them ([`GpuEngine::read_detection_of`]).
