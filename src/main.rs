@@ -102,6 +102,10 @@ enum Command {
         /// Print one JSON object instead of the table.
         #[arg(long)]
         json: bool,
+        /// Also time prevention: the rod bent into a U too tight for it, stopped at the contact
+        /// (bisection steps × (pose + detection of every face pair); slow on software adapters).
+        #[arg(long)]
+        prevent: bool,
     },
     /// Render a mesh to a PNG headlessly (wgpu render pipeline; lavapipe works).
     Render {
@@ -157,6 +161,10 @@ enum Command {
         /// saves, quit), then exit 0. A JSON line per step is printed on stdout.
         #[arg(long)]
         script: Option<PathBuf>,
+        /// Start with "stop at contact" on (as `detect.prevent` does): a drag that would make the
+        /// mesh run into itself stops where it touches.
+        #[arg(long)]
+        prevent: bool,
     },
 }
 
@@ -184,8 +192,8 @@ fn main() -> ExitCode {
             print!("{}", commands::demo::table(&rows));
             println!("meshes and reports written to {}", out.display());
         }),
-        Command::Bench { vertices, frames, backend, json } => {
-            commands::bench::run(vertices, frames, backend).map(|r| {
+        Command::Bench { vertices, frames, backend, json, prevent } => {
+            commands::bench::run(vertices, frames, backend, prevent).map(|r| {
                 if json {
                     println!("{}", serde_json::to_string(&r).expect("report serializes"));
                 } else {
@@ -214,11 +222,10 @@ fn main() -> ExitCode {
                 println!("{}", serde_json::to_string_pretty(&r).expect("frames serialize"));
             }),
         #[cfg(feature = "viewer")]
-        Command::View { mesh, rig, detect, save_rig, size, script } => {
-            axdeform::view::parse_size(&size).and_then(|size| {
-                axdeform::view::run(&axdeform::view::Options { mesh, rig, detect, save_rig, size, script })
-            })
-        }
+        Command::View { mesh, rig, detect, save_rig, size, script, prevent } => axdeform::view::parse_size(&size)
+            .and_then(|size| {
+                axdeform::view::run(&axdeform::view::Options { mesh, rig, detect, save_rig, size, script, prevent })
+            }),
         Command::Info => {
             print!("{}", commands::info::report());
             Ok(())

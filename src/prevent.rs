@@ -146,6 +146,10 @@ pub fn bend_points(a: &[DVec3], b: &[DVec3], s: f64, closed: bool) -> Option<Vec
     if n != b.len() || n == 0 {
         return None;
     }
+    if a == b {
+        // Unchanged points stay exactly as they are (a handle drag changes no pose point).
+        return Some(a.to_vec());
+    }
     let edges = |p: &[DVec3]| -> Vec<DVec3> {
         let mut e: Vec<DVec3> = p.windows(2).map(|w| w[1] - w[0]).collect();
         if closed {
@@ -289,8 +293,9 @@ pub fn bisect(mut clean: impl FnMut(f64) -> Result<bool, Error>) -> Result<(f64,
 /// per-vertex flags: at the moment of contact two surfaces touch before any vertex lies inside
 /// the other, so the candidate faces may miss the first crossing — and a pose that stops at the
 /// contact must be clean for the exact test too.
-pub struct Preventer<'a> {
-    scene: &'a BoundScene,
+/// Built for one bound scene; every call takes that scene again (so an owner of the scene — the
+/// viewer — can hold both).
+pub struct Preventer {
     detector: Detector,
     gpu: Option<GpuEngine>,
 }
@@ -302,17 +307,17 @@ fn exhaustive(scene: &BoundScene, triangles: &[[u32; 3]]) -> Detector {
     Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, triangles)
 }
 
-impl<'a> Preventer<'a> {
+impl Preventer {
     /// The CPU reference's clean test.
     #[must_use]
-    pub fn cpu(scene: &'a BoundScene, triangles: &[[u32; 3]]) -> Self {
-        Self { scene, detector: exhaustive(scene, triangles), gpu: None }
+    pub fn cpu(scene: &BoundScene, triangles: &[[u32; 3]]) -> Self {
+        Self { detector: exhaustive(scene, triangles), gpu: None }
     }
 
     /// The clean test on `ctx`: an engine of the scene with its faces and detection prepared
     /// (whole on the GPU; a face pass that does not fit the adapter is [`Error::Unsupported`],
     /// which falls back).
-    pub fn gpu(ctx: &GpuContext, scene: &'a BoundScene, triangles: &[[u32; 3]]) -> Result<Self, Error> {
+    pub fn gpu(ctx: &GpuContext, scene: &BoundScene, triangles: &[[u32; 3]]) -> Result<Self, Error> {
         let detector = exhaustive(scene, triangles);
         let mut engine = GpuEngine::new(ctx, scene)?;
         engine.set_faces(triangles)?;
@@ -320,7 +325,7 @@ impl<'a> Preventer<'a> {
         // The rest's contacts before the first pose: a step never waits to build them.
         let _ = detector.rest_contacts();
         engine.prepare_detection(&detector)?;
-        Ok(Self { scene, detector, gpu: Some(engine) })
+        Ok(Self { detector, gpu: Some(engine) })
     }
 
     /// `cpu` or `gpu`.
@@ -329,9 +334,10 @@ impl<'a> Preventer<'a> {
         if self.gpu.is_some() { "gpu" } else { "cpu" }
     }
 
-    /// Poses `rig` (a pose of the scene's rig) and detects: true where no vertex is flagged.
-    pub fn is_clean(&mut self, rig: &Rig) -> Result<bool, Error> {
-        let (posed, tables) = self.scene.pose(rig)?;
+    /// Poses `rig` (a pose of `scene`'s rig, the scene this was built for) and detects: true
+    /// where no vertex is flagged.
+    pub fn is_clean(&mut self, scene: &BoundScene, rig: &Rig) -> Result<bool, Error> {
+        let (posed, tables) = scene.pose(rig)?;
         match &mut self.gpu {
             Some(engine) => {
                 engine.upload_pose(&posed)?;
@@ -345,21 +351,21 @@ impl<'a> Preventer<'a> {
                 Ok(engine.read_intersection_count_of(&self.detector)? == 0)
             }
             None => {
-                let positions = self.scene.deform_cpu(&tables);
-                Ok(self.detector.detect_cpu(&self.scene.bindings, &tables, &positions).flagged.is_empty())
+                let positions = scene.deform_cpu(&tables);
+                Ok(self.detector.detect_cpu(&scene.bindings, &tables, &positions).flagged.is_empty())
             }
         }
     }
 
     /// The pose the output stands at for a request `to` after the clean pose `from`: `to` itself
     /// where it is clean, else the blend at the fraction [`bisect`] finds.
-    pub fn stop_at_contact(&mut self, from: &Rig, to: &Rig) -> Result<(Rig, Prevented), Error> {
-        if self.is_clean(to)? {
+    pub fn stop_at_contact(&mut self, scene: &BoundScene, from: &Rig, to: &Rig) -> Result<(Rig, Prevented), Error> {
+        if self.is_clean(scene, to)? {
             return Ok((to.clone(), Prevented::CLEAN));
         }
         let (s, steps) = bisect(|s| {
             let pose = blend(from, to, s)?;
-            self.is_clean(&pose)
+            self.is_clean(scene, &pose)
         })?;
         Ok((blend(from, to, s)?, Prevented { requested_clean: false, fraction: s, steps }))
     }

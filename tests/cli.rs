@@ -222,6 +222,29 @@ fn meshes_too_large_for_memory_are_refused() {
 }
 
 #[test]
+fn bench_prevent_times_the_stop_at_contact_on_each_backend() {
+    let with_gpu = crate::common::gpu("bench_prevent_times_the_stop_at_contact_on_each_backend").is_some();
+    for backend in if with_gpu { vec!["cpu", "gpu"] } else { vec!["cpu"] } {
+        let o = axdeform()
+            .args(["bench", "--vertices", "4096", "--frames", "1", "--backend", backend, "--json", "--prevent"])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(r["stages"]["prevent"]["ms"].as_f64().unwrap() > 0.0, "{r}");
+        let note = r["notes"].as_array().unwrap().iter().filter_map(|n| n.as_str()).find(|n| n.starts_with("prevent:"));
+        assert!(note.is_some_and(|n| n.contains("in 8 steps")), "{r}");
+    }
+    // Without --prevent the stage is not run.
+    let o = axdeform()
+        .args(["bench", "--vertices", "4096", "--frames", "1", "--backend", "cpu", "--json"])
+        .output()
+        .unwrap();
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(r["stages"].get("prevent").is_none());
+}
+
+#[test]
 fn bench_json_has_the_contract_fields() {
     let with_gpu = crate::common::gpu("bench_json_has_the_contract_fields").is_some();
     for backend in if with_gpu { vec!["cpu", "gpu"] } else { vec!["cpu"] } {

@@ -457,3 +457,124 @@ fn gpu_detection_with_tests_turned_off_is_the_cpus() {
         }
     }
 }
+
+/// The oracle's face test (Möller's intervals) against the detector's (edges through triangles)
+/// on random triangle pairs — apart, sharing a vertex, sharing an edge — at several scales: they
+/// must agree on every pair whose answer a tiny nudge does not change (degenerate contacts,
+/// where a vertex lies on the other triangle's plane within rounding, are counted apart).
+#[test]
+fn the_oracles_face_test_and_the_detectors_agree_on_random_triangles() {
+    use glam::DVec3;
+    let mut rng = crate::common::Rng(17);
+    let point = |rng: &mut crate::common::Rng, scale: f64| {
+        DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * scale
+    };
+    let (mut pairs, mut crossing, mut disagree, mut degenerate) = ([0usize; 3], [0usize; 3], 0usize, 0usize);
+    for i in 0..60_000 {
+        let shared = i % 3;
+        let scale = [1e-3, 1.0, 1e3][i / 3 % 3];
+        let mut positions: Vec<DVec3> = (0..6).map(|_| point(&mut rng, scale)).collect();
+        // The second triangle's corners; the first `shared` of them are the first triangle's.
+        let b: [u32; 3] = match shared {
+            0 => [3, 4, 5],
+            1 => [0, 4, 5],
+            _ => [1, 0, 5],
+        };
+        let a = [0u32, 1, 2];
+        let tri = |p: &[DVec3], f: [u32; 3]| f.map(|v| p[v as usize]);
+        let detector = axdeform::detect::faces::faces_cross(&positions, a, b);
+        let own = oracle::triangles_cross(&tri(&positions, a), &tri(&positions, b), shared);
+        pairs[shared] += 1;
+        crossing[shared] += usize::from(own);
+        if detector != own {
+            // Marginal when a nudge of 1e-9 of the scale changes either answer.
+            let mut marginal = false;
+            for _ in 0..8 {
+                let mut nudged = positions.clone();
+                for p in &mut nudged {
+                    *p += point(&mut rng, 1e-9 * scale);
+                }
+                let d = axdeform::detect::faces::faces_cross(&nudged, a, b);
+                let o = oracle::triangles_cross(&tri(&nudged, a), &tri(&nudged, b), shared);
+                marginal |= d != detector || o != own;
+            }
+            if marginal {
+                degenerate += 1;
+            } else {
+                disagree += 1;
+                eprintln!("disagree (shared {shared}): detector {detector}, oracle {own}: {:?}", &positions);
+            }
+        }
+        positions.clear();
+    }
+    eprintln!("pairs {pairs:?}, crossing {crossing:?}, degenerate disagreements {degenerate}");
+    assert_eq!(disagree, 0, "the two face tests disagree away from degenerate contacts");
+    assert!(degenerate <= 3, "{degenerate} degenerate disagreements");
+    // Both kinds occur in numbers: the comparison is not of empty sets.
+    assert!(crossing[0] > 2000 && crossing[1] > 2000 && crossing[2] == 0, "{crossing:?}");
+}
+
+/// The oracle's own pair search (a sweep over x) finds what an all-pairs loop finds.
+#[test]
+fn the_oracles_sweep_finds_every_crossing_pair() {
+    for s in detection_scenes().into_iter().take(3) {
+        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
+        let positions = scene.deform_cpu(&tables);
+        let t = &s.mesh.triangles;
+        let swept = oracle::crossing_pairs(&positions, t);
+        let tri = |f: usize| t[f].map(|v| positions[v as usize]);
+        let mut all = Vec::new();
+        for f in 0..t.len() {
+            for g in f + 1..t.len() {
+                let shared = t[f].iter().filter(|v| t[g].contains(v)).count();
+                if oracle::triangles_cross(&tri(f), &tri(g), shared) {
+                    all.push((f as u32, g as u32));
+                }
+            }
+        }
+        assert_eq!(swept, all, "{}", s.name);
+        // And the detector's BVH search agrees with it on the scene.
+        let items: Vec<u32> = (0..t.len() as u32).collect();
+        let detector = axdeform::detect::faces::crossing_pairs(&positions, t, &items);
+        // Where the two differ, the pair is a degenerate contact: a nudge of 1e-9 of the scene
+        // changes one of the answers (the U's legs put rings of both in common planes, so edges
+        // of the two legs meet edge to edge within rounding).
+        let mut rng = crate::common::Rng(5);
+        let scale = positions.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element()));
+        let differ: Vec<(u32, u32)> = detector
+            .iter()
+            .filter(|p| swept.binary_search(p).is_err())
+            .chain(swept.iter().filter(|p| detector.binary_search(p).is_err()))
+            .copied()
+            .collect();
+        for &(f, g) in &differ {
+            let (a, b) = (t[f as usize], t[g as usize]);
+            let shared = a.iter().filter(|v| b.contains(v)).count();
+            let (d0, o0) = (
+                axdeform::detect::faces::faces_cross(&positions, a, b),
+                oracle::triangles_cross(&tri(f as usize), &tri(g as usize), shared),
+            );
+            let marginal = (0..16).any(|_| {
+                let mut nudged = positions.clone();
+                for &v in a.iter().chain(&b) {
+                    nudged[v as usize] +=
+                        glam::DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))
+                            * (1e-9 * scale);
+                }
+                let tri_n = |f: [u32; 3]| f.map(|v| nudged[v as usize]);
+                axdeform::detect::faces::faces_cross(&nudged, a, b) != d0
+                    || oracle::triangles_cross(&tri_n(a), &tri_n(b), shared) != o0
+            });
+            if !marginal {
+                eprintln!("a {:?}\nb {:?} shared {shared}", tri(f as usize), tri(g as usize));
+            }
+            assert!(
+                marginal,
+                "{}: faces {f} and {g} differ (detector {d0}, oracle {o0}) and a nudge changes neither",
+                s.name
+            );
+        }
+        eprintln!("{}: {} pairs, {} differing, all degenerate contacts", s.name, swept.len(), differ.len());
+    }
+}

@@ -55,7 +55,7 @@ fn prevented_poses_are_clean_and_the_next_step_is_not_on_both_backends() {
     for (name, mesh, json, intersecting) in scenes() {
         let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
         let from = prevent::rest_pose(&scene.rig, &scene.rest_tables);
-        let (pose, done) = Preventer::cpu(&scene, &mesh.triangles).stop_at_contact(&from, &scene.rig).unwrap();
+        let (pose, done) = Preventer::cpu(&scene, &mesh.triangles).stop_at_contact(&scene, &from, &scene.rig).unwrap();
         if done.requested_clean {
             assert!(!intersecting, "{name}: an intersecting scene came out clean");
             assert_eq!(done, Prevented::CLEAN);
@@ -76,8 +76,10 @@ fn prevented_poses_are_clean_and_the_next_step_is_not_on_both_backends() {
             done.fraction
         );
         if let Some(ctx) = gpu {
-            let (_, on_gpu) =
-                Preventer::gpu(ctx, &scene, &mesh.triangles).unwrap().stop_at_contact(&from, &scene.rig).unwrap();
+            let (_, on_gpu) = Preventer::gpu(ctx, &scene, &mesh.triangles)
+                .unwrap()
+                .stop_at_contact(&scene, &from, &scene.rig)
+                .unwrap();
             let apart = ((on_gpu.fraction - done.fraction) * f64::from(RESOLUTION)).abs();
             assert!(apart <= 1.0 + 1e-9, "{name}: the GPU stops at {}, the CPU at {}", on_gpu.fraction, done.fraction);
             if apart > 0.0 {

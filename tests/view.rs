@@ -530,3 +530,45 @@ fn the_fish_tail_drag_of_the_readme_leaves_the_head_where_it_was() {
     let worst = crate::common::max_distance(&after, &read_positions(&dir.join("deformed.ply")));
     assert!(worst <= 1e-5 * diagonal, "viewed vs deform: {worst}");
 }
+
+#[test]
+fn a_drag_with_stop_at_contact_stops_where_the_rod_would_fold() {
+    let Some(how) = display("a_drag_with_stop_at_contact_stops_where_the_rod_would_fold") else {
+        return;
+    };
+    let dir = scratch("view_prevent_drag");
+    // The drag that folds the rod near its middle handle (the origin-drag test above), with
+    // "stop at contact" on from the command line.
+    let script = r#"{ "events": [
+      { "wait_frames": 2 },
+      { "drag_handle": { "curve": "rod", "handle": 1, "part": "origin", "by_pixels": [80, -50] } },
+      { "wait_frames": 3 }, { "save_rig": "after.json" }, { "screenshot": "after.png" },
+      { "quit": true } ] }"#;
+    let (code, log, err) = scripted(&how, &dir, ROD, Path::new(ROD_HANDLES), script, "--detect --prevent");
+    assert_eq!(code, 0, "{err}");
+    let drag = find(&log, "drag_handle")[0];
+    let camera = camera_of(&drag["camera"]);
+    let (p0, p1) = (
+        handle_position(&read_json(Path::new(ROD_HANDLES)), 0, 1),
+        handle_position(&read_json(&dir.join("after.json")), 0, 1),
+    );
+    let (x0, y0, _) = camera.project(p0).unwrap();
+    let (x1, y1, _) = camera.project(p1).unwrap();
+    let moved = ((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt();
+    let asked = (80f64.powi(2) + 50f64.powi(2)).sqrt();
+    // The handle went part of the way: up to the contact, not through it.
+    assert!(moved > 5.0 && moved < 0.95 * asked, "moved {moved} px of {asked}");
+    // The pose it stopped at is clean: deform with the saved rig flags nothing, and neither does
+    // the viewer's own detection.
+    let report = dir.join("report.json");
+    let (code, err) = deform_cpu(
+        Path::new(ROD),
+        &dir.join("after.json"),
+        &dir.join("o.ply"),
+        &["--detect", "--report", &report.display().to_string()],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(read_json(&report)["detection"]["flagged_vertices"].as_array().unwrap().len(), 0);
+    assert_eq!(find(&log, "detection").last().unwrap()["flagged"], 0);
+    assert!(red_pixels(&dir.join("after.png")).is_empty());
+}

@@ -115,13 +115,13 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             let template = "prevent {bar:40} {pos}/{len} frames, {elapsed} elapsed {msg}";
             bar.set_style(indicatif::ProgressStyle::with_template(template).expect("progress template"));
         }
-        let hold_back = |p: &mut crate::prevent::Preventer<'_>| -> Result<(Vec<Rig>, Vec<FramePrevention>), Error> {
+        let hold_back = |p: &mut crate::prevent::Preventer| -> Result<(Vec<Rig>, Vec<FramePrevention>), Error> {
             let (mut stopped, mut list) = (Vec::with_capacity(frames), Vec::with_capacity(frames));
             let mut held = 0;
             for (i, pose) in poses.iter().enumerate() {
                 let time = i as f64 / animation.fps;
                 let last = stopped.last().unwrap_or(&first);
-                let (out, prevented) = p.stop_at_contact(last, pose).map_err(|e| at_frame(args, e, i, time))?;
+                let (out, prevented) = p.stop_at_contact(&base, last, pose).map_err(|e| at_frame(args, e, i, time))?;
                 if !prevented.requested_clean {
                     held += 1;
                     bar.set_message(format!(

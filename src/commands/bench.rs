@@ -83,6 +83,33 @@ fn rig(frame: usize) -> Rig {
     parse_rig(std::path::Path::new("<bench rig>"), &json).expect("the bench rig parses")
 }
 
+/// The bench rod (5 long, radius 0.3) bent into a U of bend radius 0.2: its legs 0.4 apart
+/// pass through each other (what the prevent stage stops).
+fn folded_rig() -> Rig {
+    let (length, bend, pi) = (5.0f64, 0.2f64, std::f64::consts::PI);
+    let leg = 0.5 * (length - pi * bend);
+    let at = |s: f64| -> [f64; 3] {
+        if s <= leg {
+            [s, 0.0, 0.0]
+        } else if s <= leg + pi * bend {
+            let a = (s - leg) / bend;
+            [leg + bend * a.sin(), 0.0, bend * (1.0 - a.cos())]
+        } else {
+            [leg - (s - leg - pi * bend), 0.0, 2.0 * bend]
+        }
+    };
+    let points = |f: &dyn Fn(f64) -> [f64; 3]| {
+        let p: Vec<String> = (0..31).map(|i| format!("{:?}", f(length * f64::from(i) / 30.0))).collect();
+        format!("[{}]", p.join(","))
+    };
+    let json = format!(
+        r#"{{"version":1,"samples_per_curve":1024,"curves":[{{"name":"rod","through_points":{},"pose":{{"through_points":{}}}}}]}}"#,
+        points(&|s| [s, 0.0, 0.0]),
+        points(&at)
+    );
+    parse_rig(std::path::Path::new("<bench folded rig>"), &json).expect("the folded bench rig parses")
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     if v.is_empty() { 0.0 } else { v[v.len() / 2] }
@@ -135,8 +162,8 @@ fn device_bandwidth_gbs(ctx: &GpuContext) -> Result<f64, Error> {
     Ok((2 * size) as f64 / best / 1e9)
 }
 
-/// Runs the benchmark.
-pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchReport, Error> {
+/// Runs the benchmark; with `prevent`, also the prevent stage (see `folded_rig`).
+pub fn run(vertices: usize, frames: usize, backend: Backend, prevent: bool) -> Result<BenchReport, Error> {
     if vertices < 64 || frames == 0 {
         return Err(Error::Usage {
             place: "--vertices/--frames".into(),
@@ -181,6 +208,39 @@ pub fn run(vertices: usize, frames: usize, backend: Backend) -> Result<BenchRepo
         }
     }
     notes.push(format!("detection on: deform also writes the fold bit; {}", timed.detect_note));
+    if prevent {
+        // Prevention: the rod bent into a U too tight for it, stopped at the contact from the rest
+        // (steps × (pose + detection with every face tested)), on the backend that posed.
+        let u_scene = BoundScene::bind(folded_rig(), scene.rest_positions.clone())?;
+        let from = crate::prevent::rest_pose(&u_scene.rig, &u_scene.rest_tables);
+        let setup_ms = std::cell::Cell::new(0.0);
+        let clock = Instant::now();
+        let (_, done) = run_with_fallback(
+            backend,
+            ctx.as_ref(),
+            &mut notes,
+            |ctx| {
+                let mut p = crate::prevent::Preventer::gpu(ctx, &u_scene, &mesh.triangles)?;
+                setup_ms.set(clock.elapsed().as_secs_f64() * 1e3);
+                p.stop_at_contact(&u_scene, &from, &u_scene.rig)
+            },
+            || {
+                let mut p = crate::prevent::Preventer::cpu(&u_scene, &mesh.triangles);
+                setup_ms.set(clock.elapsed().as_secs_f64() * 1e3);
+                p.stop_at_contact(&u_scene, &from, &u_scene.rig)
+            },
+        )?;
+        let setup_ms = setup_ms.get();
+        let prevent_ms = clock.elapsed().as_secs_f64() * 1e3 - setup_ms;
+        stages.insert("prevent".to_owned(), stage(prevent_ms, n));
+        notes.push(format!(
+            "prevent: a U too tight for the rod stopped at fraction {} in {} steps + the requested pose, {:.1} ms a step (pose + detection of every face pair); its setup (the rest's contacts over every face, once per rest state) {:.0} ms",
+            done.fraction,
+            done.steps,
+            prevent_ms / f64::from(done.steps + 1),
+            setup_ms
+        ));
+    }
     Ok(BenchReport {
         vertices: n,
         frames,

@@ -91,8 +91,10 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
             args.backend,
             ctx.as_ref(),
             &mut notes,
-            |ctx| crate::prevent::Preventer::gpu(ctx, &scene, &rest.triangles)?.stop_at_contact(&from, &scene.rig),
-            || crate::prevent::Preventer::cpu(&scene, &rest.triangles).stop_at_contact(&from, &scene.rig),
+            |ctx| {
+                crate::prevent::Preventer::gpu(ctx, &scene, &rest.triangles)?.stop_at_contact(&scene, &from, &scene.rig)
+            },
+            || crate::prevent::Preventer::cpu(&scene, &rest.triangles).stop_at_contact(&scene, &from, &scene.rig),
         )
         .map_err(|e| match e {
             // A pose on the way that cannot be built names the rig file and the place.

@@ -41,6 +41,8 @@ pub struct Options {
     pub size: (u32, u32),
     /// Replay this session script, then exit.
     pub script: Option<PathBuf>,
+    /// Start with "stop at contact" on ([`crate::prevent`]; also on with `detect.prevent`).
+    pub prevent: bool,
 }
 
 /// The default window size.

@@ -214,6 +214,14 @@ struct Model {
     last_frame: Option<Instant>,
     /// Whether a panel edit is under way (one undo step for a whole drag of a number).
     panel_editing: bool,
+    /// "Stop at contact": each drag step stops where the mesh would run into itself.
+    prevent_on: bool,
+    /// The clean test of the steps (built on the first prevented step, on the viewer's device).
+    preventer: Option<crate::prevent::Preventer>,
+    /// What the last drag step's prevention did, for the panel.
+    prevented: Option<crate::prevent::Prevented>,
+    /// The device, for the preventer's engine.
+    ctx: GpuContext,
 }
 
 fn button_of(b: MouseButton) -> Option<Button> {
@@ -359,7 +367,33 @@ impl Model {
                 Edit::tilted(base, c, h, direction)
             }
         };
+        let candidate = if self.prevent_on { self.stop_at_contact(candidate) } else { candidate };
         self.session.edit.try_rig(&self.session.scene, candidate);
+    }
+
+    /// The drag step's pose stopped at the contact: from the pose on screen (the last step's)
+    /// towards `candidate`, on the viewer's device ([`crate::prevent`]). A step that cannot be
+    /// weighed (its pose does not solve, or the GPU fails) goes on unprevented, said in the panel.
+    fn stop_at_contact(&mut self, candidate: Rig) -> Rig {
+        let scene = &self.session.scene;
+        if self.preventer.is_none() {
+            let built = crate::prevent::Preventer::gpu(&self.ctx, scene, &self.session.triangles)
+                .or_else(|_| Ok::<_, Error>(crate::prevent::Preventer::cpu(scene, &self.session.triangles)));
+            self.preventer = built.ok();
+        }
+        let Some(p) = self.preventer.as_mut() else { return candidate };
+        let clock = Instant::now();
+        match p.stop_at_contact(scene, &self.session.edit.rig, &candidate) {
+            Ok((pose, done)) => {
+                self.drag_phases.entry("prevent").or_default().push(clock.elapsed().as_secs_f64() * 1e3);
+                self.prevented = Some(done);
+                pose
+            }
+            Err(e) => {
+                self.note = Some(format!("stop at contact: this step was not weighed ({e})"));
+                candidate
+            }
+        }
     }
 
     fn on_key(&mut self, chord: &Chord) -> Result<(), Error> {
@@ -428,6 +462,18 @@ impl Model {
         if ui.checkbox(&mut on, "detect self-intersection").changed() {
             self.detect_on = on;
             self.detect_changed = true;
+        }
+        ui.checkbox(&mut self.prevent_on, "stop at contact")
+            .on_hover_text("a drag that would make the mesh run into itself stops where it touches");
+        if let (true, Some(p)) = (self.prevent_on, &self.prevented) {
+            if p.requested_clean {
+                ui.label("contact: none on the last step");
+            } else {
+                ui.colored_label(
+                    egui::Color32::from_rgb(200, 90, 0),
+                    format!("stopped at the contact: {:.0} % of the last step ({} tests)", p.fraction * 100.0, p.steps),
+                );
+            }
         }
         if self.detect_on {
             match &self.settled {
@@ -812,6 +858,10 @@ impl App {
             frame_ms: Vec::new(),
             last_frame: None,
             panel_editing: false,
+            prevent_on: session.options.prevent || session.scene.rig.detect.prevent,
+            preventer: None,
+            prevented: None,
+            ctx: ctx.clone(),
             session,
         });
         self.graphics = Some(Graphics {
