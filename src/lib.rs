@@ -26,7 +26,8 @@
 //! the tests drive), [`scenes`] and [`shapes`] are the demo's and the tests' embedded scenes and
 //! generated meshes: public so the CLI, the benches and the tests share them, not a stable API.
 
-#![warn(missing_docs)]
+// Every public item is documented: an undocumented one fails the build (CI's included).
+#![deny(missing_docs)]
 
 pub mod bind;
 #[cfg(feature = "cli")]

@@ -8,8 +8,10 @@
 //! point polygon turns by the fraction s of the way from A's turn to B's and each edge's length
 //! is linear in s. A linear blend of the points would not do: halfway from a straight rod to a
 //! U, every point of the returning leg lands on one spot (no curve passes through them), where
-//! the shape blend is a U of half the bend — the motion a pose that stops at the contact needs. Detection then says whether pose(s) is clean — no flagged
-//! vertex, new versus rest. Where B is not clean, bisection on s to 1/[`RESOLUTION`] finds the
+//! the shape blend is a U of half the bend — the motion a pose that stops at the contact needs.
+//!
+//! Detection then says whether pose(s) is clean — no flagged vertex, new versus rest, every face
+//! pair tested. Where B is not clean, bisection on s to 1/[`RESOLUTION`] finds the
 //! largest s it reaches with pose(s) clean and pose(s + 1/256) not ([`bisect`]); the output is
 //! pose(s). A clean B is the output itself, untouched (no blend is formed, so it is B bit for bit).
 //!
