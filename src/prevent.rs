@@ -28,6 +28,21 @@ use crate::gpu::{GpuContext, GpuEngine};
 use crate::rig::{CurvePoints, Handle, PointKind, Rig, Turn};
 use crate::scene::BoundScene;
 
+/// `--prevent` asked of the rig read from `rig_file`: refused, naming the flag and the file,
+/// where the rig turns detection off.
+pub fn check_flag(rig: &Rig, rig_file: &std::path::Path) -> Result<(), Error> {
+    if rig.detect.can_prevent() {
+        return Ok(());
+    }
+    Err(Error::Usage {
+        place: "--prevent".into(),
+        message: format!(
+            "{}: the rig turns detection off (detect.local and detect.global are false): prevention stops at what detection finds",
+            rig_file.display()
+        ),
+    })
+}
+
 /// Bisection stops when the bracket is 1/RESOLUTION wide: fractions are multiples of it.
 pub const RESOLUTION: u32 = 256;
 

@@ -46,8 +46,9 @@ fn rig(curves: &[String]) -> String {
     format!(r#"{{"version":1,"curves":[{}]}}"#, curves.join(","))
 }
 
-/// A U in the XZ plane: a leg along +X, a half circle of `bend` radius, a leg back.
-fn u_path(length: f64, bend: f64) -> impl Fn(f64) -> DVec3 {
+/// A U in the XZ plane: a leg along +X, a half circle of `bend` radius, a leg back; the point at
+/// arc length s of a path `length` long.
+pub fn u_path(length: f64, bend: f64) -> impl Fn(f64) -> DVec3 {
     let leg = 0.5 * (length - std::f64::consts::PI * bend);
     move |s| {
         if s <= leg {

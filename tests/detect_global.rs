@@ -542,12 +542,7 @@ fn the_oracles_sweep_finds_every_crossing_pair() {
         // of the two legs meet edge to edge within rounding).
         let mut rng = crate::common::Rng(5);
         let scale = positions.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element()));
-        let differ: Vec<(u32, u32)> = detector
-            .iter()
-            .filter(|p| swept.binary_search(p).is_err())
-            .chain(swept.iter().filter(|p| detector.binary_search(p).is_err()))
-            .copied()
-            .collect();
+        let differ = crate::common::differing_pairs(&detector, &swept);
         for &(f, g) in &differ {
             let (a, b) = (t[f as usize], t[g as usize]);
             let shared = a.iter().filter(|v| b.contains(v)).count();

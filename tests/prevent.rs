@@ -150,19 +150,8 @@ fn animate_prevent_holds_a_folding_animation_back_frame_by_frame() {
     // A U of bend radius 1 at 0 s tightening to the demo's 0.22 at 1 s (keyframes every quarter
     // second, so each linear keyframe blend is a U): the legs meet part of the way.
     let u = |bend: f64| -> serde_json::Value {
-        let (length, pi) = (6.0, std::f64::consts::PI);
-        let leg = 0.5 * (length - pi * bend);
-        let at = |s: f64| -> [f64; 3] {
-            if s <= leg {
-                [s, 0.0, 0.0]
-            } else if s <= leg + pi * bend {
-                let a = (s - leg) / bend;
-                [leg + bend * a.sin(), 0.0, bend * (1.0 - a.cos())]
-            } else {
-                [leg - (s - leg - pi * bend), 0.0, 2.0 * bend]
-            }
-        };
-        serde_json::json!((0..25).map(|i| at(length * f64::from(i) / 24.0)).collect::<Vec<_>>())
+        let at = axdeform::scenes::u_path(6.0, bend);
+        serde_json::json!((0..25).map(|i| at(6.0 * f64::from(i) / 24.0).to_array()).collect::<Vec<_>>())
     };
     let straight: Vec<[f64; 3]> = (0..25).map(|i| [6.0 * f64::from(i) / 24.0, 0.0, 0.0]).collect();
     let keyframes: Vec<serde_json::Value> = [(0.0, 1.0), (0.25, 0.7), (0.5, 0.45), (0.75, 0.3), (1.0, 0.22)]

@@ -90,24 +90,17 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
     // vertex, cheap. A blend between keyframes that cannot be built or met is an error naming
     // the place and the time, with nothing on disk.
     let mut poses = Vec::with_capacity(frames);
+    let mut resolved = Vec::with_capacity(frames);
     for i in 0..frames {
         let time = i as f64 / animation.fps;
         let at = rig.at_time(time).map_err(|e| at_frame(args, e, i, time))?;
-        hierarchy::resolve(&at, &base.rest_tables).map_err(|e| at_frame(args, e, i, time))?;
+        resolved.push(hierarchy::resolve(&at, &base.rest_tables).map_err(|e| at_frame(args, e, i, time))?);
         poses.push(at);
     }
     // Prevention: frame by frame, from the previous output frame (the rest before the first)
     // towards the frame's own pose, on the backend that poses.
     let prevention = if args.prevent || rig.detect.prevent {
-        if !rig.detect.local && !rig.detect.global {
-            return Err(Error::Usage {
-                place: "--prevent".into(),
-                message: format!(
-                    "{}: the rig turns detection off (detect.local and detect.global are false): prevention stops at what detection finds",
-                    args.rig.display()
-                ),
-            });
-        }
+        crate::prevent::check_flag(&rig, &args.rig)?;
         let first = crate::prevent::rest_pose(&rig, &base.rest_tables);
         let bar = progress_bar(args.progress, frames, 1);
         if args.progress {
@@ -143,7 +136,14 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             |ctx| hold_back(&mut crate::prevent::Preventer::gpu(ctx, &base, &rest.triangles)?),
             || hold_back(&mut crate::prevent::Preventer::cpu(&base, &rest.triangles)),
         )?;
-        let held = list.iter().filter(|f| !f.prevented.requested_clean).count();
+        // Frames held back pose their blend, not their keyframes: resolved again (the others are
+        // the requested poses, resolved above).
+        let mut held = 0;
+        for f in list.iter().filter(|f| !f.prevented.requested_clean) {
+            resolved[f.frame] = hierarchy::resolve(&stopped[f.frame], &base.rest_tables)
+                .map_err(|e| at_frame(args, e, f.frame, f.time))?;
+            held += 1;
+        }
         if held > 0 {
             notes.push(format!("prevent: {held} of {frames} frames held back at the contact (animation.json)"));
         }
@@ -152,13 +152,6 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
     } else {
         None
     };
-    let resolved: Vec<_> = poses
-        .iter()
-        .enumerate()
-        .map(|(i, at)| {
-            hierarchy::resolve(at, &base.rest_tables).map_err(|e| at_frame(args, e, i, i as f64 / animation.fps))
-        })
-        .collect::<Result<_, _>>()?;
     let run = |engine: Option<&GpuEngine>| -> Result<(Outputs, Vec<PathBuf>), Error> {
         let mut outputs = Outputs::new();
         outputs.make_folder(&args.out_dir)?;

@@ -86,26 +86,16 @@ fn rig(frame: usize) -> Rig {
 /// The bench rod (5 long, radius 0.3) bent into a U of bend radius 0.2: its legs 0.4 apart
 /// pass through each other (what the prevent stage stops).
 fn folded_rig() -> Rig {
-    let (length, bend, pi) = (5.0f64, 0.2f64, std::f64::consts::PI);
-    let leg = 0.5 * (length - pi * bend);
-    let at = |s: f64| -> [f64; 3] {
-        if s <= leg {
-            [s, 0.0, 0.0]
-        } else if s <= leg + pi * bend {
-            let a = (s - leg) / bend;
-            [leg + bend * a.sin(), 0.0, bend * (1.0 - a.cos())]
-        } else {
-            [leg - (s - leg - pi * bend), 0.0, 2.0 * bend]
-        }
-    };
-    let points = |f: &dyn Fn(f64) -> [f64; 3]| {
-        let p: Vec<String> = (0..31).map(|i| format!("{:?}", f(length * f64::from(i) / 30.0))).collect();
+    let length = 5.0;
+    let bend = crate::scenes::u_path(length, 0.2);
+    let points = |f: &dyn Fn(f64) -> glam::DVec3| {
+        let p: Vec<String> = (0..31).map(|i| format!("{:?}", f(length * f64::from(i) / 30.0).to_array())).collect();
         format!("[{}]", p.join(","))
     };
     let json = format!(
         r#"{{"version":1,"samples_per_curve":1024,"curves":[{{"name":"rod","through_points":{},"pose":{{"through_points":{}}}}}]}}"#,
-        points(&|s| [s, 0.0, 0.0]),
-        points(&at)
+        points(&|s| glam::DVec3::new(s, 0.0, 0.0)),
+        points(&bend)
     );
     parse_rig(std::path::Path::new("<bench folded rig>"), &json).expect("the folded bench rig parses")
 }

@@ -58,22 +58,18 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     timings.insert("read".to_owned(), ms(clock));
 
     let prevent = args.prevent || rig.detect.prevent;
-    if args.prevent && !rig.detect.local && !rig.detect.global {
-        return Err(Error::Usage {
-            place: "--prevent".into(),
-            message: format!(
-                "{}: the rig turns detection off (detect.local and detect.global are false): prevention stops at what detection finds",
-                args.rig.display()
-            ),
-        });
+    if args.prevent {
+        crate::prevent::check_flag(&rig, &args.rig)?;
     }
     let clock = Instant::now();
     let mut scene = BoundScene::bind(rig, rest.positions.clone())?;
     timings.insert("bind".to_owned(), ms(clock));
 
     let mut notes = Vec::new();
-    // The requested pose must be one (handles met) before anything is weighed against it.
-    scene.pose(&scene.rig)?;
+    if prevent {
+        // The requested pose must be one (handles met) before anything is weighed against it.
+        scene.pose(&scene.rig)?;
+    }
     let ctx = open_backend(args.backend, &mut notes)?;
     let clock = std::time::Instant::now();
     let detector = (args.detect || prevent).then(|| Detector::of_scene(&scene, &rest.triangles));

@@ -264,6 +264,18 @@ impl LocalCriterion {
     }
 }
 
+/// Why a rig cannot prevent with its detection turned off (`detect.prevent`'s rule).
+pub const PREVENT_NEEDS_DETECTION: &str =
+    "prevention stops at what detection finds: turn detect.local or detect.global on";
+
+impl DetectSettings {
+    /// Whether a test prevention can stop at runs (the fold or the overlap test).
+    #[must_use]
+    pub fn can_prevent(&self) -> bool {
+        self.local || self.global
+    }
+}
+
 impl Default for DetectSettings {
     fn default() -> Self {
         Self {

@@ -535,10 +535,8 @@ fn parse_detect(node: Node<'_>) -> Result<DetectSettings, Error> {
     }
     if let Some(v) = o.get("prevent") {
         d.prevent = v.node().boolean()?;
-        if d.prevent && !d.local && !d.global {
-            return Err(v
-                .node()
-                .error("prevention stops at what detection finds: turn detect.local or detect.global on"));
+        if d.prevent && !d.can_prevent() {
+            return Err(v.node().error(super::PREVENT_NEEDS_DETECTION));
         }
     }
     Ok(d)

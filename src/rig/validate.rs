@@ -37,11 +37,8 @@ impl Rig {
         if self.curves.is_empty() {
             return Err(invalid("curves", "a rig needs at least one curve"));
         }
-        if self.detect.prevent && !self.detect.local && !self.detect.global {
-            return Err(invalid(
-                "detect.prevent",
-                "prevention stops at what detection finds: turn detect.local or detect.global on",
-            ));
+        if self.detect.prevent && !self.detect.can_prevent() {
+            return Err(invalid("detect.prevent", super::PREVENT_NEEDS_DETECTION));
         }
         for (i, c) in self.curves.iter().enumerate() {
             if self.curves[..i].iter().any(|o| o.name == c.name) {

@@ -376,12 +376,12 @@ impl Model {
     /// weighed (its pose does not solve, or the GPU fails) goes on unprevented, said in the panel.
     fn stop_at_contact(&mut self, candidate: Rig) -> Rig {
         let scene = &self.session.scene;
-        if self.preventer.is_none() {
-            let built = crate::prevent::Preventer::gpu(&self.ctx, scene, &self.session.triangles)
-                .or_else(|_| Ok::<_, Error>(crate::prevent::Preventer::cpu(scene, &self.session.triangles)));
-            self.preventer = built.ok();
-        }
-        let Some(p) = self.preventer.as_mut() else { return candidate };
+        let triangles = &self.session.triangles;
+        // On the viewer's device; where its face pass does not fit, the CPU reference.
+        let p = self.preventer.get_or_insert_with(|| {
+            crate::prevent::Preventer::gpu(&self.ctx, scene, triangles)
+                .unwrap_or_else(|_| crate::prevent::Preventer::cpu(scene, triangles))
+        });
         let clock = Instant::now();
         match p.stop_at_contact(scene, &self.session.edit.rig, &candidate) {
             Ok((pose, done)) => {

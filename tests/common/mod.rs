@@ -169,6 +169,15 @@ pub fn library_detection(mesh: &axdeform::mesh::Mesh, rig_json: &str) -> axdefor
     axdeform::detect::Detector::of_scene(&scene, &mesh.triangles).detect_cpu(&scene.bindings, &tables, &positions)
 }
 
+/// The face pairs in one of two sorted pair lists and not the other.
+pub fn differing_pairs(a: &[(u32, u32)], b: &[(u32, u32)]) -> Vec<(u32, u32)> {
+    a.iter()
+        .filter(|p| b.binary_search(p).is_err())
+        .chain(b.iter().filter(|p| a.binary_search(p).is_err()))
+        .copied()
+        .collect()
+}
+
 /// Whether faces `a` and `b` decide their crossing within rounding: some jitter of their corners
 /// by 1e-5 of the faces' size flips `faces_cross` (f32 on the GPU, f64 on the CPU, may then
 /// differ).
@@ -209,12 +218,7 @@ pub fn assert_gpu_detection(
     let (gpu_pairs, cpu_pairs) = (engine.read_crossing_pairs().unwrap(), detector.crossing_pairs(flags, &positions));
     assert_eq!(gpu_pairs.len(), gpu.crossing_faces, "{what}: pairs kept");
     assert_eq!(cpu_pairs.len(), cpu.crossing_faces, "{what}: pairs counted");
-    let differ: Vec<(u32, u32)> = gpu_pairs
-        .iter()
-        .filter(|p| cpu_pairs.binary_search(p).is_err())
-        .chain(cpu_pairs.iter().filter(|p| gpu_pairs.binary_search(p).is_err()))
-        .copied()
-        .collect();
+    let differ = differing_pairs(&gpu_pairs, &cpu_pairs);
     for &(a, b) in &differ {
         assert!(
             crossing_is_marginal(&positions, &detector.triangles, a, b),
