@@ -18,6 +18,17 @@ pub const KNOTS: u32 = 16;
 pub const FLAG_FOLD: u32 = 1;
 /// Detect flag bit: the vertex overlaps another part of the surface.
 pub const FLAG_OVERLAP: u32 = 2;
+/// Detect flag bit: the vertex is close to a contact — near a fold (measure ≥ `NEAR_FOLD`) or
+/// within `NEAR_EDGES` mean edges of another part's section. Seeds the exact pass's candidate
+/// faces so first contacts are tested, never flagged by itself (`crate::detect::FLAG_NEAR`).
+pub const FLAG_NEAR: u32 = 8;
+/// A fold measure κ·(o·N) at or above this makes the vertex near a fold: at first contact the
+/// inner side's crossing faces measured 0.84–0.999 on the test scenes (`crate::detect::local`).
+pub const NEAR_FOLD: f32 = 0.75;
+/// How far outside another part's section (in the rest mesh's mean edges) a vertex is near it: a
+/// face crossing another has a vertex within one of its edges of the other surface
+/// (`crate::detect::sections::Sections::near`).
+pub const NEAR_EDGES: f32 = 1.5;
 /// What the deform pass writes to the flags (`GpuDeformParams::flags_mode`).
 pub const FLAGS_NONE: u32 = 0;
 /// The deform pass writes each vertex's fold bit (and clears the rest).
@@ -66,6 +77,9 @@ pub const REGION_NEAR: u32 = 4;
 pub const REGION_CROSSING: u32 = 8;
 /// On the ring the inside test looks at (`wgsl/detect_inside.wgsl`).
 pub const REGION_RING: u32 = 16;
+/// Region bit: an overlap the pose makes (outside the rest's contact zone), which the inside test
+/// confirms or not on a closed mesh.
+pub const REGION_OVERLAP: u32 = 32;
 /// Which faces the GPU face pass tests (`FaceParams::exact_mode`; `ExactMode`).
 pub const EXACT_NONE: u32 = 0;
 /// The faces near what the per-vertex tests found.
@@ -105,11 +119,14 @@ pub const STATE_LEVELS: u32 = 4;
 pub const STATE_RING: u32 = 5;
 /// State word: vertices the overlap pass flagged.
 pub const STATE_OVERLAPS: u32 = 6;
-/// State word: vertices the overlap pass flagged outside the rest's contact zone (what the
-/// flagged set grows from; with `STATE_PAIRS`, zero exactly when nothing is flagged).
+/// State word: vertices the overlap pass flagged outside the rest's contact zone (the inside
+/// test's seeds beside the crossing faces).
 pub const STATE_COUNTED: u32 = 7;
+/// State word: vertices the inside test found inside another part (with `STATE_PAIRS`, zero
+/// exactly when nothing is flagged).
+pub const STATE_INSIDE: u32 = 8;
 /// Words of the state buffer.
-pub const STATE_WORDS: u32 = 8;
+pub const STATE_WORDS: u32 = 9;
 /// Arguments offset: the region pass.
 pub const ARGS_REGION: u32 = 0;
 /// Arguments offset: clearing the grid's hash heads.

@@ -103,7 +103,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Also time prevention: the rod bent into a U too tight for it, stopped at the contact
-        /// (bisection steps × (pose + detection of every face pair); slow on software adapters).
+        /// (bisection steps × (pose + detection)).
         #[arg(long)]
         prevent: bool,
     },

@@ -305,11 +305,13 @@ pub fn bisect(mut clean: impl FnMut(f64) -> Result<bool, Error>) -> Result<(f64,
 }
 
 /// Whether poses of one bound scene are clean, on the backend that poses them: the GPU engine
-/// with detection prepared (rest contacts built up front), or the CPU reference. Its detection
-/// tests every face pair (`detect.exact: "all"`, the oracle's reach), not only the faces near the
-/// per-vertex flags: at the moment of contact two surfaces touch before any vertex lies inside
-/// the other, so the candidate faces may miss the first crossing — and a pose that stops at the
-/// contact must be clean for the exact test too.
+/// with detection prepared (rest contacts built up front), or the CPU reference. Clean means
+/// nothing flagged by the scene's own detection: with `detect.exact: "candidates"` (the default)
+/// the exact pass tests the faces around the seeds, and the near seeds ([`crate::detect::FLAG_NEAR`]:
+/// vertices near a fold or within the near band of another part's section) put the faces of a
+/// first contact among them before any vertex is inside the other part — so a pose that stops
+/// at the contact is clean for every face pair too (tested on the demo's scenes and the fold
+/// sweep); `detect.exact: "all"` tests every pair for certainty, at ~100× the cost.
 /// Built for one bound scene; every call takes that scene again (so an owner of the scene — the
 /// viewer — can hold both).
 pub struct Preventer {
@@ -317,25 +319,18 @@ pub struct Preventer {
     gpu: Option<GpuEngine>,
 }
 
-/// The scene's detection with every face tested.
-fn exhaustive(scene: &BoundScene, triangles: &[[u32; 3]]) -> Detector {
-    let mut settings = scene.rig.detect;
-    settings.exact = crate::rig::ExactMode::All;
-    Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, triangles)
-}
-
 impl Preventer {
     /// The CPU reference's clean test.
     #[must_use]
     pub fn cpu(scene: &BoundScene, triangles: &[[u32; 3]]) -> Self {
-        Self { detector: exhaustive(scene, triangles), gpu: None }
+        Self { detector: Detector::of_scene(scene, triangles), gpu: None }
     }
 
     /// The clean test on `ctx`: an engine of the scene with its faces and detection prepared
     /// (whole on the GPU; a face pass that does not fit the adapter is [`Error::Unsupported`],
     /// which falls back).
     pub fn gpu(ctx: &GpuContext, scene: &BoundScene, triangles: &[[u32; 3]]) -> Result<Self, Error> {
-        let detector = exhaustive(scene, triangles);
+        let detector = Detector::of_scene(scene, triangles);
         let mut engine = GpuEngine::new(ctx, scene)?;
         engine.set_faces(triangles)?;
         engine.set_detection(true, &scene.rig);

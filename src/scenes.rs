@@ -224,28 +224,73 @@ fn elbow_path(length: f64, bend: f64) -> impl Fn(f64) -> DVec3 {
     }
 }
 
+/// An S in the XZ plane: a leg along +X, a quarter circle of `bend` radius turning to +Z, a leg
+/// of `middle` along +Z, a quarter circle turning back to +X, a leg along +X (two opposite turns,
+/// each folding its own inner side).
+fn s_path(length: f64, bend: f64, middle: f64) -> impl Fn(f64) -> DVec3 {
+    use std::f64::consts::FRAC_PI_2;
+    let arc = FRAC_PI_2 * bend;
+    let leg = 0.5 * (length - middle - 2.0 * arc);
+    move |s| {
+        if s <= leg {
+            DVec3::new(s, 0.0, 0.0)
+        } else if s <= leg + arc {
+            let a = (s - leg) / bend;
+            DVec3::new(leg + bend * a.sin(), 0.0, bend * (1.0 - a.cos()))
+        } else if s <= leg + arc + middle {
+            DVec3::new(leg + bend, 0.0, bend + (s - leg - arc))
+        } else if s <= leg + 2.0 * arc + middle {
+            let a = (s - leg - arc - middle) / bend;
+            DVec3::new(leg + 2.0 * bend - bend * a.cos(), 0.0, bend + middle + bend * a.sin())
+        } else {
+            DVec3::new(leg + 2.0 * bend + (s - leg - 2.0 * arc - middle), 0.0, 2.0 * bend + middle)
+        }
+    }
+}
+
 /// One scene of the fold sweep, with what it varies.
 pub struct SweepScene {
-    /// `open|closed  bend/r  density  method`.
+    /// `shape  bend/r  density  method`.
     pub label: String,
     /// The scene.
     pub scene: Scene,
 }
 
+/// The sweep's rod radius r.
+pub const SWEEP_RADIUS: f64 = 0.3;
+
+/// The fold sweep's mesh densities: (name, rings per unit length, segments around).
+const SWEEP_DENSITIES: [(&str, f64, usize); 3] = [("coarse", 10.0, 12), ("medium", 18.0, 16), ("fine", 28.0, 24)];
+
 /// The fold sweep (issue: flags that hug the truth): a rod of radius r = 0.3 bent into a hairpin
 /// (open curve, a U), bent into an elbow (open, a quarter turn: only the inner side folds, no
-/// other part is reached) or pinched into a stadium (closed curve, a torus), the bend radius from
-/// well under r to just over it (0.4, 0.6, 0.8, 0.95, 1.15 r: below r the inner side folds and a
-/// U's or stadium's legs run into each other; above, clean), three mesh densities,
-/// rotation-minimizing and normal-projection frames.
+/// other part is reached), bent into an S (open, two opposite quarter turns) or pinched into a
+/// stadium (closed curve, a torus), the bend radius from well under r to just over it (0.4, 0.6,
+/// 0.8, 0.95, 1.15 r: below r the inner side folds and a U's or stadium's legs run into each
+/// other; above, clean), three mesh densities, rotation-minimizing and normal-projection frames.
 #[must_use]
 pub fn fold_sweep() -> Vec<SweepScene> {
-    let r = 0.3;
+    sweep(&[0.4, 0.6, 0.8, 0.95, 1.15], &SWEEP_DENSITIES)
+}
+
+/// The fine end of the sweep: the folding bends (0.4, 0.6, 0.8 r) of every shape with 3× and 5×
+/// the finest density's rings along the rod (rings 0.04 r and 0.024 r apart, where the sweep's
+/// are 0.12–0.33 r: the density at which a fold's or a dilation's extra ring of flags would be a
+/// large share of a small truth).
+#[must_use]
+pub fn dense_sweep() -> Vec<SweepScene> {
+    let (_, rings, segments) = SWEEP_DENSITIES[2];
+    sweep(&[0.4, 0.6, 0.8], &[("3x fine", 3.0 * rings, segments), ("5x fine", 5.0 * rings, segments)])
+}
+
+/// Every shape of the sweep at each bend factor and density, both frame methods.
+fn sweep(factors: &[f64], densities: &[(&str, f64, usize)]) -> Vec<SweepScene> {
+    let r = SWEEP_RADIUS;
     let mut out = Vec::new();
-    for shape in ["u", "elbow", "stadium"] {
+    for shape in ["u", "elbow", "s", "stadium"] {
         let closed = shape == "stadium";
-        for factor in [0.4, 0.6, 0.8, 0.95, 1.15] {
-            for (density, (per_unit, segments)) in [(10.0, 12), (18.0, 16), (28.0, 24)].into_iter().enumerate() {
+        for &factor in factors {
+            for &(density, per_unit, segments) in densities {
                 for method in ["rotation_minimizing", "normal_projection"] {
                     let bend = factor * r;
                     let extra = format!(r#","frames":{{"method":"{method}"}}"#);
@@ -272,15 +317,15 @@ pub fn fold_sweep() -> Vec<SweepScene> {
                     } else {
                         let length = 6.0;
                         let mesh = shapes::tube(0.0, length, r, (length * per_unit) as usize, segments);
-                        let pose: Box<dyn Fn(f64) -> DVec3> = if shape == "u" {
-                            Box::new(u_path(length, bend))
-                        } else {
-                            Box::new(elbow_path(length, bend))
+                        let pose: Box<dyn Fn(f64) -> DVec3> = match shape {
+                            "u" => Box::new(u_path(length, bend)),
+                            "s" => Box::new(s_path(length, bend, 1.0)),
+                            _ => Box::new(elbow_path(length, bend)),
                         };
                         (mesh, rig(&[curve("axis", DVec3::ZERO, length, 25, pose, &extra)]))
                     };
                     out.push(SweepScene {
-                        label: format!("{shape} {factor:.2}r {} {method}", ["coarse", "medium", "fine"][density]),
+                        label: format!("{shape} {factor:.2}r {density} {method}"),
                         scene: Scene {
                             name: "fold_sweep",
                             figure: "sweep",

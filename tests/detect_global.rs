@@ -63,14 +63,14 @@ fn thesis_scenes_score_against_the_oracle() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// Asserts the GPU's fold and overlap bits equal the CPU's on every vertex the CPU is certain
-/// of; returns how many those were.
+/// Asserts the GPU's fold, overlap and near bits equal the CPU's on every vertex the CPU is
+/// certain of; returns how many those were.
 fn same_flags(cpu: &[u32], gpu: &[u32], what: &str) -> usize {
-    use axdeform::detect::{FLAG_FOLD, FLAG_OVERLAP, FLAG_UNCERTAIN};
+    use axdeform::detect::{FLAG_FOLD, FLAG_NEAR, FLAG_OVERLAP, FLAG_UNCERTAIN};
     let mut compared = 0;
     for (i, (&c, &g)) in cpu.iter().zip(gpu).enumerate() {
         if c & FLAG_UNCERTAIN == 0 {
-            assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP), g, "{what}: vertex {i} (cpu {c:#b}, gpu {g:#b})");
+            assert_eq!(c & (FLAG_FOLD | FLAG_OVERLAP | FLAG_NEAR), g, "{what}: vertex {i} (cpu {c:#b}, gpu {g:#b})");
             compared += 1;
         }
     }
@@ -316,6 +316,15 @@ fn deform_detect_reports_overlaps_on_both_backends() {
             assert!(near(flagged.len(), library.flagged.len()) && near(folds.len(), library.folds.len()), "{backend}");
         }
         assert!(r["detection"]["density_warning"].is_null(), "this rod is dense enough: {}", r["detection"]);
+        // Overlaps the exact passes did not confirm are listed apart, never flagged; the near
+        // vertices (seeds of the candidate faces) are counted.
+        let unconfirmed = list("unconfirmed_vertices");
+        assert!(unconfirmed.iter().all(|v| !flagged.contains(v)), "{backend}: an unconfirmed vertex is flagged");
+        if backend == "cpu" {
+            assert_eq!(unconfirmed.len(), library.unconfirmed.len());
+            assert_eq!(r["detection"]["near_vertices"].as_u64().unwrap() as usize, library.near);
+        }
+        assert!(r["detection"]["near_vertices"].as_u64().unwrap() > 0, "{backend}: the tight U has near vertices");
         assert_eq!(r["detection"]["global_criterion"], "winding");
         (flagged, r)
     };
@@ -326,7 +335,7 @@ fn deform_detect_reports_overlaps_on_both_backends() {
         oracle::truth(&scene.deform_cpu(&tables), &s.mesh.triangles).vertices
     };
     let (precision, recall) = oracle::score(&cpu.iter().map(|&v| v as u32).collect::<Vec<_>>(), &truth);
-    assert!(precision >= 0.8 && recall >= 0.9, "{precision} {recall}");
+    assert!(precision >= 0.95 && recall >= 0.95, "{precision} {recall}");
     if crate::common::gpu("deform_detect_reports_overlaps_on_both_backends (gpu)").is_none() {
         return;
     }

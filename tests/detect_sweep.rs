@@ -1,15 +1,16 @@
-//! The fold sweep (`scenes::fold_sweep`: U, elbow and stadium bends from 0.4 r to 1.15 r, three
-//! densities, two frame methods) scored against the exact oracle.
+//! The fold sweep (`scenes::fold_sweep`: U, elbow, S and stadium bends from 0.4 r to 1.15 r, three
+//! densities, two frame methods; `scenes::dense_sweep`: the folding bends at 3× and 5× the finest
+//! density) scored against the exact oracle.
 
-use axdeform::scenes::fold_sweep;
+use axdeform::scenes::{dense_sweep, fold_sweep};
 
 use crate::detect_global::score_scene;
 
-/// Every scene where the oracle finds an intersection scores precision ≥ 0.9 and recall ≥ 0.95,
+/// Every scene where the oracle finds an intersection scores precision ≥ 0.95 and recall ≥ 0.95,
 /// except the crossings of mesh resolution only (bends wider than the rod, where the smooth
 /// axial map is clean but a coarse mesh's faces still cut the inner side): there the default
-/// (exact pass on candidate faces) must not over-flag, and finding them is `detect.exact: "all"`'s
-/// job. Where the oracle finds nothing, nothing is flagged.
+/// (exact pass on candidate faces, seeded by near-fold vertices) must not over-flag, and
+/// `detect.exact: "all"` must find them. Where the oracle finds nothing, nothing is flagged.
 #[test]
 fn the_fold_sweep_scores_above_the_targets() {
     let mut failures = Vec::new();
@@ -36,7 +37,7 @@ fn the_fold_sweep_scores_above_the_targets() {
         }
         intersecting += 1;
         let smooth_map_intersects = s.scene.intersecting;
-        if r.precision < 0.9 || (smooth_map_intersects && r.recall < 0.95) {
+        if r.precision < 0.95 || (smooth_map_intersects && r.recall < 0.95) {
             failures.push(format!("{}: precision {:.3} recall {:.3}", s.label, r.precision, r.recall));
         }
         if !smooth_map_intersects {
@@ -55,13 +56,62 @@ fn the_fold_sweep_scores_above_the_targets() {
                 a.precision,
                 a.recall
             );
-            if a.precision < 0.9 || a.recall < 0.95 {
+            if a.precision < 0.95 || a.recall < 0.95 {
                 failures.push(format!("{} (exact all): precision {:.3} recall {:.3}", s.label, a.precision, a.recall));
             }
         }
     }
-    assert_eq!(scored, 90);
-    assert!(intersecting >= 72, "{intersecting}");
+    assert_eq!(scored, 120);
+    assert!(intersecting >= 96, "{intersecting}");
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The dense sweep (rings 0.04 r and 0.024 r apart, where precision once fell to 0.75: a fold's
+/// and a dilation's extra ring of flags is a large share of a small truth there), scored on both
+/// backends against the oracle of the CPU's positions: precision and recall ≥ 0.95 on every pose,
+/// the GPU's detection the CPU's finish of its own flags (`assert_gpu_detection`).
+#[test]
+fn the_dense_sweep_scores_above_the_targets_on_both_backends() {
+    use axdeform::BoundScene;
+    use axdeform::detect::{Detector, oracle};
+    use axdeform::gpu::GpuEngine;
+    let ctx = crate::common::gpu("the_dense_sweep_scores_above_the_targets_on_both_backends");
+    let mut failures = Vec::new();
+    let scenes = dense_sweep();
+    assert_eq!(scenes.len(), 48);
+    for s in scenes {
+        let scene = BoundScene::bind(crate::common::rig(&s.scene.rig_json), s.scene.mesh.positions.clone()).unwrap();
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
+        let positions = scene.deform_cpu(&tables);
+        let detector = Detector::of_scene(&scene, &s.scene.mesh.triangles);
+        let truth = oracle::truth(&positions, &s.scene.mesh.triangles);
+        assert!(!truth.vertices.is_empty(), "{}: the oracle finds no intersection", s.label);
+        let cpu = detector.detect_cpu(&scene.bindings, &tables, &positions);
+        let mut scores = vec![("cpu", oracle::score(&cpu.flagged, &truth.vertices))];
+        if let Some(ctx) = ctx {
+            let mut engine = GpuEngine::new(ctx, &scene).unwrap();
+            let flags = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
+            crate::common::assert_gpu_detection(&s.label, &mut engine, &detector, &flags);
+            let gpu = engine.read_detection().unwrap();
+            scores.push(("gpu", oracle::score(&gpu.flagged, &truth.vertices)));
+        }
+        println!(
+            "{:<36} vertices {:>6} truth {:>5} flagged {:>5} unconfirmed {:>4} near {:>5} tested {:>6}  {}",
+            s.label,
+            positions.len(),
+            truth.vertices.len(),
+            cpu.flagged.len(),
+            cpu.unconfirmed.len(),
+            cpu.near,
+            cpu.exact_faces,
+            scores.iter().map(|(b, (p, r))| format!("{b} P {p:.3} R {r:.3}")).collect::<Vec<_>>().join("  ")
+        );
+        for (backend, (p, r)) in scores {
+            if p < 0.95 || r < 0.95 {
+                failures.push(format!("{} ({backend}): precision {p:.3} recall {r:.3}", s.label));
+            }
+        }
+    }
     assert!(failures.is_empty(), "{failures:#?}");
 }
 

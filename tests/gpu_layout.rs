@@ -116,7 +116,7 @@ fn gpu_layouts_match_wgsl() {
                 segment_offsets,
                 segment_vertices,
                 radii_offset,
-                _pad0
+                near
             ),
         ),
         (
@@ -127,14 +127,18 @@ fn gpu_layouts_match_wgsl() {
                 face_count,
                 heads_mask,
                 exact_mode,
-                dilate,
+                winding,
                 closed,
                 pairs_capacity,
                 max_groups,
                 cell,
                 face_zone,
                 vertex_zone,
-                far
+                far,
+                near_zone,
+                _pad0,
+                _pad1,
+                _pad2
             ),
         ),
     ];

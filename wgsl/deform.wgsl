@@ -30,7 +30,7 @@ override ONE_SPAN_QUADS: bool = false;
 // the rest-blend code is compiled out. Always with `ONE_SPAN_QUADS`.
 override COMPACT_BINDINGS: bool = false;
 
-// A vertex at its LCF, and its fold bit where the flags take it.
+// A vertex at its LCF, and its fold bits where the flags take them.
 struct Placed {
     p: vec3<f32>,
     fold: u32,
@@ -40,7 +40,7 @@ fn place(b: Binding, at: SpanAt, h: HotSpan, f: FoldEnds) -> Placed {
     let l = span_lcf(at.j, h, at.s);
     var fold = 0u;
     if params.flags_mode == FLAGS_FOLD {
-        fold = select(0u, FLAG_FOLD, fold_measure(b, l, span_fold_terms(f, at.s), params.criterion) >= 1.0);
+        fold = fold_bits(fold_measure(b, l, span_fold_terms(f, at.s), params.criterion));
     }
     return Placed(at_lcf(b, l), fold);
 }

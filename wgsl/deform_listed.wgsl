@@ -35,7 +35,7 @@ fn main(
     let b = listed[n].binding;
     let l = lcf_at(b.curve, b.t);
     if params.flags_mode == FLAGS_FOLD {
-        flags[i] = select(0u, FLAG_FOLD, fold_measure(b, l, fold_terms(b.curve, b.t), params.criterion) >= 1.0);
+        flags[i] = fold_bits(fold_measure(b, l, fold_terms(b.curve, b.t), params.criterion));
     }
     var p = at_lcf(b, l);
     if b.weight < 1.0 {

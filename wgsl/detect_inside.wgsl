@@ -1,11 +1,13 @@
-// On a closed mesh, the one ring around crossing faces tested for being inside another part:
-// twin of the ring test at the end of `Detector::finish_with` (src/detect/mod.rs), with
-// `inside_other_part` of src/detect/faces.rs. A vertex pushed through a face of another part at
-// mesh resolution can sit inside it with every face around it crossing only its own neighbours.
-// Two phases (PHASE), dispatched indirectly (wgsl/detect_args.wgsl):
+// On a closed mesh, the one ring around the crossing faces, the pose's overlaps and the folds
+// tested for being inside another part: twin of the inside test at the end of `Detector::finish_with`
+// (src/detect/mod.rs), with `inside_other_part` of src/detect/faces.rs. A vertex pushed through a
+// face of another part at mesh resolution can sit inside it with every face around it crossing
+// only its own neighbours, and material a fold swallows lies inside next to the overlaps; an
+// overlap the per-vertex test found is flagged only where this confirms it. Two phases (PHASE),
+// dispatched indirectly (wgsl/detect_args.wgsl):
 //
-// 0. per vertex: not flagged, and sharing a face with a vertex of a crossing face: marked on the
-//    ring (REGION_RING), and counted;
+// 0. per vertex: not flagged, and marked itself or sharing a face with a marked vertex (a
+//    vertex of a crossing face, a counted overlap, a fold): on the ring (REGION_RING), counted;
 // 1. per vertex on the ring, in vertex order (an earlier list of the ring, in the order the
 //    atomics gave, made a few decisions on lavapipe differ between identical runs): the signed
 //    crossings of rays from it along an axis with the faces not touching it (`ray_count`). On
@@ -28,8 +30,8 @@ override PHASE: u32 = 0u;
 @group(0) @binding(7) var<storage, read_write> lists: array<u32>;
 @group(0) @binding(8) var<storage, read> heads: array<u32>;
 
-fn is_crossing(v: u32) -> bool {
-    return (atomicLoad(&region[v]) & REGION_CROSSING) != 0u;
+fn is_marked(v: u32) -> bool {
+    return (atomicLoad(&region[v]) & (REGION_CROSSING | REGION_OVERLAP | REGION_FOLD)) != 0u;
 }
 
 // Signed crossings of the ray from vertex v (at p) along sign·e_axis with the faces in the grid
@@ -115,12 +117,21 @@ fn main(
     let i = invocation_index(wid, nwg, lid);
     if PHASE == 0u {
         let v = i;
-        if v >= params.vertex_count || (atomicLoad(&region[v]) & REGION_FLAGGED) != 0u {
+        if v >= params.vertex_count {
+            return;
+        }
+        let own = atomicLoad(&region[v]);
+        if (own & REGION_FLAGGED) != 0u {
+            return;
+        }
+        if is_marked(v) {
+            atomicAdd(&state[STATE_RING], 1u);
+            atomicOr(&region[v], REGION_RING);
             return;
         }
         for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
             let corners = ring[k];
-            if is_crossing(corners.x) || is_crossing(corners.y) {
+            if is_marked(corners.x) || is_marked(corners.y) {
                 atomicAdd(&state[STATE_RING], 1u);
                 atomicOr(&region[v], REGION_RING);
                 return;
@@ -175,5 +186,6 @@ fn main(
     }
     if inside {
         atomicOr(&region[v], REGION_FLAGGED);
+        atomicAdd(&state[STATE_INSIDE], 1u);
     }
 }

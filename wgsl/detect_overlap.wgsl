@@ -1,8 +1,8 @@
 // Detect pass, per vertex: the axial winding count, twin of `winding` in `src/detect/winding.rs`
 // (read that file's docs for the criterion), or under `global_criterion: "thesis"` the thesis's
 // plane-pair test, twin of `thesis_flag` in `src/detect/thesis.rs`. Runs after the deform pass with detection on (it
-// reads the deformed positions and the fold bits deform wrote) and ORs bit 1 = overlap into the
-// vertex's flags. It runs only over the segments that are not clean, one workgroup each: on an
+// reads the deformed positions and the fold bits deform wrote) and ORs FLAG_OVERLAP and FLAG_NEAR
+// (within the near band of a section other than its own) into the vertex's flags. It runs only over the segments that are not clean, one workgroup each: on an
 // ordinary pose there are none and the pass is not dispatched. The region and the exact face
 // pass follow on the GPU (wgsl/detect_region.wgsl, wgsl/detect_faces.wgsl).
 
@@ -29,27 +29,34 @@ fn cap_height(ci: u32, end: u32) -> f32 {
     return bitcast<f32>(detect_data[params.caps_offset + 2u * ci + end]);
 }
 
-// `inside_section`: p inside curve ci's section at t (samples k, k+1, fraction s)?
-fn inside_section(ci: u32, k: u32, s: f32, t: f32, p: vec3<f32>) -> bool {
+// What `inside_section` and `inside_cap` answer: inside (shrunk by INSIDE_MARGIN), and within
+// the near band past it (`Sections::near`).
+const AT_INSIDE: u32 = 1u;
+const AT_NEAR: u32 = 2u;
+
+// `inside_section`: p inside curve ci's section at t (samples k, k+1, fraction s), near it?
+fn inside_section(ci: u32, k: u32, s: f32, t: f32, p: vec3<f32>) -> u32 {
     let l = lcf_at(ci, t);
     if abs(l.scale) < 1e-12 {
-        return false;
+        return 0u;
     }
     let o = p - l.origin;
     let x = dot(o, l.frame.x) / l.scale;
     let y = dot(o, l.frame.y) / l.scale;
-    return length(vec2<f32>(x, y)) < radius_at(ci, k, s, atan2(y, x)) * (1.0 - INSIDE_MARGIN);
+    let r = length(vec2<f32>(x, y));
+    let radius = radius_at(ci, k, s, atan2(y, x));
+    return select(0u, AT_INSIDE, r < radius * (1.0 - INSIDE_MARGIN)) | select(0u, AT_NEAR, r < radius + params.near);
 }
 
-// `inside_cap`: p inside the cap past end `end` of open curve ci?
-fn inside_cap(ci: u32, end: u32, p: vec3<f32>) -> bool {
+// `inside_cap`: p inside the cap past end `end` of open curve ci, near it?
+fn inside_cap(ci: u32, end: u32, p: vec3<f32>) -> u32 {
     let height = cap_height(ci, end);
     if height <= 0.0 {
-        return false;
+        return 0u;
     }
     let l = lcf_at(ci, f32(end));
     if abs(l.scale) < 1e-12 {
-        return false;
+        return 0u;
     }
     let o = p - l.origin;
     var along = dot(o, l.frame.z);
@@ -57,7 +64,7 @@ fn inside_cap(ci: u32, end: u32, p: vec3<f32>) -> bool {
         along = -along;
     }
     if along <= 0.0 {
-        return false;
+        return 0u;
     }
     let x = dot(o, l.frame.x) / l.scale;
     let y = dot(o, l.frame.y) / l.scale;
@@ -65,13 +72,18 @@ fn inside_cap(ci: u32, end: u32, p: vec3<f32>) -> bool {
     if end == 1u {
         k = params.segments_per_curve - 1u;
     }
-    let base = radius_at(ci, k, f32(end), atan2(y, x)) * (1.0 - INSIDE_MARGIN);
+    let radius = radius_at(ci, k, f32(end), atan2(y, x));
+    let base = radius * (1.0 - INSIDE_MARGIN);
     if base <= 0.0 {
-        return false;
+        return 0u;
     }
-    let a = length(vec2<f32>(x, y)) / base;
+    let r = length(vec2<f32>(x, y));
+    let a = r / base;
     let b = along / (height * (1.0 - INSIDE_MARGIN));
-    return a * a + b * b < 1.0;
+    // The near band grows both axes.
+    let an = r / (radius + params.near);
+    let bn = along / (height + params.near);
+    return select(0u, AT_INSIDE, a * a + b * b < 1.0) | select(0u, AT_NEAR, an * an + bn * bn < 1.0);
 }
 
 // `cap_end`: the cap a vertex belongs to (0 or 1), or 2 for none.
@@ -105,11 +117,11 @@ const EVENT_BACKWARD: u32 = 1u;
 const EVENT_CAP_START: u32 = 2u;
 const EVENT_CAP_END: u32 = 3u;
 
-// `winding(...).overlaps()` for a vertex bound by b at posed position p; `folded` by the
-// principal-normal fold measure.
-fn overlaps(b: Binding, p: vec3<f32>, folded: bool) -> bool {
+// `winding(...)` for a vertex bound by b at posed position p, as flag bits: FLAG_OVERLAP for
+// `overlaps()`, FLAG_NEAR for `near`; `folded` by the principal-normal fold measure.
+fn overlaps(b: Binding, p: vec3<f32>, folded: bool) -> u32 {
     if b.weight < 1.0 {
-        return false;
+        return 0u;
     }
     let own = b.curve;
     let oc = curves[own];
@@ -124,14 +136,16 @@ fn overlaps(b: Binding, p: vec3<f32>, folded: bool) -> bool {
     let first = detect_data[params.offsets_offset + g_own];
     let last = detect_data[params.offsets_offset + g_own + 1u];
     if first == last {
-        return false;
+        return 0u;
     }
     let h = 1.0 / f32(per_curve);
     let own_cap = cap_end(b, oc.closed == 1u);
     var best = 2.0;
     var best_value = 0;
+    var best_near = 0;
     var count = 0;
     var sheets = 0;
+    var near = 0;
     var event_g: array<u32, MAX_EVENTS>;
     var event_s: array<f32, MAX_EVENTS>;
     var event_kind: array<u32, MAX_EVENTS>;
@@ -184,25 +198,31 @@ fn overlaps(b: Binding, p: vec3<f32>, folded: bool) -> bool {
             let k = g % per_curve;
             let kind = event_kind[e];
             if kind >= EVENT_CAP_START {
-                if inside_cap(ci, kind - EVENT_CAP_START, p) {
+                let at = inside_cap(ci, kind - EVENT_CAP_START, p);
+                if (at & AT_INSIDE) != 0u {
                     count += 1;
                     sheets += 1;
                 }
+                near += select(0, 1, (at & AT_NEAR) != 0u);
                 continue;
             }
             let s = event_s[e];
             let t = (f32(k) + s) * h;
+            let at = inside_section(ci, k, s, t, p);
             var value = 0;
-            if inside_section(ci, k, s, t, p) {
+            if (at & AT_INSIDE) != 0u {
                 value = select(-1, 1, kind == EVENT_FORWARD);
             }
+            let is_near = select(0, 1, (at & AT_NEAR) != 0u);
             count += value;
             sheets += abs(value);
+            near += is_near;
             if ci == own {
                 let d = cyclic_distance(t, t_own, curves[ci].closed == 1u);
                 if d < 1.5 * h && d < best {
                     best = d;
                     best_value = value;
+                    best_near = is_near;
                 }
             }
         }
@@ -213,10 +233,11 @@ fn overlaps(b: Binding, p: vec3<f32>, folded: bool) -> bool {
     if best < 2.0 {
         count -= best_value;
         sheets -= abs(best_value);
+        near -= best_near;
     }
     count += select(1, -1, folded);
     sheets += 1;
-    return count >= 2 || sheets >= 3;
+    return select(0u, FLAG_OVERLAP, count >= 2 || sheets >= 3) | select(0u, FLAG_NEAR, near > 0);
 }
 
 // The largest section radius at sample k of curve ci (`Sections::max_at`).
@@ -299,8 +320,9 @@ fn test_vertex(i: u32) {
         return;
     }
     let folded = fold_measure(b, lcf_at(b.curve, b.t), fold_terms(b.curve, b.t), CRITERION_PRINCIPAL_NORMAL) >= 1.0;
-    if overlaps(b, p, folded) {
-        flags[i] |= FLAG_OVERLAP;
+    let bits = overlaps(b, p, folded);
+    if bits != 0u {
+        flags[i] |= bits;
     }
 }
 

@@ -1,10 +1,12 @@
-// The region of a pose, per vertex: twin of `Detector::finish_with`'s flagged set before the
-// exact pass (src/detect/mod.rs). Overlap flags at the rest's contact zone do not count (what
-// the mesh does at rest is not the pose's); the flagged set is the counted overlaps grown by one
-// face ring (`surface::dilate`; the winding criterion) or the overlaps themselves (the thesis
-// criterion); with `exact: "candidates"` a vertex within one ring of a seed (a fold or a counted
-// overlap) is marked near, and the faces touching a near vertex are the exact pass's candidates
-// (`surface::candidate_faces`). Bit meanings: REGION_* in src/constants.rs.
+// The region of a pose, per vertex: twin of `Detector::seeds` and the start of
+// `Detector::finish_with` (src/detect/mod.rs). Overlap flags at the rest's contact zone do not
+// count (what the mesh does at rest is not the pose's), nor near flags of vertices near at rest.
+// Under the winding criterion a counted overlap is marked (REGION_OVERLAP) for the inside test to
+// confirm, and the exact passes flag; under the thesis criterion the flagged set is the counted
+// overlaps themselves. With `exact: "candidates"` a vertex within one ring of a seed (a fold, a
+// counted overlap, a near vertex) is marked near, and the faces touching a near vertex are the
+// exact pass's candidates (`surface::candidate_faces`). Bit meanings: REGION_* in
+// src/constants.rs.
 //
 // Three phases (PHASE): 0 counts the seeds and the raw overlaps (an atomic a vertex that has one:
 // none on a clean pose); 1 writes the region, dispatched indirectly only when the pose has a
@@ -35,8 +37,13 @@ fn counted_overlap(v: u32) -> bool {
     return (flags[v] & FLAG_OVERLAP) != 0u && !in_rest_zone(v);
 }
 
+fn near_at_rest(v: u32) -> bool {
+    return ((mesh[params.near_zone + (v >> 5u)] >> (v & 31u)) & 1u) != 0u;
+}
+
 fn is_seed(v: u32) -> bool {
-    return (flags[v] & FLAG_FOLD) != 0u || counted_overlap(v);
+    let f = flags[v];
+    return (f & FLAG_FOLD) != 0u || counted_overlap(v) || ((f & FLAG_NEAR) != 0u && !near_at_rest(v));
 }
 
 @compute @workgroup_size(WG_SIZE)
@@ -75,28 +82,15 @@ fn main(
     if v >= params.vertex_count {
         return;
     }
-    let own = flags[v];
     let candidates = params.exact_mode == EXACT_CANDIDATES;
-    var flagged = counted_overlap(v);
     var near = is_seed(v);
-    let need_flagged = params.dilate == 1u;
-    for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
-        let done_flagged = flagged || !need_flagged;
-        let done_near = near || !candidates;
-        if done_flagged && done_near {
-            break;
-        }
+    for (var k = offsets[v]; k < offsets[v + 1u] && candidates && !near; k++) {
         let corners = ring[k];
-        if !done_flagged {
-            flagged = counted_overlap(corners.x) || counted_overlap(corners.y);
-        }
-        if !done_near {
-            near = is_seed(corners.x) || is_seed(corners.y);
-        }
+        near = is_seed(corners.x) || is_seed(corners.y);
     }
-    var out = own & FLAG_FOLD;
-    if flagged {
-        out |= REGION_FLAGGED;
+    var out = flags[v] & FLAG_FOLD;
+    if counted_overlap(v) {
+        out |= select(REGION_FLAGGED, REGION_OVERLAP, params.winding == 1u);
     }
     if near && candidates {
         out |= REGION_NEAR;

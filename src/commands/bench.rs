@@ -200,7 +200,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend, prevent: bool) -> R
     notes.push(format!("detection on: deform also writes the fold bit; {}", timed.detect_note));
     if prevent {
         // Prevention: the rod bent into a U too tight for it, stopped at the contact from the rest
-        // (steps × (pose + detection with every face tested)), on the backend that posed.
+        // (steps × (pose + the scene's detection)), on the backend that posed.
         let u_scene = BoundScene::bind(folded_rig(), scene.rest_positions.clone())?;
         let from = crate::prevent::rest_pose(&u_scene.rig, &u_scene.rest_tables);
         let setup_ms = std::cell::Cell::new(0.0);
@@ -224,10 +224,11 @@ pub fn run(vertices: usize, frames: usize, backend: Backend, prevent: bool) -> R
         let prevent_ms = clock.elapsed().as_secs_f64() * 1e3 - setup_ms;
         stages.insert("prevent".to_owned(), stage(prevent_ms, n));
         notes.push(format!(
-            "prevent: a U too tight for the rod stopped at fraction {} in {} steps + the requested pose, {:.1} ms a step (pose + detection of every face pair); its setup (the rest's contacts over every face, once per rest state) {:.0} ms",
+            "prevent: a U too tight for the rod stopped at fraction {} in {} steps + the requested pose, {:.1} ms a step (pose + detection, exact: {}); its setup (the GPU's: the rest's contacts over every face, once per rest state) {:.0} ms",
             done.fraction,
             done.steps,
             prevent_ms / f64::from(done.steps + 1),
+            u_scene.rig.detect.exact.name(),
             setup_ms
         ));
     }

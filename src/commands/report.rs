@@ -75,13 +75,15 @@ pub fn detection_json(
         "flagged_vertices": found.flagged,
         "fold_vertices": found.folds,
         "overlap_vertices": found.overlaps.len(),
+        "unconfirmed_vertices": found.unconfirmed,
+        "near_vertices": found.near,
         "crossing_face_pairs": found.crossing_faces,
         "rest_crossing_faces": found.rest_crossing_faces,
         "exact": found.exact.name(),
         "exact_faces_tested": found.exact_faces,
         "exact_note": match found.exact {
             crate::rig::ExactMode::Candidates => Some(format!(
-                "the exact face pass tested only the {} faces within two rings of vertices the per-vertex tests flagged; crossings none of them hints at are not seen (detect.exact: \"all\" tests every face pair)",
+                "the exact face pass tested only the {} faces within two rings of vertices the per-vertex tests flagged or found near a contact; crossings none of them hints at are not seen (detect.exact: \"all\" tests every face pair)",
                 found.exact_faces
             )),
             crate::rig::ExactMode::All => None,

@@ -73,9 +73,13 @@ impl BroadPhase {
                 // covers it for any sane sampling; 2 % on the reach covers scale overshoot
                 // between samples, and 1e-7 of the scene its f32 twin.
                 let half = 0.5 * a.chord.length();
+                // The near band past the sections (`Sections::near`, scaled like them) too, for
+                // the winding count: a vertex near another part must see that part's segments
+                // (the thesis's test has no near band and keeps its own reach).
+                let near = if allow_clean { sections.near * scale_at(k).max(scale_at(k + 1)) } else { 0.0 };
                 spheres.push(Sphere {
                     centre: a.position + a.chord * 0.5,
-                    radius: 1.1 * half + 1.02 * reach + cap + 1e-7 * diag,
+                    radius: 1.1 * half + 1.02 * (reach + near) + cap + 1e-7 * diag,
                     reach,
                 });
             }

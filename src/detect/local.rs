@@ -32,6 +32,11 @@ pub fn measure_at(b: &Binding, lcf: &crate::frames::table::Lcf, criterion: Local
     }
 }
 
+/// A fold measure at or above this makes a vertex near a fold ([`super::FLAG_NEAR`]): it seeds
+/// the exact pass's candidate faces (a coarse mesh's inner side crosses itself before the smooth
+/// map folds; at first contact the crossing faces measured 0.84–0.999 on the test scenes).
+pub const NEAR_FOLD: f64 = crate::constants::NEAR_FOLD as f64;
+
 /// Indices of folded vertices, sorted.
 #[must_use]
 pub fn fold_vertices(bindings: &[Binding], tables: &[FrameTable], criterion: LocalCriterion) -> Vec<u32> {

@@ -48,6 +48,11 @@ pub const FLAG_FOLD: u32 = crate::constants::FLAG_FOLD;
 pub const FLAG_OVERLAP: u32 = crate::constants::FLAG_OVERLAP;
 /// CPU reference only: a decision in this vertex's test was within the documented margin.
 pub const FLAG_UNCERTAIN: u32 = 4;
+/// Near bit: the vertex is close to a contact — its fold measure is at least
+/// [`local::NEAR_FOLD`], or it lies within the near band of another part's section
+/// ([`sections::Sections::near`]). It seeds the exact pass's candidate faces, so a contact is
+/// tested before any vertex is inside another part; it never flags by itself.
+pub const FLAG_NEAR: u32 = crate::constants::FLAG_NEAR;
 
 /// What stays fixed across poses: the sections and the mesh's face adjacency.
 pub struct Detector {
@@ -67,6 +72,9 @@ pub struct Detector {
     /// The rest positions and the vertices the overlap test flags at rest, for [`RestContacts`].
     rest_positions: Vec<DVec3>,
     rest_overlaps: Vec<u32>,
+    /// Vertices near a contact at rest already (sorted): a joint's material sits within the
+    /// near band of its parent for good, so only nearness a pose adds seeds the exact pass.
+    rest_near: Vec<u32>,
     /// What already runs into itself at rest: built the first time a pose has something to
     /// judge (every face pair of the rest mesh through a BVH: seconds at a million faces on
     /// this machine's CPU, so not for poses that flag nothing).
@@ -101,6 +109,14 @@ struct PosePairs {
     any: bool,
 }
 
+/// A pose's seeds of the exact pass (see `Detector::seeds`).
+struct Seeds {
+    folds: Vec<u32>,
+    overlaps: Vec<u32>,
+    near: Vec<u32>,
+    rest_crossing_faces: Option<usize>,
+}
+
 /// The result of detection on one pose.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Detection {
@@ -108,9 +124,15 @@ pub struct Detection {
     pub folds: Vec<u32>,
     /// Sorted vertices whose winding count is ≥ 2 (thesis mode: that the thesis's test flags).
     pub overlaps: Vec<u32>,
-    /// Sorted vertices in self-intersecting regions: overlaps dilated by one ring, plus the
-    /// vertices of crossing faces found by the exact pass.
+    /// Sorted vertices in self-intersecting regions, as the exact passes confirm them: the
+    /// vertices of crossing faces and, on a closed mesh, the vertices inside another part.
     pub flagged: Vec<u32>,
+    /// Sorted overlap vertices (the pose's) the exact passes did not confirm: no crossing face
+    /// of theirs, not inside another part (on an open mesh nothing is inside, so every overlap
+    /// that is no vertex of a crossing face).
+    pub unconfirmed: Vec<u32>,
+    /// Vertices near a contact the pose adds ([`FLAG_NEAR`]): seeds of the candidate faces.
+    pub near: usize,
     /// Crossing face pairs the exact pass found that do not cross at rest.
     pub crossing_faces: usize,
     /// Face pairs that cross already at rest (left out of `flagged`); `None` where the pose
@@ -198,16 +220,20 @@ impl Detector {
             segment_vertices,
             rest_positions: rest_positions.to_vec(),
             rest_overlaps: Vec::new(),
+            rest_near: Vec::new(),
             rest: std::sync::OnceLock::new(),
             closed: oracle::is_closed(triangles),
             mean_edge: edge,
         };
-        // The overlap test on the rest pose (per vertex, as a pose's).
-        if settings.global && !rest_tables.is_empty() {
+        // The per-vertex tests on the rest pose (as a pose's): what overlaps or is near already.
+        if (settings.global || settings.local) && !rest_tables.is_empty() {
             let broad = detector.broad_phase(rest_tables);
             let flags = detector.per_vertex(bindings, rest_tables, rest_positions, &broad);
-            detector.rest_overlaps =
-                (0..flags.len() as u32).filter(|&i| flags[i as usize] & FLAG_OVERLAP != 0).collect();
+            let with = |bit: u32| (0..flags.len() as u32).filter(|&i| flags[i as usize] & bit != 0).collect();
+            if settings.global {
+                detector.rest_overlaps = with(FLAG_OVERLAP);
+            }
+            detector.rest_near = with(FLAG_NEAR);
         }
         detector
     }
@@ -312,7 +338,10 @@ impl Detector {
                     if m >= 1.0 {
                         bits |= FLAG_FOLD;
                     }
-                    if (m - 1.0).abs() < FOLD_MARGIN {
+                    if m >= local::NEAR_FOLD {
+                        bits |= FLAG_NEAR;
+                    }
+                    if (m - 1.0).abs() < FOLD_MARGIN || (m - local::NEAR_FOLD).abs() < FOLD_MARGIN {
                         bits |= FLAG_UNCERTAIN;
                     }
                 }
@@ -322,6 +351,9 @@ impl Detector {
                             let w = winding::winding(&input, i);
                             if w.overlaps() {
                                 bits |= FLAG_OVERLAP;
+                            }
+                            if w.near {
+                                bits |= FLAG_NEAR;
                             }
                             if w.uncertain {
                                 bits |= FLAG_UNCERTAIN;
@@ -344,14 +376,17 @@ impl Detector {
             .collect()
     }
 
-    /// The face passes after the per-vertex pass (either backend's flags): dilation and the exact
-    /// pass (winding mode; the thesis mode reports its own flags as they are).
+    /// The face passes after the per-vertex pass (either backend's flags): the exact pass on the
+    /// candidate faces and, on a closed mesh, the inside test (winding mode; the thesis mode
+    /// reports its own flags as they are).
     #[must_use]
     pub fn finish(&self, flags: &[u32], positions: &[DVec3]) -> Detection {
         self.finish_with(flags, positions, true)
     }
 
-    /// [`Detector::finish`], with the exact pass optional (to measure what it adds).
+    /// [`Detector::finish`], with the exact passes optional: without them `flagged` is the
+    /// per-vertex estimate, the overlaps grown by one face ring (to measure what the exact passes
+    /// add; nothing confirms it).
     ///
     /// What the rest mesh already has is left out (the rest's contact zone, see
     /// `rest_zone_faces`): `flagged` is what the pose adds; `rest_crossing_faces` reports the
@@ -360,39 +395,44 @@ impl Detector {
     pub fn finish_with(&self, flags: &[u32], positions: &[DVec3], exact_pass: bool) -> Detection {
         let mut found = self.finish_welded(flags, positions, exact_pass);
         spread_to_duplicates(&mut found.flagged, &self.duplicates);
+        spread_to_duplicates(&mut found.unconfirmed, &self.duplicates);
         found
     }
 
     /// [`Detector::finish_with`] on the welded topology, before welded vertices get their
     /// first's flags.
     fn finish_welded(&self, flags: &[u32], positions: &[DVec3], exact_pass: bool) -> Detection {
-        let (folds, overlaps, rest_crossing_faces) = self.seeds(flags);
-        let mut found = Detection { exact: self.settings.exact, rest_crossing_faces, ..Detection::default() };
+        let Seeds { folds, overlaps, near, rest_crossing_faces } = self.seeds(flags);
+        let mut found =
+            Detection { exact: self.settings.exact, rest_crossing_faces, near: near.len(), ..Detection::default() };
         if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {
             return Detection { flagged: overlaps.clone(), folds, overlaps, ..found };
         }
-        let mut flagged = surface::dilate(&self.adjacency, &self.triangles, &overlaps);
-        let PosePairs { tested, pairs, any } = self.pose_pairs(&overlaps, &folds, positions, exact_pass);
+        if !exact_pass {
+            let flagged = surface::dilate(&self.adjacency, &self.triangles, &overlaps);
+            return Detection { flagged, folds, overlaps, ..found };
+        }
+        let PosePairs { tested, pairs, any } = self.pose_pairs(&[&overlaps, &folds, &near], positions);
         if any {
             found.rest_crossing_faces = Some(self.rest_contacts().pairs.len());
         }
-        let crossing = surface::vertices_of_pairs(&self.triangles, &pairs);
-        flagged.extend_from_slice(&crossing);
-        flagged.sort_unstable();
-        flagged.dedup();
-        if self.closed && !crossing.is_empty() {
-            // A vertex pushed through a face of another part at mesh resolution can sit inside
-            // it with every face around it crossing only its own neighbours (pairs that do not
-            // count): on a closed mesh, the one ring around crossing faces is tested for being
-            // inside another part — the signed crossings of a ray along its outward axis
-            // (`faces::inside_other_part`, through a BVH over every face).
-            let ring: Vec<u32> = surface::dilate(&self.adjacency, &self.triangles, &crossing)
-                .into_iter()
-                .filter(|v| flagged.binary_search(v).is_err())
-                .collect();
+        // What the exact passes confirm: the vertices of crossing faces, then (closed meshes)
+        // the vertices inside another part among the crossing faces', the overlaps' and the
+        // folds' one ring — a vertex pushed through a face of another part at mesh resolution
+        // can sit inside it with every face around it crossing only its own neighbours (pairs
+        // that do not count), and material a fold swallows lies inside next to the overlaps.
+        // Inside: the signed crossings of a ray along its outward axis
+        // (`faces::inside_other_part`, through a BVH over every face).
+        let mut flagged = surface::vertices_of_pairs(&self.triangles, &pairs);
+        if self.closed && !(flagged.is_empty() && overlaps.is_empty()) {
+            let mut marked = [&flagged[..], &overlaps, &folds].concat();
+            marked.sort_unstable();
+            marked.dedup();
+            let mut look = surface::dilate(&self.adjacency, &self.triangles, &marked);
+            look.retain(|v| flagged.binary_search(v).is_err());
             let bvh = faces::Bvh::new(positions, &self.triangles, (0..self.triangles.len() as u32).collect());
             let far = max_abs_coordinate(positions) + 1.0;
-            let inside: Vec<u32> = ring
+            let inside: Vec<u32> = look
                 .into_par_iter()
                 .filter(|&v| {
                     let normal = self.adjacency.of(v).iter().fold(DVec3::ZERO, |n, &f| {
@@ -405,25 +445,24 @@ impl Detector {
             flagged.extend(inside);
             flagged.sort_unstable();
         }
+        found.unconfirmed = overlaps.iter().copied().filter(|v| flagged.binary_search(v).is_err()).collect();
         found.exact_faces = tested;
         found.crossing_faces = pairs.len();
         Detection { folds, overlaps, flagged, ..found }
     }
 
-    /// The exact pass of a pose: the faces it tests (candidates within two rings of the counted
-    /// overlaps and the folds, or all), and the crossing pairs among them that are not the
-    /// rest's (both faces in its contact zone), sorted; with whether any crossing was found
-    /// before that filter.
-    fn pose_pairs(&self, overlaps: &[u32], folds: &[u32], positions: &[DVec3], exact_pass: bool) -> PosePairs {
-        let tested: Vec<u32> = match (exact_pass, self.settings.exact) {
-            (false, _) => Vec::new(),
-            (true, ExactMode::All) => (0..self.triangles.len() as u32).collect(),
-            (true, ExactMode::Candidates) => {
-                let mut seeds = overlaps.to_vec();
-                seeds.extend_from_slice(folds);
-                seeds.sort_unstable();
-                seeds.dedup();
-                surface::candidate_faces(&self.adjacency, &self.triangles, &seeds)
+    /// The exact pass of a pose: the faces it tests (candidates within two rings of the seeds —
+    /// the counted overlaps, the folds and the near vertices —, or all), and the crossing pairs
+    /// among them that are not the rest's (both faces in its contact zone), sorted; with whether
+    /// any crossing was found before that filter.
+    fn pose_pairs(&self, seeds: &[&[u32]], positions: &[DVec3]) -> PosePairs {
+        let tested: Vec<u32> = match self.settings.exact {
+            ExactMode::All => (0..self.triangles.len() as u32).collect(),
+            ExactMode::Candidates => {
+                let mut all: Vec<u32> = seeds.concat();
+                all.sort_unstable();
+                all.dedup();
+                surface::candidate_faces(&self.adjacency, &self.triangles, &all)
             }
         };
         let mut pairs =
@@ -444,13 +483,14 @@ impl Detector {
         if !self.settings.global || self.settings.global_criterion == GlobalCriterion::Thesis {
             return Vec::new();
         }
-        let (folds, overlaps, _) = self.seeds(flags);
-        self.pose_pairs(&overlaps, &folds, positions, true).pairs
+        let Seeds { folds, overlaps, near, .. } = self.seeds(flags);
+        self.pose_pairs(&[&overlaps, &folds, &near], positions).pairs
     }
 
-    /// The fold vertices and the overlaps the pose makes (those at the rest's contact zone left
-    /// out), sorted; with the rest's crossing count where an overlap needed the rest's contacts.
-    fn seeds(&self, flags: &[u32]) -> (Vec<u32>, Vec<u32>, Option<usize>) {
+    /// The pose's seeds: fold vertices, the overlaps it makes (those at the rest's contact zone
+    /// left out) and the near vertices it makes (those near at rest left out), sorted; with the
+    /// rest's crossing count where an overlap needed the rest's contacts.
+    fn seeds(&self, flags: &[u32]) -> Seeds {
         let with = |bit: u32| (0..flags.len() as u32).filter(|&i| flags[i as usize] & bit != 0).collect::<Vec<_>>();
         let mut overlaps = with(FLAG_OVERLAP);
         let mut rest_crossing_faces = None;
@@ -459,7 +499,15 @@ impl Detector {
             overlaps.retain(|v| rest.zone_vertices.binary_search(v).is_err());
             rest_crossing_faces = Some(rest.pairs.len());
         }
-        (with(FLAG_FOLD), overlaps, rest_crossing_faces)
+        let mut near = with(FLAG_NEAR);
+        near.retain(|v| self.rest_near.binary_search(v).is_err());
+        Seeds { folds: with(FLAG_FOLD), overlaps, near, rest_crossing_faces }
+    }
+
+    /// Vertices near a contact at rest already (sorted; their nearness seeds nothing).
+    #[must_use]
+    pub fn rest_near(&self) -> &[u32] {
+        &self.rest_near
     }
 
     /// The whole of detection on the CPU.

@@ -8,7 +8,13 @@
 //!   surface's other parts: its generalized winding number, over the faces not touching it, is
 //!   above 1 in magnitude (a surface point sees about ½ of its own shell; inside another part,
 //!   about 1½; both negative on a mesh whose faces all point inwards, so the test is
-//!   orientation-free for any consistently oriented closed mesh).
+//!   orientation-free for any consistently oriented closed mesh). The solid angles cost every
+//!   face per vertex, so the same number is first read off two rays along the vertex normal's
+//!   main axis: the winding numbers of the regions on the two sides of its own sheet (signed
+//!   crossings out, over the oracle's own grid of the faces' projections), one apart, with the
+//!   vertex's a mix of the two — above 1 exactly when neither is 0. A ray that passes within
+//!   1e-9 of an edge or meets a face at the vertex, or counts not one apart, leaves it to the
+//!   solid angles.
 
 //!
 //! The face test is the oracle's own, not the detector's: Möller's interval test (1997) — each
@@ -180,7 +186,7 @@ pub struct Truth {
     pub vertices: Vec<u32>,
     /// Crossing face pairs.
     pub crossing_pairs: usize,
-    /// Vertices inside another part (closed meshes only).
+    /// Vertices inside another part that are not vertices of crossing faces (closed meshes only).
     pub inside: usize,
     /// Whether the mesh is closed (and the inside test ran).
     pub closed: bool,
@@ -208,7 +214,180 @@ pub fn is_closed(triangles: &[[u32; 3]]) -> bool {
     !triangles.is_empty()
 }
 
+/// Faces seen along one axis: a uniform grid over their projections onto the plane across it
+/// (CSR: cell c holds `faces[offsets[c]..offsets[c + 1]]`), for the escape test of [`truth`].
+struct AxisGrid {
+    axis: usize,
+    lo: [f64; 2],
+    cell: f64,
+    dims: [usize; 2],
+    offsets: Vec<u32>,
+    faces: Vec<u32>,
+}
+
+impl AxisGrid {
+    /// The grid of every face across `axis`, each face in every cell its projected box (grown by
+    /// `slack`) meets.
+    fn new(positions: &[DVec3], triangles: &[[u32; 3]], axis: usize, slack: f64) -> Self {
+        let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
+        let boxes: Vec<([f64; 2], [f64; 2])> = triangles
+            .iter()
+            .map(|t| {
+                let c = t.map(|i| positions[i as usize]);
+                let lo = [c[0][u].min(c[1][u]).min(c[2][u]) - slack, c[0][w].min(c[1][w]).min(c[2][w]) - slack];
+                let hi = [c[0][u].max(c[1][u]).max(c[2][u]) + slack, c[0][w].max(c[1][w]).max(c[2][w]) + slack];
+                (lo, hi)
+            })
+            .collect();
+        let lo = boxes.iter().fold([f64::INFINITY; 2], |m, (l, _)| [m[0].min(l[0]), m[1].min(l[1])]);
+        let hi = boxes.iter().fold([f64::NEG_INFINITY; 2], |m, (_, h)| [m[0].max(h[0]), m[1].max(h[1])]);
+        // Cells about a face's projected size; no more cells than four a face.
+        let mean = boxes.iter().map(|(l, h)| (h[0] - l[0]).max(h[1] - l[1])).sum::<f64>() / boxes.len().max(1) as f64;
+        let span = [(hi[0] - lo[0]).max(0.0), (hi[1] - lo[1]).max(0.0)];
+        let mut cell = mean.max(1e-300);
+        while (span[0] / cell + 1.0) * (span[1] / cell + 1.0) > 4.0 * triangles.len().max(1) as f64 {
+            cell *= 1.5;
+        }
+        let dims = [(span[0] / cell) as usize + 1, (span[1] / cell) as usize + 1];
+        let range = |(l, h): &([f64; 2], [f64; 2])| {
+            let at = |x: f64, k: usize| (((x - lo[k]) / cell) as usize).min(dims[k] - 1);
+            (at(l[0], 0)..=at(h[0], 0), at(l[1], 1)..=at(h[1], 1))
+        };
+        let mut offsets = vec![0u32; dims[0] * dims[1] + 1];
+        for b in &boxes {
+            let (xs, ys) = range(b);
+            for x in xs {
+                for y in ys.clone() {
+                    offsets[x * dims[1] + y + 1] += 1;
+                }
+            }
+        }
+        for c in 1..offsets.len() {
+            offsets[c] += offsets[c - 1];
+        }
+        let mut fill = offsets.clone();
+        let mut faces = vec![0u32; *offsets.last().unwrap_or(&0) as usize];
+        for (f, b) in boxes.iter().enumerate() {
+            let (xs, ys) = range(b);
+            for x in xs {
+                for y in ys.clone() {
+                    let c = x * dims[1] + y;
+                    faces[fill[c] as usize] = f as u32;
+                    fill[c] += 1;
+                }
+            }
+        }
+        Self { axis, lo, cell, dims, offsets, faces }
+    }
+
+    /// The faces whose projected boxes meet the cell of point `p`.
+    fn at(&self, p: DVec3) -> &[u32] {
+        let (u, w) = ((self.axis + 1) % 3, (self.axis + 2) % 3);
+        let (x, y) = ((p[u] - self.lo[0]) / self.cell, (p[w] - self.lo[1]) / self.cell);
+        if x < 0.0 || y < 0.0 || x >= self.dims[0] as f64 || y >= self.dims[1] as f64 {
+            return &[];
+        }
+        let c = x as usize * self.dims[1] + y as usize;
+        &self.faces[self.offsets[c] as usize..self.offsets[c + 1] as usize]
+    }
+}
+
+/// The winding number of the region the ray from (next to) vertex `v` along `sign`·e_axis starts into:
+/// the signed crossings of the faces not touching `v` on its way out (+1 where a face's normal
+/// points along the ray). `None` where the count is not well decided: a face passes within
+/// `slack` of the ray (through an edge or a corner, edge-on) or meets it within a few shifts of
+/// the vertex (another sheet touching it).
+fn ray_winding(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    grid: &AxisGrid,
+    v: u32,
+    sign: f64,
+    (slack, shift): (f64, f64),
+) -> Option<i32> {
+    let (axis, u, w) = (grid.axis, (grid.axis + 1) % 3, (grid.axis + 2) % 3);
+    // Off the vertex across the axis by `shift` times two unrelated fractions: on a regular mesh
+    // an axis through a vertex runs through other vertices exactly. The faces around the vertex
+    // are left out by index, so the shift cannot make them count.
+    let mut p = positions[v as usize];
+    p[u] += 7.31e-4 * shift;
+    p[w] += 4.13e-4 * shift;
+    let mut count = 0;
+    for &f in grid.at(p) {
+        let t = triangles[f as usize];
+        if t.contains(&v) {
+            continue;
+        }
+        let c = t.map(|i| positions[i as usize]);
+        if c.iter().all(|q| (q[axis] - p[axis]) * sign < -slack) {
+            continue;
+        }
+        // The ray's point against each projected edge (signed distance, positive inside).
+        let q = c.map(|q| glam::DVec2::new(q[u] - p[u], q[w] - p[w]));
+        let area = (q[1] - q[0]).perp_dot(q[2] - q[0]);
+        if area.abs() <= slack * slack {
+            return None;
+        }
+        let distances = [0, 1, 2].map(|i| {
+            let (a, b) = (q[i], q[(i + 1) % 3]);
+            (b - a).perp_dot(-a) / (b - a).length().max(1e-300) * area.signum()
+        });
+        if distances.iter().any(|&d| d < -slack) {
+            continue;
+        }
+        if distances.iter().any(|&d| d <= slack) {
+            return None;
+        }
+        // Where the ray meets the face's plane (barycentric weights from the sub-areas).
+        let weights = [0, 1, 2].map(|i| q[(i + 1) % 3].perp_dot(q[(i + 2) % 3]) / area);
+        let at = weights[0] * c[0][axis] + weights[1] * c[1][axis] + weights[2] * c[2][axis];
+        // A sheet meeting the ray about as near as the shift may pass between the vertex and its
+        // shifted start: the count would be the other side's.
+        let ahead = (at - p[axis]) * sign;
+        if ahead.abs() <= slack.max(4e-3 * shift) {
+            return None;
+        }
+        if ahead > 0.0 {
+            let n = (c[1] - c[0]).cross(c[2] - c[0]);
+            count += if n[axis] * sign > 0.0 { 1 } else { -1 };
+        }
+    }
+    Some(count)
+}
+
+/// Whether vertex `v` lies inside another part, by rays where they decide: the regions on the
+/// two sides of its own sheet along its normal's main axis have winding numbers `a` and `b` one
+/// apart, and the vertex's winding number is a mix of the two, above 1 in magnitude exactly when
+/// neither is 0 (`a` = 0 alone settles it: outside). Where a ray is not well decided or the two
+/// are not one apart (a folded surface around the vertex), the solid angles decide.
+fn inside_another_part(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    grids: &[AxisGrid],
+    normal: DVec3,
+    v: u32,
+    tolerances: (f64, f64),
+) -> bool {
+    let axis = (0..3).max_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs())).unwrap_or(0);
+    let out = if normal[axis] < 0.0 { -1.0 } else { 1.0 };
+    let ray = |sign: f64| ray_winding(positions, triangles, &grids[axis], v, sign, tolerances);
+    let outward = ray(out);
+    if outward == Some(0) {
+        return false;
+    }
+    if let (Some(a), Some(b)) = (outward, ray(-out))
+        && (a - b).abs() == 1
+    {
+        return a != 0 && b != 0;
+    }
+    faces::winding_number(positions, triangles, positions[v as usize], v).abs() > 1.0
+}
+
 /// Labels every vertex of a posed mesh.
+///
+/// The inside test's solid angles cost every face per vertex, so the vertices not already of
+/// crossing faces are decided by two rays where those are well decided
+/// ([`inside_another_part`]), by the solid angles where not.
 #[must_use]
 pub fn truth(positions: &[DVec3], triangles: &[[u32; 3]]) -> Truth {
     let pairs = crossing_pairs(positions, triangles);
@@ -223,14 +402,35 @@ pub fn truth(positions: &[DVec3], triangles: &[[u32; 3]]) -> Truth {
     let closed = is_closed(triangles);
     let mut inside = 0;
     if closed {
-        let used: Vec<bool> = {
-            let mut u = vec![false; positions.len()];
-            triangles.iter().flatten().for_each(|&v| u[v as usize] = true);
-            u
-        };
+        let mut normals = vec![DVec3::ZERO; positions.len()];
+        let mut used = vec![false; positions.len()];
+        for t in triangles {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            let n = (b - a).cross(c - a);
+            for &i in t {
+                normals[i as usize] += n;
+                used[i as usize] = true;
+            }
+        }
+        let scale = positions.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element())).max(1e-300);
+        let slack = 1e-9 * scale;
+        // The rays' shift off their vertex: in mean edges (a thousandth of one, about).
+        let edges: f64 = triangles
+            .iter()
+            .map(|t| {
+                (0..3).map(|e| (positions[t[e] as usize] - positions[t[(e + 1) % 3] as usize]).length()).sum::<f64>()
+            })
+            .sum();
+        let shift = edges / (3 * triangles.len()).max(1) as f64;
+        let grids: Vec<AxisGrid> = (0..3).map(|axis| AxisGrid::new(positions, triangles, axis, slack)).collect();
         let within: Vec<bool> = (0..positions.len())
             .into_par_iter()
-            .map(|i| used[i] && faces::winding_number(positions, triangles, positions[i], i as u32).abs() > 1.0)
+            .map(|i| {
+                if !used[i] || marked[i] {
+                    return false;
+                }
+                inside_another_part(positions, triangles, &grids, normals[i], i as u32, (slack, shift))
+            })
             .collect();
         for (m, &w) in marked.iter_mut().zip(&within) {
             if w {
@@ -273,5 +473,61 @@ mod tests {
         let (a, b) = (truth(&pair.positions, &pair.triangles), truth(&flipped.positions, &flipped.triangles));
         assert!(a.inside > 50, "{}", a.inside);
         assert_eq!(a.vertices, b.vertices);
+    }
+
+    /// The rays decide every vertex as the solid angles do: on the posed closed scenes (the
+    /// demo's and the sweep's tightest fine stadium), every vertex the rays settle — inside or out — has the
+    /// winding number's answer.
+    #[test]
+    fn the_oracles_rays_give_the_solid_angles_answer() {
+        use crate::scene::BoundScene;
+        let mut scenes = crate::scenes::detection_scenes();
+        scenes.extend(
+            crate::scenes::fold_sweep()
+                .into_iter()
+                .filter(|s| s.label == "stadium 0.40r fine rotation_minimizing")
+                .map(|s| s.scene),
+        );
+        let (mut settled, mut inside) = (0, 0);
+        for s in scenes {
+            if !is_closed(&s.mesh.triangles) {
+                continue;
+            }
+            let rig = crate::rig::parse_rig(std::path::Path::new("scene.json"), &s.rig_json).unwrap();
+            let scene = BoundScene::bind(rig, s.mesh.positions.clone()).unwrap();
+            let (_, tables) = scene.pose(&scene.rig).unwrap();
+            let positions = scene.deform_cpu(&tables);
+            let triangles = &s.mesh.triangles;
+            let mut normals = vec![DVec3::ZERO; positions.len()];
+            for t in triangles {
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                t.iter().for_each(|&i| normals[i as usize] += (b - a).cross(c - a));
+            }
+            let edge = crate::detect::mean_edge(&positions, triangles);
+            let slack = 1e-9 * positions.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element()));
+            let grids: Vec<AxisGrid> = (0..3).map(|axis| AxisGrid::new(&positions, triangles, axis, slack)).collect();
+            let results: Vec<(bool, bool)> = (0..positions.len() as u32)
+                .into_par_iter()
+                .filter_map(|v| {
+                    let n = normals[v as usize];
+                    let axis = (0..3).max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs())).unwrap();
+                    let out = if n[axis] < 0.0 { -1.0 } else { 1.0 };
+                    let ray = |sign| ray_winding(&positions, triangles, &grids[axis], v, sign, (slack, edge));
+                    let by_rays = match (ray(out), ray(-out)) {
+                        (Some(0), _) => Some(false),
+                        (Some(a), Some(b)) if (a - b).abs() == 1 => Some(a != 0 && b != 0),
+                        _ => None,
+                    }?;
+                    let w = faces::winding_number(&positions, triangles, positions[v as usize], v);
+                    Some((by_rays, w.abs() > 1.0))
+                })
+                .collect();
+            for (v, (rays, angles)) in results.iter().enumerate() {
+                assert_eq!(rays, angles, "{}: vertex {v}", s.name);
+            }
+            settled += results.len();
+            inside += results.iter().filter(|r| r.0).count();
+        }
+        assert!(settled > 20_000 && inside > 1_500, "{settled} settled, {inside} inside");
     }
 }

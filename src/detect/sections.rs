@@ -34,7 +34,14 @@ pub struct Sections {
     pub max_radius: Vec<f64>,
     /// Cap height past t = 0 and past t = 1 of each curve (0 on closed curves and flat ends).
     pub caps: Vec<[f64; 2]>,
+    /// How far past a section (rest units, [`NEAR_EDGES`] mean edges) a vertex is near it: the
+    /// anticipation that seeds the exact pass before a contact has a vertex inside
+    /// ([`super::FLAG_NEAR`]).
+    pub near: f64,
 }
+
+/// [`Sections::near`] in mean edges (`src/constants.rs`).
+pub const NEAR_EDGES: f64 = crate::constants::NEAR_EDGES as f64;
 
 /// Which end's cap a vertex belongs to (0: past t = 0, 1: past t = 1), if any: bound to an end
 /// of an open curve with an offset along the tangent beyond rounding (interior vertices carry a
@@ -118,7 +125,7 @@ impl Sections {
             }
         }
         let max_radius = radii.chunks(KNOTS).map(|r| r.iter().copied().fold(0.0, f64::max)).collect();
-        Self { samples_per_curve: count, radii, max_radius, caps }
+        Self { samples_per_curve: count, radii, max_radius, caps, near: NEAR_EDGES * edge }
     }
 
     /// Reach of the surface of `curve` between samples k and k+1 (fraction `s`) at `angle`.

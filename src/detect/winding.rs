@@ -47,6 +47,9 @@ pub struct Winding {
     pub sheets: i32,
     /// Whether a decision in it was within the margin.
     pub uncertain: bool,
+    /// Whether a crossing other than its own found it inside a section grown by the near band
+    /// ([`Sections::near`]): close to another part, so its faces are tested exactly.
+    pub near: bool,
 }
 
 impl Winding {
@@ -76,7 +79,7 @@ pub struct OverlapInput<'a> {
 #[must_use]
 pub fn winding(input: &OverlapInput<'_>, i: usize) -> Winding {
     let b = &input.bindings[i];
-    let mut out = Winding { count: 1, sheets: 1, uncertain: false };
+    let mut out = Winding { count: 1, sheets: 1, uncertain: false, near: false };
     if b.weight < 1.0 {
         return out;
     }
@@ -92,8 +95,9 @@ pub fn winding(input: &OverlapInput<'_>, i: usize) -> Winding {
     let h = 1.0 / per_curve as f64;
     let own_cap_end = super::sections::cap_end(b, own_table.closed);
     // The vertex's own crossing: the nearest one on its own curve near its t, excluded below.
-    let mut own_crossing: Option<(f64, i32)> = None;
-    let (mut count, mut sheets) = (0i32, 0i32);
+    // (distance in t, value, whether it was within the near band).
+    let mut own_crossing: Option<(f64, i32, bool)> = None;
+    let (mut count, mut sheets, mut near) = (0i32, 0i32, 0i32);
     for &g in candidates {
         let (centre, radius) = input.broad.spheres[g as usize];
         if (p - centre).length_squared() > radius * radius {
@@ -121,18 +125,19 @@ pub fn winding(input: &OverlapInput<'_>, i: usize) -> Winding {
             let s = fa / (fa - fb);
             let t = (k as f64 + s) * h;
             let sweep = if fa > fb { 1 } else { -1 };
-            let (inside, close) = inside_section(input, c, k, s, t, p);
-            out.uncertain |= close && !near_own;
-            let value = if inside { sweep } else { 0 };
+            let at = inside_section(input, c, k, s, t, p);
+            out.uncertain |= at.close && !near_own;
+            let value = if at.inside { sweep } else { 0 };
             count += value;
             sheets += value.abs();
+            near += i32::from(at.near);
             if c == own {
                 let mut d = (t - t_own).abs();
                 if table.closed {
                     d = d.min(1.0 - d);
                 }
-                if d < 1.5 * h && own_crossing.is_none_or(|(best, _)| d < best) {
-                    own_crossing = Some((d, value));
+                if d < 1.5 * h && own_crossing.is_none_or(|(best, _, _)| d < best) {
+                    own_crossing = Some((d, value, at.near));
                 }
             }
         }
@@ -142,61 +147,86 @@ pub fn winding(input: &OverlapInput<'_>, i: usize) -> Winding {
                 // A vertex of this very cap is covered by its own +1.
                 let own_cap = c == own && own_cap_end == Some(end);
                 if at_end && !own_cap {
-                    let (inside, close) = inside_cap(input, c, end, p);
-                    out.uncertain |= close;
-                    count += i32::from(inside);
-                    sheets += i32::from(inside);
+                    let at = inside_cap(input, c, end, p);
+                    out.uncertain |= at.close;
+                    count += i32::from(at.inside);
+                    sheets += i32::from(at.inside);
+                    near += i32::from(at.near);
                 }
             }
         }
     }
-    if let Some((_, value)) = own_crossing {
+    if let Some((_, value, own_near)) = own_crossing {
         count -= value;
         sheets -= value.abs();
+        near -= i32::from(own_near);
     }
+    out.near = near > 0;
     let folded = super::fold_measure(b, input.tables, crate::rig::LocalCriterion::PrincipalNormal) >= 1.0;
     out.count = count + if folded { -1 } else { 1 };
     out.sheets = sheets + 1;
     out
 }
 
-/// Is p inside the section of curve `c` at t (between samples k and k+1, fraction s)? And is the
-/// answer within the decision margin?
-fn inside_section(input: &OverlapInput<'_>, c: usize, k: usize, s: f64, t: f64, p: DVec3) -> (bool, bool) {
+/// Where a point lies against one section (or cap).
+#[derive(Clone, Copy, Debug, Default)]
+struct Against {
+    /// Inside it (shrunk by [`INSIDE_MARGIN`]).
+    inside: bool,
+    /// That answer, or the near band's, within the decision margin.
+    close: bool,
+    /// Inside it grown by the near band ([`Sections::near`]).
+    near: bool,
+}
+
+/// Is p inside the section of curve `c` at t (between samples k and k+1, fraction s), is the
+/// answer within the decision margin, and is p within the near band of it?
+fn inside_section(input: &OverlapInput<'_>, c: usize, k: usize, s: f64, t: f64, p: DVec3) -> Against {
     let lcf = input.tables[c].lcf_at(t);
     if lcf.scale.abs() < 1e-12 {
-        return (false, false);
+        return Against::default();
     }
     let o = p - lcf.origin;
     let (x, y) = (o.dot(lcf.frame.x) / lcf.scale, o.dot(lcf.frame.y) / lcf.scale);
-    let limit = input.sections.radius_at(c, k, s, y.atan2(x)) * (1.0 - INSIDE_MARGIN);
+    let radius = input.sections.radius_at(c, k, s, y.atan2(x));
+    let limit = radius * (1.0 - INSIDE_MARGIN);
     let r = x.hypot(y);
-    (r < limit, (r - limit).abs() < DECISION_MARGIN * input.sections.max_at(c, k).max(1e-12))
+    let grown = radius + input.sections.near;
+    let margin = DECISION_MARGIN * input.sections.max_at(c, k).max(1e-12);
+    Against { inside: r < limit, close: (r - limit).abs() < margin || (r - grown).abs() < margin, near: r < grown }
 }
 
 /// Is p inside the cap past end `end` (0: t = 0, 1: t = 1) of open curve `c`?
-fn inside_cap(input: &OverlapInput<'_>, c: usize, end: usize, p: DVec3) -> (bool, bool) {
+fn inside_cap(input: &OverlapInput<'_>, c: usize, end: usize, p: DVec3) -> Against {
     let height = input.sections.caps[c][end];
     if height <= 0.0 {
-        return (false, false);
+        return Against::default();
     }
     let t = end as f64;
     let lcf = input.tables[c].lcf_at(t);
     if lcf.scale.abs() < 1e-12 {
-        return (false, false);
+        return Against::default();
     }
     let o = p - lcf.origin;
     let along = o.dot(lcf.frame.z) * if end == 1 { 1.0 } else { -1.0 };
     if along <= 0.0 {
-        return (false, along.abs() < DECISION_MARGIN * height);
+        return Against { close: along.abs() < DECISION_MARGIN * height, ..Against::default() };
     }
     let (x, y) = (o.dot(lcf.frame.x) / lcf.scale, o.dot(lcf.frame.y) / lcf.scale);
     let k = if end == 1 { input.sections.samples_per_curve - 2 } else { 0 };
-    let base = input.sections.radius_at(c, k, end as f64, y.atan2(x)) * (1.0 - INSIDE_MARGIN);
+    let radius = input.sections.radius_at(c, k, end as f64, y.atan2(x));
+    let base = radius * (1.0 - INSIDE_MARGIN);
     if base <= 0.0 {
-        return (false, false);
+        return Against::default();
     }
-    // Half-ellipsoid: (r/base)² + (along/height)² < 1.
-    let q = (x.hypot(y) / base).powi(2) + (along / (height * (1.0 - INSIDE_MARGIN))).powi(2);
-    (q < 1.0, (q - 1.0).abs() < DECISION_MARGIN)
+    // Half-ellipsoid: (r/base)² + (along/height)² < 1; the near band grows both axes.
+    let r = x.hypot(y);
+    let q = (r / base).powi(2) + (along / (height * (1.0 - INSIDE_MARGIN))).powi(2);
+    let grown = input.sections.near;
+    let q_near = (r / (radius + grown)).powi(2) + (along / (height + grown)).powi(2);
+    Against {
+        inside: q < 1.0,
+        close: (q - 1.0).abs() < DECISION_MARGIN || (q_near - 1.0).abs() < DECISION_MARGIN,
+        near: q_near < 1.0,
+    }
 }

@@ -262,8 +262,8 @@ pub struct GpuDetectParams {
     pub segment_vertices: u32,
     /// Where the sections' radii start in `detect_data`.
     pub radii_offset: u32,
-    /// Padding to 16-byte multiples.
-    pub _pad0: u32,
+    /// The near band past the sections (`Sections::near`, rest units).
+    pub near: f32,
 }
 
 /// Mirrors `FaceParams` (the region and face passes of detection).
@@ -278,9 +278,11 @@ pub struct GpuFaceParams {
     pub heads_mask: u32,
     /// `EXACT_*`.
     pub exact_mode: u32,
-    /// 1: the flagged set is the overlaps grown by one face ring.
-    pub dilate: u32,
-    /// 1 on a closed mesh: the ring around crossing faces gets the inside test.
+    /// 1: the winding criterion (overlaps seed the exact passes, which flag); 0: the flagged set
+    /// is the overlaps themselves (thesis criterion).
+    pub winding: u32,
+    /// 1 on a closed mesh: the pose's overlaps and the ring around crossing faces get the
+    /// inside test.
     pub closed: u32,
     /// Crossing pairs the pairs buffer holds (the count goes on past it).
     pub pairs_capacity: u32,
@@ -294,10 +296,18 @@ pub struct GpuFaceParams {
     pub vertex_zone: u32,
     /// Beyond every posed vertex's |coordinate| (written per pose).
     pub far: f32,
+    /// Where the bits of the vertices near a contact at rest start in the mesh buffer.
+    pub near_zone: u32,
+    /// Padding to 16-byte multiples.
+    pub _pad0: u32,
+    /// Padding.
+    pub _pad1: u32,
+    /// Padding.
+    pub _pad2: u32,
 }
 
 const _: () = assert!(size_of::<GpuDetectParams>() == 64);
-const _: () = assert!(size_of::<GpuFaceParams>() == 48);
+const _: () = assert!(size_of::<GpuFaceParams>() == 64);
 const _: () = assert!(size_of::<GpuCurve>() == 128);
 const _: () = assert!(size_of::<GpuSample>() == 112);
 const _: () = assert!(size_of::<GpuSpan>() == 192);

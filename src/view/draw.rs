@@ -20,11 +20,11 @@ const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub enum Colours {
     /// Plain surface.
     Plain,
-    /// The flags the GPU wrote for this frame's pose, the overlap grown by one face ring on the
-    /// GPU (`GpuEngine::region`; fold and overlap bits).
+    /// The region the GPU wrote for this frame's pose (`GpuEngine::region`: the fold bit and
+    /// the flagged bit, what the exact passes confirmed).
     Live,
-    /// The finished detection of the pose on screen (dilation and exact face pass included),
-    /// uploaded once it settled: red = flagged, orange = fold only, as `deform --detect`.
+    /// The finished detection of the pose on screen, uploaded once it settled: red = flagged,
+    /// orange = fold only, as `deform --detect`.
     Settled,
 }
 

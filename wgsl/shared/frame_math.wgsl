@@ -105,6 +105,11 @@ struct Lcf {
 // The fold measure of a vertex at offset o from its LCF's origin (eq 31-32), given the fold
 // terms there (principal normal in xyz, curvature in w): κ·(o·N), or κ·|o| under the
 // conservative criterion. Twin of `measure_at` in `src/detect/local.rs`.
+// The flag bits of a fold measure: FLAG_FOLD at 1, FLAG_NEAR from NEAR_FOLD (`Detector::per_vertex`).
+fn fold_bits(measure: f32) -> u32 {
+    return select(0u, FLAG_FOLD, measure >= 1.0) | select(0u, FLAG_NEAR, measure >= NEAR_FOLD);
+}
+
 fn fold_measure(b: Binding, l: Lcf, terms: vec4<f32>, criterion: u32) -> f32 {
     let o = (l.frame.x * b.u + l.frame.y * b.v) * l.scale + l.frame.z * b.w;
     if criterion == CRITERION_CONSERVATIVE {

@@ -172,7 +172,8 @@ struct DetectParams {
     segment_vertices: u32,
     // Where the radii start (after the CSRs).
     radii_offset: u32,
-    _pad0: u32,
+    // The near band past the sections (`Sections::near`, rest units): FLAG_NEAR.
+    near: f32,
 }
 
 // Parameters of the region and face passes (wgsl/detect_region.wgsl, detect_args.wgsl,
@@ -184,10 +185,11 @@ struct FaceParams {
     heads_mask: u32,
     // EXACT_NONE, EXACT_CANDIDATES or EXACT_ALL.
     exact_mode: u32,
-    // 1: the flagged set is the overlaps grown by one face ring (winding criterion); 0: the
-    // overlaps themselves (thesis criterion, or no global test).
-    dilate: u32,
-    // 1 on a closed mesh: the ring around crossing faces is tested for being inside.
+    // 1: the winding criterion (the overlaps seed the exact passes, which flag); 0: the flagged
+    // set is the overlaps themselves (thesis criterion, or no global test).
+    winding: u32,
+    // 1 on a closed mesh: the pose's overlaps and the ring around crossing faces are tested for
+    // being inside.
     closed: u32,
     // Crossing pairs the pairs buffer holds (the count is kept past it).
     pairs_capacity: u32,
@@ -200,6 +202,11 @@ struct FaceParams {
     vertex_zone: u32,
     // Beyond every posed vertex along each axis (|coordinate|): how far the inside test's rays go.
     far: f32,
+    // Where the bits of the vertices near a contact at rest start in `mesh` (one a vertex).
+    near_zone: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 

@@ -14,7 +14,7 @@
 
 use super::*;
 use crate::constants::*;
-use crate::detect::{Detection, Detector, FLAG_FOLD, FLAG_OVERLAP, RestContacts};
+use crate::detect::{Detection, Detector, FLAG_FOLD, FLAG_NEAR, FLAG_OVERLAP, RestContacts};
 use crate::rig::{ExactMode, GlobalCriterion};
 
 /// The region and face passes' buffers and bind groups.
@@ -40,6 +40,8 @@ pub(super) struct FacePass {
     inside_group: wgpu::BindGroup,
     /// The rest's contact zone's vertices (sorted): overlaps there are the rest's.
     zone_vertices: Vec<u32>,
+    /// Vertices near a contact at rest (sorted): their nearness seeds nothing.
+    rest_near: Vec<u32>,
     /// Face pairs that cross at rest.
     rest_pairs: usize,
     /// Whether the zone is uploaded (else it is empty until a pose needs it).
@@ -118,8 +120,9 @@ impl GpuEngine {
         let pairs_capacity = f.max(1024);
         let face_zone = 3 * f;
         let vertex_zone = face_zone + f.div_ceil(32);
+        let near_zone = vertex_zone + v.div_ceil(32);
         // Bytes of each buffer the passes bind (what one storage binding must hold).
-        let mesh_bytes = 4 * (vertex_zone + v.div_ceil(32));
+        let mesh_bytes = 4 * (near_zone + v.div_ceil(32));
         let (heads_bytes, lists_bytes, pairs_bytes, boxes_bytes) = (4 * heads_len, 8 * f, 8 * pairs_capacity, 32 * f);
         let limit = self.ctx.limits.max_storage_buffer_binding_size;
         let largest =
@@ -136,9 +139,15 @@ impl GpuEngine {
         // pair (seconds at a million faces), so a pose that has nothing to judge never needs
         // them ([`GpuEngine::read_detection_of`] uploads them when one does).
         let rest = detector.rest_contacts_built();
-        // The mesh: faces, then the zone's face bits, then its vertex bits.
+        // The mesh: faces, then the zone's face bits, then its vertex bits, then the bits of the
+        // vertices near a contact at rest.
         let mut mesh: Vec<u32> = triangles.iter().flatten().copied().collect();
         mesh.extend(zone_bits(f, v, rest));
+        let mut near_bits = vec![0u32; v.div_ceil(32)];
+        for &n in detector.rest_near() {
+            set_bit(&mut near_bits, n);
+        }
+        mesh.extend(near_bits);
         debug_assert_eq!(4 * mesh.len(), mesh_bytes);
         let rest_far = detector.rest_extent() as f32;
         let values = GpuFaceParams {
@@ -150,7 +159,7 @@ impl GpuEngine {
                 (true, ExactMode::Candidates) => EXACT_CANDIDATES,
                 (true, ExactMode::All) => EXACT_ALL,
             },
-            dilate: u32::from(winding),
+            winding: u32::from(winding),
             closed: u32::from(detector.is_closed()),
             pairs_capacity: pairs_capacity as u32,
             max_groups: self.ctx.limits.max_compute_workgroups_per_dimension,
@@ -158,6 +167,10 @@ impl GpuEngine {
             face_zone: face_zone as u32,
             vertex_zone: vertex_zone as u32,
             far: rest_far,
+            near_zone: near_zone as u32,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
         };
         let ctx = self.ctx.clone();
         let pass = ctx.checked("uploading detection", || {
@@ -215,6 +228,7 @@ impl GpuEngine {
                 pairs_group,
                 inside_group,
                 zone_vertices: rest.map(|r| r.zone_vertices.clone()).unwrap_or_default(),
+                rest_near: detector.rest_near().to_vec(),
                 rest_pairs: rest.map_or(0, |r| r.pairs.len()),
                 zone_ready: rest.is_some(),
                 exact: settings.exact,
@@ -365,14 +379,14 @@ impl GpuEngine {
     }
 
     /// How much the pose last run intersects, read back as two counters and nothing else (what
-    /// prevention's bisection reads per step): the overlap vertices outside the rest's contact
-    /// zone plus the crossing face pairs the pose makes. Zero exactly when the detection's
+    /// prevention's bisection reads per step): the crossing face pairs the pose makes plus the
+    /// vertices the inside test found inside another part. Zero exactly when the detection's
     /// `flagged` is empty. The rest's contacts are built first where this pose is the first to
     /// need them, as in [`GpuEngine::read_detection_of`].
     pub fn read_intersection_count_of(&mut self, detector: &Detector) -> Result<u64, Error> {
         let fp = self.prepared("GpuEngine::read_intersection_count_of")?;
         let state = self.read_state(fp)?;
-        let count = |state: &[u32]| u64::from(state[STATE_COUNTED as usize]) + u64::from(state[STATE_PAIRS as usize]);
+        let count = |state: &[u32]| u64::from(state[STATE_INSIDE as usize]) + u64::from(state[STATE_PAIRS as usize]);
         let judged =
             state[STATE_OVERLAPS as usize] > 0 || state[STATE_PAIRS as usize] + state[STATE_REST_PAIRS as usize] > 0;
         if fp.zone_ready || !judged {
@@ -439,11 +453,21 @@ impl GpuEngine {
         let pairs = state[STATE_PAIRS as usize] as usize;
         let judged = raw_overlaps || pairs + state[STATE_REST_PAIRS as usize] as usize > 0;
         let mut flagged: Vec<u32> = with(region, REGION_FLAGGED).collect();
+        let overlaps: Vec<u32> =
+            with(flags, FLAG_OVERLAP).filter(|v| fp.zone_vertices.binary_search(v).is_err()).collect();
+        let mut unconfirmed: Vec<u32> = if fp.values.winding == 1 {
+            overlaps.iter().copied().filter(|&v| region[v as usize] & REGION_FLAGGED == 0).collect()
+        } else {
+            Vec::new()
+        };
         crate::detect::spread_to_duplicates(&mut flagged, &fp.duplicates);
+        crate::detect::spread_to_duplicates(&mut unconfirmed, &fp.duplicates);
         Detection {
             folds: with(flags, FLAG_FOLD).collect(),
-            overlaps: with(flags, FLAG_OVERLAP).filter(|v| fp.zone_vertices.binary_search(v).is_err()).collect(),
+            overlaps,
             flagged,
+            unconfirmed,
+            near: with(flags, FLAG_NEAR).filter(|v| fp.rest_near.binary_search(v).is_err()).count(),
             crossing_faces: pairs,
             rest_crossing_faces: judged.then_some(fp.rest_pairs),
             exact: fp.exact,

@@ -439,7 +439,7 @@ impl GpuEngine {
                     segment_offsets: 0,
                     segment_vertices: 0,
                     radii_offset: 0,
-                    _pad0: 0,
+                    near: 0.0,
                 };
                 let detect_params = ctx.buffer_with(
                     "axdeform.detect_params",

@@ -229,6 +229,7 @@ impl GpuEngine {
             for chunk in &mut self.chunks {
                 chunk.detect_values.work_offset = work_offset as u32;
                 chunk.detect_values.work_count = busy.len() as u32;
+                chunk.detect_values.near = sections.near as f32;
                 q.write_buffer(&chunk.detect_params, 0, bytemuck::bytes_of(&chunk.detect_values));
             }
             Ok(())
