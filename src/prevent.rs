@@ -364,7 +364,7 @@ impl Preventer {
             }
             None => {
                 let positions = scene.deform_cpu(&tables);
-                Ok(self.detector.detect_cpu(&scene.bindings, &tables, &positions).flagged.is_empty())
+                Ok(self.detector.is_clean_cpu(&scene.bindings, &tables, &positions))
             }
         }
     }

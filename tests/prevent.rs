@@ -231,3 +231,23 @@ fn prevent_errors_name_the_place() {
     );
     assert!(!dir.join("o.ply").exists());
 }
+
+/// Prevention's early-answering clean test on the CPU says what the whole detection says: on the
+/// demo's scenes (as posed and at rest) and the sweep's coarse poses, clean exactly where nothing
+/// is flagged.
+#[test]
+fn the_cpus_early_clean_test_is_the_whole_detections_answer() {
+    let (mut clean, mut not) = (0, 0);
+    for (name, mesh, json, _) in scenes() {
+        let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
+        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        for pose in [scene.rig.clone(), prevent::rest_pose(&scene.rig, &scene.rest_tables)] {
+            let (_, tables) = scene.pose(&pose).unwrap();
+            let positions = scene.deform_cpu(&tables);
+            let whole = detector.detect_cpu(&scene.bindings, &tables, &positions).flagged.is_empty();
+            assert_eq!(detector.is_clean_cpu(&scene.bindings, &tables, &positions), whole, "{name}");
+            if whole { clean += 1 } else { not += 1 }
+        }
+    }
+    assert!(clean >= 10 && not >= 10, "{clean} clean, {not} not");
+}

@@ -424,24 +424,10 @@ impl Detector {
         // Inside: the signed crossings of a ray along its outward axis
         // (`faces::inside_other_part`, through a BVH over every face).
         let mut flagged = surface::vertices_of_pairs(&self.triangles, &pairs);
-        if self.closed && !(flagged.is_empty() && overlaps.is_empty()) {
-            let mut marked = [&flagged[..], &overlaps, &folds].concat();
-            marked.sort_unstable();
-            marked.dedup();
-            let mut look = surface::dilate(&self.adjacency, &self.triangles, &marked);
-            look.retain(|v| flagged.binary_search(v).is_err());
-            let bvh = faces::Bvh::new(positions, &self.triangles, (0..self.triangles.len() as u32).collect());
-            let far = max_abs_coordinate(positions) + 1.0;
-            let inside: Vec<u32> = look
-                .into_par_iter()
-                .filter(|&v| {
-                    let normal = self.adjacency.of(v).iter().fold(DVec3::ZERO, |n, &f| {
-                        let [a, b, c] = self.triangles[f as usize].map(|i| positions[i as usize]);
-                        n + (b - a).cross(c - a)
-                    });
-                    faces::inside_other_part(positions, &self.triangles, &bvh, v, normal, far, self.mean_edge)
-                })
-                .collect();
+        let look = self.inside_candidates(&flagged, &overlaps, &folds);
+        if !look.is_empty() {
+            let (bvh, far) = self.inside_setup(positions);
+            let inside: Vec<u32> = look.into_par_iter().filter(|&v| self.inside(positions, &bvh, far, v)).collect();
             flagged.extend(inside);
             flagged.sort_unstable();
         }
@@ -449,6 +435,59 @@ impl Detector {
         found.exact_faces = tested;
         found.crossing_faces = pairs.len();
         Detection { folds, overlaps, flagged, ..found }
+    }
+
+    /// The vertices the inside test looks at, on a closed mesh with crossing vertices (`crossing`)
+    /// or overlaps: those, the folds and the one ring around all of them, less the crossing
+    /// vertices (flagged already); none on an open mesh (sorted).
+    fn inside_candidates(&self, crossing: &[u32], overlaps: &[u32], folds: &[u32]) -> Vec<u32> {
+        if !self.closed || (crossing.is_empty() && overlaps.is_empty()) {
+            return Vec::new();
+        }
+        let mut marked = [crossing, overlaps, folds].concat();
+        marked.sort_unstable();
+        marked.dedup();
+        let mut look = surface::dilate(&self.adjacency, &self.triangles, &marked);
+        look.retain(|v| crossing.binary_search(v).is_err());
+        look
+    }
+
+    /// What the inside test of a pose reads: a BVH over every face and the rays' reach.
+    fn inside_setup(&self, positions: &[DVec3]) -> (faces::Bvh, f64) {
+        let bvh = faces::Bvh::new(positions, &self.triangles, (0..self.triangles.len() as u32).collect());
+        (bvh, max_abs_coordinate(positions) + 1.0)
+    }
+
+    /// Whether vertex `v` lies inside another part (`faces::inside_other_part`, its normal from
+    /// the faces around it).
+    fn inside(&self, positions: &[DVec3], bvh: &faces::Bvh, far: f64, v: u32) -> bool {
+        let normal = self.adjacency.of(v).iter().fold(DVec3::ZERO, |n, &f| {
+            let [a, b, c] = self.triangles[f as usize].map(|i| positions[i as usize]);
+            n + (b - a).cross(c - a)
+        });
+        faces::inside_other_part(positions, &self.triangles, bvh, v, normal, far, self.mean_edge)
+    }
+
+    /// Whether [`Detector::detect_cpu`] would flag nothing on this pose, answered as soon as it is
+    /// known (prevention's question): a crossing pair the pose makes settles it without the
+    /// inside test, and the inside test stops at its first vertex inside.
+    #[must_use]
+    pub fn is_clean_cpu(&self, bindings: &[Binding], tables: &[FrameTable], positions: &[DVec3]) -> bool {
+        let broad = self.broad_phase(tables);
+        let flags = self.per_vertex(bindings, tables, positions, &broad);
+        let Seeds { folds, overlaps, near, .. } = self.seeds(&flags);
+        if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {
+            return overlaps.is_empty();
+        }
+        if !self.pose_pairs(&[&overlaps, &folds, &near], positions).pairs.is_empty() {
+            return false;
+        }
+        let look = self.inside_candidates(&[], &overlaps, &folds);
+        if look.is_empty() {
+            return true;
+        }
+        let (bvh, far) = self.inside_setup(positions);
+        !look.into_par_iter().any(|v| self.inside(positions, &bvh, far, v))
     }
 
     /// The exact pass of a pose: the faces it tests (candidates within two rings of the seeds —
