@@ -402,17 +402,18 @@ impl Detector {
     /// [`Detector::finish_with`] on the welded topology, before welded vertices get their
     /// first's flags.
     fn finish_welded(&self, flags: &[u32], positions: &[DVec3], exact_pass: bool) -> Detection {
-        let Seeds { folds, overlaps, near, rest_crossing_faces } = self.seeds(flags);
+        let seeds = self.seeds(flags);
+        let pose_pairs = (self.exact_passes_run() && exact_pass).then(|| self.pose_pairs(&seeds, positions));
+        let Seeds { folds, overlaps, near, rest_crossing_faces } = seeds;
         let mut found =
             Detection { exact: self.settings.exact, rest_crossing_faces, near: near.len(), ..Detection::default() };
-        if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {
+        if !self.exact_passes_run() {
             return Detection { flagged: overlaps.clone(), folds, overlaps, ..found };
         }
-        if !exact_pass {
+        let Some(PosePairs { tested, pairs, any }) = pose_pairs else {
             let flagged = surface::dilate(&self.adjacency, &self.triangles, &overlaps);
             return Detection { flagged, folds, overlaps, ..found };
-        }
-        let PosePairs { tested, pairs, any } = self.pose_pairs(&[&overlaps, &folds, &near], positions);
+        };
         if any {
             found.rest_crossing_faces = Some(self.rest_contacts().pairs.len());
         }
@@ -475,14 +476,14 @@ impl Detector {
     pub fn is_clean_cpu(&self, bindings: &[Binding], tables: &[FrameTable], positions: &[DVec3]) -> bool {
         let broad = self.broad_phase(tables);
         let flags = self.per_vertex(bindings, tables, positions, &broad);
-        let Seeds { folds, overlaps, near, .. } = self.seeds(&flags);
-        if self.settings.global_criterion == GlobalCriterion::Thesis || !self.settings.global {
-            return overlaps.is_empty();
+        let seeds = self.seeds(&flags);
+        if !self.exact_passes_run() {
+            return seeds.overlaps.is_empty();
         }
-        if !self.pose_pairs(&[&overlaps, &folds, &near], positions).pairs.is_empty() {
+        if !self.pose_pairs(&seeds, positions).pairs.is_empty() {
             return false;
         }
-        let look = self.inside_candidates(&[], &overlaps, &folds);
+        let look = self.inside_candidates(&[], &seeds.overlaps, &seeds.folds);
         if look.is_empty() {
             return true;
         }
@@ -494,11 +495,11 @@ impl Detector {
     /// the counted overlaps, the folds and the near vertices —, or all), and the crossing pairs
     /// among them that are not the rest's (both faces in its contact zone), sorted; with whether
     /// any crossing was found before that filter.
-    fn pose_pairs(&self, seeds: &[&[u32]], positions: &[DVec3]) -> PosePairs {
+    fn pose_pairs(&self, seeds: &Seeds, positions: &[DVec3]) -> PosePairs {
         let tested: Vec<u32> = match self.settings.exact {
             ExactMode::All => (0..self.triangles.len() as u32).collect(),
             ExactMode::Candidates => {
-                let mut all: Vec<u32> = seeds.concat();
+                let mut all: Vec<u32> = [&seeds.overlaps[..], &seeds.folds, &seeds.near].concat();
                 all.sort_unstable();
                 all.dedup();
                 surface::candidate_faces(&self.adjacency, &self.triangles, &all)
@@ -519,11 +520,17 @@ impl Detector {
     /// not the rest's), sorted: what `GpuEngine::read_crossing_pairs` reads from the GPU's.
     #[must_use]
     pub fn crossing_pairs(&self, flags: &[u32], positions: &[DVec3]) -> Vec<(u32, u32)> {
-        if !self.settings.global || self.settings.global_criterion == GlobalCriterion::Thesis {
+        if !self.exact_passes_run() {
             return Vec::new();
         }
-        let Seeds { folds, overlaps, near, .. } = self.seeds(flags);
-        self.pose_pairs(&[&overlaps, &folds, &near], positions).pairs
+        self.pose_pairs(&self.seeds(flags), positions).pairs
+    }
+
+    /// Whether the exact passes decide what is flagged: the winding criterion with the global
+    /// test on (the thesis criterion, or no global test, flags the per-vertex overlaps as they
+    /// are).
+    fn exact_passes_run(&self) -> bool {
+        self.settings.global && self.settings.global_criterion == GlobalCriterion::Winding
     }
 
     /// The pose's seeds: fold vertices, the overlaps it makes (those at the rest's contact zone

@@ -355,39 +355,63 @@ fn ray_winding(
     Some(count)
 }
 
-/// Whether vertex `v` lies inside another part, by rays where they decide: the regions on the
-/// two sides of its own sheet along its normal's main axis have winding numbers `a` and `b` one
-/// apart, and the vertex's winding number is a mix of the two, above 1 in magnitude exactly when
-/// neither is 0 (`a` = 0 alone settles it: outside). Where a ray is not well decided or the two
-/// are not one apart (a folded surface around the vertex), the solid angles decide.
-fn inside_another_part(
-    positions: &[DVec3],
-    triangles: &[[u32; 3]],
-    grids: &[AxisGrid],
-    normal: DVec3,
-    v: u32,
+/// What the oracle's rays read on one posed closed mesh: its faces by axis, each vertex's
+/// normal (area-weighted), and the tolerances (`slack`: 1e-9 of the largest coordinate; the
+/// rays' shift off their vertex, in mean edges).
+struct InsideRays<'a> {
+    positions: &'a [DVec3],
+    triangles: &'a [[u32; 3]],
+    grids: Vec<AxisGrid>,
+    normals: Vec<DVec3>,
     tolerances: (f64, f64),
-) -> bool {
-    let axis = (0..3).max_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs())).unwrap_or(0);
-    let out = if normal[axis] < 0.0 { -1.0 } else { 1.0 };
-    let ray = |sign: f64| ray_winding(positions, triangles, &grids[axis], v, sign, tolerances);
-    let outward = ray(out);
-    if outward == Some(0) {
-        return false;
+}
+
+impl<'a> InsideRays<'a> {
+    fn new(positions: &'a [DVec3], triangles: &'a [[u32; 3]]) -> Self {
+        let mut normals = vec![DVec3::ZERO; positions.len()];
+        for t in triangles {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            t.iter().for_each(|&i| normals[i as usize] += (b - a).cross(c - a));
+        }
+        let scale = positions.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element())).max(1e-300);
+        let slack = 1e-9 * scale;
+        let grids = (0..3).map(|axis| AxisGrid::new(positions, triangles, axis, slack)).collect();
+        Self { positions, triangles, grids, normals, tolerances: (slack, super::mean_edge(positions, triangles)) }
     }
-    if let (Some(a), Some(b)) = (outward, ray(-out))
-        && (a - b).abs() == 1
-    {
-        return a != 0 && b != 0;
+
+    /// Whether vertex `v` lies inside another part, where two rays decide it: the regions on
+    /// the two sides of its own sheet along its normal's main axis have winding numbers `a` and
+    /// `b` one apart, and the vertex's winding number is a mix of the two, above 1 in magnitude
+    /// exactly when neither is 0 (`a` = 0 alone settles it: outside). `None` where a ray is not
+    /// well decided or the two are not one apart (a folded surface around the vertex).
+    fn decide(&self, v: u32) -> Option<bool> {
+        let normal = self.normals[v as usize];
+        let axis = (0..3).max_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs())).unwrap_or(0);
+        let out = if normal[axis] < 0.0 { -1.0 } else { 1.0 };
+        let ray = |sign: f64| ray_winding(self.positions, self.triangles, &self.grids[axis], v, sign, self.tolerances);
+        let outward = ray(out);
+        if outward == Some(0) {
+            return Some(false);
+        }
+        match (outward, ray(-out)) {
+            (Some(a), Some(b)) if (a - b).abs() == 1 => Some(a != 0 && b != 0),
+            _ => None,
+        }
     }
-    faces::winding_number(positions, triangles, positions[v as usize], v).abs() > 1.0
+
+    /// [`InsideRays::decide`], the solid angles where the rays do not decide.
+    fn inside(&self, v: u32) -> bool {
+        self.decide(v).unwrap_or_else(|| {
+            faces::winding_number(self.positions, self.triangles, self.positions[v as usize], v).abs() > 1.0
+        })
+    }
 }
 
 /// Labels every vertex of a posed mesh.
 ///
 /// The inside test's solid angles cost every face per vertex, so the vertices not already of
 /// crossing faces are decided by two rays where those are well decided
-/// ([`inside_another_part`]), by the solid angles where not.
+/// ([`InsideRays::decide`]), by the solid angles where not.
 #[must_use]
 pub fn truth(positions: &[DVec3], triangles: &[[u32; 3]]) -> Truth {
     let pairs = crossing_pairs(positions, triangles);
@@ -402,36 +426,11 @@ pub fn truth(positions: &[DVec3], triangles: &[[u32; 3]]) -> Truth {
     let closed = is_closed(triangles);
     let mut inside = 0;
     if closed {
-        let mut normals = vec![DVec3::ZERO; positions.len()];
         let mut used = vec![false; positions.len()];
-        for t in triangles {
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            let n = (b - a).cross(c - a);
-            for &i in t {
-                normals[i as usize] += n;
-                used[i as usize] = true;
-            }
-        }
-        let scale = positions.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element())).max(1e-300);
-        let slack = 1e-9 * scale;
-        // The rays' shift off their vertex: in mean edges (a thousandth of one, about).
-        let edges: f64 = triangles
-            .iter()
-            .map(|t| {
-                (0..3).map(|e| (positions[t[e] as usize] - positions[t[(e + 1) % 3] as usize]).length()).sum::<f64>()
-            })
-            .sum();
-        let shift = edges / (3 * triangles.len()).max(1) as f64;
-        let grids: Vec<AxisGrid> = (0..3).map(|axis| AxisGrid::new(positions, triangles, axis, slack)).collect();
-        let within: Vec<bool> = (0..positions.len())
-            .into_par_iter()
-            .map(|i| {
-                if !used[i] || marked[i] {
-                    return false;
-                }
-                inside_another_part(positions, triangles, &grids, normals[i], i as u32, (slack, shift))
-            })
-            .collect();
+        triangles.iter().flatten().for_each(|&i| used[i as usize] = true);
+        let rays = InsideRays::new(positions, triangles);
+        let within: Vec<bool> =
+            (0..positions.len()).into_par_iter().map(|i| used[i] && !marked[i] && rays.inside(i as u32)).collect();
         for (m, &w) in marked.iter_mut().zip(&within) {
             if w {
                 inside += 1;
@@ -498,26 +497,11 @@ mod tests {
             let (_, tables) = scene.pose(&scene.rig).unwrap();
             let positions = scene.deform_cpu(&tables);
             let triangles = &s.mesh.triangles;
-            let mut normals = vec![DVec3::ZERO; positions.len()];
-            for t in triangles {
-                let [a, b, c] = t.map(|i| positions[i as usize]);
-                t.iter().for_each(|&i| normals[i as usize] += (b - a).cross(c - a));
-            }
-            let edge = crate::detect::mean_edge(&positions, triangles);
-            let slack = 1e-9 * positions.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element()));
-            let grids: Vec<AxisGrid> = (0..3).map(|axis| AxisGrid::new(&positions, triangles, axis, slack)).collect();
+            let rays = InsideRays::new(&positions, triangles);
             let results: Vec<(bool, bool)> = (0..positions.len() as u32)
                 .into_par_iter()
                 .filter_map(|v| {
-                    let n = normals[v as usize];
-                    let axis = (0..3).max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs())).unwrap();
-                    let out = if n[axis] < 0.0 { -1.0 } else { 1.0 };
-                    let ray = |sign| ray_winding(&positions, triangles, &grids[axis], v, sign, (slack, edge));
-                    let by_rays = match (ray(out), ray(-out)) {
-                        (Some(0), _) => Some(false),
-                        (Some(a), Some(b)) if (a - b).abs() == 1 => Some(a != 0 && b != 0),
-                        _ => None,
-                    }?;
+                    let by_rays = rays.decide(v)?;
                     let w = faces::winding_number(&positions, triangles, positions[v as usize], v);
                     Some((by_rays, w.abs() > 1.0))
                 })
