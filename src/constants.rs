@@ -88,9 +88,6 @@ pub const EXACT_CANDIDATES: u32 = 1;
 pub const EXACT_ALL: u32 = 2;
 /// The bit of a grid chain link that marks its face as tested (`wgsl/detect_faces.wgsl`).
 pub const FACE_TESTED: u32 = 2147483648;
-/// The least share of a vertex normal an axis other than its outward one needs for the inside
-/// test's rays (`crate::detect::faces::AXIS_LEAN`).
-pub const AXIS_LEAN: f32 = 0.25;
 /// How far the inside test's rays start off their vertex across their axis, in mean edges
 /// (`crate::detect::faces::RAY_SHIFT`): irrational-looking, so no mesh lines up with them.
 pub const RAY_SHIFT_U: f32 = 0.0007548;

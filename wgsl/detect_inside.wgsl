@@ -9,14 +9,15 @@
 // 0. per vertex: not flagged, and marked itself or sharing a face with a marked vertex (a
 //    vertex of a crossing face, a counted overlap, a fold): on the ring (REGION_RING), counted;
 // 1. per vertex on the ring, in vertex order (an earlier list of the ring, in the order the
-//    atomics gave, made a few decisions on lavapipe differ between identical runs): the signed
-//    crossings of rays from it along an axis with the faces not touching it (`ray_count`). On
-//    the first axis — the one its normal leans on most, then the others it leans on by
-//    AXIS_LEAN — whose two counts differ by the vertex's own sheet once, the outward count plus
-//    a half is its winding number; where none does (a folded surface around it) the solid
-//    angles over every face decide, as on the CPU. |w| > 1 flags it. The rays' faces come from
-//    the grid, which holds every face of a closed mesh (wgsl/detect_faces.wgsl): at each
-//    occupied level the cells around the ray, 3 × 3 across, out to `params.far`.
+//    atomics gave, made a few decisions on lavapipe differ between identical runs): the winding
+//    number at a point just off it, counted along a ray each way from there (the faces not
+//    touching it through the grid, `ray_count`; its own by `own_faces_share`), less its own
+//    faces' solid angles there: the other faces' winding number w at the vertex, however its
+//    own faces fold around it. |w| > 1 flags it. The first axis whose two counts agree decides
+//    (the one its normal leans on most first); where none does, the solid angles over every
+//    face. The rays' faces come from the grid, which holds every face of a closed mesh
+//    (wgsl/detect_faces.wgsl): at each occupied level the cells around the ray, 3 × 3 across,
+//    out to `params.far`.
 
 override PHASE: u32 = 0u;
 
@@ -34,16 +35,21 @@ fn is_marked(v: u32) -> bool {
     return (atomicLoad(&region[v]) & (REGION_CROSSING | REGION_OVERLAP | REGION_FOLD)) != 0u;
 }
 
-// Signed crossings of the ray from vertex v (at p) along sign·e_axis with the faces in the grid
-// not touching v.
-fn ray_count(v: u32, at: vec3<f32>, axis: u32, sign: f32) -> i32 {
-    // Off the vertex across the axis (`RAY_SHIFT` in src/detect/faces.rs): on a regular mesh an
-    // axis through a vertex runs through other vertices and edges exactly.
+// Where the rays of vertex v's test start, for rays along `axis`: off the vertex across the
+// axis (`RAY_SHIFT` in src/detect/faces.rs) — on a regular mesh an axis through a vertex runs
+// through other vertices and edges exactly.
+fn ray_start(at: vec3<f32>, axis: u32) -> vec3<f32> {
     var p = at;
     // (In mean edges: the cell is GRID_CELL of them.)
     let edge = params.cell / GRID_CELL;
     p[(axis + 1u) % 3u] += RAY_SHIFT_U * edge;
     p[(axis + 2u) % 3u] += RAY_SHIFT_W * edge;
+    return p;
+}
+
+// Signed crossings of the ray from p along sign·e_axis with the faces in the grid not touching
+// vertex v.
+fn ray_count(v: u32, p: vec3<f32>, axis: u32, sign: f32) -> i32 {
     let levels = atomicLoad(&state[STATE_LEVELS]);
     var count = 0;
     var end = p;
@@ -86,6 +92,36 @@ fn ray_count(v: u32, at: vec3<f32>, axis: u32, sign: f32) -> i32 {
     return count;
 }
 
+// `own_faces_share`: over the faces around vertex v (its ring, v first), the signed crossings of
+// the rays from p along +axis (x) and −axis (y) with them, and their solid angles at p over 4π
+// (z); which side of a face p lies on is read once, off the signed volume both use.
+struct OwnShare {
+    plus: i32,
+    minus: i32,
+    angles: f32,
+}
+
+fn own_faces_share(v: u32, p: vec3<f32>, axis: u32) -> OwnShare {
+    var share = OwnShare(0, 0, 0.0);
+    let at = vertex_position(v);
+    for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
+        let corners = ring[k];
+        let b = vertex_position(corners.x);
+        let c = vertex_position(corners.y);
+        let angle = solid_angle(p, at, b, c);
+        share.angles += angle.x;
+        let facing = projected_facing(p, axis, at, b, c);
+        // The plane is met at (volume / the normal's component along the axis) along +axis.
+        let value = select(-1, 1, facing > 0.0);
+        if angle.y * facing > 0.0 {
+            share.plus += value;
+        } else if angle.y * facing < 0.0 {
+            share.minus -= value;
+        }
+    }
+    return share;
+}
+
 // `winding_number`: the generalized winding number at p (solid angles over 4π, van
 // Oosterom–Strackee), the faces touching v left out.
 fn solid_angles(v: u32, p: vec3<f32>) -> f32 {
@@ -95,17 +131,9 @@ fn solid_angles(v: u32, p: vec3<f32>) -> f32 {
         if c.x == v || c.y == v || c.z == v {
             continue;
         }
-        let a = vertex_position(c.x) - p;
-        let b = vertex_position(c.y) - p;
-        let d = vertex_position(c.z) - p;
-        let la = length(a);
-        let lb = length(b);
-        let ld = length(d);
-        let num = dot(a, cross(b, d));
-        let den = la * lb * ld + dot(a, b) * ld + dot(b, d) * la + dot(d, a) * lb;
-        total += 2.0 * atan2(num, den);
+        total += solid_angle(p, vertex_position(c.x), vertex_position(c.y), vertex_position(c.z)).x;
     }
-    return total / (4.0 * PI);
+    return total;
 }
 
 @compute @workgroup_size(WG_SIZE)
@@ -159,25 +187,21 @@ fn main(
     } else if a.y >= a.z {
         first = 1u;
     }
-    // Leaving its own part one way and entering it the other, the counts differ by its own
-    // surface once: then the vertex lies on one sheet, the outward count plus a half is its
-    // winding number, and |w| > 1 is inside. The outward axis first, then the others the normal
-    // leans on by AXIS_LEAN at least; where none straddles one sheet (a folded surface around it) the solid angles over every face
-    // decide.
+    // The winding number at a point p just off the vertex is the signed count of the faces a
+    // ray from p crosses, along +axis and −axis alike (the two differing: a ray grazed an edge,
+    // try the next axis); less its own faces' solid angles at p it is w, the other faces'
+    // winding number at the vertex, and |w| > 1 is inside. Where no axis gives one count, the
+    // solid angles over every face decide.
     var decided = false;
     var inside = false;
     for (var k = 0u; k < 3u && !decided; k++) {
         let axis = (first + k) % 3u;
-        if k > 0u && a[axis] < AXIS_LEAN * length(n) {
-            continue;
-        }
-        let plus = ray_count(v, p, axis, 1.0);
-        let minus = ray_count(v, p, axis, -1.0);
-        if minus - plus == 1 {
-            inside = plus >= 1 || plus <= -2;
-            decided = true;
-        } else if plus - minus == 1 {
-            inside = minus >= 1 || minus <= -2;
+        let q = ray_start(p, axis);
+        let own = own_faces_share(v, q, axis);
+        let plus = ray_count(v, q, axis, 1.0) + own.plus;
+        let minus = ray_count(v, q, axis, -1.0) + own.minus;
+        if plus == minus {
+            inside = abs(f32(plus) - own.angles) > 1.0;
             decided = true;
         }
     }

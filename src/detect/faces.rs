@@ -171,10 +171,6 @@ pub fn crossing_pairs(positions: &[DVec3], triangles: &[[u32; 3]], items: &[u32]
     pairs
 }
 
-/// The least share of a vertex normal an axis other than the outward one needs for the inside
-/// test to cast its rays along it (`AXIS_LEAN` in `src/constants.rs`).
-pub const AXIS_LEAN: f64 = crate::constants::AXIS_LEAN as f64;
-
 /// How far the inside test's rays start off their vertex across their axis, in mean edges
 /// (`RAY_SHIFT_U`, `RAY_SHIFT_W` in `src/constants.rs`).
 pub const RAY_SHIFT: [f64; 2] = [crate::constants::RAY_SHIFT_U as f64, crate::constants::RAY_SHIFT_W as f64];
@@ -194,53 +190,113 @@ pub fn outward_axis(n: DVec3) -> (usize, f64) {
     (axis, if n[axis] < 0.0 { -1.0 } else { 1.0 })
 }
 
+/// The signed projected area terms of triangle t seen along `axis` from p (twice the areas of
+/// the sub-triangles p makes with each edge, in the plane across the axis): p's projection is
+/// inside the face's exactly when all three have one sign, which is then the sign of the face
+/// normal's component along the axis.
+fn across(p: DVec3, axis: usize, t: &[DVec3; 3]) -> [f64; 3] {
+    let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
+    let q = t.map(|c| (c[u] - p[u], c[w] - p[w]));
+    let edge = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+    [edge(q[0], q[1]), edge(q[1], q[2]), edge(q[2], q[0])]
+}
+
+/// Whether the projection is strictly inside (strict: a ray through an edge meets neither face,
+/// as in the WGSL twin), and the sign of the face normal along the axis.
+fn hit_sign(e: [f64; 3]) -> Option<f64> {
+    if e.iter().all(|&x| x > 0.0) {
+        Some(1.0)
+    } else if e.iter().all(|&x| x < 0.0) {
+        Some(-1.0)
+    } else {
+        None
+    }
+}
+
 /// Does the ray from `p` along `sign`·e_`axis` pass through the interior of triangle t, and which
 /// way: +1 where it leaves through the face's front (its normal along the ray), −1 where it
 /// enters, 0 where it misses (or only touches an edge: strict, as its WGSL twin).
 #[must_use]
 pub fn axis_ray_crossing(p: DVec3, axis: usize, sign: f64, t: &[DVec3; 3]) -> i32 {
-    let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
-    // The triangle's corners in the plane across the ray, relative to p.
-    let q = t.map(|c| (c[u] - p[u], c[w] - p[w]));
-    let edge = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
-    let (e0, e1, e2) = (edge(q[0], q[1]), edge(q[1], q[2]), edge(q[2], q[0]));
-    if !((e0 > 0.0 && e1 > 0.0 && e2 > 0.0) || (e0 < 0.0 && e1 < 0.0 && e2 < 0.0)) {
-        return 0;
-    }
+    let e = across(p, axis, t);
+    let Some(facing) = hit_sign(e) else { return 0 };
     // Where the ray meets the face's plane, along the axis (barycentric mix of the corners).
-    let total = e0 + e1 + e2;
-    let at = (e1 * t[0][axis] + e2 * t[1][axis] + e0 * t[2][axis]) / total;
+    let total = e[0] + e[1] + e[2];
+    let at = (e[1] * t[0][axis] + e[2] * t[1][axis] + e[0] * t[2][axis]) / total;
     if (at - p[axis]) * sign <= 0.0 {
         return 0;
     }
-    let n = (t[1] - t[0]).cross(t[2] - t[0]);
-    if n[axis] * sign > 0.0 { 1 } else { -1 }
+    if facing * sign > 0.0 { 1 } else { -1 }
 }
 
-/// Whether vertex `v` of a closed, outward-oriented surface lies inside another part of it: the
-/// signed crossings of the ray from it along its outward axis (`normal`: its vertex normal) with
-/// the faces not touching it, through `bvh` (over every face) up to `far` along the axis, the
-/// ray shifted off the vertex by [`RAY_SHIFT`] of `edge` (the mean edge). The
-/// count plus the vertex's own half is the winding number at it: the same decision as the solid
-/// angles of [`winding_number`] (|w| > 1), at the cost of the faces near the ray.
+/// The solid angle of triangle t at p over 4π (van Oosterom–Strackee) and the signed volume it
+/// is the angle of, (t₀ − p)·((t₁ − p) × (t₂ − p)): positive where p lies behind the face.
+fn solid_angle(p: DVec3, t: &[DVec3; 3]) -> (f64, f64) {
+    let [a, b, c] = t.map(|q| q - p);
+    let (la, lb, lc) = (a.length(), b.length(), c.length());
+    let volume = a.dot(b.cross(c));
+    let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    (2.0 * volume.atan2(den) / (4.0 * std::f64::consts::PI), volume)
+}
+
+/// The share of a vertex's own faces in its inside test, seen from `p` just off the vertex: the
+/// signed crossings of the rays from p along +`axis` and −`axis` with them, and the sum of their
+/// solid angles at p over 4π. Which side of a face p lies on decides both the crossing (the ray
+/// meets the face's plane ahead of p or behind it) and the angle's sign, and both are read off
+/// one signed volume, so the two never disagree however close p is to the face: across a face's
+/// plane the crossing jumps by one exactly where the angle jumps by a whole turn.
 #[must_use]
+pub fn own_faces_share(p: DVec3, axis: usize, own: impl IntoIterator<Item = [DVec3; 3]>) -> (i32, i32, f64) {
+    let (mut plus, mut minus, mut angles) = (0, 0, 0.0);
+    for t in own {
+        let (angle, volume) = solid_angle(p, &t);
+        angles += angle;
+        if let Some(facing) = hit_sign(across(p, axis, &t)) {
+            // The plane is met at (volume / normal's component along the axis) along +axis.
+            let value = if facing > 0.0 { 1 } else { -1 };
+            if volume * facing > 0.0 {
+                plus += value;
+            } else if volume * facing < 0.0 {
+                minus -= value;
+            }
+        }
+    }
+    (plus, minus, angles)
+}
+
+/// Whether vertex `v` of a closed, outward-oriented surface lies inside another part of it, `own`
+/// its faces (those touching it, by index): the winding number at a point p just off the vertex
+/// (shifted across a ray axis by [`RAY_SHIFT`] of `edge`, the mean edge) with its own faces'
+/// solid angles taken out. The winding number at p is the signed count of faces a ray from p
+/// crosses, along +axis and −axis alike — the other faces' through `bvh` (over every face) up to
+/// `far` along the axis, its own by [`own_faces_share`]; the two counts differing means a ray
+/// grazed an edge, and the next axis is tried (the outward one first, `normal`: the vertex
+/// normal). What is left, w, is the solid angles of every other face at p: the same decision
+/// (|w| > 1) as [`winding_number`] at the vertex, however its own faces fold around it, at the
+/// cost of the faces near two rays and its own. Where no axis gives one count, the solid angles
+/// over every face decide.
+#[must_use]
+#[allow(clippy::too_many_arguments)]
 pub fn inside_other_part(
     positions: &[DVec3],
     triangles: &[[u32; 3]],
     bvh: &Bvh,
     v: u32,
+    own: &[u32],
     normal: DVec3,
     far: f64,
     edge: f64,
 ) -> bool {
-    let count = |axis: usize, sign: f64| {
-        // Off the vertex across the axis by a thousandth of an edge (`RAY_SHIFT`): on a regular
-        // mesh an axis through a vertex runs through other vertices and edges exactly, where the
-        // strict test would miss both faces of an edge. The faces around the vertex are left
-        // out by index, so the shift cannot make them count.
-        let mut p = positions[v as usize];
-        p[(axis + 1) % 3] += RAY_SHIFT[0] * edge;
-        p[(axis + 2) % 3] += RAY_SHIFT[1] * edge;
+    // The vertex's own faces with the vertex first (the order the GPU's ring gives them in).
+    let own_faces: Vec<[DVec3; 3]> = own
+        .iter()
+        .map(|&f| {
+            let t = triangles[f as usize];
+            let c = t.iter().position(|&x| x == v).unwrap_or(0);
+            [t[c], t[(c + 1) % 3], t[(c + 2) % 3]].map(|i| positions[i as usize])
+        })
+        .collect();
+    let count = |p: DVec3, axis: usize, sign: f64| {
         let mut end = p;
         end[axis] = if sign > 0.0 { far.max(p[axis]) } else { (-far).min(p[axis]) };
         let query = Aabb { lo: p.min(end), hi: p.max(end) };
@@ -253,22 +309,19 @@ pub fn inside_other_part(
         });
         count
     };
-    // Leaving its own part one way and entering it the other, the counts differ by its own
-    // surface, once: then the vertex lies on one sheet, its winding number is the outward count
-    // plus a half, and |w| > 1 is inside. The outward axis first, then the others the normal
-    // leans on by a quarter at least (a ray grazing the surface may meet the vertex's own
-    // neighbours); where none straddles one sheet (a folded surface around the vertex) the solid
-    // angles decide.
     let (first, _) = outward_axis(normal);
-    let steep = |axis: usize| normal[axis].abs() >= AXIS_LEAN * normal.length();
-    for axis in [first, (first + 1) % 3, (first + 2) % 3].into_iter().filter(|&a| a == first || steep(a)) {
-        let (plus, minus) = (count(axis, 1.0), count(axis, -1.0));
-        let out = match minus - plus {
-            1 => plus,
-            -1 => minus,
-            _ => continue,
-        };
-        return out >= 1 || out <= -2;
+    for axis in [first, (first + 1) % 3, (first + 2) % 3] {
+        // Off the vertex across the axis by under a thousandth of an edge (`RAY_SHIFT`): on a
+        // regular mesh an axis through a vertex runs through other vertices and edges exactly,
+        // where the strict test would miss both faces of an edge.
+        let mut p = positions[v as usize];
+        p[(axis + 1) % 3] += RAY_SHIFT[0] * edge;
+        p[(axis + 2) % 3] += RAY_SHIFT[1] * edge;
+        let (own_plus, own_minus, own_angles) = own_faces_share(p, axis, own_faces.iter().copied());
+        let (plus, minus) = (count(p, axis, 1.0) + own_plus, count(p, axis, -1.0) + own_minus);
+        if plus == minus {
+            return (f64::from(plus) - own_angles).abs() > 1.0;
+        }
     }
     winding_number(positions, triangles, positions[v as usize], v).abs() > 1.0
 }
@@ -277,18 +330,7 @@ pub fn inside_other_part(
 /// Oosterom–Strackee), leaving out the faces that touch vertex `skip` (those through p).
 #[must_use]
 pub fn winding_number(positions: &[DVec3], triangles: &[[u32; 3]], p: DVec3, skip: u32) -> f64 {
-    let mut total = 0.0;
-    for f in triangles {
-        if f.contains(&skip) {
-            continue;
-        }
-        let [a, b, c] = tri(positions, *f).map(|q| q - p);
-        let (la, lb, lc) = (a.length(), b.length(), c.length());
-        let num = a.dot(b.cross(c));
-        let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-        total += 2.0 * num.atan2(den);
-    }
-    total / (4.0 * std::f64::consts::PI)
+    triangles.iter().filter(|f| !f.contains(&skip)).map(|f| solid_angle(p, &tri(positions, *f)).0).sum()
 }
 
 #[cfg(test)]
@@ -366,10 +408,109 @@ mod ray_tests {
             })
         };
         for v in 0..8u32 {
-            let by_ray = inside_other_part(&positions, &triangles, &bvh, v, normal(v), 10.0, 1.0);
+            let own: Vec<u32> = (0..triangles.len() as u32).filter(|&f| triangles[f as usize].contains(&v)).collect();
+            let by_ray = inside_other_part(&positions, &triangles, &bvh, v, &own, normal(v), 10.0, 1.0);
             let by_angles = winding_number(&positions, &triangles, positions[v as usize], v).abs() > 1.0;
             assert_eq!(by_ray, by_angles, "vertex {v}");
             assert_eq!(by_ray, v == 4, "vertex {v}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod own_faces_tests {
+    use super::*;
+
+    /// A big outward tetrahedron around a small octahedron whose top corner is pushed down
+    /// through it (below its centre): the four faces around that corner now face inwards, so
+    /// the octahedron folds at its middle square, and each corner there has a folded
+    /// neighbourhood (its own faces lie on both sides of any plane through it).
+    fn folded_scene() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let mut positions = vec![
+            DVec3::new(-10.0, -10.0, -10.0),
+            DVec3::new(20.0, -10.0, -10.0),
+            DVec3::new(-10.0, 20.0, -10.0),
+            DVec3::new(-10.0, -10.0, 20.0),
+        ];
+        let mut triangles = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+        // Octahedron: ±x, ±y, then top (pushed down) and bottom.
+        let o = positions.len() as u32;
+        positions.extend([
+            DVec3::new(1.0, 0.05, 0.02),
+            DVec3::new(-1.0, -0.03, 0.01),
+            DVec3::new(0.04, 1.0, -0.02),
+            DVec3::new(-0.02, -1.0, 0.03),
+            DVec3::new(0.1, 0.07, -0.4),
+            DVec3::new(0.02, -0.05, -1.0),
+        ]);
+        let (px, nx, py, ny, top, bottom) = (o, o + 1, o + 2, o + 3, o + 4, o + 5);
+        for [a, b] in [[px, py], [py, nx], [nx, ny], [ny, px]] {
+            triangles.push([a, b, top]);
+            triangles.push([b, a, bottom]);
+        }
+        (positions, triangles)
+    }
+
+    /// The identity the inside test stands on: at a point just off a vertex, the faces' signed
+    /// ray count (its own faces' share by `own_faces_share`) less its own faces' solid angles is
+    /// the other faces' winding number at the vertex — on folded neighbourhoods too, from
+    /// either side, along every axis; and the two rays' counts agree.
+    #[test]
+    fn the_count_just_off_a_vertex_less_its_own_angles_is_the_winding_number_at_it() {
+        let (positions, triangles) = folded_scene();
+        let mut folded_inside = 0;
+        for v in 4..positions.len() as u32 {
+            let own: Vec<[DVec3; 3]> = triangles
+                .iter()
+                .filter(|f| f.contains(&v))
+                .map(|t| {
+                    let c = t.iter().position(|&x| x == v).unwrap();
+                    [t[c], t[(c + 1) % 3], t[(c + 2) % 3]].map(|i| positions[i as usize])
+                })
+                .collect();
+            let at_vertex = winding_number(&positions, &triangles, positions[v as usize], v);
+            for axis in 0..3 {
+                for shift in [[3e-5, 7e-6], [-2e-5, 1.3e-5], [1.1e-5, -2.9e-5]] {
+                    let mut p = positions[v as usize];
+                    p[(axis + 1) % 3] += shift[0];
+                    p[(axis + 2) % 3] += shift[1];
+                    let others = |sign: f64| -> i32 {
+                        triangles
+                            .iter()
+                            .filter(|f| !f.contains(&v))
+                            .map(|f| axis_ray_crossing(p, axis, sign, &tri(&positions, *f)))
+                            .sum()
+                    };
+                    let (own_plus, own_minus, own_angles) = own_faces_share(p, axis, own.iter().copied());
+                    let (plus, minus) = (others(1.0) + own_plus, others(-1.0) + own_minus);
+                    assert_eq!(plus, minus, "vertex {v}, axis {axis}, shift {shift:?}");
+                    let w = f64::from(plus) - own_angles;
+                    assert!((w - at_vertex).abs() < 1e-3, "vertex {v}, axis {axis}: {w} against {at_vertex}");
+                }
+            }
+            folded_inside += usize::from(at_vertex.abs() > 1.0);
+        }
+        // Both answers occur, some close to the threshold: the corners at +x and +y (where the
+        // folded top's faces take the count down to 0.03) are not inside, the other four are
+        // (1.03 at −x and −y, 1.7 at the top, 1.1 at the bottom).
+        assert_eq!(folded_inside, 4);
+    }
+
+    /// On that scene the inside test's answer is the solid angles' at every vertex, through the
+    /// BVH, with the rays' own shift.
+    #[test]
+    fn the_inside_test_matches_the_solid_angles_on_a_folded_surface() {
+        let (positions, triangles) = folded_scene();
+        let bvh = Bvh::new(&positions, &triangles, (0..triangles.len() as u32).collect());
+        for v in 0..positions.len() as u32 {
+            let own: Vec<u32> = (0..triangles.len() as u32).filter(|&f| triangles[f as usize].contains(&v)).collect();
+            let normal = own.iter().fold(DVec3::ZERO, |n, &f| {
+                let [a, b, c] = tri(&positions, triangles[f as usize]);
+                n + (b - a).cross(c - a)
+            });
+            let by_rays = inside_other_part(&positions, &triangles, &bvh, v, &own, normal, 40.0, 1.0);
+            let by_angles = winding_number(&positions, &triangles, positions[v as usize], v).abs() > 1.0;
+            assert_eq!(by_rays, by_angles, "vertex {v}");
         }
     }
 }

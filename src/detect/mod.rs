@@ -466,7 +466,7 @@ impl Detector {
             let [a, b, c] = self.triangles[f as usize].map(|i| positions[i as usize]);
             n + (b - a).cross(c - a)
         });
-        faces::inside_other_part(positions, &self.triangles, bvh, v, normal, far, self.mean_edge)
+        faces::inside_other_part(positions, &self.triangles, bvh, v, self.adjacency.of(v), normal, far, self.mean_edge)
     }
 
     /// Whether [`Detector::detect_cpu`] would flag nothing on this pose, answered as soon as it is

@@ -75,27 +75,54 @@ fn faces_cross(fa: vec3<u32>, fb: vec3<u32>) -> bool {
         || segment_crosses(corner(b0, b1, b2, (ib + 1u) % 3u), corner(b0, b1, b2, (ib + 2u) % 3u), a0, a1, a2);
 }
 
-// `axis_ray_crossing`: the ray from p along sign·e_axis through the interior of triangle abc?
-// +1 leaving through its front, −1 entering, 0 missing (or only touching an edge).
-fn axis_ray_crossing(p: vec3<f32>, axis: u32, sign: f32, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> i32 {
+// `across`: twice the signed areas p's projection along `axis` makes with each edge of abc.
+fn across(p: vec3<f32>, axis: u32, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
     let u = (axis + 1u) % 3u;
     let w = (axis + 2u) % 3u;
     let qa = vec2<f32>(a[u] - p[u], a[w] - p[w]);
     let qb = vec2<f32>(b[u] - p[u], b[w] - p[w]);
     let qc = vec2<f32>(c[u] - p[u], c[w] - p[w]);
-    let e0 = qa.x * qb.y - qa.y * qb.x;
-    let e1 = qb.x * qc.y - qb.y * qc.x;
-    let e2 = qc.x * qa.y - qc.y * qa.x;
-    if !((e0 > 0.0 && e1 > 0.0 && e2 > 0.0) || (e0 < 0.0 && e1 < 0.0 && e2 < 0.0)) {
+    return vec3<f32>(qa.x * qb.y - qa.y * qb.x, qb.x * qc.y - qb.y * qc.x, qc.x * qa.y - qc.y * qa.x);
+}
+
+// `hit_sign`: 1 or −1 (the sign of the face normal along the axis) where p's projection lies
+// strictly inside abc's, else 0.
+fn projected_facing(p: vec3<f32>, axis: u32, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
+    let e = across(p, axis, a, b, c);
+    if e.x > 0.0 && e.y > 0.0 && e.z > 0.0 {
+        return 1.0;
+    }
+    if e.x < 0.0 && e.y < 0.0 && e.z < 0.0 {
+        return -1.0;
+    }
+    return 0.0;
+}
+
+// `axis_ray_crossing`: the ray from p along sign·e_axis through the interior of triangle abc?
+// +1 leaving through its front, −1 entering, 0 missing (strict at edges).
+fn axis_ray_crossing(p: vec3<f32>, axis: u32, sign: f32, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> i32 {
+    let facing = projected_facing(p, axis, a, b, c);
+    if facing == 0.0 {
         return 0;
     }
-    let at = (e1 * a[axis] + e2 * b[axis] + e0 * c[axis]) / (e0 + e1 + e2);
+    let e = across(p, axis, a, b, c);
+    let at = (e.y * a[axis] + e.z * b[axis] + e.x * c[axis]) / (e.x + e.y + e.z);
     if (at - p[axis]) * sign <= 0.0 {
         return 0;
     }
-    let n = cross(b - a, c - a);
-    if n[axis] * sign > 0.0 {
-        return 1;
-    }
-    return -1;
+    return select(-1, 1, facing * sign > 0.0);
+}
+
+// `solid_angle`: triangle abc's solid angle at p over 4π (van Oosterom–Strackee), and the
+// signed volume it is the angle of (positive where p lies behind the face).
+fn solid_angle(p: vec3<f32>, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> vec2<f32> {
+    let a = a0 - p;
+    let b = b0 - p;
+    let c = c0 - p;
+    let la = length(a);
+    let lb = length(b);
+    let lc = length(c);
+    let volume = dot(a, cross(b, c));
+    let den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
+    return vec2<f32>(2.0 * atan2(volume, den) / (4.0 * PI), volume);
 }

@@ -38,6 +38,8 @@ pub(super) struct FacePass {
     faces_group: wgpu::BindGroup,
     pairs_group: wgpu::BindGroup,
     inside_group: wgpu::BindGroup,
+    /// The welded faces' vertex rings (offsets, ring), where the mesh has split vertices.
+    _welded_rings: Option<(wgpu::Buffer, wgpu::Buffer)>,
     /// The rest's contact zone's vertices (sorted): overlaps there are the rest's.
     zone_vertices: Vec<u32>,
     /// Vertices near a contact at rest (sorted): their nearness seeds nothing.
@@ -197,20 +199,28 @@ impl GpuEngine {
             let pairs = zeroed(&ctx, "axdeform.crossing_pairs", pairs_bytes as u64);
             let boxes = zeroed(&ctx, "axdeform.face_boxes", boxes_bytes as u64);
             let region = &normals.region;
-            let region_group = p.region[0].bind(
-                &ctx.device,
-                &[&params, &self.flags, &normals.offsets, &normals.ring, &mesh, &state, region, &self.flags],
-            );
+            // The passes' vertex rings come from the welded faces (the detector's), as the CPU's
+            // adjacency does: a seam's split vertices are one vertex to them. Where nothing is
+            // welded those are the normals' rings.
+            let welded = (!detector.duplicates.is_empty()).then(|| {
+                let (offsets, ring) = vertex_rings(v, triangles);
+                let usage = wgpu::BufferUsages::STORAGE;
+                (
+                    ctx.buffer_with("axdeform.welded_offsets", bytemuck::cast_slice(&offsets), usage),
+                    ctx.buffer_with("axdeform.welded_ring", bytemuck::cast_slice(&ring), usage),
+                )
+            });
+            let (offsets, ring) = welded.as_ref().map_or((&normals.offsets, &normals.ring), |(o, r)| (o, r));
+            let region_group = p.region[0]
+                .bind(&ctx.device, &[&params, &self.flags, offsets, ring, &mesh, &state, region, &self.flags]);
             let args_group = p.args[0].bind(&ctx.device, &[&params, &state, &args]);
             let faces_group = p.faces[0]
                 .bind(&ctx.device, &[&params, &self.positions, &mesh, region, &state, &heads, &lists, &boxes]);
             let pairs_group = p
                 .pairs
                 .bind(&ctx.device, &[&params, &self.positions, &mesh, region, &state, &heads, &lists, &pairs, &boxes]);
-            let inside_group = p.inside[0].bind(
-                &ctx.device,
-                &[&params, &self.positions, &mesh, &normals.offsets, &normals.ring, region, &state, &lists, &heads],
-            );
+            let inside_group = p.inside[0]
+                .bind(&ctx.device, &[&params, &self.positions, &mesh, offsets, ring, region, &state, &lists, &heads]);
             Ok(FacePass {
                 values,
                 params,
@@ -227,6 +237,7 @@ impl GpuEngine {
                 faces_group,
                 pairs_group,
                 inside_group,
+                _welded_rings: welded,
                 zone_vertices: rest.map(|r| r.zone_vertices.clone()).unwrap_or_default(),
                 rest_near: detector.rest_near().to_vec(),
                 rest_pairs: rest.map_or(0, |r| r.pairs.len()),
