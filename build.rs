@@ -87,6 +87,7 @@ const STAGES: &[(&str, &[&str])] = &[
     ("RENDER", &["render.wgsl"]),
     ("DRAW", &["draw.wgsl"]),
     ("VIEW", &["view.wgsl"]),
+    ("VIEW_PANEL", &["view_panel.wgsl"]),
 ];
 
 /// The WGSL prelude every compute stage starts with: each `pub const NAME: u32|f32 = literal;`
@@ -122,7 +123,8 @@ fn main() {
     let mut failures = Vec::new();
     for (name, files) in STAGES {
         // Compute stages start with the shared constants; the pictures' render shaders need none.
-        let mut source = if matches!(*name, "RENDER" | "DRAW" | "VIEW") { String::new() } else { prelude.clone() };
+        let mut source =
+            if matches!(*name, "RENDER" | "DRAW" | "VIEW" | "VIEW_PANEL") { String::new() } else { prelude.clone() };
         for f in *files {
             let path = root.join(f);
             let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));

@@ -11,12 +11,15 @@
 //! - [`script`]: `--script EVENTS.json`, checked before a window opens.
 //! - `window`: the winit application: input (real or scripted) → gestures → a pose per
 //!   frame at most → draw ([`draw`]) → egui panel → present; detection settles on a still pose.
+//! - `panel`: the side panel's egui meshes painted on the viewer's device.
 //! - [`save`]: Ctrl+S, the rig a later `axdeform deform` reproduces the view with.
 
 pub mod camera;
 pub mod draw;
 pub mod edit;
 pub mod gizmo;
+#[cfg(feature = "viewer")]
+pub mod panel;
 pub mod save;
 pub mod script;
 #[cfg(feature = "viewer")]

@@ -1,0 +1,218 @@
+//! One frame: the script's next step, the gesture at the cursor, the pose (if it changed) and
+//! the live detection recorded, the 3D view and the panel drawn, present; per-phase timings for
+//! the session log.
+
+use std::time::Instant;
+
+use glam::DVec3;
+use serde_json::json;
+
+use super::session_log::{camera_json, log};
+use super::settle::{prepare_detection, settle};
+use super::{App, Capture, Gesture, Graphics, Model, PANEL_POINTS};
+use crate::detect::Detector;
+use crate::error::Error;
+use crate::view::draw::{self, Colours};
+use crate::view::gizmo;
+
+impl App {
+    /// One frame: the script's next step, the gesture at the cursor now, the pose (if it
+    /// changed), the 3D view and the panel, present; detection settles when the pose is still.
+    pub(super) fn frame(&mut self) -> Result<(), Error> {
+        let capture = self.step_script()?;
+        let screenshot = match &capture {
+            Some(Capture::Screenshot(p)) => Some(p.clone()),
+            _ => None,
+        };
+        let model = self.model.as_mut().expect("running");
+        let gfx = self.graphics.as_mut().expect("running");
+        let clock = Instant::now();
+        if let Some(last) = model.last_frame.replace(clock) {
+            let ms = last.elapsed().as_secs_f64() * 1e3;
+            model.frame_ms.push(ms);
+            if matches!(model.gesture, Some(Gesture::Handle { .. })) {
+                model.drag_frame_ms.push(ms);
+            }
+        }
+        let dragging = matches!(model.gesture, Some(Gesture::Handle { .. }));
+        let mut laps = Laps { last: clock, taken: Vec::new() };
+        model.apply_gesture();
+        laps.lap("solve");
+        // At most one frame in flight: the GPU never runs behind the input by more than that.
+        if let Some(index) = gfx.in_flight.take() {
+            let _ = gfx.ctx.device.poll(wgpu::PollType::Wait { submission_index: Some(index), timeout: None });
+        }
+        laps.lap("gpu_wait");
+        if model.detect_changed {
+            model.detect_changed = false;
+            if model.detect_on && model.detector.is_none() {
+                let d = Detector::of_scene(&model.session.scene, &model.session.triangles);
+                gfx.whole_detection = prepare_detection(&mut gfx.engine, &d)?;
+                model.detector = Some(d);
+            }
+            let rig = model.session.scene.rig.clone();
+            gfx.engine.set_detection(model.detect_on, &rig);
+            gfx.uploaded = None;
+            gfx.settling = None;
+        }
+        let edit = &model.session.edit;
+        let mut encoder =
+            gfx.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("axdeform.view") });
+        if gfx.uploaded != Some(edit.generation) {
+            gfx.engine.encode_pose(&mut encoder, &edit.posed)?;
+            if let (true, Some(d)) = (model.detect_on, &model.detector) {
+                let broad = d.broad_phase(&edit.tables);
+                gfx.engine.upload_detection(&d.sections, &broad)?;
+                // The live colours: the region, whole on the GPU.
+                gfx.engine.encode_detect(&mut encoder);
+            }
+            gfx.uploaded = Some(edit.generation);
+        }
+        let colours = match (&model.settled, model.detect_on) {
+            (_, false) => Colours::Plain,
+            (Some(s), true) if s.generation == edit.generation => Colours::Settled,
+            _ => Colours::Live,
+        };
+        let lines = gizmo::scene_lines(edit, model.gizmo_size);
+        gfx.renderer.prepare(&model.camera, &lines);
+        // egui: the panel, laid out against the model.
+        let raw = gfx.egui_state.take_egui_input(&gfx.window);
+        let adapter = gfx.ctx.adapter_name();
+        let egui_ctx = gfx.egui_ctx.clone();
+        let output = egui_ctx.run_ui(raw, |ui| {
+            egui::Panel::right("panel").exact_size(PANEL_POINTS).resizable(false).show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| model.panel(ui, &adapter));
+            });
+        });
+        gfx.egui_state.handle_platform_output(&gfx.window, output.platform_output);
+        let jobs = egui_ctx.tessellate(output.shapes, output.pixels_per_point);
+        for (id, deltas) in &output.textures_delta.set {
+            for delta in deltas {
+                gfx.panel_painter.set_texture(*id, delta);
+            }
+        }
+        gfx.panel_painter.prepare(&jobs, [gfx.config.width, gfx.config.height], output.pixels_per_point);
+        laps.lap("encode");
+        let frame = match gfx.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                gfx.surface.configure(&gfx.ctx.device, &gfx.config);
+                None
+            }
+            _ => None,
+        };
+        laps.lap("acquire");
+        let size = (gfx.config.width, gfx.config.height);
+        let normals = gfx.engine.normals().cloned();
+        let mut offscreen = None;
+        if let Some(frame) = &frame {
+            let target = frame.texture.create_view(&Default::default());
+            draw_frame(gfx, &mut encoder, &target, size, model, normals.as_ref(), colours);
+        }
+        if screenshot.is_some() && (frame.is_none() || !gfx.surface_copies) {
+            // The same frame drawn once more where it can be copied from.
+            let texture = gfx.ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("axdeform.view.screenshot"),
+                size: wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: gfx.renderer.format(),
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let target = texture.create_view(&Default::default());
+            draw_frame(gfx, &mut encoder, &target, size, model, normals.as_ref(), colours);
+            offscreen = Some(texture);
+        }
+        let index = gfx.ctx.queue.submit([encoder.finish()]);
+        gfx.in_flight = Some(index);
+        laps.lap("submit");
+        if let Some(path) = &screenshot {
+            let texture = offscreen.as_ref().or(frame.as_ref().map(|f| &f.texture)).expect("one of them drawn");
+            draw::write_png(&gfx.ctx, texture, path)?;
+            log(
+                json!({"screenshot": path, "generation": model.session.edit.generation, "camera": camera_json(&model.camera)}),
+            );
+        }
+        if let Some(Capture::Mesh(path)) = &capture {
+            let positions = gfx.engine.read_positions()?;
+            let mesh = crate::mesh::Mesh {
+                positions: positions
+                    .iter()
+                    .map(|p| DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
+                    .collect(),
+                triangles: model.session.triangles.clone(),
+            };
+            crate::mesh::check_output_path(path)?;
+            crate::mesh::write_mesh(path, &mesh, None)?;
+            log(json!({"saved_mesh": path, "generation": model.session.edit.generation}));
+        }
+        if let Some(frame) = frame {
+            gfx.ctx.queue.present(frame);
+        }
+        laps.lap("present");
+        for id in &output.textures_delta.free {
+            gfx.panel_painter.free_texture(*id);
+        }
+        settle(gfx, model)?;
+        laps.lap("settle");
+        if dragging {
+            for (name, ms) in laps.taken {
+                model.drag_phases.entry(name).or_default().push(ms);
+            }
+        }
+        if gfx.ctx.is_lost() {
+            return Err(Error::Gpu(format!("device lost on {}", gfx.ctx.adapter_name())));
+        }
+        Ok(())
+    }
+}
+
+/// Time per phase of a frame.
+struct Laps {
+    last: Instant,
+    taken: Vec<(&'static str, f64)>,
+}
+
+impl Laps {
+    pub(super) fn lap(&mut self, name: &'static str) {
+        let now = Instant::now();
+        self.taken.push((name, (now - self.last).as_secs_f64() * 1e3));
+        self.last = now;
+    }
+}
+pub(super) fn draw_frame(
+    gfx: &mut Graphics,
+    encoder: &mut wgpu::CommandEncoder,
+    target: &wgpu::TextureView,
+    size: (u32, u32),
+    model: &Model,
+    normals: Option<&wgpu::Buffer>,
+    colours: Colours,
+) {
+    gfx.renderer.encode(
+        encoder,
+        target,
+        size,
+        &model.camera,
+        gfx.engine.positions(),
+        normals,
+        gfx.engine.region().unwrap_or(gfx.engine.flags()),
+        colours,
+    );
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("axdeform.view.panel"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    gfx.panel_painter.encode(&mut pass);
+}
