@@ -86,9 +86,22 @@ fn with_display(how: &Display, dir: &Path, shell: &str) -> (i32, String, String)
 
 /// Runs a scripted session in `dir`: (exit code, the JSON log lines, stderr).
 fn scripted(how: &Display, dir: &Path, mesh: &str, rig: &Path, script: &str, extra: &str) -> (i32, Vec<Value>, String) {
+    scripted_at_scale(how, dir, mesh, rig, script, extra, 1.0)
+}
+
+/// [`scripted`] with the window's scale factor forced (winit's `WINIT_X11_SCALE_FACTOR`).
+fn scripted_at_scale(
+    how: &Display,
+    dir: &Path,
+    mesh: &str,
+    rig: &Path,
+    script: &str,
+    extra: &str,
+    scale: f64,
+) -> (i32, Vec<Value>, String) {
     std::fs::write(dir.join("events.json"), script).unwrap();
     let shell = format!(
-        "timeout 300 \"$AXDEFORM\" view --mesh '{mesh}' --rig '{}' --size 1000x700 --script events.json {extra}",
+        "WINIT_X11_SCALE_FACTOR={scale} timeout 300 \"$AXDEFORM\" view --mesh '{mesh}' --rig '{}' --size 1000x700 --script events.json {extra}",
         rig.display()
     );
     let (code, out, err) = with_display(how, dir, &shell);
@@ -245,8 +258,9 @@ fn a_scripted_ring_drag_turns_the_frame_half_a_degree_per_pixel_and_held_frames_
     };
     let dir = scratch("view_twist_drag");
     let rig = write_rig(&dir, PLAIN_ROD);
-    // Hold the end handle (a drag by nothing), twist the middle one by 60 px, then move the
-    // middle one: the end's frame must not change.
+    // Click the end handle (a drag by nothing: it selects, edits nothing), twist the middle one
+    // by 60 px — local editing holds its neighbours, the end among them — then move the middle
+    // one: the end's frame must not change.
     let script = r#"{ "events": [
       { "drag_handle": { "curve": "rod", "handle": 2, "part": "origin", "by_pixels": [0, 0] } },
       { "drag_handle": { "curve": "rod", "handle": 1, "part": "twist", "by_pixels": [60, 7] } },
@@ -571,4 +585,164 @@ fn a_drag_with_stop_at_contact_stops_where_the_rod_would_fold() {
     assert_eq!(read_json(&report)["detection"]["flagged_vertices"].as_array().unwrap().len(), 0);
     assert_eq!(find(&log, "detection").last().unwrap()["flagged"], 0);
     assert!(red_pixels(&dir.join("after.png")).is_empty());
+}
+
+#[test]
+fn a_click_on_a_handle_is_no_edit_and_no_undo_step() {
+    let Some(how) = display("a_click_on_a_handle_is_no_edit_and_no_undo_step") else { return };
+    let dir = scratch("view_click");
+    // Two clicks on handle 1 (no motion; 2 px, under the 3 px slop), then a drag, a click on
+    // handle 2 and one Ctrl+Z.
+    let script = r#"{ "events": [
+      { "wait_frames": 2 }, { "screenshot": "before.png" },
+      { "drag_handle": { "curve": "rod", "handle": 1, "part": "origin", "by_pixels": [0, 0] } },
+      { "drag_handle": { "curve": "rod", "handle": 1, "part": "twist", "by_pixels": [2, 0] } },
+      { "save_rig": "clicked.json" }, { "screenshot": "clicked.png" },
+      { "drag_handle": { "curve": "rod", "handle": 1, "part": "origin", "by_pixels": [60, -30] } },
+      { "save_rig": "dragged.json" },
+      { "drag_handle": { "curve": "rod", "handle": 2, "part": "origin", "by_pixels": [0, 0] } },
+      { "key": "ctrl+z" }, { "save_rig": "undone.json" },
+      { "quit": true } ] }"#;
+    let (code, log, err) = scripted(&how, &dir, ROD, Path::new(ROD_HANDLES), script, "--detect");
+    assert_eq!(code, 0, "{err}");
+    let handles = |f: &Path| as_floats(&read_json(f)["curves"][0]["handles"]);
+    let opened = handles(Path::new(ROD_HANDLES));
+    // The clicks posed nothing: the same pose (generation) on screen, no detection settled
+    // between, and the rig as opened (no handle held, no reach added).
+    let at = |name: &str| log.iter().position(|v| v["screenshot"] == name).unwrap_or_else(|| panic!("{log:?}"));
+    let (before, clicked) = (at("before.png"), at("clicked.png"));
+    assert_eq!(log[before]["generation"], log[clicked]["generation"], "a click posed anew: {log:?}");
+    let settled_between = log[before..clicked].iter().filter(|v| v.get("detection").is_some()).count();
+    assert_eq!(settled_between, 0, "the clicks made a pose to settle: {log:?}");
+    assert_eq!(handles(&dir.join("clicked.json")), opened);
+    // The drag changed the rig; after the click on handle 2, one undo step takes back the drag.
+    assert_ne!(handles(&dir.join("dragged.json")), opened);
+    assert_eq!(handles(&dir.join("undone.json")), opened, "the click after the drag was an undo step");
+}
+
+#[test]
+fn the_scale_factor_makes_pick_reach_and_the_ring_rate_logical_pixels() {
+    let Some(how) = display("the_scale_factor_makes_pick_reach_and_the_ring_rate_logical_pixels") else { return };
+    let dir = scratch("view_scale");
+    let rig = write_rig(&dir, PLAIN_ROD);
+    let scene = axdeform::BoundScene::bind(
+        axdeform::pose::load_rig(&rig).unwrap(),
+        axdeform::mesh::read_mesh(Path::new(ROD)).unwrap().positions,
+    )
+    .unwrap();
+    let edit = axdeform::view::edit::Edit::new(&scene).unwrap();
+    let cameras: Vec<Camera> = [1.0, 2.0]
+        .iter()
+        .map(|&scale| {
+            let (code, log, err) = scripted_at_scale(&how, &dir, ROD, &rig, r#"{"events":[{"quit":true}]}"#, "", scale);
+            assert_eq!(code, 0, "{err}");
+            let window = log.iter().find(|v| v.get("window").is_some()).unwrap();
+            assert_eq!(window["scale"], scale, "{window}");
+            camera_of(&window["camera"])
+        })
+        .collect();
+    // The panel is 300 logical pixels wide: 600 physical at scale 2.
+    assert_eq!((cameras[0].view.width, cameras[1].view.width), (700.0, 400.0));
+    // The gizmo size the viewer uses: from the box of the rest mesh and the posed curves.
+    let points =
+        scene.rest_positions.iter().chain(edit.tables.iter().flat_map(|t| t.samples.iter().map(|s| &s.position)));
+    let (lo, hi) =
+        points.fold((DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let gizmo_size = axdeform::view::draw::gizmo_size((hi - lo).length());
+    let origin = lcf(&rig, 0.5).origin;
+    let mut turned = Vec::new();
+    for (i, scale) in [1.0, 2.0].into_iter().enumerate() {
+        let camera = &cameras[i];
+        let (x, y, _) = camera.project(origin).unwrap();
+        // 14 px off handle 1's origin: out of its reach at scale 1 (10 logical px; the ring,
+        // about as far out, is grabbed there), within it at scale 2 (7 logical px).
+        let gizmo = |p: (f64, f64), s: f64| axdeform::view::gizmo::pick(&edit, camera, gizmo_size, p, s);
+        let off = (0..24)
+            .map(|k| f64::from(k) * std::f64::consts::TAU / 24.0)
+            .map(|a| (x + 14.0 * a.cos(), y + 14.0 * a.sin()))
+            .find(|&p| {
+                let origin = Some((0, 1, axdeform::view::edit::Part::Origin));
+                gizmo(p, 1.0) != origin && gizmo(p, 2.0) == origin
+            })
+            .unwrap_or_else(|| {
+                let around: Vec<_> = (0..24)
+                    .map(|k| f64::from(k) * std::f64::consts::TAU / 24.0)
+                    .map(|a| (x + 14.0 * a.cos(), y + 14.0 * a.sin()))
+                    .map(|p| (gizmo(p, 1.0), gizmo(p, 2.0)))
+                    .collect();
+                panic!("no pixel 14 px off the origin away from the ring and the arrow: {around:?}")
+            });
+        let (ox, oy) = off;
+        let script = format!(
+            r#"{{ "events": [
+          {{ "mouse": {{ "action": "press", "button": "left", "at": [{ox}, {oy}] }} }},
+          {{ "mouse": {{ "action": "move", "at": [{}, {oy}] }} }}, {{ "wait_frames": 1 }},
+          {{ "mouse": {{ "action": "release", "button": "left", "at": [{}, {oy}] }} }},
+          {{ "save_rig": "pressed_{i}.json" }},
+          {{ "drag_handle": {{ "curve": "rod", "handle": 1, "part": "twist", "by_pixels": [80, 0] }} }},
+          {{ "save_rig": "twisted_{i}.json" }},
+          {{ "quit": true }} ] }}"#,
+            ox + 40.0,
+            ox + 40.0
+        );
+        let (code, _, err) = scripted_at_scale(&how, &dir, ROD, &rig, &script, "", scale);
+        assert_eq!(code, 0, "{err}");
+        let moved = (lcf(&dir.join(format!("pressed_{i}.json")), 0.5).origin - origin).length();
+        if scale == 1.0 {
+            assert!(moved < 1e-9, "a press 14 px off the origin moved it at scale 1 (by {moved})");
+        } else {
+            assert!(moved > 0.05, "a press 14 px off the origin did not move it at scale 2");
+        }
+        let (a, b) =
+            (lcf(&dir.join(format!("pressed_{i}.json")), 0.5), lcf(&dir.join(format!("twisted_{i}.json")), 0.5));
+        turned.push(b.frame.x.dot(a.frame.y).atan2(b.frame.x.dot(a.frame.x)).to_degrees());
+    }
+    // 80 px of ring drag: 40° at scale 1, 20° at scale 2 (0.5° a logical pixel).
+    assert!((turned[0] - 40.0).abs() < 1e-6 && (turned[1] - 20.0).abs() < 1e-6, "turned {turned:?}");
+}
+
+#[test]
+fn an_idle_window_and_a_button_held_still_draw_nothing() {
+    let Some(how) = display("an_idle_window_and_a_button_held_still_draw_nothing") else { return };
+    if !has("xdotool") {
+        if std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+            panic!("AXDEFORM_REQUIRE_GPU=1 but xdotool is missing (apt-get install xdotool)");
+        }
+        eprintln!("SKIPPED an_idle_window_and_a_button_held_still_draw_nothing: no xdotool");
+        return;
+    }
+    let dir = scratch("view_idle");
+    // CPU ticks (utime + stime) of the viewer over 2 s: idle with detection settled, and with
+    // the right button held still over the view (an orbit that does not move).
+    let shell = format!(
+        r#"timeout 240 "$AXDEFORM" view --mesh '{ROD}' --rig '{ROD_HANDLES}' --detect --size 800x600 &
+pid=$!
+wid=$(timeout 120 xdotool search --sync --onlyvisible --name 'axdeform view' | head -1)
+ticks() {{ awk '{{print $14 + $15}}' /proc/$pid/stat; }}
+sleep 6
+a=$(ticks); sleep 2; b=$(ticks)
+xdotool mousemove --window "$wid" 250 300
+xdotool mousedown 3
+sleep 1
+c=$(ticks); sleep 2; d=$(ticks)
+xdotool mouseup 3
+xdotool windowfocus --sync "$wid" 2>/dev/null || true
+xdotool key --clearmodifiers ctrl+q
+wait $pid
+echo "viewer exit $? idle $((b - a)) held $((d - c)) hz $(getconf CLK_TCK)""#
+    );
+    let (_, out, err) = with_display(&how, &dir, &shell);
+    let line = out.lines().find(|l| l.starts_with("viewer exit")).unwrap_or_else(|| panic!("{out}\n{err}"));
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let number = |key: &str| -> f64 {
+        let i = words.iter().position(|w| *w == key).unwrap_or_else(|| panic!("{line}"));
+        words[i + 1].parse().unwrap_or_else(|_| panic!("{line}"))
+    };
+    assert_eq!(number("exit"), 0.0, "{line}\n{err}");
+    let hz = number("hz");
+    // Under 3 % of one core each: a window that redraws without cause takes most of one.
+    for key in ["idle", "held"] {
+        let share = number(key) / hz / 2.0;
+        assert!(share < 0.03, "{key}: {:.1} % of a core ({line})", share * 100.0);
+    }
 }

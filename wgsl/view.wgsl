@@ -1,12 +1,15 @@
 // The viewer's window (`src/view/draw.rs`): the posed mesh straight from the engine's buffers —
 // positions, normals and detect flags as three vertex buffers — lit from the eye, flagged
 // vertices red and fold-only vertices orange (docs/design.md §4's colours), and coloured lines for the
-// curves and the handles' gizmos drawn over it. A twin of nothing on the CPU: the screenshots
-// the viewer tests take check it.
+// curves and the handles' gizmos drawn over it, each a screen-space quad of its own width in
+// pixels (the viewer gives widths in logical pixels times the scale factor). A twin of nothing
+// on the CPU: the screenshots the viewer tests take check it.
 
 struct ViewCamera {
     view_proj: mat4x4<f32>,
     eye: vec4<f32>,
+    // The 3D view's width and height in pixels, and the camera's near distance (clip w there).
+    viewport: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> camera: ViewCamera;
@@ -47,9 +50,41 @@ struct LineOut {
     @location(0) color: vec3<f32>,
 }
 
+// Six vertices per line (two triangles), `corner` picking the end (0: a, 1: b) and the side.
+const LINE_END = array<f32, 6>(0.0, 0.0, 1.0, 1.0, 0.0, 1.0);
+const LINE_SIDE = array<f32, 6>(-1.0, 1.0, -1.0, -1.0, 1.0, 1.0);
+
 @vertex
-fn vs_line(@location(0) position: vec3<f32>, @location(1) color: vec3<f32>) -> LineOut {
-    return LineOut(camera.view_proj * vec4<f32>(position, 1.0), color);
+fn vs_line(
+    @builtin(vertex_index) corner: u32,
+    @location(0) a: vec3<f32>,
+    @location(1) b: vec3<f32>,
+    @location(2) color: vec3<f32>,
+    @location(3) width: f32,
+) -> LineOut {
+    var ca = camera.view_proj * vec4<f32>(a, 1.0);
+    var cb = camera.view_proj * vec4<f32>(b, 1.0);
+    // An end behind the near plane is moved along the line onto it, so both ends project.
+    let near = camera.viewport.z;
+    if ca.w < near && cb.w >= near {
+        ca = mix(ca, cb, (near - ca.w) / (cb.w - ca.w));
+    } else if cb.w < near && ca.w >= near {
+        cb = mix(cb, ca, (near - cb.w) / (ca.w - cb.w));
+    }
+    let pixels = camera.viewport.xy;
+    let along = (cb.xy / cb.w - ca.xy / ca.w) * pixels;
+    var dir = vec2<f32>(1.0, 0.0);
+    if dot(along, along) > 1e-12 {
+        dir = normalize(along);
+    }
+    let offset = vec2<f32>(-dir.y, dir.x) * (0.5 * width * LINE_SIDE[corner]) * 2.0 / pixels;
+    var clip = select(ca, cb, LINE_END[corner] > 0.5);
+    clip = vec4<f32>(clip.xy + offset * clip.w, clip.zw);
+    if ca.w < near && cb.w < near {
+        // Wholly behind the eye: nothing.
+        clip = vec4<f32>(0.0, 0.0, 0.0, 0.0);
+    }
+    return LineOut(clip, color);
 }
 
 @fragment

@@ -2,11 +2,11 @@
 // coordinates, premultiplied sRGB-gamma colours — times their texture, blended premultiplied.
 //
 // Nothing is decided per pixel: a gamma target (Bgra8Unorm / Rgba8Unorm, the viewer's choice
-// where offered) takes the product as it is, an sRGB target gets its own entry point that
-// linearises it. llvmpipe runs every arm of a branch its lanes might take, so a shader with
-// optional dithering and a software-filtering path behind uniform flags (egui-wgpu's) costs
-// several times this one per pixel; the panel is a quarter of the window. A twin of nothing on
-// the CPU: the viewer's screenshot tests read the panel's pixels.
+// where offered) takes the product as it is, a linear target gets its own entry point. On
+// lavapipe, egui-wgpu's shader — the same product, with optional dithering and a software
+// filtering path behind uniform flags — cost 8 ms a frame for the panel's background alone at
+// 300 × 800 pixels; this one about 1 ms (BENCHMARKS.md, *The viewer's frame*). A twin of nothing
+// on the CPU: the viewer's screenshot tests read the panel's pixels.
 
 struct PanelScreen {
     // The target's size in points (pixels / pixels_per_point).

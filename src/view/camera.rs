@@ -85,7 +85,8 @@ impl Camera {
     }
 
     /// Near and far planes around the target, wide enough for anything near the framed box.
-    fn near_far(&self) -> (f64, f64) {
+    #[must_use]
+    pub fn near_far(&self) -> (f64, f64) {
         (self.distance * 0.01, self.distance * 100.0)
     }
 

@@ -12,6 +12,14 @@ use crate::error::Error;
 use crate::gpu::{GpuContext, shaders};
 use crate::render::Line;
 
+/// Bytes per line instance: two ends, a colour, a width.
+const LINE_BYTES: u64 = 40;
+
+/// Line widths in logical pixels: curves and gizmos, and the part under the cursor.
+pub const LINE_PIXELS: f32 = 1.5;
+/// See [`LINE_PIXELS`].
+pub const HOVER_LINE_PIXELS: f32 = 3.5;
+
 /// The depth format of the 3D view.
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -47,7 +55,7 @@ pub struct Renderer {
     /// The settled detection's colours.
     settled: wgpu::Buffer,
     line_buffer: wgpu::Buffer,
-    line_vertices: u32,
+    line_count: u32,
     depth: Option<(wgpu::Texture, wgpu::TextureView)>,
 }
 
@@ -58,7 +66,7 @@ impl Renderer {
         let device = &ctx.device;
         let camera = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("axdeform.view.camera"),
-            size: 80,
+            size: 96,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -92,7 +100,8 @@ impl Renderer {
         let position = wgpu::vertex_attr_array![0 => Float32x3];
         let normal = wgpu::vertex_attr_array![1 => Float32x3];
         let flags = wgpu::vertex_attr_array![2 => Uint32];
-        let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        // A line per instance: its ends, its colour and its width in pixels.
+        let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3, 3 => Float32];
         let buffer = |stride, attributes| {
             Some(wgpu::VertexBufferLayout { array_stride: stride, step_mode: wgpu::VertexStepMode::Vertex, attributes })
         };
@@ -140,8 +149,12 @@ impl Renderer {
             "axdeform.view.lines",
             "vs_line",
             "fs_line",
-            &[buffer(24, &line_attrs)],
-            wgpu::PrimitiveTopology::LineList,
+            &[Some(wgpu::VertexBufferLayout {
+                array_stride: LINE_BYTES,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &line_attrs,
+            })],
+            wgpu::PrimitiveTopology::TriangleList,
             false,
             wgpu::CompareFunction::Always,
         );
@@ -161,7 +174,7 @@ impl Renderer {
         };
         let line_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("axdeform.view.lines"),
-            size: 24 * 4096,
+            size: LINE_BYTES * 4096,
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -179,7 +192,7 @@ impl Renderer {
             vertex_count,
             settled: colour_buffer("axdeform.view.settled"),
             line_buffer,
-            line_vertices: 0,
+            line_count: 0,
             depth: None,
         }
     }
@@ -204,18 +217,20 @@ impl Renderer {
         }
     }
 
-    /// Uploads this frame's camera and lines (per frame: O(curve samples + handles)).
-    pub fn prepare(&mut self, camera: &Camera, lines: &[Line]) {
+    /// Uploads this frame's camera and lines, each with its width in pixels (per frame:
+    /// O(curve samples + handles)).
+    pub fn prepare(&mut self, camera: &Camera, lines: &[(Line, f32)]) {
         let vp = camera.view_proj().as_mat4();
         let eye = camera.eye().as_vec3();
         let mut uniform = vp.to_cols_array().to_vec();
         uniform.extend([eye.x, eye.y, eye.z, 1.0]);
+        uniform.extend([camera.view.width as f32, camera.view.height as f32, camera.near_far().0 as f32, 0.0]);
         self.ctx.queue.write_buffer(&self.camera, 0, bytemuck::cast_slice(&uniform));
         let data: Vec<f32> = lines
             .iter()
-            .flat_map(|l| {
+            .flat_map(|(l, width)| {
                 let (a, b) = (l.a.as_vec3(), l.b.as_vec3());
-                [a.x, a.y, a.z, l.color[0], l.color[1], l.color[2], b.x, b.y, b.z, l.color[0], l.color[1], l.color[2]]
+                [a.x, a.y, a.z, b.x, b.y, b.z, l.color[0], l.color[1], l.color[2], *width]
             })
             .collect();
         let bytes = (data.len() * 4) as u64;
@@ -230,7 +245,7 @@ impl Renderer {
         if !data.is_empty() {
             self.ctx.queue.write_buffer(&self.line_buffer, 0, bytemuck::cast_slice(&data));
         }
-        self.line_vertices = (lines.len() * 2) as u32;
+        self.line_count = lines.len() as u32;
     }
 
     fn depth_view(&mut self, width: u32, height: u32) -> wgpu::TextureView {
@@ -314,10 +329,10 @@ impl Renderer {
             pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..self.index_count, 0, 0..1);
         }
-        if self.line_vertices > 0 {
+        if self.line_count > 0 {
             pass.set_pipeline(&self.lines);
             pass.set_vertex_buffer(0, self.line_buffer.slice(..));
-            pass.draw(0..self.line_vertices, 0..1);
+            pass.draw(0..6, 0..self.line_count);
         }
     }
 }

@@ -378,15 +378,23 @@ impl GpuEngine {
         if fp.zone_ready || found.rest_crossing_faces.is_none() {
             return Ok(found);
         }
-        let rest = detector.rest_contacts();
+        self.set_rest_contacts(detector.rest_contacts())?;
+        self.run(|e| self.encode_detect(e))?;
+        self.read_detection()
+    }
+
+    /// Gives the prepared detection the rest's contacts (built apart, say on another thread:
+    /// [`Detector::rest_contacts`]), so poses recorded from now on leave them out. Nothing runs;
+    /// the pose last recorded must be recorded again to be judged with them.
+    pub fn set_rest_contacts(&mut self, rest: &crate::detect::RestContacts) -> Result<(), Error> {
+        let fp = self.prepared("GpuEngine::set_rest_contacts")?;
         let bits = zone_bits(fp.values.face_count as usize, fp.values.vertex_count as usize, Some(rest));
         self.ctx.queue.write_buffer(&fp.mesh_buffer, u64::from(fp.values.face_zone) * 4, bytemuck::cast_slice(&bits));
         let fp = self.face_pass.as_mut().expect("prepared");
         fp.zone_vertices = rest.zone_vertices.clone();
         fp.rest_pairs = rest.pairs.len();
         fp.zone_ready = true;
-        self.run(|e| self.encode_detect(e))?;
-        self.read_detection()
+        Ok(())
     }
 
     /// How much the pose last run intersects, read back as two counters and nothing else (what

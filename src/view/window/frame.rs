@@ -8,9 +8,8 @@ use glam::DVec3;
 use serde_json::json;
 
 use super::session_log::{camera_json, log};
-use super::settle::{prepare_detection, settle};
+use super::settle::{new_detector, prepare_detection, settle};
 use super::{App, Capture, Gesture, Graphics, Model, PANEL_POINTS};
-use crate::detect::Detector;
 use crate::error::Error;
 use crate::view::draw::{self, Colours};
 use crate::view::gizmo;
@@ -46,7 +45,7 @@ impl App {
         if model.detect_changed {
             model.detect_changed = false;
             if model.detect_on && model.detector.is_none() {
-                let d = Detector::of_scene(&model.session.scene, &model.session.triangles);
+                let d = new_detector(&model.session.scene, &model.session.triangles);
                 gfx.whole_detection = prepare_detection(&mut gfx.engine, &d)?;
                 model.detector = Some(d);
             }
@@ -73,7 +72,12 @@ impl App {
             (Some(s), true) if s.generation == edit.generation => Colours::Settled,
             _ => Colours::Live,
         };
-        let lines = gizmo::scene_lines(edit, model.gizmo_size);
+        // Line widths in logical pixels; the part under the cursor (or being dragged) wider.
+        let (thin, wide) = (draw::LINE_PIXELS * model.scale as f32, draw::HOVER_LINE_PIXELS * model.scale as f32);
+        let mut lines: Vec<_> = gizmo::scene_lines(edit, model.gizmo_size).into_iter().map(|l| (l, thin)).collect();
+        if let Some(part) = model.active_part() {
+            lines.extend(gizmo::hover_lines(edit, model.gizmo_size, part).into_iter().map(|l| (l, wide)));
+        }
         gfx.renderer.prepare(&model.camera, &lines);
         // egui: the panel, laid out against the model.
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
@@ -84,7 +88,18 @@ impl App {
                 egui::ScrollArea::vertical().show(ui, |ui| model.panel(ui, &adapter));
             });
         });
+        // When egui wants its next frame by itself (an animation, a tooltip's delay).
+        gfx.egui_repaint_at = output
+            .viewport_output
+            .get(&egui::ViewportId::ROOT)
+            .and_then(|v| Instant::now().checked_add(v.repaint_delay));
         gfx.egui_state.handle_platform_output(&gfx.window, output.platform_output);
+        // egui sets the pointer's look over its panel; over the 3D view it is ours.
+        if model.cursor.0 < model.camera.view.x + model.camera.view.width {
+            let icon = model.cursor_icon();
+            gfx.window.set_cursor(icon);
+            gfx.cursor_icon = icon;
+        }
         let jobs = egui_ctx.tessellate(output.shapes, output.pixels_per_point);
         for (id, deltas) in &output.textures_delta.set {
             for delta in deltas {

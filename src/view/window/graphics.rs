@@ -9,9 +9,8 @@ use winit::event_loop::ActiveEventLoop;
 use winit::window::Window;
 
 use super::session_log::{camera_json, log};
-use super::settle::prepare_detection;
+use super::settle::{new_detector, prepare_detection};
 use super::{App, Graphics, Model, PANEL_POINTS};
-use crate::detect::Detector;
 use crate::error::Error;
 use crate::gpu::{GpuContext, GpuEngine};
 use crate::view::camera::{Camera, Rect};
@@ -89,7 +88,7 @@ impl App {
         let view = view_rect(size.width, size.height, window.scale_factor());
         let camera = Camera::framing(session.bounds.0, session.bounds.1, view);
         let gizmo_size = draw::gizmo_size((session.bounds.1 - session.bounds.0).length());
-        let detector = session.options.detect.then(|| Detector::of_scene(&session.scene, &session.triangles));
+        let detector = session.options.detect.then(|| new_detector(&session.scene, &session.triangles));
         let mut whole_detection = false;
         if let Some(d) = &detector {
             engine.set_detection(true, &session.scene.rig);
@@ -97,13 +96,15 @@ impl App {
         }
         if session.script.is_some() {
             log(
-                json!({"window": [size.width, size.height], "adapter": ctx.adapter_name(), "camera": camera_json(&camera)}),
+                json!({"window": [size.width, size.height], "scale": window.scale_factor(), "adapter": ctx.adapter_name(), "camera": camera_json(&camera)}),
             );
         }
         self.model = Some(Model {
             camera,
             gizmo_size,
             cursor: (0.0, 0.0),
+            scale: window.scale_factor(),
+            hover: None,
             shift: false,
             ctrl: false,
             gesture: None,
@@ -139,6 +140,8 @@ impl App {
             in_flight: None,
             settling: None,
             whole_detection,
+            egui_repaint_at: None,
+            cursor_icon: winit::window::CursorIcon::Default,
         });
         Ok(())
     }

@@ -103,13 +103,14 @@ enum Gesture {
     Pan {
         last: (f64, f64),
     },
-    /// Editing handle (c, h) from `base` (the rig with it held), begun at pixel `start` with
-    /// the handle's LCF `lcf`; `applied` is the cursor the current pose was made for.
+    /// Editing handle (c, h) from `base` (the rig with it held; None while the press has not
+    /// moved past the click slop), begun at pixel `start` with the handle's LCF `lcf`;
+    /// `applied` is the cursor the current pose was made for.
     Handle {
         c: usize,
         h: usize,
         part: Part,
-        base: Box<Rig>,
+        base: Option<Box<Rig>>,
         lcf: Lcf,
         start: (f64, f64),
         applied: (f64, f64),
@@ -132,7 +133,14 @@ struct Settling {
 /// GPU), or the flags and positions for the CPU's finish (a mesh too large for the face passes).
 enum Reads {
     Whole(crate::gpu::engine::PendingDetection),
-    Flags { flags: crate::gpu::engine::PendingRead<u32>, positions: crate::gpu::engine::PendingRead<[f32; 3]> },
+    /// The pose needs the rest's contacts left out, and their thread has not finished.
+    Rest,
+    Flags {
+        flags: crate::gpu::engine::PendingRead<u32>,
+        positions: crate::gpu::engine::PendingRead<[f32; 3]>,
+    },
+    /// The CPU's finish, on its thread.
+    Finishing(std::sync::mpsc::Receiver<Detection>),
 }
 
 /// What a script step asks of the frame it runs in.
@@ -162,10 +170,15 @@ struct Model {
     camera: Camera,
     gizmo_size: f64,
     cursor: (f64, f64),
+    /// Physical pixels per logical pixel (the window's scale factor): pick radii and drag
+    /// rates are in logical pixels.
+    scale: f64,
+    /// The handle part under the cursor (drawn highlighted; the cursor shows a hand).
+    hover: Option<(usize, usize, Part)>,
     shift: bool,
     ctrl: bool,
     gesture: Option<Gesture>,
-    detector: Option<Detector>,
+    detector: Option<Arc<Detector>>,
     detect_on: bool,
     /// Asks the graphics side to turn detection on or off in the engine.
     detect_changed: bool,
@@ -235,7 +248,14 @@ struct Graphics {
     settling: Option<Settling>,
     /// Whether detection runs whole on the GPU (else its flags are finished on the CPU).
     whole_detection: bool,
+    /// The pointer's look now.
+    cursor_icon: winit::window::CursorIcon,
+    /// When egui asked for its next frame (None: only on input).
+    egui_repaint_at: Option<Instant>,
 }
+
+/// How often a settling detection's reads are polled while nothing else happens.
+const SETTLE_POLL: std::time::Duration = std::time::Duration::from_millis(4);
 
 struct App {
     model: Option<Model>,
@@ -303,6 +323,11 @@ impl ApplicationHandler for App {
                 gfx.surface.configure(&gfx.ctx.device, &gfx.config);
                 model.camera.view = view_rect(size.width, size.height, gfx.window.scale_factor());
             }
+            WindowEvent::ScaleFactorChanged { scale_factor, .. } => {
+                model.scale = *scale_factor;
+                let size = gfx.window.inner_size();
+                model.camera.view = view_rect(size.width, size.height, *scale_factor);
+            }
             WindowEvent::ModifiersChanged(m) => {
                 model.shift = m.state().shift_key();
                 model.ctrl = m.state().control_key();
@@ -349,6 +374,12 @@ impl ApplicationHandler for App {
             self.fail(event_loop, e);
             return;
         }
+        let icon = model.cursor_icon();
+        let gfx = self.graphics.as_mut().expect("running");
+        if gfx.cursor_icon != icon {
+            gfx.window.set_cursor(icon);
+            gfx.cursor_icon = icon;
+        }
         if model.quit {
             if model.session.script.is_some() {
                 log(json!({"frames": model.frame_ms.len() + 1, "drag_frames": model.drag_frame_ms.len(),
@@ -363,27 +394,47 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
-        if self.needs_frames()
-            && let Some(g) = &self.graphics
-        {
-            g.window.request_redraw();
+    /// Between bursts of events: polls a settling detection (redrawing when it finished), asks
+    /// for a frame where one is owed, and otherwise sleeps until input, the next poll or egui's
+    /// own repaint — an idle window draws nothing.
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let (Some(model), Some(gfx)) = (self.model.as_mut(), self.graphics.as_mut()) else { return };
+        let now = Instant::now();
+        let mut redraw = false;
+        if gfx.settling.is_some() {
+            let before = model.settled.as_ref().map(|s| s.generation);
+            if let Err(e) = settle::settle(gfx, model) {
+                self.fail(event_loop, e);
+                return;
+            }
+            redraw |= model.settled.as_ref().map(|s| s.generation) != before;
         }
+        if gfx.egui_repaint_at.is_some_and(|at| at <= now) {
+            gfx.egui_repaint_at = None;
+            redraw = true;
+        }
+        let polling = gfx.settling.is_some().then(|| now + SETTLE_POLL);
+        let wake = [polling, gfx.egui_repaint_at].into_iter().flatten().min();
+        if redraw || self.needs_frames() {
+            self.graphics.as_ref().expect("running").window.request_redraw();
+        }
+        event_loop.set_control_flow(match wake {
+            Some(at) => winit::event_loop::ControlFlow::WaitUntil(at),
+            None => winit::event_loop::ControlFlow::Wait,
+        });
     }
 }
 
 impl App {
-    /// Whether frames must keep coming without input: a script running, a drag, a detection
-    /// settling, a pose not drawn yet.
+    /// Whether a frame is owed without new input: a script running, a pose not drawn yet, a drag
+    /// whose cursor moved since its pose was made. A button held still draws nothing.
     fn needs_frames(&self) -> bool {
         let (Some(model), Some(gfx)) = (self.model.as_ref(), self.graphics.as_ref()) else { return false };
-        let unsettled =
-            model.detect_on && model.settled.as_ref().is_none_or(|s| s.generation != model.session.edit.generation);
+        let drag_behind = matches!(&model.gesture, Some(Gesture::Handle { applied, .. }) if *applied != model.cursor);
         self.script.as_ref().is_some_and(|s| !s.is_empty())
             || !self.script_inputs.is_empty()
             || self.wait_frames > 0
-            || model.gesture.is_some()
-            || unsettled
+            || drag_behind
             || gfx.uploaded != Some(model.session.edit.generation)
     }
 }

@@ -8,6 +8,10 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::{Gesture, Input, Model};
+
+/// How far (logical pixels) a press on a handle must move before it edits: less is a click,
+/// which only selects.
+pub(super) const CLICK_SLOP_PIXELS: f64 = 3.0;
 use crate::error::Error;
 use crate::rig::Rig;
 use crate::view::edit::{DEGREES_PER_PIXEL, Edit, Part};
@@ -23,7 +27,8 @@ impl Model {
             Input::Move(at) => {
                 match &mut self.gesture {
                     Some(Gesture::Orbit { last }) => {
-                        let (dx, dy) = (at.0 - last.0, at.1 - last.1);
+                        // At the same rate per logical pixel on any screen.
+                        let (dx, dy) = ((at.0 - last.0) / self.scale, (at.1 - last.1) / self.scale);
                         *last = at;
                         self.camera.orbit(dx, dy);
                     }
@@ -35,6 +40,9 @@ impl Model {
                     _ => {}
                 }
                 self.cursor = at;
+                if self.gesture.is_none() {
+                    self.hover = gizmo::pick(&self.session.edit, &self.camera, self.gizmo_size, at, self.scale);
+                }
             }
             Input::Press { button, at, grab } => {
                 self.cursor = at;
@@ -43,7 +51,8 @@ impl Model {
                 }
                 match button {
                     Button::Left => {
-                        let hit = grab.or_else(|| gizmo::pick(&self.session.edit, &self.camera, self.gizmo_size, at));
+                        let hit = grab
+                            .or_else(|| gizmo::pick(&self.session.edit, &self.camera, self.gizmo_size, at, self.scale));
                         match hit {
                             Some((c, h, part)) => self.begin_handle(c, h, part, at),
                             None => self.session.edit.selected = None,
@@ -72,21 +81,36 @@ impl Model {
         Ok(())
     }
 
-    pub(super) fn begin_handle(&mut self, c: usize, h: usize, part: Part, at: (f64, f64)) {
-        let edit = &mut self.session.edit;
-        edit.selected = Some((c, h));
-        edit.checkpoint();
-        let base = edit.held(&self.session.scene, c, h);
-        if edit.try_rig(&self.session.scene, base.clone()) {
-            edit.touch(c);
-            let lcf = edit.lcf(c, h);
-            self.gesture = Some(Gesture::Handle { c, h, part, base: Box::new(base), lcf, start: at, applied: at });
-        } else {
-            edit.drop_checkpoint_if_unchanged();
+    /// The handle part being dragged, else the one under the cursor.
+    pub(super) fn active_part(&self) -> Option<(usize, usize, Part)> {
+        match &self.gesture {
+            Some(Gesture::Handle { c, h, part, .. }) => Some((*c, *h, *part)),
+            Some(_) => None,
+            None => self.hover,
         }
     }
 
-    /// The handle drag's pose for the cursor now (once a frame, from the drag's start).
+    /// The pointer's look: a closed hand while dragging a handle, an open one over a part.
+    pub(super) fn cursor_icon(&self) -> winit::window::CursorIcon {
+        match (&self.gesture, self.hover) {
+            (Some(Gesture::Handle { .. }), _) => winit::window::CursorIcon::Grabbing,
+            (None, Some(_)) => winit::window::CursorIcon::Grab,
+            _ => winit::window::CursorIcon::Default,
+        }
+    }
+
+    /// A press on a handle's part selects it and arms a drag; nothing is edited (no hold, no
+    /// undo step, no new pose) until the cursor has moved [`CLICK_SLOP_PIXELS`] logical pixels.
+    pub(super) fn begin_handle(&mut self, c: usize, h: usize, part: Part, at: (f64, f64)) {
+        let edit = &mut self.session.edit;
+        edit.selected = Some((c, h));
+        let lcf = edit.lcf(c, h);
+        self.gesture = Some(Gesture::Handle { c, h, part, base: None, lcf, start: at, applied: at });
+    }
+
+    /// The handle drag's pose for the cursor now (once a frame, from the drag's start). The
+    /// first step past the click slop holds the handle (and its neighbours, when local) and
+    /// begins the drag's undo step; every step poses from the press, so the slop loses no motion.
     pub(super) fn apply_gesture(&mut self) {
         let Some(Gesture::Handle { c, h, part, base, lcf, start, applied }) = &mut self.gesture else { return };
         if *applied == self.cursor {
@@ -94,12 +118,30 @@ impl Model {
         }
         *applied = self.cursor;
         let (c, h) = (*c, *h);
+        if base.is_none() {
+            let moved = (self.cursor.0 - start.0).hypot(self.cursor.1 - start.1);
+            if moved < CLICK_SLOP_PIXELS * self.scale {
+                return;
+            }
+            let edit = &mut self.session.edit;
+            edit.checkpoint();
+            let held = edit.held(&self.session.scene, c, h);
+            if !edit.try_rig(&self.session.scene, held.clone()) {
+                edit.drop_checkpoint_if_unchanged();
+                self.gesture = None;
+                return;
+            }
+            edit.touch(c);
+            *lcf = edit.lcf(c, h);
+            *base = Some(Box::new(held));
+        }
+        let base = base.as_deref().expect("held above");
         let candidate = match part {
             Part::Origin => {
                 let anchor = base.curves[c].handles[h].position.unwrap_or(lcf.origin);
                 Edit::moved(base, c, h, self.camera.drag_in_plane(anchor, *start, self.cursor))
             }
-            Part::Twist => Edit::turned(base, c, h, lcf, DEGREES_PER_PIXEL * (self.cursor.0 - start.0)),
+            Part::Twist => Edit::turned(base, c, h, lcf, DEGREES_PER_PIXEL * (self.cursor.0 - start.0) / self.scale),
             Part::Tangent => {
                 let tip = lcf.origin + lcf.frame.z * self.gizmo_size;
                 let moved = tip + self.camera.drag_in_plane(tip, *start, self.cursor);
@@ -159,7 +201,7 @@ impl Model {
                 let (lo, hi) = self.framing();
                 self.camera.frame_all(lo, hi);
             }
-            (false, _, "a") => match gizmo::curve_at(&edit.tables, &self.camera, self.cursor) {
+            (false, _, "a") => match gizmo::curve_at(&edit.tables, &self.camera, self.cursor, self.scale) {
                 Some((c, t)) => {
                     edit.add(scene, c, t);
                 }

@@ -55,7 +55,7 @@ impl App {
                             message: format!("the curve shows {} handles", edit.rig.curves[c].handles.len()),
                         });
                     }
-                    let at = gizmo::part_pixel(edit, &model.camera, model.gizmo_size, c, handle, part)
+                    let at = gizmo::part_pixel(edit, &model.camera, model.gizmo_size, c, handle, part, model.scale)
                         .ok_or_else(|| Error::Usage { place, message: "that part is not on screen".into() })?;
                     log(
                         json!({"drag_handle": {"curve": curve, "handle": handle, "part": format!("{part:?}").to_lowercase(),
