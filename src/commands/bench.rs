@@ -109,22 +109,73 @@ fn stage(ms: f64, vertices: usize) -> StageTime {
     StageTime { ms, vertices_per_s: if ms > 0.0 { vertices as f64 / (ms * 1e-3) } else { 0.0 } }
 }
 
-/// Host memory copy bandwidth with every core busy: the best of a few 256 MiB copies split
-/// across the rayon pool, counting bytes read + written.
-fn host_bandwidth_gbs() -> f64 {
+/// One way of copying `src` into `dst` on every core, timed: the rayon pool, or one scoped
+/// thread per core (optionally pinned to its core).
+fn timed_copy(src: &[f64], dst: &mut [f64], how: HostCopy) -> f64 {
     use rayon::prelude::*;
-    let n = 32 << 20; // 32 Mi f64 = 256 MiB
-    let src = vec![1.0f64; n];
-    let mut dst = vec![0.0f64; n];
-    let piece = n.div_ceil(rayon::current_num_threads().max(1) * 4);
-    let mut best = f64::INFINITY;
-    for _ in 0..4 {
-        let clock = Instant::now();
-        dst.par_chunks_mut(piece).zip(src.par_chunks(piece)).for_each(|(d, s)| d.copy_from_slice(s));
-        best = best.min(clock.elapsed().as_secs_f64());
-        std::hint::black_box(&dst);
+    let clock = Instant::now();
+    match how {
+        HostCopy::Rayon => {
+            let piece = src.len().div_ceil(rayon::current_num_threads().max(1) * 4);
+            dst.par_chunks_mut(piece).zip(src.par_chunks(piece)).for_each(|(d, s)| d.copy_from_slice(s));
+        }
+        HostCopy::Threads { pinned } => {
+            let cores = core_affinity::get_core_ids().unwrap_or_default();
+            let threads = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+            let piece = src.len().div_ceil(threads);
+            std::thread::scope(|scope| {
+                for (i, (d, s)) in dst.chunks_mut(piece).zip(src.chunks(piece)).enumerate() {
+                    let core = cores.get(i % cores.len().max(1)).copied();
+                    scope.spawn(move || {
+                        if let (true, Some(core)) = (pinned, core) {
+                            core_affinity::set_for_current(core);
+                        }
+                        d.copy_from_slice(s);
+                    });
+                }
+            });
+        }
     }
-    (2 * n * 8) as f64 / best / 1e9
+    let seconds = clock.elapsed().as_secs_f64();
+    std::hint::black_box(&dst);
+    seconds
+}
+
+/// How [`timed_copy`] splits the copy.
+#[derive(Clone, Copy, Debug)]
+enum HostCopy {
+    Rayon,
+    Threads { pinned: bool },
+}
+
+/// Host memory copy bandwidth with every core busy, counting bytes read + written: the best
+/// of several ways — arrays of 256 MiB and 1 GiB, split over the rayon pool or over one thread
+/// per core, pinned or not — so the ceiling is what the host can do rather than what one way of
+/// asking for it gets (a rayon-split 256 MiB copy read 14.6–16.7 GB/s where two threads copying
+/// 1 GiB arrays read 26.9 on one host). Non-temporal stores are not among them: they need
+/// `unsafe` intrinsics, which this crate forbids. Returns the bandwidth and which way won.
+fn host_bandwidth_gbs() -> (f64, String) {
+    let mut best = (0.0f64, String::new());
+    for mib in [256usize, 1024] {
+        let n = mib << 17; // f64s
+        let src = vec![1.0f64; n];
+        // Written once first so the timed copies do not pay for first-touch page faults.
+        let mut dst = vec![0.0f64; n];
+        timed_copy(&src, &mut dst, HostCopy::Rayon);
+        for how in [HostCopy::Rayon, HostCopy::Threads { pinned: false }, HostCopy::Threads { pinned: true }] {
+            let seconds = (0..3).map(|_| timed_copy(&src, &mut dst, how)).fold(f64::INFINITY, f64::min);
+            let gbs = (2 * n * 8) as f64 / seconds / 1e9;
+            if gbs > best.0 {
+                let way = match how {
+                    HostCopy::Rayon => "rayon pool".to_owned(),
+                    HostCopy::Threads { pinned: false } => "a thread per core".to_owned(),
+                    HostCopy::Threads { pinned: true } => "a thread per core, pinned".to_owned(),
+                };
+                best = (gbs, format!("{} MiB arrays, {way}", mib));
+            }
+        }
+    }
+    best
 }
 
 /// Device copy bandwidth: the best of a few 128 MiB buffer-to-buffer copies.
@@ -391,7 +442,8 @@ fn bench_gpu(
     // A software adapter runs on the host's cores: its ceiling is the host's, all cores busy.
     let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
     let (bandwidth, ceiling_source) = if software {
-        (host_bandwidth_gbs(), "host copy, all cores (software adapter on the host's cores)".to_owned())
+        let (gbs, way) = host_bandwidth_gbs();
+        (gbs, format!("host copy, all cores, best of 6 ways: {way} (software adapter on the host's cores)"))
     } else {
         (device_bandwidth_gbs(ctx)?, "device buffer-to-buffer copy".to_owned())
     };
@@ -448,6 +500,7 @@ fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, fr
         t_frame.push(a + b + n);
         t_frame_detect.push(a + b + n + d);
     }
+    let (bandwidth, way) = host_bandwidth_gbs();
     Ok(Timed {
         t_frames,
         t_deform,
@@ -461,8 +514,8 @@ fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, fr
         upload_ms: None,
         backend: "cpu".to_owned(),
         adapter: None,
-        bandwidth: host_bandwidth_gbs(),
-        ceiling_source: "host copy, all cores".to_owned(),
+        bandwidth,
+        ceiling_source: format!("host copy, all cores, best of 6 ways: {way}"),
         bytes_per_vertex: DEFORM_BYTES_PER_VERTEX,
         detect_note: "detect = the whole of detection on the CPU (rayon)".to_owned(),
     })

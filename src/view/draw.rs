@@ -20,8 +20,8 @@ pub const LINE_PIXELS: f32 = 1.5;
 /// See [`LINE_PIXELS`].
 pub const HOVER_LINE_PIXELS: f32 = 3.5;
 
-/// The depth format of the 3D view.
-const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// The depth format of the 3D view (and of the pass the panel is painted in after it).
+pub const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Which per-vertex colours the mesh is drawn with (a u32 per vertex, bit 0 orange, bit 1 red).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -269,6 +269,9 @@ impl Renderer {
 
     /// Records the 3D view into `target` (`size` pixels): cleared, the mesh in the camera's view
     /// rectangle, then the lines. `normals` None: shaded from the faces' own screen derivatives.
+    /// The pass is returned open, so the panel is painted in it too (on a tiled software
+    /// rasterizer a second pass over the same target costs a second walk over every tile).
+    #[must_use]
     pub fn encode(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
@@ -279,7 +282,7 @@ impl Renderer {
         normals: Option<&wgpu::Buffer>,
         flags: &wgpu::Buffer,
         colours: Colours,
-    ) {
+    ) -> wgpu::RenderPass<'static> {
         let depth = self.depth_view(size.0, size.1);
         if normals.is_none() && self.no_normals.is_none() {
             self.no_normals = Some(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -334,6 +337,7 @@ impl Renderer {
             pass.set_vertex_buffer(0, self.line_buffer.slice(..));
             pass.draw(0..6, 0..self.line_count);
         }
+        pass.forget_lifetime()
     }
 }
 

@@ -172,7 +172,14 @@ impl PanelPainter {
                 })],
             },
             primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
+            // Painted in the 3D view's pass, over everything, touching no depth.
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: crate::view::draw::DEPTH,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
@@ -322,7 +329,9 @@ impl PanelPainter {
         );
     }
 
-    /// Records the prepared meshes into `pass` (over what is already drawn there).
+    /// Records the prepared meshes into `pass` (over what is already drawn there; the pass has a
+    /// [`crate::view::draw::DEPTH`] attachment, which the panel neither tests nor writes, and
+    /// its viewport is the whole target).
     pub fn encode(&self, pass: &mut wgpu::RenderPass<'_>) {
         if self.draws.is_empty() {
             return;

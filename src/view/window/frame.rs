@@ -206,7 +206,7 @@ pub(super) fn draw_frame(
     normals: Option<&wgpu::Buffer>,
     colours: Colours,
 ) {
-    gfx.renderer.encode(
+    let mut pass = gfx.renderer.encode(
         encoder,
         target,
         size,
@@ -216,18 +216,6 @@ pub(super) fn draw_frame(
         gfx.engine.region().unwrap_or(gfx.engine.flags()),
         colours,
     );
-    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("axdeform.view.panel"),
-        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-            view: target,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-        })],
-        depth_stencil_attachment: None,
-        timestamp_writes: None,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    });
+    pass.set_viewport(0.0, 0.0, size.0 as f32, size.1 as f32, 0.0, 1.0);
     gfx.panel_painter.encode(&mut pass);
 }
