@@ -746,3 +746,61 @@ echo "viewer exit $? idle $((b - a)) held $((d - c)) hz $(getconf CLK_TCK)""#
         assert!(share < 0.03, "{key}: {:.1} % of a core ({line})", share * 100.0);
     }
 }
+
+#[test]
+fn where_gizmos_overlap_the_handle_in_front_is_grabbed() {
+    let Some(how) = display("where_gizmos_overlap_the_handle_in_front_is_grabbed") else { return };
+    let dir = scratch("view_depth_pick");
+    let rig = write_rig(&dir, PLAIN_ROD);
+    // Orbit to look down the rod from beyond its end (yaw π/2, pitch near 0) and zoom far out:
+    // the three handles' gizmos fall within a few pixels of each other, the end's (t = 1) in
+    // front, the start's (t = 0) at the back.
+    let (code, log, err) = scripted(&how, &dir, ROD, &rig, r#"{"events":[{"quit":true}]}"#, "");
+    assert_eq!(code, 0, "{err}");
+    let opened = camera_of(&log.iter().find(|v| v.get("window").is_some()).unwrap()["camera"]);
+    let (dx, dy) = ((opened.yaw - std::f64::consts::FRAC_PI_2) / 0.008, (0.02 - opened.pitch) / 0.008);
+    let turn = format!(
+        r#"{{ "mouse": {{ "action": "press", "button": "right", "at": [350, 350] }} }},
+      {{ "mouse": {{ "action": "move", "at": [{}, {}] }} }},
+      {{ "mouse": {{ "action": "release", "button": "right", "at": [{}, {}] }} }},
+      {{ "mouse": {{ "action": "wheel", "lines": -20, "at": [350, 350] }} }}"#,
+        350.0 + dx,
+        350.0 + dy,
+        350.0 + dx,
+        350.0 + dy
+    );
+    let (code, log, err) = scripted(
+        &how,
+        &dir,
+        ROD,
+        &rig,
+        &format!(r#"{{"events":[{turn}, {{"screenshot":"turned.png"}}, {{"quit":true}}]}}"#),
+        "",
+    );
+    assert_eq!(code, 0, "{err}");
+    let camera = camera_of(&log.iter().find(|v| v.get("screenshot").is_some()).unwrap()["camera"]);
+    assert!((camera.yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-9, "{}", camera.yaw);
+    let pixel = |t: f64| camera.project(lcf(&rig, t).origin).unwrap();
+    let (back, front) = (pixel(0.0), pixel(1.0));
+    let apart = (back.0 - front.0).hypot(back.1 - front.1);
+    assert!(apart < 5.0, "the end handles are {apart} px apart on screen");
+    // Press on the back handle's own origin pixel and drag: the front handle is the one moved.
+    let script = format!(
+        r#"{{"events":[{turn},
+      {{ "mouse": {{ "action": "press", "button": "left", "at": [{bx}, {by}] }} }},
+      {{ "mouse": {{ "action": "move", "at": [{mx}, {by}] }} }}, {{ "wait_frames": 1 }},
+      {{ "mouse": {{ "action": "release", "button": "left", "at": [{mx}, {by}] }} }},
+      {{ "save_rig": "picked.json" }}, {{ "quit": true }} ]}}"#,
+        bx = back.0,
+        by = back.1,
+        mx = back.0 + 40.0
+    );
+    let (code, _, err) = scripted(&how, &dir, ROD, &rig, &script, "");
+    assert_eq!(code, 0, "{err}");
+    let moved = |t: f64| {
+        let (a, b) = (lcf(&rig, t), lcf(&dir.join("picked.json"), t));
+        (a.origin - b.origin).length() + (a.frame.x - b.frame.x).length() + (a.frame.z - b.frame.z).length()
+    };
+    assert!(moved(0.0) < 1e-9, "the back handle was grabbed (its LCF changed by {})", moved(0.0));
+    assert!(moved(1.0) > 1e-3, "the front handle did not move ({})", moved(1.0));
+}
