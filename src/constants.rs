@@ -86,6 +86,8 @@ pub const EXACT_NONE: u32 = 0;
 pub const EXACT_CANDIDATES: u32 = 1;
 /// Every face (the ground truth).
 pub const EXACT_ALL: u32 = 2;
+/// Ends one chain of a vertex's fan and starts the next (`wgsl/normals.wgsl`; `vertex_fans`).
+pub const FAN_BREAK: u32 = 4294967295;
 /// The bit of a grid chain link that marks its face as tested (`wgsl/detect_faces.wgsl`).
 pub const FACE_TESTED: u32 = 2147483648;
 /// How far the inside test's rays start off their vertex across their axis, in mean edges

@@ -75,7 +75,15 @@ fn gpu_normals_equal_the_cpus_on_smooth_surfaces() {
                 .collect::<Vec<_>>()
         ),
     );
-    for (name, mesh, json) in [("tube", tube, rods.to_owned()), ("torus", torus, ring)] {
+    // Ragged: the tube with a band of faces cut out (boundary vertices: open fans) and one face
+    // given twice (a non-manifold edge: a fan that does not chain).
+    let mut ragged = shapes::tube(0.0, 4.0, 0.3, 120, 24);
+    ragged.triangles.drain(600..900);
+    let twice = ragged.triangles[1000];
+    ragged.triangles.push(twice);
+    for (name, mesh, json) in
+        [("tube", tube, rods.to_owned()), ("torus", torus, ring), ("ragged tube", ragged, rods.to_owned())]
+    {
         let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
         let mut engine = GpuEngine::new(ctx, &scene).unwrap();
         engine.set_faces(&mesh.triangles).unwrap();
@@ -88,12 +96,22 @@ fn gpu_normals_equal_the_cpus_on_smooth_surfaces() {
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let reference =
             axdeform::mesh::Mesh { positions: scene.deform_cpu(&tables), triangles: mesh.triangles.clone() };
+        // Vertices with faces (those without have none, on both sides).
+        let mut on_faces = vec![false; mesh.positions.len()];
+        mesh.triangles.iter().flatten().for_each(|&v| on_faces[v as usize] = true);
         for (what, cpu) in [("same positions", same_input.vertex_normals()), ("CPU pose", reference.vertex_normals())] {
-            let worst = cpu.iter().zip(&gpu_normals).map(|(c, g)| angle(*c, v3(*g))).fold(0.0, f64::max);
+            let worst =
+                (0..cpu.len()).filter(|&i| on_faces[i]).map(|i| angle(cpu[i], v3(gpu_normals[i]))).fold(0.0, f64::max);
             assert!(worst < 1e-4, "{name}, {what}: normals differ by up to {worst:e} rad");
         }
-        // Unit length, and pointing out of the tube/torus (the faces' winding).
-        assert!(gpu_normals.iter().all(|n| (v3(*n).length() - 1.0).abs() < 1e-5), "{name}: unit normals");
+        assert!(
+            gpu_normals.iter().zip(&on_faces).all(|(n, f)| *f || v3(*n).length() == 0.0),
+            "{name}: no faces, no normal"
+        );
+        // Unit length where a vertex has faces (the faces' winding).
+        let unit =
+            gpu_normals.iter().zip(&on_faces).filter(|(_, f)| **f).all(|(n, _)| (v3(*n).length() - 1.0).abs() < 1e-5);
+        assert!(unit, "{name}: unit normals");
     }
     // A triangle naming a vertex past the mesh is refused.
     let scene = BoundScene::bind(rig(rods), shapes::tube(0.0, 4.0, 0.3, 4, 4).positions).unwrap();

@@ -2,14 +2,17 @@
 // in src/mesh/mod.rs. Each vertex sums (b − p) × (c − p) over the faces around it — twice the
 // face's area along its normal, the same vector from any of its corners — and normalizes the sum
 // (zero where the faces around a vertex have no area). The faces around every vertex are
-// uploaded once, when the engine is given the mesh's triangles: `ring`, indexed by `offsets`
-// (CSR), holds the other two corners of each incident face in winding order.
+// uploaded once, when the engine is given the mesh's triangles, as fans (`vertex_fans` in
+// src/gpu/engine/layout.rs): `fans`, indexed by `offsets` (CSR), holds chains of neighbours in
+// which each consecutive two are the other corners of one face in winding order — an interior
+// vertex's is one closed chain, so each neighbour's position is read once, not twice (on a CPU
+// rasterizer these gathers are the pass's cost); FAN_BREAK starts another chain.
 
 @group(0) @binding(0) var<uniform> params: NormalsParams;
 // The engine's positions buffer, whole: 3 × f32 a vertex, mesh order.
 @group(0) @binding(1) var<storage, read> positions: array<f32>;
 @group(0) @binding(2) var<storage, read> offsets: array<u32>;
-@group(0) @binding(3) var<storage, read> ring: array<vec2<u32>>;
+@group(0) @binding(3) var<storage, read> fans: array<u32>;
 // 3 × f32 a vertex, mesh order (the positions' layout).
 @group(0) @binding(4) var<storage, read_write> normals: array<f32>;
 
@@ -30,9 +33,20 @@ fn main(
     }
     let p = position(v);
     var sum = vec3<f32>(0.0);
+    var previous = vec3<f32>(0.0);
+    var chained = false;
     for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
-        let corners = ring[k];
-        sum += cross(position(corners.x) - p, position(corners.y) - p);
+        let n = fans[k];
+        if n == FAN_BREAK {
+            chained = false;
+            continue;
+        }
+        let here = position(n) - p;
+        if chained {
+            sum += cross(previous, here);
+        }
+        previous = here;
+        chained = true;
     }
     let len = length(sum);
     var n = vec3<f32>(0.0);

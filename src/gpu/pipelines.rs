@@ -150,7 +150,7 @@ pub const INSIDE_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
     Slot::ReadOnly,
 ];
-/// Bindings of `wgsl/normals.wgsl`: params, positions, offsets, ring, normals.
+/// Bindings of `wgsl/normals.wgsl`: params, positions, offsets, fans, normals.
 pub const NORMALS_SLOTS: &[Slot] = &[Slot::Uniform, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadOnly, Slot::ReadWrite];
 
 /// Bindings of `wgsl/memory_floor.wgsl` (benchmarks only): params, bindings, deformed.

@@ -38,8 +38,8 @@ pub(super) struct FacePass {
     faces_group: wgpu::BindGroup,
     pairs_group: wgpu::BindGroup,
     inside_group: wgpu::BindGroup,
-    /// The welded faces' vertex rings (offsets, ring), where the mesh has split vertices.
-    _welded_rings: Option<(wgpu::Buffer, wgpu::Buffer)>,
+    /// The welded faces' vertex rings (offsets, ring) the region and inside passes read.
+    _rings: (wgpu::Buffer, wgpu::Buffer),
     /// The rest's contact zone's vertices (sorted): overlaps there are the rest's.
     zone_vertices: Vec<u32>,
     /// Vertices near a contact at rest (sorted): their nearness seeds nothing.
@@ -200,17 +200,19 @@ impl GpuEngine {
             let boxes = zeroed(&ctx, "axdeform.face_boxes", boxes_bytes as u64);
             let region = &normals.region;
             // The passes' vertex rings come from the welded faces (the detector's), as the CPU's
-            // adjacency does: a seam's split vertices are one vertex to them. Where nothing is
-            // welded those are the normals' rings.
-            let welded = (!detector.duplicates.is_empty()).then(|| {
+            // adjacency does: a seam's split vertices are one vertex to them. (The normals pass
+            // reads fans of the mesh's own faces, another layout.)
+            let (offsets, ring) = {
                 let (offsets, ring) = vertex_rings(v, triangles);
                 let usage = wgpu::BufferUsages::STORAGE;
+                let ring_bytes: &[u8] = if ring.is_empty() { &[0u8; 16] } else { bytemuck::cast_slice(&ring) };
                 (
-                    ctx.buffer_with("axdeform.welded_offsets", bytemuck::cast_slice(&offsets), usage),
-                    ctx.buffer_with("axdeform.welded_ring", bytemuck::cast_slice(&ring), usage),
+                    ctx.buffer_with("axdeform.detect_ring_offsets", bytemuck::cast_slice(&offsets), usage),
+                    ctx.buffer_with("axdeform.detect_ring", ring_bytes, usage),
                 )
-            });
-            let (offsets, ring) = welded.as_ref().map_or((&normals.offsets, &normals.ring), |(o, r)| (o, r));
+            };
+            let rings = (offsets, ring);
+            let (offsets, ring) = (&rings.0, &rings.1);
             let region_group = p.region[0]
                 .bind(&ctx.device, &[&params, &self.flags, offsets, ring, &mesh, &state, region, &self.flags]);
             let args_group = p.args[0].bind(&ctx.device, &[&params, &state, &args]);
@@ -237,7 +239,7 @@ impl GpuEngine {
                 faces_group,
                 pairs_group,
                 inside_group,
-                _welded_rings: welded,
+                _rings: rings,
                 zone_vertices: rest.map(|r| r.zone_vertices.clone()).unwrap_or_default(),
                 rest_near: detector.rest_near().to_vec(),
                 rest_pairs: rest.map_or(0, |r| r.pairs.len()),

@@ -24,6 +24,58 @@ pub fn vertex_rings(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, V
     (offsets, ring)
 }
 
+/// The faces around each vertex as fans, for the normals pass: `offsets[v]..offsets[v + 1]`
+/// index `fans`, which holds v's neighbours in chains where each consecutive two are the other
+/// corners of one face on v in its winding order — `[a, b, c]` stands for the faces (v, a, b)
+/// and (v, b, c). An interior vertex of a manifold mesh is one closed chain, its first neighbour
+/// repeated last (valence + 1 entries); a boundary vertex one open chain; faces that do not
+/// chain (non-manifold fans) start new chains after [`crate::constants::FAN_BREAK`]. Every face
+/// on v is one consecutive pair exactly once, so the normal sums the same products as over
+/// [`vertex_rings`], reading each neighbour once instead of twice.
+#[must_use]
+pub fn vertex_fans(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let (ring_offsets, ring) = vertex_rings(vertex_count, triangles);
+    let mut offsets = Vec::with_capacity(vertex_count + 1);
+    let mut fans = Vec::with_capacity(ring.len() + vertex_count);
+    offsets.push(0);
+    for v in 0..vertex_count {
+        let pairs = &ring[ring_offsets[v] as usize..ring_offsets[v + 1] as usize];
+        let mut used = vec![false; pairs.len()];
+        // The faces by first corner, and the second corners, sorted: lookups stay O(log n) at
+        // a vertex with many faces (a cone's apex).
+        let mut by_first: Vec<(u32, usize)> = pairs.iter().enumerate().map(|(i, p)| (p[0], i)).collect();
+        by_first.sort_unstable();
+        let mut seconds: Vec<u32> = pairs.iter().map(|p| p[1]).collect();
+        seconds.sort_unstable();
+        let next_from = |corner: u32, used: &[bool]| {
+            let from = by_first.partition_point(|&(c, _)| c < corner);
+            by_first[from..].iter().take_while(|&&(c, _)| c == corner).map(|&(_, i)| i).find(|&i| !used[i])
+        };
+        // Chains start where a face's first corner is no face's second (a boundary), then
+        // anywhere (a closed fan).
+        let opens = (0..pairs.len()).filter(|&i| seconds.binary_search(&pairs[i][0]).is_err());
+        let order: Vec<usize> = opens.chain(0..pairs.len()).collect();
+        for start in order {
+            if used[start] {
+                continue;
+            }
+            if fans.len() > *offsets.last().expect("pushed") as usize {
+                fans.push(crate::constants::FAN_BREAK);
+            }
+            used[start] = true;
+            fans.extend(pairs[start]);
+            let mut last = pairs[start][1];
+            while let Some(next) = next_from(last, &used) {
+                used[next] = true;
+                last = pairs[next][1];
+                fans.push(last);
+            }
+        }
+        offsets.push(fans.len() as u32);
+    }
+    (offsets, fans)
+}
+
 /// The span (curve·K + k) the deform pass reads for a vertex: `span_of` in
 /// `wgsl/shared/span_lcf.wgsl`, in the same f32 arithmetic.
 pub(super) fn span_index(b: &GpuBinding, k: u32) -> u32 {
@@ -227,5 +279,57 @@ mod tests {
         let mut all: Vec<u32> = (0..10).flat_map(|s| index.of(s).to_vec()).collect();
         all.sort_unstable();
         assert_eq!(all, (0..6).collect::<Vec<u32>>());
+    }
+}
+
+#[cfg(test)]
+mod fan_tests {
+    use super::*;
+
+    /// The faces a fan stands for: each consecutive two of a chain, as (v, a, b).
+    fn faces_of_fans(offsets: &[u32], fans: &[u32]) -> Vec<[u32; 3]> {
+        let mut faces = Vec::new();
+        for v in 0..offsets.len() - 1 {
+            let fan = &fans[offsets[v] as usize..offsets[v + 1] as usize];
+            for chain in fan.split(|&x| x == crate::constants::FAN_BREAK) {
+                faces.extend(chain.windows(2).map(|w| [v as u32, w[0], w[1]]));
+            }
+        }
+        faces.sort_unstable();
+        faces
+    }
+
+    /// Each face once per corner, rotated to start at that corner.
+    fn corners(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
+        let mut all: Vec<[u32; 3]> =
+            triangles.iter().flat_map(|t| [[t[0], t[1], t[2]], [t[1], t[2], t[0]], [t[2], t[0], t[1]]]).collect();
+        all.sort_unstable();
+        all
+    }
+
+    #[test]
+    fn fans_stand_for_every_face_on_every_vertex_once() {
+        // A closed tube (interior fans close), an open strip (boundary fans), and a bowtie: two
+        // fans sharing their apex (non-manifold), plus a face repeated.
+        let tube = crate::shapes::tube(0.0, 2.0, 0.3, 12, 9);
+        let strip: Vec<[u32; 3]> = (0..6).flat_map(|i| [[i, i + 1, i + 8], [i + 1, i + 9, i + 8]]).collect();
+        let bowtie = vec![[0, 1, 2], [0, 2, 3], [0, 4, 5], [0, 5, 6], [0, 5, 6]];
+        for (name, n, triangles) in
+            [("tube", tube.positions.len(), tube.triangles.clone()), ("strip", 16, strip), ("bowtie", 7, bowtie)]
+        {
+            let (offsets, fans) = vertex_fans(n, &triangles);
+            assert_eq!(faces_of_fans(&offsets, &fans), corners(&triangles), "{name}");
+            let (ring_offsets, _) = vertex_rings(n, &triangles);
+            // Never more entries than the pairs' two a face.
+            assert!(fans.len() <= 2 * ring_offsets[n] as usize, "{name}");
+        }
+        // An interior vertex of the tube: valence + 1 entries, one chain, closed.
+        let (offsets, fans) = vertex_fans(tube.positions.len(), &tube.triangles);
+        let (ring_offsets, _) = vertex_rings(tube.positions.len(), &tube.triangles);
+        let v = 4 * 9 + 3;
+        let fan = &fans[offsets[v] as usize..offsets[v + 1] as usize];
+        assert_eq!(fan.len() as u32, ring_offsets[v + 1] - ring_offsets[v] + 1);
+        assert_eq!(fan.first(), fan.last());
+        assert!(!fan.contains(&crate::constants::FAN_BREAK));
     }
 }

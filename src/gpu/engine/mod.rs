@@ -37,8 +37,8 @@ mod readback;
 mod upload;
 
 pub use detect::PendingDetection;
-pub use layout::vertex_rings;
 use layout::{SpanIndex, compact_specials, keyed_spans, quad_stragglers};
+pub use layout::{vertex_fans, vertex_rings};
 
 /// Key records a curve may upload: its own twist and scale keys, the two correction sets of
 /// handles with reaches, and the key measure's records (`crate::frames::local`; the pose

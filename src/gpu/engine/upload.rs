@@ -4,7 +4,7 @@
 
 use super::*;
 
-/// The normals pass (`wgsl/normals.wgsl`) and what it reads: the faces around each vertex.
+/// The normals pass (`wgsl/normals.wgsl`) and what it reads: the faces around each vertex, as fans.
 pub(super) struct NormalsPass {
     /// 3 × f32 a vertex, mesh order (the positions' layout).
     pub(super) normals: wgpu::Buffer,
@@ -13,9 +13,9 @@ pub(super) struct NormalsPass {
     /// detection's passes once [`GpuEngine::prepare_detection`] has run.
     pub(super) region: wgpu::Buffer,
     _params: wgpu::Buffer,
-    /// The faces around each vertex (CSR offsets, then the other two corners of each).
-    pub(super) offsets: wgpu::Buffer,
-    pub(super) ring: wgpu::Buffer,
+    /// The faces around each vertex as fans ([`vertex_fans`]: CSR offsets, then the chains).
+    _fan_offsets: wgpu::Buffer,
+    _fans: wgpu::Buffer,
 }
 
 impl GpuEngine {
@@ -102,7 +102,7 @@ impl GpuEngine {
                 ),
             });
         }
-        let (offsets, ring) = vertex_rings(n, triangles);
+        let (offsets, fans) = vertex_fans(n, triangles);
         let ctx = self.ctx.clone();
         let pass = ctx.checked("uploading the faces", || {
             let usage = wgpu::BufferUsages::STORAGE;
@@ -112,10 +112,10 @@ impl GpuEngine {
                 wgpu::BufferUsages::UNIFORM,
             );
             let offsets = ctx.buffer_with("axdeform.ring_offsets", bytemuck::cast_slice(&offsets), usage);
-            let ring_buf = if ring.is_empty() {
-                zeroed(&ctx, "axdeform.ring", 16)
+            let fans_buf = if fans.is_empty() {
+                zeroed(&ctx, "axdeform.fans", 16)
             } else {
-                ctx.buffer_with("axdeform.ring", bytemuck::cast_slice(&ring), usage)
+                ctx.buffer_with("axdeform.fans", bytemuck::cast_slice(&fans), usage)
             };
             let normals = ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("axdeform.normals"),
@@ -124,14 +124,14 @@ impl GpuEngine {
                 mapped_at_creation: false,
             });
             let bind_group =
-                ctx.pipelines().normals.bind(&ctx.device, &[&params, &self.positions, &offsets, &ring_buf, &normals]);
+                ctx.pipelines().normals.bind(&ctx.device, &[&params, &self.positions, &offsets, &fans_buf, &normals]);
             let region = ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("axdeform.region"),
                 size: self.flags.size(),
                 usage: self.flags.usage(),
                 mapped_at_creation: false,
             });
-            Ok(NormalsPass { normals, bind_group, region, _params: params, offsets, ring: ring_buf })
+            Ok(NormalsPass { normals, bind_group, region, _params: params, _fan_offsets: offsets, _fans: fans_buf })
         })?;
         self.normals = Some(pass);
         // Detection prepared for other faces is not this mesh's.
