@@ -134,11 +134,15 @@ fn gpu_layouts_match_wgsl() {
                 cell,
                 face_zone,
                 vertex_zone,
-                far,
                 near_zone,
+                reach_lo_x,
+                reach_lo_y,
+                reach_lo_z,
+                reach_hi_x,
+                reach_hi_y,
+                reach_hi_z,
                 _pad0,
-                _pad1,
-                _pad2
+                _pad1
             ),
         ),
     ];

@@ -53,7 +53,10 @@ fn ray_count(v: u32, p: vec3<f32>, axis: u32, sign: f32) -> i32 {
     let levels = atomicLoad(&state[STATE_LEVELS]);
     var count = 0;
     var end = p;
-    end[axis] = select(-params.far, params.far, sign > 0.0);
+    // To the side of the box that holds every posed vertex: past it no face can meet the ray.
+    let lo = vec3<f32>(params.reach_lo_x, params.reach_lo_y, params.reach_lo_z);
+    let hi = vec3<f32>(params.reach_hi_x, params.reach_hi_y, params.reach_hi_z);
+    end[axis] = select(min(lo[axis], p[axis]), max(hi[axis], p[axis]), sign > 0.0);
     for (var level = 0u; level < GRID_LEVELS; level++) {
         if ((levels >> level) & 1u) == 0u {
             continue;

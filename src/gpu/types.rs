@@ -294,20 +294,37 @@ pub struct GpuFaceParams {
     pub face_zone: u32,
     /// Where its vertex bits start.
     pub vertex_zone: u32,
-    /// Beyond every posed vertex's |coordinate| (written per pose).
-    pub far: f32,
     /// Where the bits of the vertices near a contact at rest start in the mesh buffer.
     pub near_zone: u32,
+    /// A box holding every posed vertex (written per pose): the inside test's rays end at its
+    /// sides. Low corner, x.
+    pub reach_lo_x: f32,
+    /// Low corner, y.
+    pub reach_lo_y: f32,
+    /// Low corner, z.
+    pub reach_lo_z: f32,
+    /// High corner, x.
+    pub reach_hi_x: f32,
+    /// High corner, y.
+    pub reach_hi_y: f32,
+    /// High corner, z.
+    pub reach_hi_z: f32,
     /// Padding to 16-byte multiples.
     pub _pad0: u32,
     /// Padding.
     pub _pad1: u32,
-    /// Padding.
-    pub _pad2: u32,
+}
+
+impl GpuFaceParams {
+    /// Sets the rays' reach to the box (lo, hi).
+    pub fn set_reach(&mut self, lo: glam::DVec3, hi: glam::DVec3) {
+        (self.reach_lo_x, self.reach_lo_y, self.reach_lo_z) = (lo.x as f32, lo.y as f32, lo.z as f32);
+        (self.reach_hi_x, self.reach_hi_y, self.reach_hi_z) = (hi.x as f32, hi.y as f32, hi.z as f32);
+    }
 }
 
 const _: () = assert!(size_of::<GpuDetectParams>() == 64);
-const _: () = assert!(size_of::<GpuFaceParams>() == 64);
+const _: () = assert!(size_of::<GpuFaceParams>() == 80);
 const _: () = assert!(size_of::<GpuCurve>() == 128);
 const _: () = assert!(size_of::<GpuSample>() == 112);
 const _: () = assert!(size_of::<GpuSpan>() == 192);

@@ -200,13 +200,18 @@ struct FaceParams {
     // Where the rest's contact zone starts in `mesh` (u32 index): one bit a face, one a vertex.
     face_zone: u32,
     vertex_zone: u32,
-    // Beyond every posed vertex along each axis (|coordinate|): how far the inside test's rays go.
-    far: f32,
     // Where the bits of the vertices near a contact at rest start in `mesh` (one a vertex).
     near_zone: u32,
+    // A box holding every posed vertex (the pose's segment spheres and the rest mesh, grown by a
+    // cell): the inside test's rays end at its side, not beyond.
+    reach_lo_x: f32,
+    reach_lo_y: f32,
+    reach_lo_z: f32,
+    reach_hi_x: f32,
+    reach_hi_y: f32,
+    reach_hi_z: f32,
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 

@@ -23,8 +23,8 @@ pub(super) struct FacePass {
     duplicates: Vec<(u32, u32)>,
     values: GpuFaceParams,
     params: wgpu::Buffer,
-    /// The rest mesh's largest |coordinate| (with the pose's segment spheres: `far`).
-    rest_far: f32,
+    /// The rest mesh's box (with the pose's segment spheres: the rays' reach).
+    rest_box: (DVec3, DVec3),
     mesh_buffer: wgpu::Buffer,
     /// Counters (`STATE_*`) and the indirect passes' arguments (`ARGS_*`).
     state: wgpu::Buffer,
@@ -151,7 +151,8 @@ impl GpuEngine {
         }
         mesh.extend(near_bits);
         debug_assert_eq!(4 * mesh.len(), mesh_bytes);
-        let rest_far = detector.rest_extent() as f32;
+        let rest_box = detector.rest_box();
+        let cell = (f64::from(GRID_CELL) * detector.mean_edge()).max(1e-12);
         let values = GpuFaceParams {
             vertex_count: v as u32,
             face_count: f as u32,
@@ -165,15 +166,21 @@ impl GpuEngine {
             closed: u32::from(detector.is_closed()),
             pairs_capacity: pairs_capacity as u32,
             max_groups: self.ctx.limits.max_compute_workgroups_per_dimension,
-            cell: (f64::from(GRID_CELL) * detector.mean_edge()).max(1e-12) as f32,
+            cell: cell as f32,
             face_zone: face_zone as u32,
             vertex_zone: vertex_zone as u32,
-            far: rest_far,
+            reach_lo_x: 0.0,
+            reach_lo_y: 0.0,
+            reach_lo_z: 0.0,
+            reach_hi_x: 0.0,
+            reach_hi_y: 0.0,
+            reach_hi_z: 0.0,
             near_zone: near_zone as u32,
             _pad0: 0,
             _pad1: 0,
-            _pad2: 0,
         };
+        let mut values = values;
+        values.set_reach(rest_box.0 - DVec3::splat(2.0 * cell), rest_box.1 + DVec3::splat(2.0 * cell));
         let ctx = self.ctx.clone();
         let pass = ctx.checked("uploading detection", || {
             let p = ctx.pipelines();
@@ -226,7 +233,7 @@ impl GpuEngine {
             Ok(FacePass {
                 values,
                 params,
-                rest_far,
+                rest_box,
                 mesh_buffer: mesh,
                 state,
                 args,
@@ -299,9 +306,14 @@ impl GpuEngine {
     /// bound vertex, and the rest mesh, which holds the rest): per segment, nothing per vertex.
     pub(super) fn upload_ray_reach(&mut self, broad: &BroadPhase) {
         let Some(fp) = &mut self.face_pass else { return };
-        let spheres = broad.spheres.iter().map(|(c, r)| c.abs().max_element() + r).fold(0.0f64, f64::max);
-        let far = (spheres as f32).max(fp.rest_far);
-        fp.values.far = far * 1.01 + fp.values.cell;
+        let (mut lo, mut hi) = fp.rest_box;
+        for (c, r) in &broad.spheres {
+            lo = lo.min(*c - DVec3::splat(*r));
+            hi = hi.max(*c + DVec3::splat(*r));
+        }
+        // Grown by two cells and a hundredth of the box, so f32 rounding never ends a ray short.
+        let margin = DVec3::splat(2.0 * f64::from(fp.values.cell)) + (hi - lo).abs() * 0.01;
+        fp.values.set_reach(lo - margin, hi + margin);
         self.ctx.queue.write_buffer(&fp.params, 0, bytemuck::bytes_of(&fp.values));
     }
 
