@@ -46,15 +46,20 @@ pub fn handle_lines(table: &FrameTable, t: f64, size: f64) -> Vec<Line> {
     };
     let mut lines: Vec<Line> =
         (0..ring).map(|i| Line { a: on_ring(i), b: on_ring(i + 1), color: [0.95, 0.6, 0.05] }).collect();
-    let corner = |sx: f64, sy: f64| l.origin + (x * sx + y * sy) * (0.12 * size);
-    let square = [corner(1.0, 1.0), corner(-1.0, 1.0), corner(-1.0, -1.0), corner(1.0, -1.0)];
-    for i in 0..4 {
-        lines.push(Line { a: square[i], b: square[(i + 1) % 4], color: [0.05, 0.05, 0.05] });
-    }
+    lines.extend(square_lines(l.origin, x, y, 0.12 * size, [0.05, 0.05, 0.05]));
     for (dir, color) in [(x, [0.85, 0.1, 0.6]), (y, [0.1, 0.7, 0.2]), (z, [0.1, 0.3, 1.0])] {
         lines.push(Line { a: l.origin, b: l.origin + dir * size, color });
     }
     lines
+}
+
+/// A square about `origin` in the plane of the unit directions `x` and `y`, `half` from its
+/// centre to each side: a handle's origin mark and its highlights.
+#[must_use]
+pub fn square_lines(origin: DVec3, x: DVec3, y: DVec3, half: f64, color: [f32; 3]) -> Vec<Line> {
+    let corner = |sx: f64, sy: f64| origin + (x * sx + y * sy) * half;
+    let square = [corner(1.0, 1.0), corner(-1.0, 1.0), corner(-1.0, -1.0), corner(1.0, -1.0)];
+    (0..4).map(|i| Line { a: square[i], b: square[(i + 1) % 4], color }).collect()
 }
 
 /// The axial curve as a black polyline and lx (red), ly (green), lz (blue) at `axes` points.
@@ -180,10 +185,8 @@ fn v3(p: DVec3) -> [f32; 3] {
 /// The box a picture of `mesh` and `lines` frames: their bounding box.
 #[must_use]
 pub fn bounds(mesh: &Mesh, lines: &[Line]) -> (DVec3, DVec3) {
-    mesh.positions
-        .iter()
-        .chain(lines.iter().flat_map(|l| [&l.a, &l.b]))
-        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+    crate::mesh::bbox(mesh.positions.iter().chain(lines.iter().flat_map(|l| [&l.a, &l.b])))
+        .unwrap_or((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)))
 }
 
 /// Renders `mesh` (with `colors` per vertex, or the plain surface colour) and `lines` to RGBA8,

@@ -57,6 +57,19 @@ fn display(test: &str) -> Option<Display> {
     None
 }
 
+/// Whether `xdotool` (real key and mouse events) is here; without it a test skips loudly, and
+/// fails under `AXDEFORM_REQUIRE_GPU=1`.
+fn xdotool(test: &str) -> bool {
+    if has("xdotool") {
+        return true;
+    }
+    if std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+        panic!("AXDEFORM_REQUIRE_GPU=1 but xdotool is missing (apt-get install xdotool)");
+    }
+    eprintln!("SKIPPED {test}: no xdotool");
+    false
+}
+
 /// A shell command run with a display: (exit code, stdout, stderr).
 fn with_display(how: &Display, dir: &Path, shell: &str) -> (i32, String, String) {
     let mut c = match how {
@@ -340,11 +353,7 @@ fn the_screenshot_shows_red_where_deform_detect_flags() {
 #[test]
 fn real_keys_ctrl_s_writes_the_rig_and_ctrl_q_quits() {
     let Some(how) = display("real_keys_ctrl_s_writes_the_rig_and_ctrl_q_quits") else { return };
-    if !has("xdotool") {
-        if std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-            panic!("AXDEFORM_REQUIRE_GPU=1 but xdotool is missing (apt-get install xdotool)");
-        }
-        eprintln!("SKIPPED real_keys_ctrl_s_writes_the_rig_and_ctrl_q_quits: no xdotool");
+    if !xdotool("real_keys_ctrl_s_writes_the_rig_and_ctrl_q_quits") {
         return;
     }
     let dir = scratch("view_keys");
@@ -646,8 +655,7 @@ fn the_scale_factor_makes_pick_reach_and_the_ring_rate_logical_pixels() {
     // The gizmo size the viewer uses: from the box of the rest mesh and the posed curves.
     let points =
         scene.rest_positions.iter().chain(edit.tables.iter().flat_map(|t| t.samples.iter().map(|s| &s.position)));
-    let (lo, hi) =
-        points.fold((DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let (lo, hi) = axdeform::mesh::bbox(points).unwrap();
     let gizmo_size = axdeform::view::draw::gizmo_size((hi - lo).length());
     let origin = lcf(&rig, 0.5).origin;
     let mut turned = Vec::new();
@@ -704,11 +712,7 @@ fn the_scale_factor_makes_pick_reach_and_the_ring_rate_logical_pixels() {
 #[test]
 fn an_idle_window_and_a_button_held_still_draw_nothing() {
     let Some(how) = display("an_idle_window_and_a_button_held_still_draw_nothing") else { return };
-    if !has("xdotool") {
-        if std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-            panic!("AXDEFORM_REQUIRE_GPU=1 but xdotool is missing (apt-get install xdotool)");
-        }
-        eprintln!("SKIPPED an_idle_window_and_a_button_held_still_draw_nothing: no xdotool");
+    if !xdotool("an_idle_window_and_a_button_held_still_draw_nothing") {
         return;
     }
     let dir = scratch("view_idle");

@@ -153,7 +153,8 @@ enum HostCopy {
 /// per core, pinned or not — so the ceiling is what the host can do rather than what one way of
 /// asking for it gets (a rayon-split 256 MiB copy read 14.6–16.7 GB/s where two threads copying
 /// 1 GiB arrays read 26.9 on one host). Non-temporal stores are not among them: they need
-/// `unsafe` intrinsics, which this crate forbids. Returns the bandwidth and which way won.
+/// `unsafe` intrinsics, which this crate forbids. Returns the bandwidth and what it is (the
+/// `ceiling_source`, naming the way that won).
 fn host_bandwidth_gbs() -> (f64, String) {
     let mut best = (0.0f64, String::new());
     for mib in [256usize, 1024] {
@@ -171,7 +172,7 @@ fn host_bandwidth_gbs() -> (f64, String) {
                     HostCopy::Threads { pinned: false } => "a thread per core".to_owned(),
                     HostCopy::Threads { pinned: true } => "a thread per core, pinned".to_owned(),
                 };
-                best = (gbs, format!("{} MiB arrays, {way}", mib));
+                best = (gbs, format!("host copy, all cores, best of 6 ways: {mib} MiB arrays, {way}"));
             }
         }
     }
@@ -442,8 +443,8 @@ fn bench_gpu(
     // A software adapter runs on the host's cores: its ceiling is the host's, all cores busy.
     let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
     let (bandwidth, ceiling_source) = if software {
-        let (gbs, way) = host_bandwidth_gbs();
-        (gbs, format!("host copy, all cores, best of 6 ways: {way} (software adapter on the host's cores)"))
+        let (gbs, source) = host_bandwidth_gbs();
+        (gbs, format!("{source} (software adapter on the host's cores)"))
     } else {
         (device_bandwidth_gbs(ctx)?, "device buffer-to-buffer copy".to_owned())
     };
@@ -500,7 +501,7 @@ fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, fr
         t_frame.push(a + b + n);
         t_frame_detect.push(a + b + n + d);
     }
-    let (bandwidth, way) = host_bandwidth_gbs();
+    let (bandwidth, ceiling_source) = host_bandwidth_gbs();
     Ok(Timed {
         t_frames,
         t_deform,
@@ -515,7 +516,7 @@ fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, fr
         backend: "cpu".to_owned(),
         adapter: None,
         bandwidth,
-        ceiling_source: format!("host copy, all cores, best of 6 ways: {way}"),
+        ceiling_source,
         bytes_per_vertex: DEFORM_BYTES_PER_VERTEX,
         detect_note: "detect = the whole of detection on the CPU (rayon)".to_owned(),
     })

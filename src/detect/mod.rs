@@ -256,18 +256,10 @@ impl Detector {
         self.closed
     }
 
-    /// The rest mesh's largest |coordinate|.
-    #[must_use]
-    pub fn rest_extent(&self) -> f64 {
-        max_abs_coordinate(&self.rest_positions)
-    }
-
     /// The rest mesh's bounding box (a unit box at the origin for an empty mesh).
     #[must_use]
     pub fn rest_box(&self) -> (DVec3, DVec3) {
-        let lo = self.rest_positions.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
-        let hi = self.rest_positions.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
-        if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (DVec3::splat(-1.0), DVec3::splat(1.0)) }
+        crate::mesh::bbox(&self.rest_positions).unwrap_or((DVec3::splat(-1.0), DVec3::splat(1.0)))
     }
 
     /// The rest mesh's mean edge length.

@@ -100,13 +100,16 @@ pub fn weld_by_position(positions: &[DVec3]) -> Vec<u32> {
         .collect()
 }
 
+/// Bounding box (lo, hi) of some points; None when there are none.
+#[must_use]
+pub fn bbox<'a>(points: impl IntoIterator<Item = &'a DVec3>) -> Option<(DVec3, DVec3)> {
+    points.into_iter().fold(None, |b, p| Some(b.map_or((*p, *p), |(lo, hi): (DVec3, DVec3)| (lo.min(*p), hi.max(*p)))))
+}
+
 /// Bounding-box diagonal of a point set.
 #[must_use]
 pub fn bbox_diagonal(points: &[DVec3]) -> f64 {
-    let (lo, hi) = points
-        .iter()
-        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-    if points.is_empty() { 0.0 } else { (hi - lo).length() }
+    bbox(points).map_or(0.0, |(lo, hi)| (hi - lo).length())
 }
 
 /// Reads an OBJ or PLY mesh, by extension.

@@ -365,7 +365,5 @@ pub fn gizmo_size(diagonal: f64) -> f64 {
 /// The selected handle's highlight: a larger square at its origin, in yellow.
 #[must_use]
 pub fn highlight(origin: DVec3, x: DVec3, y: DVec3, size: f64) -> Vec<Line> {
-    let corner = |sx: f64, sy: f64| origin + (x * sx + y * sy) * (0.22 * size);
-    let square = [corner(1.0, 1.0), corner(-1.0, 1.0), corner(-1.0, -1.0), corner(1.0, -1.0)];
-    (0..4).map(|i| Line { a: square[i], b: square[(i + 1) % 4], color: [0.95, 0.85, 0.0] }).collect()
+    crate::render::square_lines(origin, x, y, 0.22 * size, [0.95, 0.85, 0.0])
 }

@@ -203,11 +203,7 @@ pub fn hover_lines(edit: &Edit, size: f64, (c, h, part): (usize, usize, Part)) -
     const HOVER: [f32; 3] = [0.0, 0.75, 1.0];
     let g = Gizmo::of(edit, c, h, size);
     match part {
-        Part::Origin => {
-            let corner = |sx: f64, sy: f64| g.origin + (g.x * sx + g.y * sy) * (0.12 * size);
-            let square = [corner(1.0, 1.0), corner(-1.0, 1.0), corner(-1.0, -1.0), corner(1.0, -1.0)];
-            (0..4).map(|i| Line { a: square[i], b: square[(i + 1) % 4], color: HOVER }).collect()
-        }
+        Part::Origin => crate::render::square_lines(g.origin, g.x, g.y, 0.12 * size, HOVER),
         Part::Tangent => vec![Line { a: g.origin, b: g.tip(), color: HOVER }],
         Part::Twist => (0..RING).map(|i| Line { a: g.ring_point(i), b: g.ring_point(i + 1), color: HOVER }).collect(),
     }

@@ -153,7 +153,7 @@ impl GpuEngine {
         debug_assert_eq!(4 * mesh.len(), mesh_bytes);
         let rest_box = detector.rest_box();
         let cell = (f64::from(GRID_CELL) * detector.mean_edge()).max(1e-12);
-        let values = GpuFaceParams {
+        let mut values = GpuFaceParams {
             vertex_count: v as u32,
             face_count: f as u32,
             heads_mask: (heads_len - 1) as u32,
@@ -179,7 +179,6 @@ impl GpuEngine {
             _pad0: 0,
             _pad1: 0,
         };
-        let mut values = values;
         values.set_reach(rest_box.0 - DVec3::splat(2.0 * cell), rest_box.1 + DVec3::splat(2.0 * cell));
         let ctx = self.ctx.clone();
         let pass = ctx.checked("uploading detection", || {
@@ -209,7 +208,7 @@ impl GpuEngine {
             // The passes' vertex rings come from the welded faces (the detector's), as the CPU's
             // adjacency does: a seam's split vertices are one vertex to them. (The normals pass
             // reads fans of the mesh's own faces, another layout.)
-            let (offsets, ring) = {
+            let rings = {
                 let (offsets, ring) = vertex_rings(v, triangles);
                 let usage = wgpu::BufferUsages::STORAGE;
                 let ring_bytes: &[u8] = if ring.is_empty() { &[0u8; 16] } else { bytemuck::cast_slice(&ring) };
@@ -218,7 +217,6 @@ impl GpuEngine {
                     ctx.buffer_with("axdeform.detect_ring", ring_bytes, usage),
                 )
             };
-            let rings = (offsets, ring);
             let (offsets, ring) = (&rings.0, &rings.1);
             let region_group = p.region[0]
                 .bind(&ctx.device, &[&params, &self.flags, offsets, ring, &mesh, &state, region, &self.flags]);

@@ -94,11 +94,10 @@ impl App {
             .get(&egui::ViewportId::ROOT)
             .and_then(|v| Instant::now().checked_add(v.repaint_delay));
         gfx.egui_state.handle_platform_output(&gfx.window, output.platform_output);
-        // egui sets the pointer's look over its panel; over the 3D view it is ours.
+        // egui sets the pointer's look over its panel; over the 3D view it is ours (every input
+        // that could change it draws a frame).
         if model.cursor.0 < model.camera.view.x + model.camera.view.width {
-            let icon = model.cursor_icon();
-            gfx.window.set_cursor(icon);
-            gfx.cursor_icon = icon;
+            gfx.window.set_cursor(model.cursor_icon());
         }
         let jobs = egui_ctx.tessellate(output.shapes, output.pixels_per_point);
         for (id, deltas) in &output.textures_delta.set {

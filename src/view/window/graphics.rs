@@ -141,7 +141,6 @@ impl App {
             settling: None,
             whole_detection,
             egui_repaint_at: None,
-            cursor_icon: winit::window::CursorIcon::Default,
         });
         Ok(())
     }

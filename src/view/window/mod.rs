@@ -248,8 +248,6 @@ struct Graphics {
     settling: Option<Settling>,
     /// Whether detection runs whole on the GPU (else its flags are finished on the CPU).
     whole_detection: bool,
-    /// The pointer's look now.
-    cursor_icon: winit::window::CursorIcon,
     /// When egui asked for its next frame (None: only on input).
     egui_repaint_at: Option<Instant>,
 }
@@ -373,12 +371,6 @@ impl ApplicationHandler for App {
         {
             self.fail(event_loop, e);
             return;
-        }
-        let icon = model.cursor_icon();
-        let gfx = self.graphics.as_mut().expect("running");
-        if gfx.cursor_icon != icon {
-            gfx.window.set_cursor(icon);
-            gfx.cursor_icon = icon;
         }
         if model.quit {
             if model.session.script.is_some() {

@@ -8,16 +8,16 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::{Gesture, Input, Model};
-
-/// How far (logical pixels) a press on a handle must move before it edits: less is a click,
-/// which only selects.
-pub(super) const CLICK_SLOP_PIXELS: f64 = 3.0;
 use crate::error::Error;
 use crate::rig::Rig;
 use crate::view::edit::{DEGREES_PER_PIXEL, Edit, Part};
 use crate::view::gizmo;
 use crate::view::save;
 use crate::view::script::{Button, Chord};
+
+/// How far (logical pixels) a press on a handle must move before it edits: less is a click,
+/// which only selects.
+pub(super) const CLICK_SLOP_PIXELS: f64 = 3.0;
 
 impl Model {
     /// Handles one input. Pointer motion only moves the cursor (and orbits / pans, which cost
