@@ -69,6 +69,7 @@ pub fn fault_point(ctx: &GpuContext) {
     }
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// The context pictures are rendered with: the posing one, or one opened for the picture alone
 /// (the CPU backend computes the pose; wgpu's render pipeline still draws it). No adapter at
 /// all: exit 3, whatever the backend, saying why.
@@ -83,6 +84,7 @@ pub fn picture_context(ctx: Option<&GpuContext>) -> Result<GpuContext, Error> {
     }
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// Opens the GPU a backend asks for: `gpu` must have one (exit 3 otherwise), `auto` takes one if
 /// it opens and notes the fallback if not, `cpu` never opens one.
 pub fn open_backend(backend: Backend, notes: &mut Vec<String>) -> Result<Option<GpuContext>, Error> {

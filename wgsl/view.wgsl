@@ -29,10 +29,13 @@ fn vs_mesh(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, @lo
 // FLAG_FOLD = 1, FLAG_OVERLAP = 2 (src/constants.rs): red wins over orange.
 @fragment
 fn fs_mesh(f: MeshOut) -> @location(0) vec4<f32> {
+    // The face's own normal, from the screen derivatives, for a vertex without faces (no
+    // normal). Taken before the branch: WGSL allows derivatives only in uniform control flow
+    // (Chromium's compiler rejects the shader otherwise; naga does not check it).
+    let face = cross(dpdx(f.world), dpdy(f.world));
     var n = f.normal;
     if dot(n, n) < 1e-20 {
-        // No normal (a vertex without faces): the face's own, from the screen derivatives.
-        n = cross(dpdx(f.world), dpdy(f.world));
+        n = face;
     }
     let to_eye = normalize(camera.eye.xyz - f.world);
     let shade = 0.3 + 0.7 * abs(dot(normalize(n), to_eye));

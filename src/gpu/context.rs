@@ -7,7 +7,7 @@
 //! can own its engine and its context side by side.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Duration;
 
 use crate::error::Error;
@@ -36,6 +36,8 @@ pub struct Shared {
     /// The device's limits (what chunking and dispatch sizes follow).
     pub limits: wgpu::Limits,
     lost: Arc<AtomicBool>,
+    /// A GPU error that arrived after the call that caused it returned (the web's error scopes).
+    deferred: Arc<Mutex<Option<String>>>,
     pipelines: OnceLock<Pipelines>,
 }
 
@@ -50,7 +52,8 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
 }
 
-/// Every adapter wgpu can see, with its limits (for `axdeform info`).
+/// Every adapter wgpu can see, with its limits (for `axdeform info`; native only).
+#[cfg(not(target_arch = "wasm32"))]
 #[must_use]
 pub fn list_adapters() -> Vec<(wgpu::AdapterInfo, wgpu::Limits)> {
     let adapters = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
@@ -93,22 +96,49 @@ pub fn choose_adapter(adapters: Vec<wgpu::Adapter>) -> Result<wgpu::Adapter, Err
 
 impl GpuContext {
     /// Opens the adapter named by `WGPU_ADAPTER_NAME` (a case-insensitive substring), else the
-    /// best one: discrete, integrated, virtual, then software (lavapipe).
+    /// best one: discrete, integrated, virtual, then software (lavapipe). Blocking: native only
+    /// ([`GpuContext::new_async`] is its twin).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn new() -> Result<Self, Error> {
-        let adapters = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
-        Self::on_adapter(choose_adapter(adapters)?)
+        pollster::block_on(Self::new_async())
+    }
+
+    /// [`GpuContext::new`] without blocking. On the web (wasm32) there is one adapter to ask
+    /// for, the browser's WebGPU: `WGPU_ADAPTER_NAME` does not apply.
+    pub async fn new_async() -> Result<Self, Error> {
+        #[cfg(not(target_arch = "wasm32"))]
+        let adapter = choose_adapter(instance().enumerate_adapters(wgpu::Backends::all()).await)?;
+        #[cfg(target_arch = "wasm32")]
+        let adapter = instance()
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| Error::NoAdapter(format!("the browser offers no WebGPU adapter: {e}")))?;
+        Self::on_adapter_async(adapter).await
     }
 
     /// Opens a device on `adapter` with the adapter's own limits (the largest chunks), as
     /// [`GpuContext::new`] does on the adapter it chose; the viewer passes its window's.
+    /// Blocking: native only ([`GpuContext::on_adapter_async`] is its twin).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn on_adapter(adapter: wgpu::Adapter) -> Result<Self, Error> {
+        pollster::block_on(Self::on_adapter_async(adapter))
+    }
+
+    /// [`GpuContext::on_adapter`] without blocking (the web page's way: its adapter is the
+    /// one its canvas's surface was made on).
+    pub async fn on_adapter_async(adapter: wgpu::Adapter) -> Result<Self, Error> {
         let info = adapter.get_info();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("axdeform"),
-            required_limits: adapter.limits(),
-            ..Default::default()
-        }))
-        .map_err(|e| Error::NoAdapter(format!("{}: {e}", describe(&info))))?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("axdeform"),
+                required_limits: adapter.limits(),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| Error::NoAdapter(format!("{}: {e}", describe(&info))))?;
         Ok(Self::wrap(Some(adapter), device, queue, info))
     }
 
@@ -123,12 +153,38 @@ impl GpuContext {
         Self::wrap(None, device, queue, info)
     }
 
+    // On the web wgpu's handles are neither Send nor Sync (one thread): the Arc is for clones.
+    #[cfg_attr(target_arch = "wasm32", allow(clippy::arc_with_non_send_sync))]
     fn wrap(adapter: Option<wgpu::Adapter>, device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
         let limits = device.limits();
         let lost = Arc::new(AtomicBool::new(false));
-        let flag = lost.clone();
-        device.set_device_lost_callback(move |_, _| flag.store(true, Ordering::SeqCst));
-        Self { shared: Arc::new(Shared { adapter, device, queue, info, limits, lost, pipelines: OnceLock::new() }) }
+        let deferred = Arc::new(Mutex::new(None));
+        let (flag, why) = (lost.clone(), deferred.clone());
+        device.set_device_lost_callback(move |reason, message| {
+            flag.store(true, Ordering::SeqCst);
+            why.lock().expect("deferred errors").get_or_insert(format!("the device was lost ({reason:?}): {message}"));
+        });
+        // On the web an error outside every scope must not panic (wgpu's default): it is kept,
+        // and the next check of the device returns it.
+        #[cfg(target_arch = "wasm32")]
+        {
+            let uncaptured = deferred.clone();
+            device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+                uncaptured.lock().expect("deferred errors").get_or_insert(format!("GPU error: {e}"));
+            }));
+        }
+        Self {
+            shared: Arc::new(Shared {
+                adapter,
+                device,
+                queue,
+                info,
+                limits,
+                lost,
+                deferred,
+                pipelines: OnceLock::new(),
+            }),
+        }
     }
 
     /// Records that the device was lost (for apps that keep their own device-lost callback):
@@ -157,7 +213,15 @@ impl GpuContext {
     /// An error if the device is lost: checked before work that would otherwise meet the loss
     /// inside wgpu (mapping a buffer at creation panics there).
     pub fn alive(&self) -> Result<(), Error> {
-        if self.is_lost() { Err(Error::Gpu(format!("device lost on {}", self.adapter_name()))) } else { Ok(()) }
+        let deferred = self.deferred.lock().expect("deferred errors").clone();
+        if self.is_lost() {
+            let why = deferred.map(|w| format!(": {w}")).unwrap_or_default();
+            return Err(Error::Gpu(format!("device lost on {}{why}", self.adapter_name())));
+        }
+        match deferred {
+            Some(e) => Err(Error::Gpu(e)),
+            None => Ok(()),
+        }
     }
 
     /// A buffer holding `contents`, written through the queue rather than mapped at creation,
@@ -180,34 +244,71 @@ impl GpuContext {
         buffer
     }
 
-    /// Waits for submitted work, failing (not hanging) on a lost device or a stuck queue.
+    /// Waits for submitted work, failing (not hanging) on a lost device or a stuck queue. On the
+    /// web nothing may block: there it is an error naming the call, and the async reads
+    /// ([`crate::gpu::engine::PendingRead`]) are the way.
     pub fn wait(&self) -> Result<(), Error> {
-        if self.lost.load(Ordering::SeqCst) {
-            return Err(Error::Gpu(format!("device lost on {}", self.adapter_name())));
+        self.alive()?;
+        #[cfg(target_arch = "wasm32")]
+        {
+            Err(Error::Gpu(
+                "a blocking wait on the GPU was asked for on the web: use the async reads (PendingRead)".into(),
+            ))
         }
-        self.device
-            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(GPU_WAIT) })
-            .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.adapter_name())))?;
-        if self.lost.load(Ordering::SeqCst) {
-            return Err(Error::Gpu(format!("device lost on {}", self.adapter_name())));
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            self.device
+                .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(GPU_WAIT) })
+                .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.adapter_name())))?;
+            self.alive()
         }
-        Ok(())
     }
 
     /// Runs `work` inside validation and out-of-memory error scopes: any wgpu error becomes an
     /// [`Error::Gpu`] even where nothing else would notice it.
+    ///
+    /// On the web the scopes' answers come later (nothing may block): the first error is kept
+    /// and the next [`GpuContext::alive`] — which every async read checks when its values
+    /// arrive — returns it.
     pub fn checked<T>(&self, what: &str, work: impl FnOnce() -> Result<T, Error>) -> Result<T, Error> {
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = work();
-        let v = pollster::block_on(validation.pop());
-        let o = pollster::block_on(oom.pop());
-        if let Some(e) = v {
-            return Err(Error::Gpu(format!("{what}: validation error: {e}")));
+        let (validation, oom) = (validation.pop(), oom.pop());
+        let what = what.to_owned();
+        let name = move |v: Option<wgpu::Error>, o: Option<wgpu::Error>| match (v, o) {
+            (Some(e), _) => Some(format!("{what}: validation error: {e}")),
+            (None, Some(e)) => Some(format!("{what}: out of GPU memory: {e}")),
+            (None, None) => None,
+        };
+        #[cfg(not(target_arch = "wasm32"))]
+        if let Some(e) = name(pollster::block_on(validation), pollster::block_on(oom)) {
+            return Err(Error::Gpu(e));
         }
-        if let Some(e) = o {
-            return Err(Error::Gpu(format!("{what}: out of GPU memory: {e}")));
+        #[cfg(target_arch = "wasm32")]
+        {
+            let deferred = Arc::clone(&self.deferred);
+            wasm_bindgen_futures::spawn_local(async move {
+                if let Some(e) = name(validation.await, oom.await) {
+                    deferred.lock().expect("deferred errors").get_or_insert(e);
+                }
+            });
         }
         result
+    }
+
+    /// The first limit this device has below what the engine's stages need ([`Pipelines::needs`]),
+    /// as an error naming it: WebGPU's defaults are below some adapters' own, and a stage past a
+    /// limit must fail here, not as a lost device later.
+    pub fn check_limits(&self) -> Result<(), Error> {
+        for (name, needed, has) in Pipelines::needs(&self.limits) {
+            if has < needed {
+                return Err(Error::Unsupported {
+                    place: format!("the device on {}", self.adapter_name()),
+                    message: format!("its {name} is {has}; axdeform's stages need {needed}"),
+                });
+            }
+        }
+        Ok(())
     }
 }

@@ -171,7 +171,57 @@ pub const DETECT_SLOTS: &[Slot] = &[
     Slot::ReadWrite,
 ];
 
+/// Every stage's binding list (for [`Pipelines::needs`]).
+const ALL_SLOTS: &[&[Slot]] = &[
+    FRAMES_SLOTS,
+    SCAN_SLOTS,
+    SPANS_SLOTS,
+    DEFORM_SLOTS,
+    LISTED_SLOTS,
+    REGION_SLOTS,
+    ARGS_SLOTS,
+    FACES_SLOTS,
+    PAIRS_SLOTS,
+    INSIDE_SLOTS,
+    NORMALS_SLOTS,
+    FLOOR_SLOTS,
+    DETECT_SLOTS,
+];
+
+/// Workgroup memory of the hungriest stage: `frames_scan.wgsl`'s ten key arrays, a row of
+/// `MAX_KEYS` f32 for each of its `SCAN_WG` invocations (checked against the shaders through
+/// naga: `stages_need_no_more_than_pipelines_needs_says`).
+pub const WORKGROUP_BYTES: u32 = 10 * crate::constants::MAX_KEYS * crate::constants::SCAN_WG * 4;
+
 impl Pipelines {
+    /// What the stages need of a device, as (limit, needed, what `limits` has): storage buffers
+    /// a stage, bind groups, invocations and x size of a workgroup, workgroup memory. All within
+    /// WebGPU's guaranteed defaults.
+    #[must_use]
+    pub fn needs(limits: &wgpu::Limits) -> [(&'static str, u64, u64); 5] {
+        let storage = ALL_SLOTS.iter().map(|slots| slots.iter().filter(|s| **s != Slot::Uniform).count()).max();
+        let invocations = u64::from(crate::constants::WG_SIZE.max(crate::constants::SCAN_WG));
+        [
+            (
+                "max_storage_buffers_per_shader_stage",
+                storage.unwrap_or(0) as u64,
+                u64::from(limits.max_storage_buffers_per_shader_stage),
+            ),
+            ("max_bind_groups", 1, u64::from(limits.max_bind_groups)),
+            (
+                "max_compute_invocations_per_workgroup",
+                invocations,
+                u64::from(limits.max_compute_invocations_per_workgroup),
+            ),
+            ("max_compute_workgroup_size_x", invocations, u64::from(limits.max_compute_workgroup_size_x)),
+            (
+                "max_compute_workgroup_storage_size",
+                u64::from(WORKGROUP_BYTES),
+                u64::from(limits.max_compute_workgroup_storage_size),
+            ),
+        ]
+    }
+
     /// Compiles every stage.
     #[must_use]
     pub fn new(device: &wgpu::Device) -> Self {

@@ -134,6 +134,21 @@ pub fn read_mesh_with_source(path: &Path) -> Result<(Mesh, Option<gltf::GltfSour
     }
 }
 
+/// A mesh from bytes already read (the web page's files), by `name`'s extension: OBJ, PLY or
+/// GLB, with the glTF document kept for a GLB. Errors name `name` and the place, as the file
+/// readers' do.
+pub fn parse_mesh_with_source(name: &Path, bytes: &[u8]) -> Result<(Mesh, Option<gltf::GltfSource>), Error> {
+    match extension(name).as_str() {
+        "obj" => obj::read_obj_from(name, std::io::BufReader::new(bytes)).map(|m| (m, None)),
+        "ply" => ply::parse_ply(name, bytes).map(|m| (m, None)),
+        "glb" => gltf::parse_gltf_source(name, bytes).map(|(m, s)| (m, Some(s))),
+        other => Err(Error::Usage {
+            place: name.display().to_string(),
+            message: format!("unknown mesh format `.{other}` (use .obj, .ply or .glb)"),
+        }),
+    }
+}
+
 fn extension(path: &Path) -> String {
     path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
 }

@@ -54,6 +54,8 @@ pub fn read_obj_from(path: &Path, reader: impl BufRead) -> Result<Mesh, Error> {
                     }
                     *slot = v;
                 }
+                // On 32-bit targets (wasm32) the bound is usize::MAX: the check is moot there.
+                #[allow(clippy::absurd_extreme_comparisons)]
                 if positions.len() >= MAX_ELEMENTS {
                     return Err(err(lineno, format!("more than {MAX_ELEMENTS} vertices")));
                 }
@@ -80,6 +82,7 @@ pub fn read_obj_from(path: &Path, reader: impl BufRead) -> Result<Mesh, Error> {
                 for k in 1..corners.len() - 1 {
                     pending.push((lineno, [corners[0], corners[k], corners[k + 1]]));
                 }
+                #[allow(clippy::absurd_extreme_comparisons)]
                 if pending.len() > MAX_ELEMENTS {
                     return Err(err(lineno, format!("more than {MAX_ELEMENTS} triangles")));
                 }

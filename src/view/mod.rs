@@ -8,8 +8,10 @@
 //! - [`camera`]: the orbit camera; every pixel ↔ world question goes through it.
 //! - [`edit`]: the rig as edited, the last pose that solved, undo / redo (no window needed).
 //! - [`gizmo`]: what the gizmos are in world space and what a pixel grabs.
+//! - [`interact`]: the pointer — camera, hover, orbit / pan / handle-drag gestures and the drag's
+//!   pose, the editing keys — with no window in it: the window and the web page (`web/`) share it.
 //! - [`script`]: `--script EVENTS.json`, checked before a window opens.
-//! - `window`: the winit application: input (real or scripted) → gestures → a pose per
+//! - `window`: the winit application: input (real or scripted) → [`interact`] → a pose per
 //!   frame at most → draw ([`draw`]) → egui panel → present; detection settles on a still pose.
 //! - `panel`: the side panel's egui meshes painted on the viewer's device.
 //! - [`save`]: Ctrl+S, the rig a later `axdeform deform` reproduces the view with.
@@ -18,6 +20,7 @@ pub mod camera;
 pub mod draw;
 pub mod edit;
 pub mod gizmo;
+pub mod interact;
 #[cfg(feature = "viewer")]
 pub mod panel;
 pub mod save;

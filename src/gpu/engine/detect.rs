@@ -514,7 +514,33 @@ pub struct PendingDetection {
     state: PendingRead<u32>,
 }
 
+/// A detection's read-backs arrived ([`PendingDetection::arrived`]); [`GpuEngine::detection_from`]
+/// makes the detection of them.
+pub struct ArrivedDetection {
+    flags: Vec<u32>,
+    region: Vec<u32>,
+    state: Vec<u32>,
+}
+
+impl GpuEngine {
+    /// The detection of read-backs that arrived (the async twin of [`GpuEngine::read_detection`]'s
+    /// last step).
+    pub fn detection_from(&self, arrived: &ArrivedDetection) -> Result<Detection, Error> {
+        let fp = self.prepared("GpuEngine::detection_from")?;
+        Ok(self.detection_of(fp, &arrived.flags, &arrived.region, &arrived.state))
+    }
+}
+
 impl PendingDetection {
+    /// Awaits the three read-backs (the web's way; see [`PendingRead::values`]), holding nothing
+    /// of the engine meanwhile.
+    pub async fn arrived(self) -> Result<ArrivedDetection, Error> {
+        let flags = self.flags.values().await?;
+        let region = self.region.values().await?;
+        let state = self.state.values().await?;
+        Ok(ArrivedDetection { flags, region, state })
+    }
+
     /// Polls without blocking: `None` while in flight, then the detection (or the read's error).
     pub fn poll(&self, engine: &GpuEngine) -> Option<Result<Detection, Error>> {
         // All three first: a read's values can be taken once.

@@ -36,7 +36,7 @@ mod passes;
 mod readback;
 mod upload;
 
-pub use detect::PendingDetection;
+pub use detect::{ArrivedDetection, PendingDetection};
 use layout::{SpanIndex, compact_specials, keyed_spans, quad_stragglers};
 pub use layout::{vertex_fans, vertex_rings};
 
@@ -298,6 +298,7 @@ impl GpuEngine {
         // 256-byte boundary (64 vertices × 4 or 12 bytes), and dispatches cover it exactly.
         let max_chunk = (max_chunk / WG_SIZE as usize * WG_SIZE as usize).max(WG_SIZE as usize);
         ctx.alive()?;
+        ctx.check_limits()?;
         ctx.checked("uploading the scene", || {
             let p = ctx.pipelines();
             let carried = rig.curves.iter().any(|c| c.frames.method != FrameMethod::NormalProjection);

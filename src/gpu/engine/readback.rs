@@ -3,20 +3,28 @@
 
 use super::*;
 
-/// A read-back in flight ([`GpuEngine::read_positions_async`]): nothing blocks; poll it.
+/// A read-back in flight ([`GpuEngine::read_positions_async`]): nothing blocks; poll it once a
+/// frame ([`PendingRead::poll`]) or await it ([`PendingRead::values`]).
 pub struct PendingRead<T> {
     ctx: GpuContext,
     staging: wgpu::Buffer,
     count: usize,
-    state: std::sync::Arc<std::sync::Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>,
+    state: std::sync::Arc<std::sync::Mutex<ReadState>>,
     _t: std::marker::PhantomData<T>,
+}
+
+/// What the map callback hands over: its result, and who to wake for it.
+#[derive(Default)]
+struct ReadState {
+    mapped: Option<Result<(), wgpu::BufferAsyncError>>,
+    waker: Option<std::task::Waker>,
 }
 
 impl<T: bytemuck::Pod> PendingRead<T> {
     /// Whether the values have arrived (or the read failed): [`PendingRead::poll`] then yields.
     pub fn is_ready(&self) -> bool {
         let _ = self.ctx.device.poll(wgpu::PollType::Poll);
-        self.ctx.is_lost() || self.state.lock().expect("read-back state").is_some()
+        self.ctx.is_lost() || self.state.lock().expect("read-back state").mapped.is_some()
     }
 
     /// Polls the device once without blocking: `None` while the copy is in flight, then the
@@ -24,10 +32,10 @@ impl<T: bytemuck::Pod> PendingRead<T> {
     /// can be taken once.
     pub fn poll(&self) -> Option<Result<Vec<T>, Error>> {
         if self.ctx.is_lost() {
-            return Some(Err(Error::Gpu(format!("device lost on {}", self.ctx.adapter_name()))));
+            return Some(self.ctx.alive().map(|()| Vec::new()));
         }
         let _ = self.ctx.device.poll(wgpu::PollType::Poll);
-        let state = self.state.lock().expect("read-back state").clone()?;
+        let state = self.state.lock().expect("read-back state").mapped.clone()?;
         Some(match state {
             Err(e) => Err(Error::Gpu(format!("mapping the read-back buffer: {e}"))),
             Ok(()) => {
@@ -36,9 +44,27 @@ impl<T: bytemuck::Pod> PendingRead<T> {
                     Err(e) => return Some(Err(Error::Gpu(format!("mapping: {e}")))),
                 };
                 self.staging.unmap();
-                Ok(bytemuck::pod_collect_to_vec::<u8, T>(&bytes)[..self.count].to_vec())
+                // An error the web's error scopes reported since (the copy's own included).
+                self.ctx.alive().map(|()| bytemuck::pod_collect_to_vec::<u8, T>(&bytes)[..self.count].to_vec())
             }
         })
+    }
+
+    /// The values once they have arrived, awaited (the web's way: the browser runs the map
+    /// callback, which wakes the task). On native the device only runs callbacks when polled,
+    /// so each poll of the future polls it once and asks to be polled again: await it there on
+    /// an executor that may spin, or use the blocking reads.
+    pub async fn values(self) -> Result<Vec<T>, Error> {
+        std::future::poll_fn(|cx| {
+            if let Some(done) = self.poll() {
+                return std::task::Poll::Ready(done);
+            }
+            self.state.lock().expect("read-back state").waker = Some(cx.waker().clone());
+            #[cfg(not(target_arch = "wasm32"))]
+            cx.waker().wake_by_ref();
+            std::task::Poll::Pending
+        })
+        .await
     }
 }
 
@@ -106,10 +132,14 @@ impl GpuEngine {
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
         encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
         self.ctx.queue.submit([encoder.finish()]);
-        let state = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let state = std::sync::Arc::new(std::sync::Mutex::new(ReadState::default()));
         let done = state.clone();
         staging.map_async(wgpu::MapMode::Read, .., move |r| {
-            *done.lock().expect("read-back state") = Some(r);
+            let mut state = done.lock().expect("read-back state");
+            state.mapped = Some(r);
+            if let Some(waker) = state.waker.take() {
+                waker.wake();
+            }
         });
         PendingRead { ctx: self.ctx.clone(), staging, count, state, _t: std::marker::PhantomData }
     }

@@ -9,10 +9,9 @@ use serde_json::json;
 
 use super::session_log::{camera_json, log};
 use super::settle::{new_detector, prepare_detection, settle};
-use super::{App, Capture, Gesture, Graphics, Model, PANEL_POINTS};
+use super::{App, Capture, Graphics, Model, PANEL_POINTS};
 use crate::error::Error;
 use crate::view::draw::{self, Colours};
-use crate::view::gizmo;
 
 impl App {
     /// One frame: the script's next step, the gesture at the cursor now, the pose (if it
@@ -29,11 +28,11 @@ impl App {
         if let Some(last) = model.last_frame.replace(clock) {
             let ms = last.elapsed().as_secs_f64() * 1e3;
             model.frame_ms.push(ms);
-            if matches!(model.gesture, Some(Gesture::Handle { .. })) {
+            if model.pointer.dragging() {
                 model.drag_frame_ms.push(ms);
             }
         }
-        let dragging = matches!(model.gesture, Some(Gesture::Handle { .. }));
+        let dragging = model.pointer.dragging();
         let mut laps = Laps { last: clock, taken: Vec::new() };
         model.apply_gesture();
         laps.lap("solve");
@@ -72,13 +71,7 @@ impl App {
             (Some(s), true) if s.generation == edit.generation => Colours::Settled,
             _ => Colours::Live,
         };
-        // Line widths in logical pixels; the part under the cursor (or being dragged) wider.
-        let (thin, wide) = (draw::LINE_PIXELS * model.scale as f32, draw::HOVER_LINE_PIXELS * model.scale as f32);
-        let mut lines: Vec<_> = gizmo::scene_lines(edit, model.gizmo_size).into_iter().map(|l| (l, thin)).collect();
-        if let Some(part) = model.active_part() {
-            lines.extend(gizmo::hover_lines(edit, model.gizmo_size, part).into_iter().map(|l| (l, wide)));
-        }
-        gfx.renderer.prepare(&model.camera, &lines);
+        gfx.renderer.prepare(&model.pointer.camera, &model.pointer.lines(edit));
         // egui: the panel, laid out against the model.
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
         let adapter = gfx.ctx.adapter_name();
@@ -96,7 +89,7 @@ impl App {
         gfx.egui_state.handle_platform_output(&gfx.window, output.platform_output);
         // egui sets the pointer's look over its panel; over the 3D view it is ours (every input
         // that could change it draws a frame).
-        if model.cursor.0 < model.camera.view.x + model.camera.view.width {
+        if model.pointer.cursor.0 < model.pointer.camera.view.x + model.pointer.camera.view.width {
             gfx.window.set_cursor(model.cursor_icon());
         }
         let jobs = egui_ctx.tessellate(output.shapes, output.pixels_per_point);
@@ -146,7 +139,7 @@ impl App {
             let texture = offscreen.as_ref().or(frame.as_ref().map(|f| &f.texture)).expect("one of them drawn");
             draw::write_png(&gfx.ctx, texture, path)?;
             log(
-                json!({"screenshot": path, "generation": model.session.edit.generation, "camera": camera_json(&model.camera)}),
+                json!({"screenshot": path, "generation": model.session.edit.generation, "camera": camera_json(&model.pointer.camera)}),
             );
         }
         if let Some(Capture::Mesh(path)) = &capture {
@@ -176,9 +169,7 @@ impl App {
                 model.drag_phases.entry(name).or_default().push(ms);
             }
         }
-        if gfx.ctx.is_lost() {
-            return Err(Error::Gpu(format!("device lost on {}", gfx.ctx.adapter_name())));
-        }
+        gfx.ctx.alive()?;
         Ok(())
     }
 }
@@ -209,7 +200,7 @@ pub(super) fn draw_frame(
         encoder,
         target,
         size,
-        &model.camera,
+        &model.pointer.camera,
         gfx.engine.positions(),
         normals,
         gfx.engine.region().unwrap_or(gfx.engine.flags()),

@@ -15,6 +15,7 @@ use crate::error::Error;
 use crate::gpu::{GpuContext, GpuEngine};
 use crate::view::camera::{Camera, Rect};
 use crate::view::draw::{self, Renderer};
+use crate::view::interact::Pointer;
 use crate::view::panel::{self, PanelPainter};
 
 impl App {
@@ -100,14 +101,8 @@ impl App {
             );
         }
         self.model = Some(Model {
-            camera,
-            gizmo_size,
-            cursor: (0.0, 0.0),
-            scale: window.scale_factor(),
-            hover: None,
-            shift: false,
+            pointer: Pointer::new(camera, gizmo_size, window.scale_factor()),
             ctrl: false,
-            gesture: None,
             detect_on: detector.is_some(),
             detector,
             detect_changed: false,

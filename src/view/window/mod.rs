@@ -35,14 +35,13 @@ use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 use super::Options;
-use super::camera::Camera;
 use super::draw::Renderer;
 use super::edit::{Edit, Part};
+use super::interact::Pointer;
 use super::panel::PanelPainter;
 use super::script::{Button, Chord, Event};
 use crate::detect::{Detection, Detector};
 use crate::error::Error;
-use crate::frames::Lcf;
 use crate::gpu::{GpuContext, GpuEngine};
 use crate::rig::Rig;
 use crate::scene::BoundScene;
@@ -92,29 +91,6 @@ pub enum Input {
     },
     /// A key chord.
     Key(Chord),
-}
-
-/// What a held button is doing.
-#[derive(Clone, Debug)]
-enum Gesture {
-    Orbit {
-        last: (f64, f64),
-    },
-    Pan {
-        last: (f64, f64),
-    },
-    /// Editing handle (c, h) from `base` (the rig with it held; None while the press has not
-    /// moved past the click slop), begun at pixel `start` with the handle's LCF `lcf`;
-    /// `applied` is the cursor the current pose was made for.
-    Handle {
-        c: usize,
-        h: usize,
-        part: Part,
-        base: Option<Box<Rig>>,
-        lcf: Lcf,
-        start: (f64, f64),
-        applied: (f64, f64),
-    },
 }
 
 /// The finished detection of the pose on screen.
@@ -167,17 +143,10 @@ pub struct Session {
 /// The session's state beside the graphics: what input changes and the panel shows.
 struct Model {
     session: Session,
-    camera: Camera,
-    gizmo_size: f64,
-    cursor: (f64, f64),
-    /// Physical pixels per logical pixel (the window's scale factor): pick radii and drag
-    /// rates are in logical pixels.
-    scale: f64,
-    /// The handle part under the cursor (drawn highlighted; the cursor shows a hand).
-    hover: Option<(usize, usize, Part)>,
-    shift: bool,
+    /// The camera, the cursor, the part under it and the gesture under way (window-free, shared
+    /// with the web page); its scale is the window's scale factor.
+    pointer: Pointer,
     ctrl: bool,
-    gesture: Option<Gesture>,
     detector: Option<Arc<Detector>>,
     detect_on: bool,
     /// Asks the graphics side to turn detection on or off in the engine.
@@ -310,8 +279,8 @@ impl ApplicationHandler for App {
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let (Some(model), Some(gfx)) = (self.model.as_mut(), self.graphics.as_mut()) else { return };
         let response = gfx.egui_state.on_window_event(&gfx.window, &event);
-        let over_view = model.cursor.0 < model.camera.view.x + model.camera.view.width;
-        let ours = model.gesture.is_some() || (over_view && !response.consumed);
+        let over_view = model.pointer.cursor.0 < model.pointer.camera.view.x + model.pointer.camera.view.width;
+        let ours = model.pointer.busy() || (over_view && !response.consumed);
         let mut input = None;
         match &event {
             WindowEvent::CloseRequested => model.quit = true,
@@ -319,21 +288,21 @@ impl ApplicationHandler for App {
                 gfx.config.width = size.width.max(1);
                 gfx.config.height = size.height.max(1);
                 gfx.surface.configure(&gfx.ctx.device, &gfx.config);
-                model.camera.view = view_rect(size.width, size.height, gfx.window.scale_factor());
+                model.pointer.camera.view = view_rect(size.width, size.height, gfx.window.scale_factor());
             }
             WindowEvent::ScaleFactorChanged { scale_factor, .. } => {
-                model.scale = *scale_factor;
+                model.pointer.scale = *scale_factor;
                 let size = gfx.window.inner_size();
-                model.camera.view = view_rect(size.width, size.height, *scale_factor);
+                model.pointer.camera.view = view_rect(size.width, size.height, *scale_factor);
             }
             WindowEvent::ModifiersChanged(m) => {
-                model.shift = m.state().shift_key();
+                model.pointer.shift = m.state().shift_key();
                 model.ctrl = m.state().control_key();
             }
             WindowEvent::CursorMoved { position, .. } => input = Some(Input::Move((position.x, position.y))),
             WindowEvent::MouseInput { state, button, .. } if ours || *state == ElementState::Released => {
                 if let Some(button) = button_of(*button) {
-                    let at = model.cursor;
+                    let at = model.pointer.cursor;
                     input = Some(match state {
                         ElementState::Pressed => Input::Press { button, at, grab: None },
                         ElementState::Released => Input::Release { button, at },
@@ -345,7 +314,7 @@ impl ApplicationHandler for App {
                     MouseScrollDelta::LineDelta(_, y) => f64::from(*y),
                     MouseScrollDelta::PixelDelta(p) => p.y / 40.0,
                 };
-                input = Some(Input::Wheel { lines, at: model.cursor });
+                input = Some(Input::Wheel { lines, at: model.pointer.cursor });
             }
             WindowEvent::KeyboardInput { event, .. }
                 if event.state == ElementState::Pressed && !gfx.egui_ctx.egui_wants_keyboard_input() =>
@@ -353,8 +322,12 @@ impl ApplicationHandler for App {
                 if let PhysicalKey::Code(code) = event.physical_key
                     && let Some(key) = key_name(code)
                 {
-                    input =
-                        Some(Input::Key(Chord { ctrl: model.ctrl, shift: model.shift, alt: false, key: key.into() }));
+                    input = Some(Input::Key(Chord {
+                        ctrl: model.ctrl,
+                        shift: model.pointer.shift,
+                        alt: false,
+                        key: key.into(),
+                    }));
                 }
             }
             WindowEvent::RedrawRequested => {
@@ -422,7 +395,7 @@ impl App {
     /// whose cursor moved since its pose was made. A button held still draws nothing.
     fn needs_frames(&self) -> bool {
         let (Some(model), Some(gfx)) = (self.model.as_ref(), self.graphics.as_ref()) else { return false };
-        let drag_behind = matches!(&model.gesture, Some(Gesture::Handle { applied, .. }) if *applied != model.cursor);
+        let drag_behind = model.pointer.drag_behind();
         self.script.as_ref().is_some_and(|s| !s.is_empty())
             || !self.script_inputs.is_empty()
             || self.wait_frames > 0

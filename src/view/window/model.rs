@@ -1,157 +1,52 @@
 //! The input model: every input, real or scripted, as one [`Input`] through
-//! `Model::on_input`; gestures (orbit, pan, a handle drag) and the keys. A handle drag's pose is
+//! `Model::on_input`: the pointer's part goes to the window-free [`Pointer`] (gestures, the
+//! drag's pose, shared with the web page), the keys are handled here. A handle drag's pose is
 //! made once a frame from where the drag began to the cursor now (`Model::apply_gesture`).
 
 use std::path::Path;
 use std::time::Instant;
 
-use glam::DVec3;
-
-use super::{Gesture, Input, Model};
+use super::{Input, Model};
 use crate::error::Error;
 use crate::rig::Rig;
-use crate::view::edit::{DEGREES_PER_PIXEL, Edit, Part};
-use crate::view::gizmo;
+use crate::view::interact::Look;
 use crate::view::save;
-use crate::view::script::{Button, Chord};
-
-/// How far (logical pixels) a press on a handle must move before it edits: less is a click,
-/// which only selects.
-pub(super) const CLICK_SLOP_PIXELS: f64 = 3.0;
+use crate::view::script::Chord;
 
 impl Model {
     /// Handles one input. Pointer motion only moves the cursor (and orbits / pans, which cost
     /// nothing); a handle drag is applied once per frame by [`Model::apply_gesture`].
     pub(super) fn on_input(&mut self, input: Input) -> Result<(), Error> {
+        let edit = &mut self.session.edit;
         match input {
-            Input::Move(at) => {
-                match &mut self.gesture {
-                    Some(Gesture::Orbit { last }) => {
-                        // At the same rate per logical pixel on any screen.
-                        let (dx, dy) = ((at.0 - last.0) / self.scale, (at.1 - last.1) / self.scale);
-                        *last = at;
-                        self.camera.orbit(dx, dy);
-                    }
-                    Some(Gesture::Pan { last }) => {
-                        let from = *last;
-                        *last = at;
-                        self.camera.pan(from, at);
-                    }
-                    _ => {}
-                }
-                self.cursor = at;
-                if self.gesture.is_none() {
-                    self.hover = gizmo::pick(&self.session.edit, &self.camera, self.gizmo_size, at, self.scale);
-                }
-            }
-            Input::Press { button, at, grab } => {
-                self.cursor = at;
-                if self.gesture.is_some() {
-                    return Ok(());
-                }
-                match button {
-                    Button::Left => {
-                        let hit = grab
-                            .or_else(|| gizmo::pick(&self.session.edit, &self.camera, self.gizmo_size, at, self.scale));
-                        match hit {
-                            Some((c, h, part)) => self.begin_handle(c, h, part, at),
-                            None => self.session.edit.selected = None,
-                        }
-                    }
-                    Button::Right if !self.shift => self.gesture = Some(Gesture::Orbit { last: at }),
-                    Button::Right | Button::Middle => self.gesture = Some(Gesture::Pan { last: at }),
-                }
-            }
+            Input::Move(at) => self.pointer.moved(edit, at),
+            Input::Press { button, at, grab } => self.pointer.pressed(edit, button, at, grab),
             Input::Release { button, at } => {
-                self.cursor = at;
-                let ends = matches!(
-                    (&self.gesture, button),
-                    (Some(Gesture::Handle { .. }), Button::Left)
-                        | (Some(Gesture::Orbit { .. }), Button::Right)
-                        | (Some(Gesture::Pan { .. }), Button::Right | Button::Middle)
-                );
-                if ends {
+                self.pointer.cursor = at;
+                if self.pointer.release_ends(button) {
                     self.apply_gesture();
-                    self.gesture = None;
+                    self.pointer.end();
                 }
             }
-            Input::Wheel { lines, .. } => self.camera.zoom(lines),
+            Input::Wheel { lines, .. } => self.pointer.wheel(lines),
             Input::Key(chord) => self.on_key(&chord)?,
         }
         Ok(())
     }
 
-    /// The handle part being dragged, else the one under the cursor.
-    pub(super) fn active_part(&self) -> Option<(usize, usize, Part)> {
-        match &self.gesture {
-            Some(Gesture::Handle { c, h, part, .. }) => Some((*c, *h, *part)),
-            Some(_) => None,
-            None => self.hover,
-        }
-    }
-
     /// The pointer's look: a closed hand while dragging a handle, an open one over a part.
     pub(super) fn cursor_icon(&self) -> winit::window::CursorIcon {
-        match (&self.gesture, self.hover) {
-            (Some(Gesture::Handle { .. }), _) => winit::window::CursorIcon::Grabbing,
-            (None, Some(_)) => winit::window::CursorIcon::Grab,
-            _ => winit::window::CursorIcon::Default,
+        match self.pointer.look() {
+            Look::Grabbing => winit::window::CursorIcon::Grabbing,
+            Look::Grab => winit::window::CursorIcon::Grab,
+            Look::Default => winit::window::CursorIcon::Default,
         }
     }
 
-    /// A press on a handle's part selects it and arms a drag; nothing is edited (no hold, no
-    /// undo step, no new pose) until the cursor has moved [`CLICK_SLOP_PIXELS`] logical pixels.
-    pub(super) fn begin_handle(&mut self, c: usize, h: usize, part: Part, at: (f64, f64)) {
-        let edit = &mut self.session.edit;
-        edit.selected = Some((c, h));
-        let lcf = edit.lcf(c, h);
-        self.gesture = Some(Gesture::Handle { c, h, part, base: None, lcf, start: at, applied: at });
-    }
-
-    /// The handle drag's pose for the cursor now (once a frame, from the drag's start). The
-    /// first step past the click slop holds the handle (and its neighbours, when local) and
-    /// begins the drag's undo step; every step poses from the press, so the slop loses no motion.
+    /// The handle drag's pose for the cursor now (once a frame, from the drag's start;
+    /// [`Pointer::drag_pose`]), stopped at the contact when "stop at contact" is on.
     pub(super) fn apply_gesture(&mut self) {
-        let Some(Gesture::Handle { c, h, part, base, lcf, start, applied }) = &mut self.gesture else { return };
-        if *applied == self.cursor {
-            return;
-        }
-        *applied = self.cursor;
-        let (c, h) = (*c, *h);
-        if base.is_none() {
-            let moved = (self.cursor.0 - start.0).hypot(self.cursor.1 - start.1);
-            if moved < CLICK_SLOP_PIXELS * self.scale {
-                return;
-            }
-            let edit = &mut self.session.edit;
-            edit.checkpoint();
-            let held = edit.held(&self.session.scene, c, h);
-            if !edit.try_rig(&self.session.scene, held.clone()) {
-                edit.drop_checkpoint_if_unchanged();
-                self.gesture = None;
-                return;
-            }
-            edit.touch(c);
-            *lcf = edit.lcf(c, h);
-            *base = Some(Box::new(held));
-        }
-        let base = base.as_deref().expect("held above");
-        let candidate = match part {
-            Part::Origin => {
-                let anchor = base.curves[c].handles[h].position.unwrap_or(lcf.origin);
-                Edit::moved(base, c, h, self.camera.drag_in_plane(anchor, *start, self.cursor))
-            }
-            Part::Twist => Edit::turned(base, c, h, lcf, DEGREES_PER_PIXEL * (self.cursor.0 - start.0) / self.scale),
-            Part::Tangent => {
-                let tip = lcf.origin + lcf.frame.z * self.gizmo_size;
-                let moved = tip + self.camera.drag_in_plane(tip, *start, self.cursor);
-                let direction = moved - lcf.origin;
-                if direction.length() < 1e-9 * self.gizmo_size {
-                    return;
-                }
-                Edit::tilted(base, c, h, direction)
-            }
-        };
+        let Some(candidate) = self.pointer.drag_pose(&mut self.session.edit, &self.session.scene) else { return };
         let candidate = if self.prevent_on { self.stop_at_contact(candidate) } else { candidate };
         self.session.edit.try_rig(&self.session.scene, candidate);
     }
@@ -182,12 +77,17 @@ impl Model {
     }
 
     pub(super) fn on_key(&mut self, chord: &Chord) -> Result<(), Error> {
-        let scene = &self.session.scene;
-        let edit = &mut self.session.edit;
-        match (chord.ctrl, chord.shift, chord.key.as_str()) {
-            (true, false, "z") => edit.undo(scene),
-            (true, true, "z") | (true, _, "y") => edit.redo(scene),
-            (true, _, "s") => match self.session.options.save_rig.clone() {
+        let (scene, edit) = (&self.session.scene, &mut self.session.edit);
+        let (done, note) =
+            self.pointer.edit_key(edit, scene, self.session.bounds, (chord.ctrl, chord.shift, chord.key.as_str()));
+        if done {
+            if note.is_some() {
+                self.note = note;
+            }
+            return Ok(());
+        }
+        match (chord.ctrl, chord.key.as_str()) {
+            (true, "s") => match self.session.options.save_rig.clone() {
                 Some(path) => {
                     self.note = Some(match self.save(&path) {
                         Ok(()) => format!("saved the rig to {}", path.display()),
@@ -196,34 +96,10 @@ impl Model {
                 }
                 None => self.note = Some("Ctrl+S writes the rig to --save-rig: none was given".to_owned()),
             },
-            (true, _, "q") => self.quit = true,
-            (false, _, "f") => {
-                let (lo, hi) = self.framing();
-                self.camera.frame_all(lo, hi);
-            }
-            (false, _, "a") => match gizmo::curve_at(&edit.tables, &self.camera, self.cursor, self.scale) {
-                Some((c, t)) => {
-                    edit.add(scene, c, t);
-                }
-                None => self.note = Some("A adds a handle where the cursor is on a curve: no curve there".to_owned()),
-            },
-            (false, _, "delete" | "backspace") => edit.delete_selected(scene),
-            (false, _, "escape") => edit.selected = None,
+            (true, "q") => self.quit = true,
             _ => {}
         }
         Ok(())
-    }
-
-    /// The box F frames: the rest mesh and the posed curves now.
-    pub(super) fn framing(&self) -> (DVec3, DVec3) {
-        let (mut lo, mut hi) = self.session.bounds;
-        for t in &self.session.edit.tables {
-            for s in &t.samples {
-                lo = lo.min(s.position);
-                hi = hi.max(s.position);
-            }
-        }
-        (lo, hi)
     }
 
     pub(super) fn save(&self, path: &Path) -> Result<(), Error> {

@@ -55,11 +55,19 @@ impl App {
                             message: format!("the curve shows {} handles", edit.rig.curves[c].handles.len()),
                         });
                     }
-                    let at = gizmo::part_pixel(edit, &model.camera, model.gizmo_size, c, handle, part, model.scale)
-                        .ok_or_else(|| Error::Usage { place, message: "that part is not on screen".into() })?;
+                    let at = gizmo::part_pixel(
+                        edit,
+                        &model.pointer.camera,
+                        model.pointer.gizmo_size,
+                        c,
+                        handle,
+                        part,
+                        model.pointer.scale,
+                    )
+                    .ok_or_else(|| Error::Usage { place, message: "that part is not on screen".into() })?;
                     log(
                         json!({"drag_handle": {"curve": curve, "handle": handle, "part": format!("{part:?}").to_lowercase(),
-                        "pressed_at": [at.0, at.1], "by_pixels": [by_pixels.0, by_pixels.1], "camera": camera_json(&model.camera)}}),
+                        "pressed_at": [at.0, at.1], "by_pixels": [by_pixels.0, by_pixels.1], "camera": camera_json(&model.pointer.camera)}}),
                     );
                     model.on_input(Input::Press { button: Button::Left, at, grab: Some((c, handle, part)) })?;
                     for k in 1..=script::DRAG_STEPS {

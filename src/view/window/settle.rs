@@ -36,7 +36,7 @@ pub(super) fn new_detector(scene: &BoundScene, triangles: &[[u32; 3]]) -> Arc<De
 pub(super) fn settle(gfx: &mut Graphics, model: &mut Model) -> Result<(), Error> {
     let generation = model.session.edit.generation;
     let Some(d) = model.detector.clone().filter(|_| model.detect_on) else { return Ok(()) };
-    let still = model.gesture.is_none();
+    let still = !model.pointer.busy();
     let done = model.settled.as_ref().is_some_and(|s| s.generation == generation);
     if gfx.settling.as_ref().is_some_and(|s| s.generation != generation) {
         gfx.settling = None;
