@@ -482,3 +482,26 @@ const RING: &str = r#"{"version":1,"curves":[{"name":"ring","closed":true,
   "through_points":[[2,0,0],[1.414,0,1.414],[0,0,2],[-1.414,0,1.414],[-2,0,0],[-1.414,0,-1.414],[0,0,-2],[1.414,0,-1.414]],
   "pose":{"through_points":[[2.2,0,0],[1.414,0.5,1.414],[0,0,1.8],[-1.414,-0.5,1.414],[-2.2,0,0],[-1.414,0.5,-1.414],[0,0,-1.8],[1.414,-0.5,-1.414]]},
   "twist":{"interpolation":"cubic","keys":[{"t":0,"degrees":0},{"t":0.5,"degrees":180}]}}]}"#;
+
+/// The bench's rod (`axdeform bench`, the web page's timing scenes): a tube 5 long, radius 0.3,
+/// 64 vertices a ring, with about `vertices` vertices.
+#[must_use]
+pub fn bench_tube(vertices: usize) -> Mesh {
+    let segments = 64;
+    shapes::tube(0.0, 5.0, 0.3, (vertices / segments).max(2), segments)
+}
+
+/// The bench rig at `frame`: the rod bent and twisted, its pose animated per frame.
+#[must_use]
+pub fn bench_rig_json(frame: usize) -> String {
+    let phase = frame as f64 * 0.1;
+    format!(
+        r#"{{"version":1,"samples_per_curve":1024,"curves":[{{"name":"rod",
+        "control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0],[5,0,0]],
+        "pose":{{"control_points":[[0,0,0],[1,{a},0],[2,0,{a}],[3,{b},0],[4,0,{b}],[5,0,0]]}},
+        "twist":{{"interpolation":"cubic","keys":[{{"t":0,"degrees":0}},{{"t":0.5,"degrees":{c}}},{{"t":1,"degrees":90}}]}}}}]}}"#,
+        a = phase.sin(),
+        b = -phase.cos(),
+        c = 180.0 + 30.0 * phase.sin()
+    )
+}

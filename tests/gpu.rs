@@ -557,3 +557,84 @@ fn compact_bindings_place_every_vertex_as_the_cpu_does() {
     assert_eq!(engine.compact_layout(), vec![(false, 0)]);
     check_scene("two curves", ctx, &scene, None);
 }
+
+/// `cos_sin` (`wgsl/shared/frame_math.wgsl`), the stages' own cosine and sine, run on the GPU
+/// over ±2000 radians against f64: within 3e-7 absolute everywhere (an implementation's builtin
+/// may be off by 2^-11 ≈ 4.9e-4 and still conform to WGSL).
+#[test]
+fn the_stages_cos_sin_is_within_f32_rounding_of_f64_everywhere() {
+    let Some(ctx) = gpu("the_stages_cos_sin_is_within_f32_rounding_of_f64_everywhere") else { return };
+    let read = |f: &str| std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/wgsl/").to_owned() + f).unwrap();
+    let source = format!(
+        "{}{}{}\n@group(0) @binding(0) var<storage, read> xs: array<f32>;\n\
+         @group(0) @binding(1) var<storage, read_write> out: array<vec2<f32>>;\n\
+         @compute @workgroup_size(64) fn main(@builtin(global_invocation_id) id: vec3<u32>) {{\n\
+         if id.x < arrayLength(&xs) {{ out[id.x] = cos_sin(xs[id.x]); }} }}\n",
+        axdeform::gpu::shaders::PRELUDE,
+        read("shared/types.wgsl"),
+        read("shared/frame_math.wgsl"),
+    );
+    // Every quadrant's edges, π/4 multiples, tiny values, and a dense sweep.
+    let mut xs: Vec<f32> = (-40_000..=40_000).map(|i| i as f32 * 0.05).collect();
+    for k in -2000..=2000 {
+        let q = k as f64 * std::f64::consts::FRAC_PI_4;
+        xs.extend([q as f32, (q + 1e-6) as f32, (q - 1e-6) as f32]);
+    }
+    xs.extend([0.0, 1e-30, -1e-30, 1e-8, -1e-8]);
+    let input = ctx.buffer_with("xs", bytemuck::cast_slice(&xs), wgpu::BufferUsages::STORAGE);
+    let size = (xs.len() * 8) as u64;
+    let output = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("out"),
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("staging"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("cos_sin probe"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("cos_sin probe"),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: input.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: output.as_entire_binding() },
+        ],
+    });
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups(xs.len().div_ceil(64) as u32, 1, 1);
+    }
+    encoder.copy_buffer_to_buffer(&output, 0, &staging, 0, size);
+    ctx.queue.submit([encoder.finish()]);
+    staging.map_async(wgpu::MapMode::Read, .., |r| r.unwrap());
+    ctx.wait().unwrap();
+    let got: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&staging.get_mapped_range(..).unwrap());
+    let mut worst = (0.0f64, 0.0f32);
+    for (x, cs) in xs.iter().zip(&got) {
+        let x64 = f64::from(*x);
+        let e = (f64::from(cs[0]) - x64.cos()).abs().max((f64::from(cs[1]) - x64.sin()).abs());
+        if e > worst.0 {
+            worst = (e, *x);
+        }
+    }
+    eprintln!("cos_sin on {}: largest error {:.2e} at x = {}", ctx.adapter_name(), worst.0, worst.1);
+    assert!(worst.0 <= 3e-7, "cos_sin is {:.2e} off at x = {}", worst.0, worst.1);
+}

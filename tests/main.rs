@@ -24,3 +24,4 @@ mod reliability;
 mod rig_errors;
 mod rig_values;
 mod view;
+mod web;

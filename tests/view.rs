@@ -30,7 +30,7 @@ const FOLDED_ROD: &str = r#"{ "version": 1, "curves": [ { "name": "rod",
   "frames": { "method": "rotation_minimizing" } } ] }"#;
 
 /// How the viewer gets a display here: its own Xvfb per run, or the one in `DISPLAY`.
-enum Display {
+pub(crate) enum Display {
     XvfbRun,
     Given,
 }
@@ -39,7 +39,7 @@ fn has(program: &str) -> bool {
     Command::new("sh").args(["-c", &format!("command -v {program}")]).output().is_ok_and(|o| o.status.success())
 }
 
-fn display(test: &str) -> Option<Display> {
+pub(crate) fn display(test: &str) -> Option<Display> {
     if has("xvfb-run") {
         return Some(Display::XvfbRun);
     }
@@ -98,7 +98,14 @@ fn with_display(how: &Display, dir: &Path, shell: &str) -> (i32, String, String)
 }
 
 /// Runs a scripted session in `dir`: (exit code, the JSON log lines, stderr).
-fn scripted(how: &Display, dir: &Path, mesh: &str, rig: &Path, script: &str, extra: &str) -> (i32, Vec<Value>, String) {
+pub(crate) fn scripted(
+    how: &Display,
+    dir: &Path,
+    mesh: &str,
+    rig: &Path,
+    script: &str,
+    extra: &str,
+) -> (i32, Vec<Value>, String) {
     scripted_at_scale(how, dir, mesh, rig, script, extra, 1.0)
 }
 

@@ -163,6 +163,7 @@ async function start() {
       showError("");
       return summary;
     },
+    showTube: (vertices) => page.showTube(vertices),
     handlePixel: (c, h, part) => page.handlePixel(c, h, part),
     status: () => page.status(),
     posedGlb: () => page.posedGlb(),

@@ -243,8 +243,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
             + key_value_slope(c.dscale_offset, c.dscale_count, c.dscale_interp, false, key_length, 0.0, mu);
         let theta = tw.x + spread * mu;
         samples[base + k].theta = theta;
-        samples[base + k].cos_theta = cos(theta);
-        samples[base + k].sin_theta = sin(theta);
+        let cs = cos_sin(theta);
+        samples[base + k].cos_theta = cs.x;
+        samples[base + k].sin_theta = cs.y;
         samples[base + k].dtheta = (tw.y + spread) * ms.y * speed;
         samples[base + k].scale = sc.x;
         samples[base + k].dscale = sc.y * ms.y * speed;

@@ -15,7 +15,6 @@ use crate::pose::hierarchy;
 use crate::posing::{fault_point, open_backend, run_with_fallback};
 use crate::rig::{Rig, parse_rig};
 use crate::scene::BoundScene;
-use crate::shapes;
 
 /// Bytes each vertex must move in the deform stage on the CPU path: the 24-byte binding read, the
 /// 12-byte position written and, with detection on, the 4-byte detect flags. The GPU path
@@ -68,19 +67,9 @@ pub struct BenchReport {
     pub notes: Vec<String>,
 }
 
-/// The bench rig: a rod bent and twisted, its pose animated per frame.
+/// The bench rig ([`crate::scenes::bench_rig_json`]) at `frame`.
 fn rig(frame: usize) -> Rig {
-    let phase = frame as f64 * 0.1;
-    let json = format!(
-        r#"{{"version":1,"samples_per_curve":1024,"curves":[{{"name":"rod",
-        "control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0],[4,0,0],[5,0,0]],
-        "pose":{{"control_points":[[0,0,0],[1,{a},0],[2,0,{a}],[3,{b},0],[4,0,{b}],[5,0,0]]}},
-        "twist":{{"interpolation":"cubic","keys":[{{"t":0,"degrees":0}},{{"t":0.5,"degrees":{c}}},{{"t":1,"degrees":90}}]}}}}]}}"#,
-        a = phase.sin(),
-        b = -phase.cos(),
-        c = 180.0 + 30.0 * phase.sin()
-    );
-    parse_rig(std::path::Path::new("<bench rig>"), &json).expect("the bench rig parses")
+    parse_rig(std::path::Path::new("<bench rig>"), &crate::scenes::bench_rig_json(frame)).expect("the bench rig parses")
 }
 
 /// The bench rod (5 long, radius 0.3) bent into a U of bend radius 0.2: its legs 0.4 apart
@@ -214,8 +203,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend, prevent: bool) -> R
     }
     let mut notes = Vec::new();
     let ctx = open_backend(backend, &mut notes)?;
-    let segments = 64;
-    let mesh = shapes::tube(0.0, 5.0, 0.3, (vertices / segments).max(2), segments);
+    let mesh = crate::scenes::bench_tube(vertices);
     let n = mesh.positions.len();
     let clock = Instant::now();
     let scene = BoundScene::bind(rig(0), mesh.positions)?;

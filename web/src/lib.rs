@@ -183,6 +183,15 @@ impl Page {
         Ok(s.replace(loaded))
     }
 
+    /// Shows the bench's rod with about `vertices` vertices (`axdeform bench`'s scene), for
+    /// measuring the page's frame time.
+    #[wasm_bindgen(js_name = showTube)]
+    pub fn show_tube(&self, vertices: usize) -> Result<JsValue, JsError> {
+        let mut s = self.state.borrow_mut();
+        let loaded = load::tube(&s.ctx, s.config.format, vertices, s.view, s.scale).map_err(js)?;
+        Ok(s.replace(loaded))
+    }
+
     /// Shows the user's mesh (OBJ, PLY or GLB by `mesh_name`'s extension) with the rig JSON.
     /// A bad file is one error line naming it and the place; the scene shown stays.
     pub fn load(&self, mesh_name: &str, mesh: &[u8], rig_name: &str, rig: &str) -> Result<JsValue, JsError> {

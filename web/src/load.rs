@@ -61,6 +61,20 @@ pub fn embedded(
     build(ctx, format, name.to_owned(), scene.mesh, None, rig, original, view, scale)
 }
 
+/// The bench's rod with about `vertices` vertices and its rig at frame 0 (`axdeform bench`'s
+/// scene): what the page's frame time is measured on.
+pub fn tube(
+    ctx: &GpuContext,
+    format: wgpu::TextureFormat,
+    vertices: usize,
+    view: Rect,
+    scale: f64,
+) -> Result<Loaded, Error> {
+    let mesh = axdeform::scenes::bench_tube(vertices);
+    let (rig, original) = parse_rig(Path::new("tube.json"), &axdeform::scenes::bench_rig_json(0))?;
+    build(ctx, format, format!("tube ({} vertices)", mesh.positions.len()), mesh, None, rig, original, view, scale)
+}
+
 /// The user's mesh (OBJ, PLY or GLB by `mesh_name`'s extension) and rig JSON.
 pub fn from_files(
     ctx: &GpuContext,

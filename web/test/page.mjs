@@ -4,6 +4,7 @@
 //
 // A plan: { "url", "width", "height", "steps": [...] }, each step one of
 //   { "scene": NAME, "flagged": bool }                 -> positions (and flagged ids)
+//   { "tube": VERTICES }                               -> the bench's rod shown
 //   { "load": { "mesh": PATH, "format": "obj"|"ply"|"glb", "rig": PATH } } -> summary or error
 //   { "drag": { "curve": C, "handle": H, "part": P, "by": [DX, DY], "steps": N } } -> the pixel
 //                                                         pressed, positions and the rig after
@@ -60,7 +61,9 @@ const result = { adapter: await page.evaluate(() => window.axdeform.adapter()), 
 try {
 for (const step of plan.steps) {
   const out = {};
-  if (step.scene) {
+  if (step.tube) {
+    out.summary = await page.evaluate((n) => window.axdeform.showTube(n), step.tube);
+  } else if (step.scene) {
     out.summary = await page.evaluate((n) => window.axdeform.showScene(n), step.scene);
     out.positions = await positions();
     if (step.flagged) out.flagged = await page.evaluate(async () => Array.from(await window.axdeform.flagged()));

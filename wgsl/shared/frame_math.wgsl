@@ -63,6 +63,26 @@ fn twisted_cs(f: Frame, c: f32, s: f32) -> Frame {
     return Frame(f.x * c + f.y * s, f.y * c - f.x * s, f.z);
 }
 
+// cos x and sin x within a few f32 ulps (tested to |x| = 2000 against f64). WGSL lets an implementation's own
+// sin and cos be off by 2^-11 absolute on [−π, π], and some are (Chromium's SwiftShader moved the
+// twisted scenes' vertices ~1e-5 of the diagonal off the CPU reference; lavapipe ~1e-7), so every
+// stage turns frames with this: x less the nearest multiple q of π/2, the multiple taken off in
+// three parts whose products with q are exact (Cody–Waite), then the minimax polynomials of
+// Cephes's sinf and cosf on [−π/4, π/4], swapped and signed by q's quadrant.
+fn cos_sin(x: f32) -> vec2<f32> {
+    let q = round(x * 0.6366197723675814);
+    let r = ((x - q * 1.5703125) - q * 4.837512969970703e-4) - q * 7.549789954891882e-8;
+    let r2 = r * r;
+    let s = r + r * r2 * (-1.6666654611e-1 + r2 * (8.3321608736e-3 + r2 * -1.9515295891e-4));
+    let c = 1.0 - 0.5 * r2 + r2 * r2 * (4.166664568298827e-2 + r2 * (-1.388731625493765e-3 + r2 * 2.443315711809948e-5));
+    switch i32(q) & 3 {
+        case 0: { return vec2<f32>(c, s); }
+        case 1: { return vec2<f32>(-s, c); }
+        case 2: { return vec2<f32>(-c, -s); }
+        default: { return vec2<f32>(s, -c); }
+    }
+}
+
 // cos and sin of θ = θ₀ + δ from cos θ₀ and sin θ₀: for |δ| ≤ 1/4 by the angle-sum identity with
 // Taylor series of δ (truncation below 1.3e-8, under f32 rounding), else by cos and sin of θ.
 fn cos_sin_near(theta: f32, theta0: f32, c0: f32, s0: f32) -> vec2<f32> {
@@ -72,7 +92,7 @@ fn cos_sin_near(theta: f32, theta0: f32, c0: f32, s0: f32) -> vec2<f32> {
 // The same with δ given (the spans form it without the cancellation of θ − θ₀).
 fn cos_sin_turned(theta: f32, d: f32, c0: f32, s0: f32) -> vec2<f32> {
     if abs(d) > 0.25 {
-        return vec2<f32>(cos(theta), sin(theta));
+        return cos_sin(theta);
     }
     let d2 = d * d;
     let cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0));

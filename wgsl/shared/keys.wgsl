@@ -61,8 +61,9 @@ fn key_value_slope(off: u32, n: u32, interp: u32, closed: bool, length: f32, def
         return vec2<f32>((1.0 - sigma) * va + sigma * vb, (vb - va) / h);
     }
     if interp == INTERP_COSINE {
-        let s2 = (1.0 - cos(sigma * PI)) * 0.5;
-        return vec2<f32>((1.0 - s2) * va + s2 * vb, (vb - va) * 0.5 * PI * sin(sigma * PI) / h);
+        let cs = cos_sin(sigma * PI);
+        let s2 = (1.0 - cs.x) * 0.5;
+        return vec2<f32>((1.0 - s2) * va + s2 * vb, (vb - va) * 0.5 * PI * cs.y / h);
     }
     let ca = 1.0 - sigma;
     let cb = sigma;
