@@ -638,3 +638,35 @@ fn the_stages_cos_sin_is_within_f32_rounding_of_f64_everywhere() {
     eprintln!("cos_sin on {}: largest error {:.2e} at x = {}", ctx.adapter_name(), worst.0, worst.1);
     assert!(worst.0 <= 3e-7, "cos_sin is {:.2e} off at x = {}", worst.0, worst.1);
 }
+
+/// A device opened below what the stages need (WebGPU's downlevel limits: 4 storage buffers a
+/// stage) is refused when an engine is made, by an `Unsupported` error naming the limit — not a
+/// validation error or a lost device later.
+#[test]
+fn a_device_below_the_stages_limits_is_refused_naming_the_limit() {
+    let Some(ctx) = gpu("a_device_below_the_stages_limits_is_refused_naming_the_limit") else { return };
+    let adapter = ctx.adapter.as_ref().expect("the tests' context opened its adapter");
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("small"),
+        required_limits: wgpu::Limits::downlevel_defaults(),
+        ..Default::default()
+    }))
+    .unwrap();
+    let small = axdeform::gpu::GpuContext::from_device(device, queue, adapter.get_info());
+    let mesh = shapes::tube(0.0, 3.0, 0.2, 10, 8);
+    let scene = BoundScene::bind(
+        rig(r#"{"version":1,"curves":[{"name":"c","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#),
+        mesh.positions,
+    )
+    .unwrap();
+    match GpuEngine::new(&small, &scene) {
+        Err(axdeform::Error::Unsupported { message, .. }) => {
+            assert!(message.contains("max_storage_buffers_per_shader_stage is 4"), "{message}");
+            assert!(message.contains("need 8"), "{message}");
+        }
+        Err(e) => panic!("another error: {e}"),
+        Ok(_) => panic!("an engine was made on a device with 4 storage buffers a stage"),
+    }
+    assert!(small.check_limits().is_err());
+    assert!(ctx.check_limits().is_ok(), "the adapter's own limits meet the stages'");
+}

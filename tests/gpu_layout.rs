@@ -226,3 +226,68 @@ fn wgsl_constants_agree_with_rust() {
         assert!(seen.contains(*name), "no shader declares {name} any more: drop it here or restore it");
     }
 }
+
+/// What every compute stage declares, read through naga: storage buffers, workgroup memory and
+/// workgroup size, each at most what `Pipelines::needs` says — the numbers a device is checked
+/// against before an engine is made (so a stage past a WebGPU limit fails by name, not later).
+#[test]
+fn stages_need_no_more_than_pipelines_needs_says() {
+    use axdeform::gpu::shaders::*;
+    let stages = [
+        ("frames", FRAMES),
+        ("frames_scan", FRAMES_SCAN),
+        ("frames_spans", FRAMES_SPANS),
+        ("deform", DEFORM),
+        ("deform_listed", DEFORM_LISTED),
+        ("detect_overlap", DETECT_OVERLAP),
+        ("normals", NORMALS),
+        ("detect_region", DETECT_REGION),
+        ("detect_args", DETECT_ARGS),
+        ("detect_faces", DETECT_FACES),
+        ("detect_pairs", DETECT_PAIRS),
+        ("detect_inside", DETECT_INSIDE),
+        ("memory_floor", MEMORY_FLOOR),
+    ];
+    let needs = axdeform::gpu::pipelines::Pipelines::needs(&wgpu::Limits::default());
+    let need = |name: &str| needs.iter().find(|n| n.0 == name).unwrap().1;
+    let (mut most_storage, mut most_workgroup, mut most_invocations) = (0u64, 0u64, 0u64);
+    for (name, source) in stages {
+        let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let storage = module
+            .global_variables
+            .iter()
+            .filter(|(_, g)| matches!(g.space, naga::AddressSpace::Storage { .. }))
+            .count() as u64;
+        let workgroup: u64 = module
+            .global_variables
+            .iter()
+            .filter(|(_, g)| g.space == naga::AddressSpace::WorkGroup)
+            .map(|(_, g)| u64::from(layouter[g.ty].size))
+            .sum();
+        let size = module
+            .entry_points
+            .iter()
+            .map(|e| e.workgroup_size.iter().map(|&s| u64::from(s)).product::<u64>())
+            .max()
+            .unwrap();
+        assert!(storage <= need("max_storage_buffers_per_shader_stage"), "{name}: {storage} storage buffers");
+        assert!(
+            workgroup <= need("max_compute_workgroup_storage_size"),
+            "{name}: {workgroup} bytes of workgroup memory"
+        );
+        assert!(size <= need("max_compute_invocations_per_workgroup"), "{name}: {size} invocations a workgroup");
+        most_storage = most_storage.max(storage);
+        most_workgroup = most_workgroup.max(workgroup);
+        most_invocations = most_invocations.max(size);
+    }
+    // The declared needs are the stages' own, not loose bounds.
+    assert_eq!(most_storage, need("max_storage_buffers_per_shader_stage"));
+    assert_eq!(most_workgroup, need("max_compute_workgroup_storage_size"));
+    assert_eq!(most_invocations, need("max_compute_invocations_per_workgroup"));
+    // WebGPU's guaranteed defaults meet every need; WebGL2's downlevel limits (no compute) do not.
+    assert!(needs.iter().all(|(_, needed, has)| needed <= has), "{needs:?}");
+    let webgl = axdeform::gpu::pipelines::Pipelines::needs(&wgpu::Limits::downlevel_webgl2_defaults());
+    assert!(webgl.iter().any(|(name, needed, has)| *name == "max_storage_buffers_per_shader_stage" && has < needed));
+}

@@ -26,8 +26,17 @@ const PAGE: (u32, u32) = (1000, 700);
 const SCENES: [&str; 4] = ["fish", "bar_handles", "octopus", "u_rod_tight"];
 /// The drag: handle 1 of the bar's curve, by its origin, this many pixels.
 const DRAG: (f64, f64) = (60.0, -40.0);
-/// A mesh file with a bad line (a vertex with two coordinates), for the error row.
+/// A mesh file with a bad line (a vertex with two coordinates), for the error rows.
 const BAD_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 0 1\nf 1 2 3\n";
+/// A good triangle and a rig cut short, for the bad rig's row.
+const TRIANGLE_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+const CUT_RIG: &str = "{\"version\": 1, \"curves\": [{\"name\": \"c\",\n \"control_points\": [[0,0,0],[1,0,0]";
+/// Where each part of the session is in its steps (after one step per scene).
+const BAD_MESH: usize = SCENES.len();
+const BAD_RIG: usize = SCENES.len() + 1;
+const FISH_AGAIN: usize = SCENES.len() + 2;
+const DRAGGED: usize = SCENES.len() + 4;
+const SHOT: usize = SCENES.len() + 5;
 
 fn require_gpu() -> bool {
     std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1")
@@ -74,13 +83,15 @@ fn serve(dist: &Path) -> Server {
     Server(child, port)
 }
 
-/// What the session needs beside the page: the files of the bad-file row.
-fn fixtures(dir: &Path) -> (PathBuf, PathBuf) {
-    let (bad, rig) = (dir.join("bad.obj"), dir.join("rig.json"));
-    std::fs::write(&bad, BAD_OBJ).unwrap();
-    let bar = scene("bar_handles");
-    std::fs::write(&rig, &bar.rig_json).unwrap();
-    (bad, rig)
+/// What the session needs beside the page: the files of the bad-file rows (bad mesh, good rig;
+/// good mesh, bad rig).
+fn fixtures(dir: &Path) -> [PathBuf; 4] {
+    let files = [dir.join("bad.obj"), dir.join("rig.json"), dir.join("triangle.obj"), dir.join("cut.json")];
+    std::fs::write(&files[0], BAD_OBJ).unwrap();
+    std::fs::write(&files[1], scene("bar_handles").rig_json).unwrap();
+    std::fs::write(&files[2], TRIANGLE_OBJ).unwrap();
+    std::fs::write(&files[3], CUT_RIG).unwrap();
+    files
 }
 
 /// The one browser session every test here reads (None: skipped, said why).
@@ -99,11 +110,12 @@ fn session(test: &str) -> Option<&'static Value> {
             return Err(format!("web/build.sh failed:\n{}", String::from_utf8_lossy(&build.stderr)));
         }
         let dir = scratch("web_session");
-        let (bad, rig_file) = fixtures(&dir);
+        let [bad, rig_file, triangle, cut] = fixtures(&dir);
         let server = serve(&Path::new(ROOT).join("web/dist"));
         let mut steps: Vec<Value> =
             SCENES.iter().map(|s| json!({"scene": s, "flagged": *s == "u_rod_tight"})).collect();
         steps.push(json!({"load": {"mesh": bad, "format": "obj", "rig": rig_file}}));
+        steps.push(json!({"load": {"mesh": triangle, "format": "obj", "rig": cut}}));
         steps.push(json!({"scene": "fish"}));
         steps.push(json!({"scene": "bar_handles"}));
         steps.push(json!({"drag": {"curve": 0, "handle": 1, "part": "origin", "by": [DRAG.0, DRAG.1], "steps": 10}}));
@@ -214,15 +226,18 @@ fn the_page_flags_the_tight_u_as_the_native_gpu_path_does() {
 #[test]
 fn a_bad_file_on_the_page_is_one_line_naming_it_and_the_page_still_works() {
     let Some(r) = session("a_bad_file_on_the_page_is_one_line_naming_it_and_the_page_still_works") else { return };
-    let load = &r["steps"][SCENES.len()];
-    let error = load["outcome"]["error"].as_str().expect("loading the bad OBJ is refused");
-    assert!(!error.contains('\n'), "one line: {error:?}");
-    assert!(error.starts_with("mesh.obj: line 3:"), "names the file and the line: {error:?}");
-    assert_eq!(load["outcome"]["shown"].as_str(), Some(error), "the page shows the same line");
-    // The scene shown before stays, and the next one loads and poses.
     let last = SCENES[SCENES.len() - 1];
-    assert!(load["status"].as_str().unwrap().starts_with(last), "{}", load["status"]);
-    let fish = &r["steps"][SCENES.len() + 1];
+    for (step, starts) in [(BAD_MESH, "mesh.obj: line 3:"), (BAD_RIG, "rig.json: line 2 column")] {
+        let load = &r["steps"][step];
+        let error = load["outcome"]["error"].as_str().unwrap_or_else(|| panic!("{starts}: not refused: {load}"));
+        assert!(!error.contains('\n'), "one line: {error:?}");
+        assert!(error.starts_with(starts), "names the file and the place ({starts}): {error:?}");
+        assert_eq!(load["outcome"]["shown"].as_str(), Some(error), "the page shows the same line");
+        // The scene shown before stays.
+        assert!(load["status"].as_str().unwrap().starts_with(last), "{}", load["status"]);
+    }
+    // And the next one loads and poses.
+    let fish = &r["steps"][FISH_AGAIN];
     assert_eq!(floats(&fish["positions"]).len(), scene("fish").mesh.positions.len());
 }
 
@@ -231,7 +246,7 @@ fn a_real_mouse_drag_on_the_page_poses_as_the_viewer_does_for_the_same_drag() {
     let test = "a_real_mouse_drag_on_the_page_poses_as_the_viewer_does_for_the_same_drag";
     let Some(r) = session(test) else { return };
     let Some(display) = crate::view::display(test) else { return };
-    let drag = &r["steps"][SCENES.len() + 3];
+    let drag = &r["steps"][DRAGGED];
     let at = drag["pressed_at"].as_array().unwrap();
     let at = (at[0].as_f64().unwrap(), at[1].as_f64().unwrap());
     let s = scene("bar_handles");
@@ -272,5 +287,5 @@ fn a_real_mouse_drag_on_the_page_poses_as_the_viewer_does_for_the_same_drag() {
     let (_, tables) = edited.pose(&edited.rig).unwrap();
     let gap = relative_gap(&page, &edited.deform_cpu(&tables));
     assert!(gap <= 1e-5, "the downloaded rig poses {gap:.2e} of the diagonal off the page");
-    assert!(Path::new(r["steps"][SCENES.len() + 4]["saved"].as_str().unwrap()).is_file(), "the screenshot is saved");
+    assert!(Path::new(r["steps"][SHOT]["saved"].as_str().unwrap()).is_file(), "the screenshot is saved");
 }
