@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The web page's frame time in headless Chromium (WebGPU on SwiftShader): the bench's rod at
 # 2 k, 100 k and 1 M vertices (or the sizes given), a handle dragged back and forth one move a
-# frame, with detection's live colours on. Prints one JSON line per size: the median interval
-# between frames drawn back to back and from a frame's submit to its work done, and the wasm's
-# size. Needs what web/build.sh needs, plus chromium, node and `npm ci --prefix web`.
+# frame, with detection's live colours off, then on. Prints one JSON line per size: the median
+# interval between frames drawn back to back and from a frame's submit to its work done, each
+# way, and the wasm's size. Needs what web/build.sh needs, plus chromium, node and `npm ci --prefix web`.
 #   bash benches/web_frame.sh [FRAMES] [SIZES...]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -21,7 +21,9 @@ work="$(mktemp -d)"
 for n in "${sizes[@]}"; do
     cat > "$work/plan.json" <<JSON
 {"url": "http://127.0.0.1:$port/", "width": 1200, "height": 800, "steps": [
-  {"tube": $n},
+  {"tube": $n}, {"detect": false},
+  {"time": {"curve": 0, "handle": 1, "part": "origin", "by": [40, 30], "frames": $frames}},
+  {"detect": true},
   {"time": {"curve": 0, "handle": 1, "part": "origin", "by": [40, 30], "frames": $frames}}]}
 JSON
     node "$root/web/test/page.mjs" "$work/plan.json" "$work/result.json"
@@ -31,8 +33,10 @@ r = json.load(open(sys.argv[1]))
 if r.get("error"):
     sys.exit(f"web_frame: {r['error']}\n" + "\n".join(r["log"][-10:]))
 wasm = open(sys.argv[2], "rb").read()
-s, t = r["steps"]
-print(json.dumps({"vertices": s["summary"]["vertices"], "frame_ms": t["frame_ms"], "gpu_ms": t["gpu_ms"],
+s, _, plain, _, live = r["steps"]
+print(json.dumps({"vertices": s["summary"]["vertices"],
+                  "frame_ms": plain["frame_ms"], "gpu_ms": plain["gpu_ms"],
+                  "detect_frame_ms": live["frame_ms"], "detect_gpu_ms": live["gpu_ms"],
                   "adapter": r["adapter"], "wasm_bytes": len(wasm), "wasm_gzip_bytes": len(gzip.compress(wasm, 9))}))
 PY
 done

@@ -5,6 +5,7 @@
 // A plan: { "url", "width", "height", "steps": [...] }, each step one of
 //   { "scene": NAME, "flagged": bool }                 -> positions (and flagged ids)
 //   { "tube": VERTICES }                               -> the bench's rod shown
+//   { "detect": bool }                                 -> detection colours on or off
 //   { "load": { "mesh": PATH, "format": "obj"|"ply"|"glb", "rig": PATH } } -> summary or error
 //   { "drag": { "curve": C, "handle": H, "part": P, "by": [DX, DY], "steps": N } } -> the pixel
 //                                                         pressed, positions and the rig after
@@ -61,7 +62,9 @@ const result = { adapter: await page.evaluate(() => window.axdeform.adapter()), 
 try {
 for (const step of plan.steps) {
   const out = {};
-  if (step.tube) {
+  if (step.detect !== undefined) {
+    await page.evaluate((on) => window.axdeform.setDetect(on), step.detect);
+  } else if (step.tube) {
     out.summary = await page.evaluate((n) => window.axdeform.showTube(n), step.tube);
   } else if (step.scene) {
     out.summary = await page.evaluate((n) => window.axdeform.showScene(n), step.scene);
