@@ -1,9 +1,8 @@
 //! The web page (`web/`, docs/web.md) in headless Chromium on its WebGPU (SwiftShader), judged
 //! against the native engine: the page is built (`bash web/build.sh`), served on 127.0.0.1 and
 //! driven once by `web/test/page.mjs` (puppeteer-core, real mouse events); each test below
-//! reads its part of that one session. Without Chromium, node, the wasm target or
-//! wasm-bindgen-cli the tests skip loudly, and fail under `AXDEFORM_REQUIRE_GPU=1` like the other
-//! GPU tests.
+//! reads its part of that one session. Without Chromium, node or `npm ci --prefix web` the tests
+//! skip loudly, and fail under `AXDEFORM_REQUIRE_GPU=1` like the other GPU tests.
 
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
@@ -37,6 +36,11 @@ const BAD_RIG: usize = SCENES.len() + 1;
 const FISH_AGAIN: usize = SCENES.len() + 2;
 const DRAGGED: usize = SCENES.len() + 4;
 const SHOT: usize = SCENES.len() + 5;
+const GLB_IN: usize = SCENES.len() + 6;
+const GLB_OUT: usize = SCENES.len() + 7;
+/// The rod of `examples/rod` and its handles, the mesh written as a GLB for the page to open.
+const ROD: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/rod/rod.obj");
+const ROD_HANDLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/rod/handles.json");
 
 fn require_gpu() -> bool {
     std::env::var("AXDEFORM_REQUIRE_GPU").is_ok_and(|v| v == "1")
@@ -85,8 +89,15 @@ fn serve(dist: &Path) -> Server {
 
 /// What the session needs beside the page: the files of the bad-file rows (bad mesh, good rig;
 /// good mesh, bad rig).
-fn fixtures(dir: &Path) -> [PathBuf; 4] {
-    let files = [dir.join("bad.obj"), dir.join("rig.json"), dir.join("triangle.obj"), dir.join("cut.json")];
+fn fixtures(dir: &Path) -> [PathBuf; 5] {
+    let files = [
+        dir.join("bad.obj"),
+        dir.join("rig.json"),
+        dir.join("triangle.obj"),
+        dir.join("cut.json"),
+        dir.join("rod.glb"),
+    ];
+    axdeform::mesh::write_mesh(&files[4], &axdeform::mesh::read_mesh(Path::new(ROD)).unwrap(), None).unwrap();
     std::fs::write(&files[0], BAD_OBJ).unwrap();
     std::fs::write(&files[1], scene("bar_handles").rig_json).unwrap();
     std::fs::write(&files[2], TRIANGLE_OBJ).unwrap();
@@ -97,7 +108,8 @@ fn fixtures(dir: &Path) -> [PathBuf; 4] {
 /// The one browser session every test here reads (None: skipped, said why).
 fn session(test: &str) -> Option<&'static Value> {
     static SESSION: OnceLock<Result<Value, String>> = OnceLock::new();
-    let missing = ["chromium", "node", "python3", "wasm-bindgen"].into_iter().find(|p| !has(p));
+    // web/build.sh gets the wasm target and wasm-bindgen-cli itself where they are missing.
+    let missing = ["chromium", "node", "python3", "cargo"].into_iter().find(|p| !has(p));
     if let Some(p) = missing {
         return skip(test, &format!("{p} is missing (.ci/run installs what the web tests need)"));
     }
@@ -110,7 +122,7 @@ fn session(test: &str) -> Option<&'static Value> {
             return Err(format!("web/build.sh failed:\n{}", String::from_utf8_lossy(&build.stderr)));
         }
         let dir = scratch("web_session");
-        let [bad, rig_file, triangle, cut] = fixtures(&dir);
+        let [bad, rig_file, triangle, cut, glb] = fixtures(&dir);
         let server = serve(&Path::new(ROOT).join("web/dist"));
         let mut steps: Vec<Value> =
             SCENES.iter().map(|s| json!({"scene": s, "flagged": *s == "u_rod_tight"})).collect();
@@ -120,6 +132,8 @@ fn session(test: &str) -> Option<&'static Value> {
         steps.push(json!({"scene": "bar_handles"}));
         steps.push(json!({"drag": {"curve": 0, "handle": 1, "part": "origin", "by": [DRAG.0, DRAG.1], "steps": 10}}));
         steps.push(json!({"screenshot": dir.join("page.png")}));
+        steps.push(json!({"load": {"mesh": glb, "format": "glb", "rig": ROD_HANDLES}}));
+        steps.push(json!({"glb": true}));
         let plan = json!({"url": format!("http://127.0.0.1:{}/", server.1), "width": PAGE.0, "height": PAGE.1, "steps": steps});
         let (plan_file, result_file) = (dir.join("plan.json"), dir.join("result.json"));
         std::fs::write(&plan_file, plan.to_string()).unwrap();
@@ -133,7 +147,8 @@ fn session(test: &str) -> Option<&'static Value> {
         if !out.status.success() {
             return Err(format!("the page's driver failed:\n{}", String::from_utf8_lossy(&out.stderr)));
         }
-        let result: Value = serde_json::from_str(&std::fs::read_to_string(&result_file).unwrap()).unwrap();
+        let mut result: Value = serde_json::from_str(&std::fs::read_to_string(&result_file).unwrap()).unwrap();
+        result["dir"] = json!(dir);
         match result["error"].as_str() {
             Some(e) => Err(format!("the page failed: {e}\npage log: {}", result["log"])),
             None => Ok(result),
@@ -288,4 +303,31 @@ fn a_real_mouse_drag_on_the_page_poses_as_the_viewer_does_for_the_same_drag() {
     let gap = relative_gap(&page, &edited.deform_cpu(&tables));
     assert!(gap <= 1e-5, "the downloaded rig poses {gap:.2e} of the diagonal off the page");
     assert!(Path::new(r["steps"][SHOT]["saved"].as_str().unwrap()).is_file(), "the screenshot is saved");
+}
+
+#[test]
+fn a_glb_opened_on_the_page_poses_as_the_cpu_and_its_posed_glb_reads_back_the_same() {
+    let Some(r) = session("a_glb_opened_on_the_page_poses_as_the_cpu_and_its_posed_glb_reads_back_the_same") else {
+        return;
+    };
+    let opened = &r["steps"][GLB_IN];
+    assert!(opened["outcome"]["ok"].is_object(), "the GLB and its rig load: {opened}");
+    let mesh = axdeform::mesh::read_mesh(&Path::new(r["dir"].as_str().unwrap()).join("rod.glb")).unwrap();
+    let rod = BoundScene::bind(
+        axdeform::pose::parse_rig(Path::new(ROD_HANDLES), &std::fs::read_to_string(ROD_HANDLES).unwrap()).unwrap(),
+        mesh.positions.clone(),
+    )
+    .unwrap();
+    let (_, tables) = rod.pose(&rod.rig).unwrap();
+    let page = floats(&opened["positions"]);
+    let gap = relative_gap(&page, &rod.deform_cpu(&tables));
+    assert!(gap <= 1e-5, "the rod's handles pose {gap:.2e} of the diagonal off the CPU reference on the page");
+    // The download: a GLB of the posed positions, in the mesh's order, with its faces.
+    use base64::Engine;
+    let bytes = base64::engine::general_purpose::STANDARD.decode(r["steps"][GLB_OUT]["glb"].as_str().unwrap()).unwrap();
+    let (posed, source) = axdeform::mesh::parse_mesh_with_source(Path::new("posed.glb"), &bytes).unwrap();
+    assert!(source.is_some());
+    assert_eq!(posed.triangles, mesh.triangles, "the posed GLB keeps the faces");
+    let gap = relative_gap(&posed.positions, &page);
+    assert!(gap <= 1e-7, "the posed GLB's positions are {gap:.2e} of the diagonal off the page's");
 }

@@ -443,10 +443,8 @@ impl Page {
     /// Forgets the frame times (a measurement starts).
     #[wasm_bindgen(js_name = resetTimes)]
     pub fn reset_times(&self) {
-        let s = self.state.borrow_mut();
-        s.gpu_times.lock().expect("frame times").clear();
-        drop(s);
         let mut s = self.state.borrow_mut();
+        s.gpu_times.lock().expect("frame times").clear();
         s.frame_intervals.clear();
         s.last_drawn = None;
     }

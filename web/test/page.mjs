@@ -6,7 +6,9 @@
 //   { "scene": NAME, "flagged": bool }                 -> positions (and flagged ids)
 //   { "tube": VERTICES }                               -> the bench's rod shown
 //   { "detect": bool }                                 -> detection colours on or off
-//   { "load": { "mesh": PATH, "format": "obj"|"ply"|"glb", "rig": PATH } } -> summary or error
+//   { "load": { "mesh": PATH, "format": "obj"|"ply"|"glb", "rig": PATH } } -> summary and
+//                                                         positions, or the error line
+//   { "glb": true }                                    -> the posed GLB (base64)
 //   { "drag": { "curve": C, "handle": H, "part": P, "by": [DX, DY], "steps": N } } -> the pixel
 //                                                         pressed, positions and the rig after
 //   { "screenshot": PATH }
@@ -82,6 +84,15 @@ for (const step of plan.steps) {
       }
     }, mesh, step.load.format, rig);
     out.status = await page.evaluate(() => window.axdeform.status());
+    if (out.outcome.ok) out.positions = await positions();
+  } else if (step.glb) {
+    // The posed GLB's bytes, as the page's download gives them (base64).
+    out.glb = await page.evaluate(async () => {
+      const bytes = await window.axdeform.posedGlb();
+      let text = "";
+      for (let i = 0; i < bytes.length; i += 0x8000) text += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+      return btoa(text);
+    });
   } else if (step.drag) {
     const d = step.drag;
     const at = await page.evaluate((d) => {
