@@ -164,6 +164,7 @@ async function start() {
       return summary;
     },
     showTube: (vertices) => page.showTube(vertices),
+    profile: (rounds) => page.profile(rounds || 5),
     setDetect: (on) => { page.setDetect(on); $("detect").checked = on; },
     handlePixel: (c, h, part) => page.handlePixel(c, h, part),
     status: () => page.status(),

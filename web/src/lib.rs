@@ -428,6 +428,82 @@ impl Page {
         })
     }
 
+    /// Where a pose's time goes on this GPU: the pose shown run again stage by stage — the
+    /// frames stage's three dispatches, deform, normals, detection (when on) and a draw into an
+    /// offscreen target of the canvas's size — each submitted alone and awaited; resolves to
+    /// `{stage: median ms}` over `rounds` rounds (a submit's own latency included in each).
+    pub fn profile(&self, rounds: u32) -> js_sys::Promise {
+        let state = Rc::clone(&self.state);
+        wasm_bindgen_futures::future_to_promise(async move {
+            let mut times: std::collections::BTreeMap<&'static str, Vec<f64>> = Default::default();
+            for _ in 0..rounds.max(1) {
+                for stage in ["frames", "frames_scan", "frames_spans", "deform", "normals", "detect", "draw"] {
+                    let queue = {
+                        let mut s = state.borrow_mut();
+                        let detect_on = s.detect_on;
+                        let (w, h) = (s.config.width, s.config.height);
+                        let format = s.config.format;
+                        let ctx = s.ctx.clone();
+                        let l = s.loaded().map_err(js)?;
+                        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+                        match stage {
+                            "frames" => {
+                                l.engine.upload_pose(&l.edit.posed).map_err(js)?;
+                                l.engine.encode_frames_passes(&mut encoder, &[0]);
+                            }
+                            "frames_scan" => l.engine.encode_frames_passes(&mut encoder, &[1]),
+                            "frames_spans" => l.engine.encode_frames_passes(&mut encoder, &[2]),
+                            "deform" => l.engine.encode_deform(&mut encoder),
+                            "normals" => l.engine.encode_normals(&mut encoder),
+                            "detect" if detect_on => {
+                                if let Some(d) = &l.detector {
+                                    let broad = d.broad_phase(&l.edit.tables);
+                                    l.engine.upload_detection(&d.sections, &broad).map_err(js)?;
+                                    l.engine.encode_detect(&mut encoder);
+                                }
+                            }
+                            "detect" => continue,
+                            _ => {
+                                let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+                                    label: Some("axdeform.page.profile"),
+                                    size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+                                    mip_level_count: 1,
+                                    sample_count: 1,
+                                    dimension: wgpu::TextureDimension::D2,
+                                    format,
+                                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                                    view_formats: &[],
+                                });
+                                let target = texture.create_view(&Default::default());
+                                let flags = l.engine.region().unwrap_or(l.engine.flags());
+                                drop(l.renderer.encode(
+                                    &mut encoder,
+                                    &target,
+                                    (w, h),
+                                    &l.pointer.camera,
+                                    l.engine.positions(),
+                                    l.engine.normals(),
+                                    flags,
+                                    Colours::Live,
+                                ));
+                            }
+                        }
+                        let started = now();
+                        ctx.queue.submit([encoder.finish()]);
+                        (ctx, started)
+                    };
+                    let (ctx, started) = queue;
+                    work_done(&ctx.queue).await;
+                    times.entry(stage).or_default().push(now() - started);
+                }
+            }
+            state.borrow_mut().dirty = true;
+            let medians: serde_json::Map<String, serde_json::Value> =
+                times.into_iter().map(|(k, v)| (k.to_owned(), serde_json::json!(median(v.into_iter())))).collect();
+            Ok(js_sys::JSON::parse(&serde_json::Value::Object(medians).to_string()).unwrap_or(JsValue::NULL))
+        })
+    }
+
     /// The median interval (ms) between frames drawn back to back, over the last 60.
     #[wasm_bindgen(js_name = frameMs)]
     pub fn frame_ms(&self) -> f64 {
@@ -462,6 +538,28 @@ fn median(values: impl Iterator<Item = f64>) -> f64 {
     }
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// Resolves when the queue's work submitted so far is done.
+async fn work_done(queue: &wgpu::Queue) {
+    let done: Arc<Mutex<(bool, Option<std::task::Waker>)>> = Arc::default();
+    let signal = Arc::clone(&done);
+    queue.on_submitted_work_done(move || {
+        let mut d = signal.lock().expect("work done");
+        d.0 = true;
+        if let Some(w) = d.1.take() {
+            w.wake();
+        }
+    });
+    std::future::poll_fn(|cx| {
+        let mut d = done.lock().expect("work done");
+        if d.0 {
+            return std::task::Poll::Ready(());
+        }
+        d.1 = Some(cx.waker().clone());
+        std::task::Poll::Pending
+    })
+    .await;
 }
 
 /// Resolves after `ms` milliseconds (the browser's timer: the tab keeps running meanwhile).

@@ -6,6 +6,7 @@
 //   { "scene": NAME, "flagged": bool }                 -> positions (and flagged ids)
 //   { "tube": VERTICES }                               -> the bench's rod shown
 //   { "detect": bool }                                 -> detection colours on or off
+//   { "profile": ROUNDS }                              -> the pose's stages timed one by one
 //   { "load": { "mesh": PATH, "format": "obj"|"ply"|"glb", "rig": PATH } } -> summary and
 //                                                         positions, or the error line
 //   { "glb": true }                                    -> the posed GLB (base64)
@@ -64,7 +65,9 @@ const result = { adapter: await page.evaluate(() => window.axdeform.adapter()), 
 try {
 for (const step of plan.steps) {
   const out = {};
-  if (step.detect !== undefined) {
+  if (step.profile) {
+    out.profile = await page.evaluate((n) => window.axdeform.profile(n), step.profile);
+  } else if (step.detect !== undefined) {
     await page.evaluate((on) => window.axdeform.setDetect(on), step.detect);
   } else if (step.tube) {
     out.summary = await page.evaluate((n) => window.axdeform.showTube(n), step.tube);

@@ -62,6 +62,10 @@ const QUAD: usize = 4;
 /// Curves per workgroup of the frames scan (`SCAN_WG` in `wgsl/frames_scan.wgsl`: its spline
 /// solve keeps a row of workgroup memory per curve).
 pub const SCAN_WG: u32 = crate::constants::SCAN_WG;
+/// The frames stage's dispatches, in order ([`GpuEngine::encode_frames_passes`]): per sample
+/// (`wgsl/frames.wgsl`), the serial scan per curve (`frames_scan.wgsl`), the spans per interval
+/// (`frames_spans.wgsl`).
+pub const FRAMES_PASSES: [&str; 3] = ["frames", "frames_scan", "frames_spans"];
 
 pub use crate::limits::MAX_KEYS;
 

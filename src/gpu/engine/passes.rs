@@ -37,20 +37,38 @@ impl GpuEngine {
 
     /// Records the frames pass, the scan and the spans pass.
     pub fn encode_frames(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.encode_frames_passes(encoder, &[0, 1, 2]);
+    }
+
+    /// Records the frames stage's dispatches `which` (indices into [`FRAMES_PASSES`]), in that
+    /// order, in one compute pass: [`GpuEngine::encode_frames`] records all three, a profiler
+    /// (the web page's `profile`) one at a time. Each reads what the one before it wrote.
+    pub fn encode_frames_passes(&self, encoder: &mut wgpu::CommandEncoder, which: &[usize]) {
         let p = self.ctx.pipelines();
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("axdeform.frames"),
             timestamp_writes: None,
         });
-        pass.set_pipeline(&p.frames.pipeline);
-        pass.set_bind_group(0, &*self.frames_bg.borrow(), &[]);
-        pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
-        pass.set_pipeline(&p.frames_scan.pipeline);
-        pass.set_bind_group(0, &self.scan_bg, &[]);
-        pass.dispatch_workgroups((self.curve_count as u32).div_ceil(SCAN_WG), 1, 1);
-        pass.set_pipeline(&p.frames_spans.pipeline);
-        pass.set_bind_group(0, &self.spans_bg, &[]);
-        pass.dispatch_workgroups(((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE), 1, 1);
+        let per_sample = ((self.curve_count * self.samples_per_curve) as u32).div_ceil(WG_SIZE);
+        for &i in which {
+            match i {
+                0 => {
+                    pass.set_pipeline(&p.frames.pipeline);
+                    pass.set_bind_group(0, &*self.frames_bg.borrow(), &[]);
+                    pass.dispatch_workgroups(per_sample, 1, 1);
+                }
+                1 => {
+                    pass.set_pipeline(&p.frames_scan.pipeline);
+                    pass.set_bind_group(0, &self.scan_bg, &[]);
+                    pass.dispatch_workgroups((self.curve_count as u32).div_ceil(SCAN_WG), 1, 1);
+                }
+                _ => {
+                    pass.set_pipeline(&p.frames_spans.pipeline);
+                    pass.set_bind_group(0, &self.spans_bg, &[]);
+                    pass.dispatch_workgroups(per_sample, 1, 1);
+                }
+            }
+        }
     }
 
     /// Records one full-mesh stage over every chunk, a quad of vertices per invocation, chunk i
