@@ -1,8 +1,8 @@
-// Frames scan, one invocation per curve: the serial walk along the table — arc-length prefix
-// sums, frames that depend on their predecessor (rotation-minimizing, Frenet across straight
-// parts), the RMF closing angle, keys placed by arc length, and θ/scale at every sample.
-// Twin of `scan_curve` in `src/frames/table.rs` and `spline_second_derivatives` in
-// `src/frames/keys.rs`. Runs once per pose over K samples per curve: microseconds.
+// Frames scan, one invocation per curve (`main`): the serial walk along the table — arc-length
+// prefix sums, frames that depend on their predecessor (rotation-minimizing, Frenet across
+// straight parts), the RMF closing angle, keys placed by arc length; then θ/scale at every
+// sample, one invocation a sample (`main_theta`, its own dispatch). Twin of `scan_curve` in
+// `src/frames/table.rs` and `spline_second_derivatives` in `src/frames/keys.rs`.
 
 @group(0) @binding(0) var<uniform> params: FramesParams;
 @group(0) @binding(1) var<storage, read> curves: array<Curve>;
@@ -224,43 +224,64 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
     if c.scale_interp == INTERP_CUBIC {
         solve_spline(c.scale_offset, c.scale_count, closed, key_length);
     }
-    // θ (closing angle spread in) and scale at every sample with their t-derivatives, and which
-    // intervals hold a key (`scan_curve`'s `keyed` in src/frames/table.rs).
+    // θ and scale at every sample: `main_theta`, a sample an invocation, after this.
+}
+
+// θ (closing angle spread in) and scale at each sample with their t-derivatives, and which
+// intervals hold a key (`scan_curve`'s `keyed` in src/frames/table.rs): one sample an
+// invocation, after the scan (which wrote the arc lengths, the keys' measure and the curve's
+// state). Apart from the scan because no sample needs another's: in the serial walk the keys'
+// searches for every sample of a curve ran on one lane (on SwiftShader 12 ms of 1,024 samples).
+@compute @workgroup_size(WG_SIZE)
+fn main_theta(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let count = params.samples_per_curve;
+    if gid.x >= params.curve_count * count {
+        return;
+    }
+    let ci = gid.x / count;
+    let k = gid.x % count;
+    let c = curves[ci];
+    let n = c.sample_count;
+    if k >= n {
+        return;
+    }
+    let base = c.sample_offset;
+    let key_length = states[ci].length;
+    let closing = states[ci].closing;
+    let closed = c.closed == 1u;
     var spread = 0.0;
     if key_length > 0.0 {
         spread = -closing / key_length;
     }
-    for (var k = 0u; k < n; k++) {
-        let s = samples[base + k].arc_length;
-        let d1 = samples[base + k].d1;
-        // (`length` is the curve length here, so no `length()`.)
-        let speed = sqrt(dot(d1, d1));
-        let ms = key_measure(c, s);
-        let mu = ms.x;
-        let tw = key_value_slope(c.twist_offset, c.twist_count, c.twist_interp, closed, key_length, 0.0, mu)
-            + key_value_slope(c.dtwist_offset, c.dtwist_count, c.dtwist_interp, false, key_length, 0.0, mu);
-        let sc = key_value_slope(c.scale_offset, c.scale_count, c.scale_interp, closed, key_length, 1.0, mu)
-            + key_value_slope(c.dscale_offset, c.dscale_count, c.dscale_interp, false, key_length, 0.0, mu);
-        let theta = tw.x + spread * mu;
-        samples[base + k].theta = theta;
-        let cs = cos_sin(theta);
-        samples[base + k].cos_theta = cs.x;
-        samples[base + k].sin_theta = cs.y;
-        samples[base + k].dtheta = (tw.y + spread) * ms.y * speed;
-        samples[base + k].scale = sc.x;
-        samples[base + k].dscale = sc.y * ms.y * speed;
-        var next = s;
-        if k + 1u < n {
-            next = samples[base + k + 1u].arc_length;
-        }
-        let mu_next = key_measure(c, next).x;
-        let keyed = key_within(c.twist_offset, c.twist_count, closed, key_length, mu, mu_next)
-            || key_within(c.scale_offset, c.scale_count, closed, key_length, mu, mu_next)
-            || key_within(c.dtwist_offset, c.dtwist_count, false, key_length, mu, mu_next)
-            || key_within(c.dscale_offset, c.dscale_count, false, key_length, mu, mu_next)
-            || record_within(c, s, next);
-        samples[base + k].exact = select(0u, 1u, keyed);
+    let s = samples[base + k].arc_length;
+    let d1 = samples[base + k].d1;
+    // (`length` is the curve length in the scan, so no `length()`.)
+    let speed = sqrt(dot(d1, d1));
+    let ms = key_measure(c, s);
+    let mu = ms.x;
+    let tw = key_value_slope(c.twist_offset, c.twist_count, c.twist_interp, closed, key_length, 0.0, mu)
+        + key_value_slope(c.dtwist_offset, c.dtwist_count, c.dtwist_interp, false, key_length, 0.0, mu);
+    let sc = key_value_slope(c.scale_offset, c.scale_count, c.scale_interp, closed, key_length, 1.0, mu)
+        + key_value_slope(c.dscale_offset, c.dscale_count, c.dscale_interp, false, key_length, 0.0, mu);
+    let theta = tw.x + spread * mu;
+    samples[base + k].theta = theta;
+    let cs = cos_sin(theta);
+    samples[base + k].cos_theta = cs.x;
+    samples[base + k].sin_theta = cs.y;
+    samples[base + k].dtheta = (tw.y + spread) * ms.y * speed;
+    samples[base + k].scale = sc.x;
+    samples[base + k].dscale = sc.y * ms.y * speed;
+    var next = s;
+    if k + 1u < n {
+        next = samples[base + k + 1u].arc_length;
     }
+    let mu_next = key_measure(c, next).x;
+    let keyed = key_within(c.twist_offset, c.twist_count, closed, key_length, mu, mu_next)
+        || key_within(c.scale_offset, c.scale_count, closed, key_length, mu, mu_next)
+        || key_within(c.dtwist_offset, c.dtwist_count, false, key_length, mu, mu_next)
+        || key_within(c.dscale_offset, c.dscale_count, false, key_length, mu, mu_next)
+        || record_within(c, s, next);
+    samples[base + k].exact = select(0u, 1u, keyed);
 }
 
 // Arc length at t where t = 1 is the curve's end (closed curves too): where the local records

@@ -1,6 +1,6 @@
 //! The LCF table of one curve and the LCF at any t: the CPU twin of `wgsl/frames.wgsl` (per-sample
-//! evaluation, [`sample_curve`]), `wgsl/frames_scan.wgsl` (the serial walk along each curve,
-//! [`scan_curve`]) and `lcf_at` in `wgsl/shared/lcf.wgsl` ([`FrameTable::lcf_at`]).
+//! evaluation, [`sample_curve`]), `wgsl/frames_scan.wgsl` (the serial walk along each curve and
+//! θ / scale per sample, [`scan_curve`]) and `lcf_at` in `wgsl/shared/lcf.wgsl` ([`FrameTable::lcf_at`]).
 //!
 //! The table holds `K = samples_per_curve` samples at t_k = k/(K−1) (on closed curves the last one
 //! repeats t = 0 one period on). Between samples the LCF at t is rebuilt the same way on both

@@ -51,6 +51,9 @@ pub struct Pipelines {
     pub frames: Stage,
     /// Per curve: the serial walk — arc length, carried frames, keys (`wgsl/frames_scan.wgsl`).
     pub frames_scan: Stage,
+    /// Per sample, after the scan: θ, scale and the keyed intervals (`frames_scan.wgsl`'s
+    /// `main_theta`; the scan's bindings).
+    pub frames_theta: Stage,
     /// Per interval: the spans the deform pass reads (`wgsl/frames_spans.wgsl`).
     pub frames_spans: Stage,
     /// The deform pass in its six builds, by [`Pipelines::deform`].
@@ -228,6 +231,14 @@ impl Pipelines {
         Self {
             frames: Stage::new(device, "axdeform.frames", shaders::FRAMES, FRAMES_SLOTS),
             frames_scan: Stage::new(device, "axdeform.frames_scan", shaders::FRAMES_SCAN, SCAN_SLOTS),
+            frames_theta: Stage::with_entry(
+                device,
+                "axdeform.frames_theta",
+                shaders::FRAMES_SCAN,
+                SCAN_SLOTS,
+                "main_theta",
+                &[],
+            ),
             frames_spans: Stage::new(device, "axdeform.frames_spans", shaders::FRAMES_SPANS, SPANS_SLOTS),
             deform: [false, true].map(|carried| {
                 [DeformBuild::SharedSpans, DeformBuild::OneSpan, DeformBuild::Compact].map(|build| {
@@ -295,6 +306,18 @@ impl Stage {
         slots: &[Slot],
         constants: &[(&str, f64)],
     ) -> Self {
+        Self::with_entry(device, label, source, slots, "main", constants)
+    }
+
+    /// The stage of entry point `entry` (a module may hold two stages over the same bindings).
+    fn with_entry(
+        device: &wgpu::Device,
+        label: &'static str,
+        source: &str,
+        slots: &[Slot],
+        entry: &str,
+        constants: &[(&str, f64)],
+    ) -> Self {
         let entries: Vec<wgpu::BindGroupLayoutEntry> = slots
             .iter()
             .enumerate()
@@ -331,7 +354,7 @@ impl Stage {
             label: Some(label),
             layout: Some(&pipeline_layout),
             module: &module,
-            entry_point: Some("main"),
+            entry_point: Some(entry),
             compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
             cache: None,
         });

@@ -437,7 +437,9 @@ impl Page {
         wasm_bindgen_futures::future_to_promise(async move {
             let mut times: std::collections::BTreeMap<&'static str, Vec<f64>> = Default::default();
             for _ in 0..rounds.max(1) {
-                for stage in ["frames", "frames_scan", "frames_spans", "deform", "normals", "detect", "draw"] {
+                for stage in
+                    ["frames", "frames_scan", "frames_theta", "frames_spans", "deform", "normals", "detect", "draw"]
+                {
                     let queue = {
                         let mut s = state.borrow_mut();
                         let detect_on = s.detect_on;
@@ -452,7 +454,8 @@ impl Page {
                                 l.engine.encode_frames_passes(&mut encoder, &[0]);
                             }
                             "frames_scan" => l.engine.encode_frames_passes(&mut encoder, &[1]),
-                            "frames_spans" => l.engine.encode_frames_passes(&mut encoder, &[2]),
+                            "frames_theta" => l.engine.encode_frames_passes(&mut encoder, &[2]),
+                            "frames_spans" => l.engine.encode_frames_passes(&mut encoder, &[3]),
                             "deform" => l.engine.encode_deform(&mut encoder),
                             "normals" => l.engine.encode_normals(&mut encoder),
                             "detect" if detect_on => {

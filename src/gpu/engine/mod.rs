@@ -63,9 +63,9 @@ const QUAD: usize = 4;
 /// solve keeps a row of workgroup memory per curve).
 pub const SCAN_WG: u32 = crate::constants::SCAN_WG;
 /// The frames stage's dispatches, in order ([`GpuEngine::encode_frames_passes`]): per sample
-/// (`wgsl/frames.wgsl`), the serial scan per curve (`frames_scan.wgsl`), the spans per interval
-/// (`frames_spans.wgsl`).
-pub const FRAMES_PASSES: [&str; 3] = ["frames", "frames_scan", "frames_spans"];
+/// (`wgsl/frames.wgsl`), the serial scan per curve (`frames_scan.wgsl`), θ and scale per sample
+/// (its `main_theta`), the spans per interval (`frames_spans.wgsl`).
+pub const FRAMES_PASSES: [&str; 4] = ["frames", "frames_scan", "frames_theta", "frames_spans"];
 
 pub use crate::limits::MAX_KEYS;
 
@@ -160,6 +160,7 @@ pub struct GpuEngine {
     frames_bg: Slot<wgpu::BindGroup>,
     frames_params: wgpu::Buffer,
     scan_bg: wgpu::BindGroup,
+    theta_bg: wgpu::BindGroup,
     spans_bg: wgpu::BindGroup,
     chunks: Vec<Chunk>,
     /// The posed positions of every vertex, mesh order, 3 × f32 each, tightly packed (12 bytes a
@@ -328,6 +329,7 @@ impl GpuEngine {
             let states = zeroed(ctx, "axdeform.states", (curve_count * size_of::<GpuCurveState>()) as u64);
             let frames_bg = p.frames.bind(&ctx.device, &[&frames_params, &headers, &ctrl, &knots, &samples]);
             let scan_bg = p.frames_scan.bind(&ctx.device, &[&frames_params, &headers, &samples, &keys, &states]);
+            let theta_bg = p.frames_theta.bind(&ctx.device, &[&frames_params, &headers, &samples, &keys, &states]);
             let spans = zeroed(ctx, "axdeform.spans", (curve_count * k * size_of::<GpuSpan>()) as u64);
             let spans_bg = p.frames_spans.bind(&ctx.device, &[&frames_params, &headers, &samples, &spans]);
             // Detect data: radii, caps, offsets, then room for ~64 candidates a segment (grown
@@ -502,6 +504,7 @@ impl GpuEngine {
                 frames_bg: Slot::new(frames_bg),
                 frames_params,
                 scan_bg,
+                theta_bg,
                 spans_bg,
                 chunks,
                 positions,

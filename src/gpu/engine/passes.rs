@@ -35,9 +35,9 @@ impl GpuEngine {
         Ok(())
     }
 
-    /// Records the frames pass, the scan and the spans pass.
+    /// Records the frames pass, the scan, θ per sample and the spans pass.
     pub fn encode_frames(&self, encoder: &mut wgpu::CommandEncoder) {
-        self.encode_frames_passes(encoder, &[0, 1, 2]);
+        self.encode_frames_passes(encoder, &[0, 1, 2, 3]);
     }
 
     /// Records the frames stage's dispatches `which` (indices into [`FRAMES_PASSES`]), in that
@@ -61,6 +61,11 @@ impl GpuEngine {
                     pass.set_pipeline(&p.frames_scan.pipeline);
                     pass.set_bind_group(0, &self.scan_bg, &[]);
                     pass.dispatch_workgroups((self.curve_count as u32).div_ceil(SCAN_WG), 1, 1);
+                }
+                2 => {
+                    pass.set_pipeline(&p.frames_theta.pipeline);
+                    pass.set_bind_group(0, &self.theta_bg, &[]);
+                    pass.dispatch_workgroups(per_sample, 1, 1);
                 }
                 _ => {
                     pass.set_pipeline(&p.frames_spans.pipeline);
