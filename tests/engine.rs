@@ -296,6 +296,35 @@ fn async_read_backs_see_what_was_submitted_before_them() {
     assert_close("submitted pose", &cpu, &after, 1e-5 * bbox_diagonal(&cpu));
 }
 
+/// The awaited twins the web page uses (`PendingRead::values`, `PendingDetection::arrived` with
+/// `GpuEngine::detection_from`) give what the blocking reads give, here awaited on native.
+#[test]
+fn awaited_read_backs_give_what_the_blocking_ones_give() {
+    let Some(ctx) = gpu("awaited_read_backs_give_what_the_blocking_ones_give") else { return };
+    let s = axdeform::scenes::detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
+    let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
+    let detector = axdeform::detect::Detector::of_scene(&scene, &s.mesh.triangles);
+    let mut engine = GpuEngine::new(ctx, &scene).unwrap();
+    engine.set_faces(&s.mesh.triangles).unwrap();
+    engine.set_detection(true, &scene.rig);
+    engine.prepare_detection(&detector).unwrap();
+    engine.set_rest_contacts(detector.rest_contacts()).unwrap();
+    let (posed, tables) = scene.pose(&scene.rig).unwrap();
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    engine.encode_pose(&mut encoder, &posed).unwrap();
+    engine.upload_detection(&detector.sections, &detector.broad_phase(&tables)).unwrap();
+    engine.encode_detect(&mut encoder);
+    ctx.queue.submit([encoder.finish()]);
+    let positions = pollster::block_on(engine.read_positions_async().values()).unwrap();
+    assert_eq!(positions, engine.read_positions().unwrap());
+    let arrived = pollster::block_on(engine.read_detection_async().unwrap().arrived()).unwrap();
+    let awaited = engine.detection_from(&arrived).unwrap();
+    let blocking = engine.read_detection().unwrap();
+    assert!(!awaited.flagged.is_empty(), "the tight U is flagged");
+    assert_eq!(awaited.flagged, blocking.flagged);
+    assert_eq!(awaited.folds, blocking.folds);
+}
+
 #[test]
 fn only_what_does_not_fit_the_adapter_falls_back_a_misuse_is_an_error() {
     use axdeform::Error;

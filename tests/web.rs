@@ -38,6 +38,8 @@ const DRAGGED: usize = SCENES.len() + 4;
 const SHOT: usize = SCENES.len() + 5;
 const GLB_IN: usize = SCENES.len() + 6;
 const GLB_OUT: usize = SCENES.len() + 7;
+const DROP_ONE: usize = SCENES.len() + 8;
+const DROP_PAIR: usize = SCENES.len() + 9;
 /// The rod of `examples/rod` and its handles, the mesh written as a GLB for the page to open.
 const ROD: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/rod/rod.obj");
 const ROD_HANDLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/rod/handles.json");
@@ -134,6 +136,9 @@ fn session(test: &str) -> Option<&'static Value> {
         steps.push(json!({"screenshot": dir.join("page.png")}));
         steps.push(json!({"load": {"mesh": glb, "format": "glb", "rig": ROD_HANDLES}}));
         steps.push(json!({"glb": true}));
+        steps.push(json!({"drop": [{"name": "triangle.obj", "text": TRIANGLE_OBJ}]}));
+        let triangle_rig = r#"{"version":1,"curves":[{"name":"c","control_points":[[0,0,0],[0.3,0,0],[0.6,0,0],[1,0,0]]}]}"#;
+        steps.push(json!({"drop": [{"name": "tri.json", "text": triangle_rig}, {"name": "tri.obj", "text": TRIANGLE_OBJ}]}));
         let plan = json!({"url": format!("http://127.0.0.1:{}/", server.1), "width": PAGE.0, "height": PAGE.1, "steps": steps});
         let (plan_file, result_file) = (dir.join("plan.json"), dir.join("result.json"));
         std::fs::write(&plan_file, plan.to_string()).unwrap();
@@ -254,6 +259,16 @@ fn a_bad_file_on_the_page_is_one_line_naming_it_and_the_page_still_works() {
     // And the next one loads and poses.
     let fish = &r["steps"][FISH_AGAIN];
     assert_eq!(floats(&fish["positions"]).len(), scene("fish").mesh.positions.len());
+    // A mesh dropped without its rig: one line saying what to drop; a pair dropped opens.
+    let one = &r["steps"][DROP_ONE]["outcome"];
+    assert_eq!(
+        one["shown"].as_str(),
+        Some("drop a mesh (.obj, .ply, .glb) and a rig (.json) together: got triangle.obj"),
+        "{one}"
+    );
+    let pair = &r["steps"][DROP_PAIR]["outcome"];
+    assert_eq!(pair["shown"].as_str(), Some(""), "{pair}");
+    assert!(pair["status"].as_str().unwrap().starts_with("tri.obj + tri.json: 3 vertices"), "{pair}");
 }
 
 #[test]

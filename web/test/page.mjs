@@ -10,6 +10,8 @@
 //   { "load": { "mesh": PATH, "format": "obj"|"ply"|"glb", "rig": PATH } } -> summary and
 //                                                         positions, or the error line
 //   { "glb": true }                                    -> the posed GLB (base64)
+//   { "drop": [{ "name", "text" }] }                   -> the page's line and status after
+//                                                         those files are dropped
 //   { "drag": { "curve": C, "handle": H, "part": P, "by": [DX, DY], "steps": N } } -> the pixel
 //                                                         pressed, positions and the rig after
 //   { "screenshot": PATH }
@@ -88,6 +90,12 @@ for (const step of plan.steps) {
     }, mesh, step.load.format, rig);
     out.status = await page.evaluate(() => window.axdeform.status());
     if (out.outcome.ok) out.positions = await positions();
+  } else if (step.drop) {
+    // Files as a drop or the file inputs hand them to the page (File objects, same path).
+    out.outcome = await page.evaluate(async (files) => {
+      await window.axdeform.openFiles(files.map((f) => new File([f.text], f.name)));
+      return { shown: document.getElementById("error").textContent, status: window.axdeform.status() };
+    }, step.drop);
   } else if (step.glb) {
     // The posed GLB's bytes, as the page's download gives them (base64).
     out.glb = await page.evaluate(async () => {
