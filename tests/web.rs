@@ -16,6 +16,7 @@ use glam::DVec3;
 use serde_json::{Value, json};
 
 use crate::common::{rig, scratch};
+use crate::view::has;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 /// The page's size: the canvas is this less the 300-pixel side panel, as the viewer's 3D view
@@ -55,10 +56,6 @@ fn skip(test: &str, why: &str) -> Option<&'static Value> {
     use std::io::Write;
     let _ = writeln!(std::io::stderr(), "SKIPPED {test}: {why}; AXDEFORM_REQUIRE_GPU=1 makes this a failure");
     None
-}
-
-fn has(program: &str) -> bool {
-    Command::new("sh").args(["-c", &format!("command -v {program}")]).output().is_ok_and(|o| o.status.success())
 }
 
 /// The page's server on a free port of 127.0.0.1, killed when dropped.

@@ -5,6 +5,16 @@
 
 use glam::{DMat4, DVec3, DVec4};
 
+use crate::frames::FrameTable;
+
+/// The box a view frames: `points` (the rest mesh, or a box's two corners) and every posed
+/// curve's samples; ±1 about the origin when there is nothing.
+#[must_use]
+pub fn framing_box<'a>(points: impl IntoIterator<Item = &'a DVec3>, tables: &'a [FrameTable]) -> (DVec3, DVec3) {
+    let samples = tables.iter().flat_map(|t| t.samples.iter().map(|s| &s.position));
+    crate::mesh::bbox(points.into_iter().chain(samples)).unwrap_or((DVec3::splat(-1.0), DVec3::splat(1.0)))
+}
+
 /// A rectangle of the window in physical pixels (origin top-left, y down).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rect {

@@ -36,6 +36,55 @@ pub enum Colours {
     Settled,
 }
 
+impl Colours {
+    /// The colours to draw the pose of `generation` with: plain with detection off, the
+    /// finished ones once the detection of that very pose (`settled`: its generation) is in,
+    /// else the live region.
+    #[must_use]
+    pub fn of(detect_on: bool, settled: Option<u64>, generation: u64) -> Self {
+        match (detect_on, settled) {
+            (false, _) => Self::Plain,
+            (true, Some(g)) if g == generation => Self::Settled,
+            _ => Self::Live,
+        }
+    }
+}
+
+/// The surface's next texture to draw into; None (drawing nothing this frame) when there is
+/// none now, and a surface that went out of date or was lost is configured again for the next.
+pub fn acquire(
+    surface: &wgpu::Surface<'_>,
+    device: &wgpu::Device,
+    config: &wgpu::SurfaceConfiguration,
+) -> Option<wgpu::SurfaceTexture> {
+    match surface.get_current_texture() {
+        wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
+        wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+            surface.configure(device, config);
+            None
+        }
+        _ => None,
+    }
+}
+
+/// The engine and the renderer a view of `scene` draws with, on one device: the mesh's faces
+/// given to the engine for its normals, except where they are too large for its one storage
+/// binding (then the mesh is drawn flat-shaded).
+pub fn engine_and_renderer(
+    ctx: &GpuContext,
+    format: wgpu::TextureFormat,
+    scene: &crate::scene::BoundScene,
+    triangles: &[[u32; 3]],
+) -> Result<(crate::gpu::GpuEngine, Renderer), Error> {
+    let mut engine = crate::gpu::GpuEngine::new(ctx, scene)?;
+    match engine.set_faces(triangles) {
+        Ok(()) | Err(Error::Unsupported { .. }) => {}
+        Err(e) => return Err(e),
+    }
+    let renderer = Renderer::new(ctx, format, scene.rest_positions.len(), triangles);
+    Ok((engine, renderer))
+}
+
 /// The viewer's pipelines and per-frame buffers.
 pub struct Renderer {
     ctx: GpuContext,

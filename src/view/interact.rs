@@ -264,11 +264,7 @@ impl Pointer {
             (true, false, "z") => edit.undo(scene),
             (true, true, "z") | (true, _, "y") => edit.redo(scene),
             (false, _, "f") => {
-                let (mut lo, mut hi) = bounds;
-                for s in edit.tables.iter().flat_map(|t| &t.samples) {
-                    lo = lo.min(s.position);
-                    hi = hi.max(s.position);
-                }
+                let (lo, hi) = super::camera::framing_box([&bounds.0, &bounds.1], &edit.tables);
                 self.camera.frame_all(lo, hi);
             }
             (false, _, "a") => match gizmo::curve_at(&edit.tables, &self.camera, self.cursor, self.scale) {

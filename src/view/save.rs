@@ -44,6 +44,18 @@ pub fn handle_json(h: &Handle) -> Value {
     Value::Object(o)
 }
 
+/// A rig file's text parsed twice: as the rig, and as the JSON document a save keeps what the
+/// file had of (`saved_document`). Errors name the file and the place.
+pub fn parse_rig_document(file: &Path, text: &str) -> Result<(Rig, Value), Error> {
+    let rig = crate::pose::parse_rig(file, text)?;
+    let original = serde_json::from_str(text).map_err(|e| Error::Rig {
+        file: file.to_owned(),
+        place: format!("line {} column {}", e.line(), e.column()),
+        message: e.to_string(),
+    })?;
+    Ok((rig, original))
+}
+
 /// The document to save: `original` (the opened rig file, parsed as `opened`) with the
 /// session's changes.
 pub fn saved_document(original: &Value, opened: &Rig, edit: &Edit) -> Value {

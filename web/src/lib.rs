@@ -19,7 +19,7 @@ use axdeform::error::Error;
 use axdeform::gpu::GpuContext;
 use axdeform::gpu::engine::{PendingDetection, PendingRead};
 use axdeform::view::camera::Rect;
-use axdeform::view::draw::Colours;
+use axdeform::view::draw::{self, Colours};
 use axdeform::view::edit::Part;
 use axdeform::view::interact::Look;
 use axdeform::view::script::Button;
@@ -659,19 +659,8 @@ impl State {
         let mut encoder =
             self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("axdeform.page") });
         self.record_pose(&mut encoder)?;
-        let colours = match (&self.settled, self.detect_on) {
-            (_, false) => Colours::Plain,
-            (Some((g, _)), true) if *g == generation => Colours::Settled,
-            _ => Colours::Live,
-        };
-        let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(&self.ctx.device, &self.config);
-                None
-            }
-            _ => None,
-        };
+        let colours = Colours::of(self.detect_on, self.settled.as_ref().map(|(g, _)| *g), generation);
+        let frame = draw::acquire(&self.surface, &self.ctx.device, &self.config);
         let size = (self.config.width, self.config.height);
         let l = self.loaded.as_mut().expect("checked above");
         let lines = l.pointer.lines(&l.edit);

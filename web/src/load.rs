@@ -11,7 +11,7 @@ use axdeform::gpu::{GpuContext, GpuEngine};
 use axdeform::mesh::gltf::GltfSource;
 use axdeform::rig::Rig;
 use axdeform::scene::BoundScene;
-use axdeform::view::camera::{Camera, Rect};
+use axdeform::view::camera::{Camera, Rect, framing_box};
 use axdeform::view::draw::{self, Renderer};
 use axdeform::view::edit::Edit;
 use axdeform::view::interact::Pointer;
@@ -57,7 +57,7 @@ pub fn embedded(
         message: format!("no such embedded scene (there are {})", SCENES.join(", ")),
     })?;
     let rig_name = format!("{name}.json");
-    let (rig, original) = parse_rig(Path::new(&rig_name), &scene.rig_json)?;
+    let (rig, original) = axdeform::view::save::parse_rig_document(Path::new(&rig_name), &scene.rig_json)?;
     build(ctx, format, name.to_owned(), scene.mesh, None, rig, original, view, scale)
 }
 
@@ -71,7 +71,8 @@ pub fn tube(
     scale: f64,
 ) -> Result<Loaded, Error> {
     let mesh = axdeform::scenes::bench_tube(vertices);
-    let (rig, original) = parse_rig(Path::new("tube.json"), &axdeform::scenes::bench_rig_json(0))?;
+    let (rig, original) =
+        axdeform::view::save::parse_rig_document(Path::new("tube.json"), &axdeform::scenes::bench_rig_json(0))?;
     build(ctx, format, format!("tube ({} vertices)", mesh.positions.len()), mesh, None, rig, original, view, scale)
 }
 
@@ -87,18 +88,8 @@ pub fn from_files(
     scale: f64,
 ) -> Result<Loaded, Error> {
     let (mesh, source) = axdeform::mesh::parse_mesh_with_source(Path::new(mesh_name), mesh_bytes)?;
-    let (rig, original) = parse_rig(Path::new(rig_name), rig_text)?;
+    let (rig, original) = axdeform::view::save::parse_rig_document(Path::new(rig_name), rig_text)?;
     build(ctx, format, format!("{mesh_name} + {rig_name}"), mesh, source, rig, original, view, scale)
-}
-
-fn parse_rig(file: &Path, text: &str) -> Result<(Rig, serde_json::Value), Error> {
-    let rig = axdeform::pose::parse_rig(file, text)?;
-    let original = serde_json::from_str(text).map_err(|e| Error::Rig {
-        file: file.to_owned(),
-        place: format!("line {} column {}", e.line(), e.column()),
-        message: e.to_string(),
-    })?;
-    Ok((rig, original))
 }
 
 fn build(
@@ -114,16 +105,8 @@ fn build(
 ) -> Result<Loaded, Error> {
     let scene = BoundScene::bind(rig.clone(), mesh.positions)?;
     let edit = Edit::new(&scene)?;
-    let points =
-        scene.rest_positions.iter().chain(edit.tables.iter().flat_map(|t| t.samples.iter().map(|s| &s.position)));
-    let bounds = axdeform::mesh::bbox(points).unwrap_or((DVec3::splat(-1.0), DVec3::splat(1.0)));
-    let mut engine = GpuEngine::new(ctx, &scene)?;
-    // A mesh too large for the normals pass (one storage binding) is drawn flat-shaded.
-    match engine.set_faces(&mesh.triangles) {
-        Ok(()) | Err(Error::Unsupported { .. }) => {}
-        Err(e) => return Err(e),
-    }
-    let renderer = Renderer::new(ctx, format, scene.rest_positions.len(), &mesh.triangles);
+    let bounds = framing_box(&scene.rest_positions, &edit.tables);
+    let (engine, renderer) = draw::engine_and_renderer(ctx, format, &scene, &mesh.triangles)?;
     let camera = Camera::framing(bounds.0, bounds.1, view);
     let pointer = Pointer::new(camera, draw::gizmo_size((bounds.1 - bounds.0).length()), scale);
     Ok(Loaded {

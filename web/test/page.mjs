@@ -62,6 +62,15 @@ try {
 const { browser, page, log } = session;
 const positions = () => page.evaluate(async () => Array.from(await window.axdeform.positions()));
 const settle = (ms) => new Promise((r) => setTimeout(r, ms));
+// Where handle `d.handle` of curve `d.curve`'s part `d.part` is on the canvas, or a failure.
+async function handleAt(d) {
+  const at = await page.evaluate((d) => {
+    const p = window.axdeform.handlePixel(d.curve, d.handle, d.part);
+    return p ? Array.from(p) : null;
+  }, d);
+  if (!at) throw new Error(`handle ${d.curve}/${d.handle} ${d.part} is not on screen`);
+  return at;
+}
 
 const result = { adapter: await page.evaluate(() => window.axdeform.adapter()), steps: [] };
 try {
@@ -106,11 +115,7 @@ for (const step of plan.steps) {
     });
   } else if (step.drag) {
     const d = step.drag;
-    const at = await page.evaluate((d) => {
-      const p = window.axdeform.handlePixel(d.curve, d.handle, d.part);
-      return p ? Array.from(p) : null;
-    }, d);
-    if (!at) throw new Error(`handle ${d.curve}/${d.handle} ${d.part} is not on screen`);
+    const at = await handleAt(d);
     out.pressed_at = at;
     await page.mouse.move(at[0], at[1]);
     await page.mouse.down();
@@ -128,11 +133,7 @@ for (const step of plan.steps) {
     out.saved = step.screenshot;
   } else if (step.time) {
     const d = step.time;
-    const at = await page.evaluate((d) => {
-      const p = window.axdeform.handlePixel(d.curve, d.handle, d.part);
-      return p ? Array.from(p) : null;
-    }, d);
-    if (!at) throw new Error(`handle ${d.curve}/${d.handle} ${d.part} is not on screen`);
+    const at = await handleAt(d);
     await page.mouse.move(at[0], at[1]);
     await page.mouse.down();
     await page.evaluate(() => window.axdeform.resetTimes());

@@ -66,11 +66,7 @@ impl App {
             }
             gfx.uploaded = Some(edit.generation);
         }
-        let colours = match (&model.settled, model.detect_on) {
-            (_, false) => Colours::Plain,
-            (Some(s), true) if s.generation == edit.generation => Colours::Settled,
-            _ => Colours::Live,
-        };
+        let colours = Colours::of(model.detect_on, model.settled.as_ref().map(|s| s.generation), edit.generation);
         gfx.renderer.prepare(&model.pointer.camera, &model.pointer.lines(edit));
         // egui: the panel, laid out against the model.
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
@@ -100,14 +96,7 @@ impl App {
         }
         gfx.panel_painter.prepare(&jobs, [gfx.config.width, gfx.config.height], output.pixels_per_point);
         laps.lap("encode");
-        let frame = match gfx.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                gfx.surface.configure(&gfx.ctx.device, &gfx.config);
-                None
-            }
-            _ => None,
-        };
+        let frame = draw::acquire(&gfx.surface, &gfx.ctx.device, &gfx.config);
         laps.lap("acquire");
         let size = (gfx.config.width, gfx.config.height);
         let normals = gfx.engine.normals().cloned();

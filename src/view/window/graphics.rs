@@ -12,9 +12,9 @@ use super::session_log::{camera_json, log};
 use super::settle::{new_detector, prepare_detection};
 use super::{App, Graphics, Model, PANEL_POINTS};
 use crate::error::Error;
-use crate::gpu::{GpuContext, GpuEngine};
+use crate::gpu::GpuContext;
 use crate::view::camera::{Camera, Rect};
-use crate::view::draw::{self, Renderer};
+use crate::view::draw;
 use crate::view::interact::Pointer;
 use crate::view::panel::{self, PanelPainter};
 
@@ -67,14 +67,7 @@ impl App {
         };
         surface.configure(&ctx.device, &config);
         let scene = &session.scene;
-        let mut engine = GpuEngine::new(&ctx, scene)?;
-        // A mesh too large for the normals pass (one storage binding) is drawn flat-shaded.
-        match engine.set_faces(&session.triangles) {
-            Ok(()) | Err(Error::Unsupported { .. }) => {}
-            Err(e) => return Err(e),
-        }
-        let vertex_count = scene.rest_positions.len();
-        let renderer = Renderer::new(&ctx, format, vertex_count, &session.triangles);
+        let (mut engine, renderer) = draw::engine_and_renderer(&ctx, format, scene, &session.triangles)?;
         let egui_ctx = egui::Context::default();
         egui_ctx.set_fonts(panel_fonts());
         let egui_state = egui_winit::State::new(

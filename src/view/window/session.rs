@@ -4,13 +4,12 @@
 
 use std::path::Path;
 
-use glam::DVec3;
-
 use super::Session;
 use crate::error::Error;
 use crate::scene::BoundScene;
+use crate::view::camera::framing_box;
 use crate::view::edit::Edit;
-use crate::view::{Options, script};
+use crate::view::{Options, save, script};
 
 impl Session {
     /// Reads the mesh, the rig and the script and binds (all errors exit 2, before a window).
@@ -19,12 +18,7 @@ impl Session {
         crate::commands::require_file(&options.rig)?;
         let mesh = crate::mesh::read_mesh(&options.mesh)?;
         let text = std::fs::read_to_string(&options.rig).map_err(|e| Error::io(&options.rig, e))?;
-        let rig = crate::pose::parse_rig(&options.rig, &text)?;
-        let original: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Rig {
-            file: options.rig.clone(),
-            place: format!("line {} column {}", e.line(), e.column()),
-            message: e.to_string(),
-        })?;
+        let (rig, original) = save::parse_rig_document(&options.rig, &text)?;
         let script = match &options.script {
             Some(p) => Some(script::load(p)?.into()),
             None => None,
@@ -40,15 +34,7 @@ impl Session {
         }
         let scene = BoundScene::bind(rig.clone(), mesh.positions.clone())?;
         let edit = Edit::new(&scene)?;
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for p in mesh.positions.iter().chain(edit.tables.iter().flat_map(|t| t.samples.iter().map(|s| &s.position))) {
-            lo = lo.min(*p);
-            hi = hi.max(*p);
-        }
-        if !lo.is_finite() {
-            (lo, hi) = (DVec3::splat(-1.0), DVec3::splat(1.0));
-        }
+        let (lo, hi) = framing_box(&mesh.positions, &edit.tables);
         Ok(Self {
             options: options.clone(),
             original,
