@@ -17,7 +17,9 @@
 //!
 //! The clean test runs on the backend that poses ([`Preventer`]): on the GPU each step is one
 //! pose and the detection passes in one submission with two counters read back
-//! ([`GpuEngine::read_intersection_count_of`]); on the CPU it is the reference detection.
+//! ([`GpuEngine::read_intersection_count_of`]), the passes asked for the verdict alone
+//! ([`GpuEngine::set_verdict_only`]: they stop at the first crossing); on the CPU it is the
+//! reference detection's early-answering twin ([`Detector::is_clean_cpu`]).
 
 use glam::DVec3;
 
@@ -337,6 +339,8 @@ impl Preventer {
         // The rest's contacts before the first pose: a step never waits to build them.
         let _ = detector.rest_contacts();
         engine.prepare_detection(&detector)?;
+        // A step asks only whether the pose is clean: the passes stop at the first crossing.
+        engine.set_verdict_only(true)?;
         Ok(Self { detector, gpu: Some(engine) })
     }
 

@@ -141,8 +141,8 @@ fn gpu_layouts_match_wgsl() {
                 reach_hi_x,
                 reach_hi_y,
                 reach_hi_z,
-                _pad0,
-                _pad1
+                verdict_only,
+                _pad0
             ),
         ),
     ];

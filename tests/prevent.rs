@@ -251,3 +251,69 @@ fn the_cpus_early_clean_test_is_the_whole_detections_answer() {
     }
     assert!(clean >= 10 && not >= 10, "{clean} clean, {not} not");
 }
+
+/// The GPU's verdict alone ([`GpuEngine::set_verdict_only`]: prevention's steps, where the face
+/// passes stop at the first new crossing pair and no inside test follows one) is the whole
+/// detection's answer: on the demo's scenes and the sweep's coarse poses, as posed, at rest and
+/// at three fractions between, its count is zero exactly where the whole detection flags
+/// nothing, and never more than the whole detection's count.
+#[test]
+fn the_gpus_verdict_alone_is_the_whole_detections_answer() {
+    let Some(ctx) = crate::common::gpu("the_gpus_verdict_alone_is_the_whole_detections_answer") else { return };
+    let (mut clean, mut not, mut fewer) = (0, 0, 0);
+    for (name, mesh, json, _) in scenes() {
+        let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
+        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let _ = detector.rest_contacts();
+        let mut engine = axdeform::gpu::GpuEngine::new(ctx, &scene).unwrap();
+        engine.set_faces(&mesh.triangles).unwrap();
+        engine.set_detection(true, &scene.rig);
+        engine.prepare_detection(&detector).unwrap();
+        let rest = prevent::rest_pose(&scene.rig, &scene.rest_tables);
+        let mut poses = vec![scene.rig.clone(), rest.clone()];
+        for s in [0.25, 0.5, 0.75] {
+            poses.push(prevent::blend(&rest, &scene.rig, s).unwrap());
+        }
+        for (p, pose) in poses.iter().enumerate() {
+            let (posed, tables) = scene.pose(pose).unwrap();
+            let mut count = |verdict_only: bool| {
+                engine.set_verdict_only(verdict_only).unwrap();
+                engine.upload_pose(&posed).unwrap();
+                engine.upload_detection(&detector.sections, &detector.broad_phase(&tables)).unwrap();
+                engine
+                    .run(|e| {
+                        engine.encode_frames(e);
+                        engine.encode_deform(e);
+                        engine.encode_detect(e);
+                    })
+                    .unwrap();
+                engine.read_intersection_count_of(&detector).unwrap()
+            };
+            let (whole, verdict) = (count(false), count(true));
+            let flagged = engine.set_verdict_only(false).and_then(|()| {
+                engine.run(|e| {
+                    engine.encode_frames(e);
+                    engine.encode_deform(e);
+                    engine.encode_detect(e);
+                })?;
+                engine.read_detection()
+            });
+            let flagged = flagged.unwrap().flagged.len();
+            assert_eq!(whole == 0, flagged == 0, "{name}, pose {p}: the whole count {whole}, {flagged} flagged");
+            assert_eq!(verdict == 0, whole == 0, "{name}, pose {p}: verdict {verdict}, whole {whole}");
+            assert!(verdict <= whole, "{name}, pose {p}: verdict {verdict} > whole {whole}");
+            if whole == 0 {
+                clean += 1
+            } else {
+                not += 1
+            }
+            if verdict < whole {
+                fewer += 1;
+            }
+        }
+    }
+    assert!(clean >= 10 && not >= 10, "{clean} clean, {not} not");
+    // The early stop is taken (else the test would not tell the verdict mode from the whole).
+    assert!(fewer > 0, "the verdict stopped early on no pose");
+    eprintln!("verdict alone: {clean} clean, {not} not clean ({fewer} counted short)");
+}

@@ -601,6 +601,11 @@ fn a_drag_with_stop_at_contact_stops_where_the_rod_would_fold() {
     assert_eq!(read_json(&report)["detection"]["flagged_vertices"].as_array().unwrap().len(), 0);
     assert_eq!(find(&log, "detection").last().unwrap()["flagged"], 0);
     assert!(red_pixels(&dir.join("after.png")).is_empty());
+    // The steps were weighed off the frame: the window drew while they were.
+    let weighing = find(&log, "frames_while_weighing")[0];
+    assert!(weighing.as_u64().unwrap() > 0, "frames drawn while weighing: {weighing}");
+    let phases = find(&log, "drag_phases_ms")[0];
+    assert!(phases["prevent"].as_f64().is_some_and(|ms| ms > 0.0), "{phases}");
 }
 
 #[test]

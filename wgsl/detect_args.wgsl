@@ -4,8 +4,8 @@
 // STEP 0 after the seed count: the region pass, when the pose has a seed; the grid's clearing and the insertion over every face, when faces are
 // to be tested (`exact: "all"`, or candidates and the pose has a seed), else nothing; 1 after
 // the insertion: the crossing test over the tested faces; 2 after it: the ring pass over the
-// vertices, on a closed mesh with crossing pairs or counted overlaps; 3 after that: the inside test over the
-// vertices, when the ring has any.
+// vertices, on a closed mesh with crossing pairs or counted overlaps (none where only the verdict is
+// asked and a pair decided it); 3 after that: the inside test over the vertices, when the ring has any.
 
 override STEP: u32 = 0u;
 
@@ -62,6 +62,11 @@ fn main() {
         var vertices = 0u;
         if params.closed == 1u && (state[STATE_PAIRS] > 0u || state[STATE_COUNTED] > 0u) {
             vertices = params.vertex_count;
+        }
+        // A new crossing pair already says the pose is not clean: where only that is asked, no
+        // inside test.
+        if params.verdict_only == 1u && state[STATE_PAIRS] > 0u {
+            vertices = 0u;
         }
         write_args(ARGS_RING, vertices, WG_SIZE);
     } else {

@@ -146,6 +146,9 @@ fn main(
     @builtin(local_invocation_index) lid: u32,
 ) {
     let i = invocation_index(wid, nwg, lid);
+    if verdict_reached() {
+        return;
+    }
     if PHASE == 0u {
         let v = i;
         if v >= params.vertex_count {

@@ -4,6 +4,7 @@
 // face in the grid whose box overlaps its own is tested exactly; a crossing pair whose faces are
 // not both in the rest's contact zone is counted, kept (up to pairs_capacity) and its six corners
 // marked crossing and flagged. Pairs within the zone are the rest's contact and only counted.
+// Where only the verdict is asked (`verdict_only`), the pass stops once one new pair is counted.
 
 @group(0) @binding(0) var<uniform> params: FaceParams;
 @group(0) @binding(1) var<storage, read> positions: array<f32>;
@@ -47,7 +48,7 @@ fn main(
     @builtin(local_invocation_index) lid: u32,
 ) {
     let i = invocation_index(wid, nwg, lid);
-    if i >= atomicLoad(&state[STATE_TESTED]) {
+    if i >= atomicLoad(&state[STATE_TESTED]) || verdict_reached() {
         return;
     }
     let f = lists[params.face_count + i];
@@ -61,6 +62,9 @@ fn main(
         }
         let cells = cells_meeting(fb_box, level);
         for (var x = cells.lo.x; x <= cells.hi.x; x++) {
+            if verdict_reached() {
+                return;
+            }
             for (var y = cells.lo.y; y <= cells.hi.y; y++) {
                 for (var z = cells.lo.z; z <= cells.hi.z; z++) {
                     let cell = vec3<i32>(x, y, z);

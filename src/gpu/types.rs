@@ -309,10 +309,12 @@ pub struct GpuFaceParams {
     pub reach_hi_y: f32,
     /// High corner, z.
     pub reach_hi_z: f32,
+    /// 1: only whether the pose is clean is asked (prevention's step): the passes stop at the
+    /// first new crossing pair or inside vertex, so the counters are lower bounds and the
+    /// flagged set partial, but their being zero is exact. 0: the whole detection.
+    pub verdict_only: u32,
     /// Padding to 16-byte multiples.
     pub _pad0: u32,
-    /// Padding.
-    pub _pad1: u32,
 }
 
 impl GpuFaceParams {

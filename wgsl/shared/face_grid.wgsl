@@ -71,3 +71,10 @@ fn cells_meeting(b: FaceBox, level: u32) -> CellRange {
     let reach = vec3<f32>(0.5 * side * 1.001);
     return CellRange(grid_coord(b.lo - reach, side), grid_coord(b.hi + reach, side));
 }
+
+// Whether only the verdict was asked (`verdict_only`: prevention's step) and it is in already —
+// a new crossing pair or an inside vertex counted makes the pose not clean, whatever else the
+// passes would find. (Every module holding this binds `params` and `state`.)
+fn verdict_reached() -> bool {
+    return params.verdict_only == 1u && (atomicLoad(&state[STATE_PAIRS]) > 0u || atomicLoad(&state[STATE_INSIDE]) > 0u);
+}

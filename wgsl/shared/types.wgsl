@@ -210,9 +210,12 @@ struct FaceParams {
     reach_hi_x: f32,
     reach_hi_y: f32,
     reach_hi_z: f32,
+    // 1: only whether the pose is clean is asked (prevention): the passes stop once a new
+    // crossing pair or an inside vertex is counted, since either decides it.
+    verdict_only: u32,
     _pad0: u32,
-    _pad1: u32,
 }
+
 
 
 

@@ -176,8 +176,8 @@ impl GpuEngine {
             reach_hi_y: 0.0,
             reach_hi_z: 0.0,
             near_zone: near_zone as u32,
+            verdict_only: 0,
             _pad0: 0,
-            _pad1: 0,
         };
         values.set_reach(rest_box.0 - DVec3::splat(2.0 * cell), rest_box.1 + DVec3::splat(2.0 * cell));
         let ctx = self.ctx.clone();
@@ -315,6 +315,20 @@ impl GpuEngine {
         self.ctx.queue.write_buffer(&fp.params, 0, bytemuck::bytes_of(&fp.values));
     }
 
+    /// Asks the prepared detection for its verdict alone (`true`: prevention's step) or for the
+    /// whole detection (`false`, as prepared). With the verdict alone the face passes stop once a
+    /// new crossing pair or an inside vertex is counted — either says the pose is not clean — and
+    /// the inside test does not run after a crossing pair: [`GpuEngine::read_intersection_count_of`]
+    /// is then a lower bound that is zero exactly when the whole detection's would be, and the
+    /// flagged set read back is partial. Takes effect for poses recorded from now on.
+    pub fn set_verdict_only(&mut self, verdict_only: bool) -> Result<(), Error> {
+        self.prepared("GpuEngine::set_verdict_only")?;
+        let fp = self.face_pass.as_mut().expect("prepared");
+        fp.values.verdict_only = u32::from(verdict_only);
+        self.ctx.queue.write_buffer(&fp.params, 0, bytemuck::bytes_of(&fp.values));
+        Ok(())
+    }
+
     /// Whether the rest's contact zone is on the GPU (prepared with it, or uploaded by
     /// [`GpuEngine::read_detection_of`]); false before [`GpuEngine::prepare_detection`].
     #[must_use]
@@ -412,7 +426,8 @@ impl GpuEngine {
     /// How much the pose last run intersects, read back as two counters and nothing else (what
     /// prevention's bisection reads per step): the crossing face pairs the pose makes plus the
     /// vertices the inside test found inside another part. Zero exactly when the detection's
-    /// `flagged` is empty. The rest's contacts are built first where this pose is the first to
+    /// `flagged` is empty (with [`GpuEngine::set_verdict_only`], a lower bound, zero exactly then).
+    /// The rest's contacts are built first where this pose is the first to
     /// need them, as in [`GpuEngine::read_detection_of`].
     pub fn read_intersection_count_of(&mut self, detector: &Detector) -> Result<u64, Error> {
         let fp = self.prepared("GpuEngine::read_intersection_count_of")?;

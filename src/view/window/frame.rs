@@ -33,7 +33,11 @@ impl App {
             }
         }
         let dragging = model.pointer.dragging();
+        if model.weighing() {
+            model.frames_while_weighing += 1;
+        }
         let mut laps = Laps { last: clock, taken: Vec::new() };
+        model.take_stop();
         model.apply_gesture();
         laps.lap("solve");
         // At most one frame in flight: the GPU never runs behind the input by more than that.
@@ -138,7 +142,7 @@ impl App {
                     .iter()
                     .map(|p| DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
                     .collect(),
-                triangles: model.session.triangles.clone(),
+                triangles: model.session.triangles.to_vec(),
             };
             crate::mesh::check_output_path(path)?;
             crate::mesh::write_mesh(path, &mesh, None)?;

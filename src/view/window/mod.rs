@@ -15,6 +15,7 @@
 //! - `session`: loading the mesh, rig and script before any window opens.
 //! - `graphics`: the window, the surface, the engine, the renderers and the first model.
 //! - `model`: input → gestures → the pose a drag asks for; keys.
+//! - `contact_stops`: "stop at contact", each drag step weighed on a thread of its own.
 //! - `side_panel`: the egui panel and the edits made in it.
 //! - `script_run`: `--script` events, one frame's worth at a time.
 //! - `frame`: one frame, from the gesture to present, timed per phase.
@@ -46,6 +47,7 @@ use crate::gpu::{GpuContext, GpuEngine};
 use crate::rig::Rig;
 use crate::scene::BoundScene;
 
+mod contact_stops;
 mod frame;
 mod graphics;
 mod model;
@@ -132,8 +134,9 @@ pub struct Session {
     options: Options,
     original: serde_json::Value,
     opened: Rig,
-    scene: BoundScene,
-    triangles: Vec<[u32; 3]>,
+    /// Shared with the thread that weighs drag steps ("stop at contact").
+    scene: Arc<BoundScene>,
+    triangles: Arc<Vec<[u32; 3]>>,
     edit: Edit,
     script: Option<VecDeque<Event>>,
     /// The box to frame: rest mesh and posed curves.
@@ -165,8 +168,12 @@ struct Model {
     panel_editing: bool,
     /// "Stop at contact": each drag step stops where the mesh would run into itself.
     prevent_on: bool,
-    /// The clean test of the steps (built on the first prevented step, on the viewer's device).
-    preventer: Option<crate::prevent::Preventer>,
+    /// The thread weighing drag steps (started on the first prevented step, on the viewer's
+    /// device).
+    stops: Option<contact_stops::ContactStops>,
+    /// Frames drawn while a drag step was being weighed (the session log's: the window is not
+    /// held up by prevention).
+    frames_while_weighing: usize,
     /// What the last drag step's prevention did, for the panel.
     prevented: Option<crate::prevent::Prevented>,
     /// The device, for the preventer's engine.
@@ -349,6 +356,7 @@ impl ApplicationHandler for App {
             if model.session.script.is_some() {
                 log(json!({"frames": model.frame_ms.len() + 1, "drag_frames": model.drag_frame_ms.len(),
                     "median_frame_ms": median(&model.frame_ms), "median_drag_frame_ms": median(&model.drag_frame_ms),
+                    "frames_while_weighing": model.frames_while_weighing,
                     "drag_phases_ms": model.drag_phases.iter().map(|(k, v)| (k.to_string(), json!(median(v)))).collect::<serde_json::Map<_, _>>()}));
             }
             event_loop.exit();
@@ -359,7 +367,8 @@ impl ApplicationHandler for App {
         }
     }
 
-    /// Between bursts of events: polls a settling detection (redrawing when it finished), asks
+    /// Between bursts of events: polls a settling detection (redrawing when it finished) and a
+    /// drag step being weighed (redrawing when it landed), asks
     /// for a frame where one is owed, and otherwise sleeps until input, the next poll or egui's
     /// own repaint — an idle window draws nothing.
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
@@ -374,11 +383,13 @@ impl ApplicationHandler for App {
             }
             redraw |= model.settled.as_ref().map(|s| s.generation) != before;
         }
+        // A weighed drag step lands between frames too.
+        redraw |= model.take_stop();
         if gfx.egui_repaint_at.is_some_and(|at| at <= now) {
             gfx.egui_repaint_at = None;
             redraw = true;
         }
-        let polling = gfx.settling.is_some().then(|| now + SETTLE_POLL);
+        let polling = (gfx.settling.is_some() || model.weighing()).then(|| now + SETTLE_POLL);
         let wake = [polling, gfx.egui_repaint_at].into_iter().flatten().min();
         if redraw || self.needs_frames() {
             self.graphics.as_ref().expect("running").window.request_redraw();

@@ -4,11 +4,9 @@
 //! made once a frame from where the drag began to the cursor now (`Model::apply_gesture`).
 
 use std::path::Path;
-use std::time::Instant;
 
-use super::{Input, Model};
+use super::{Input, Model, contact_stops};
 use crate::error::Error;
-use crate::rig::Rig;
 use crate::view::interact::Look;
 use crate::view::save;
 use crate::view::script::Chord;
@@ -44,36 +42,53 @@ impl Model {
     }
 
     /// The handle drag's pose for the cursor now (once a frame, from the drag's start;
-    /// [`Pointer::drag_pose`]), stopped at the contact when "stop at contact" is on.
+    /// [`Pointer::drag_pose`]); with "stop at contact" on, the step towards it is handed to the
+    /// thread that weighs steps and lands when weighed ([`Model::take_stop`]).
     pub(super) fn apply_gesture(&mut self) {
         let Some(candidate) = self.pointer.drag_pose(&mut self.session.edit, &self.session.scene) else { return };
-        let candidate = if self.prevent_on { self.stop_at_contact(candidate) } else { candidate };
-        self.session.edit.try_rig(&self.session.scene, candidate);
+        if !self.prevent_on {
+            self.session.edit.try_rig(&self.session.scene, candidate);
+            return;
+        }
+        let session = &self.session;
+        let stops = self.stops.get_or_insert_with(|| {
+            contact_stops::ContactStops::start(self.ctx.clone(), session.scene.clone(), session.triangles.clone())
+        });
+        stops.ask(&session.edit.rig, candidate, session.edit.generation);
     }
 
-    /// The drag step's pose stopped at the contact: from the pose on screen (the last step's)
-    /// towards `candidate`, on the viewer's device ([`crate::prevent`]). A step that cannot be
-    /// weighed (its pose does not solve, or the GPU fails) goes on unprevented, said in the panel.
-    pub(super) fn stop_at_contact(&mut self, candidate: Rig) -> Rig {
-        let scene = &self.session.scene;
-        let triangles = &self.session.triangles;
-        // On the viewer's device; where its face pass does not fit, the CPU reference.
-        let p = self.preventer.get_or_insert_with(|| {
-            crate::prevent::Preventer::gpu(&self.ctx, scene, triangles)
-                .unwrap_or_else(|_| crate::prevent::Preventer::cpu(scene, triangles))
-        });
-        let clock = Instant::now();
-        match p.stop_at_contact(scene, &self.session.edit.rig, &candidate) {
-            Ok((pose, done)) => {
-                self.drag_phases.entry("prevent").or_default().push(clock.elapsed().as_secs_f64() * 1e3);
-                self.prevented = Some(done);
-                pose
-            }
-            Err(e) => {
-                self.note = Some(format!("stop at contact: this step was not weighed ({e})"));
-                candidate
-            }
+    /// Takes a weighed drag step where one is in ([`contact_stops`]): its stopped pose goes on
+    /// screen if the pose it started from still is there; a step that could not be weighed (its
+    /// pose does not solve, or the GPU failed) goes on unprevented, said in the panel. Then the
+    /// step kept meanwhile starts, from the pose now on screen. True where the pose changed.
+    pub(super) fn take_stop(&mut self) -> bool {
+        let Some(stops) = self.stops.as_mut() else { return false };
+        let Some(answer) = stops.answer() else { return false };
+        let edit = &mut self.session.edit;
+        let mut changed = false;
+        if answer.generation == edit.generation {
+            let pose = match answer.stopped {
+                Ok((pose, done)) => {
+                    self.drag_phases.entry("prevent").or_default().push(answer.ms);
+                    self.prevented = Some(done);
+                    pose
+                }
+                Err(e) => {
+                    self.note = Some(format!("stop at contact: this step was not weighed ({e})"));
+                    answer.to
+                }
+            };
+            changed = edit.try_rig(&self.session.scene, pose);
         }
+        if let Some(next) = stops.take_waiting() {
+            stops.ask(&edit.rig, next, edit.generation);
+        }
+        changed
+    }
+
+    /// Whether a drag step is being weighed or waits to be (a script waits for it).
+    pub(super) fn weighing(&self) -> bool {
+        self.stops.as_ref().is_some_and(contact_stops::ContactStops::busy)
     }
 
     pub(super) fn on_key(&mut self, chord: &Chord) -> Result<(), Error> {

@@ -14,6 +14,11 @@ impl App {
     /// Runs the script up to the next event that needs a frame of its own.
     pub(super) fn step_script(&mut self) -> Result<Option<Capture>, Error> {
         let model = self.model.as_mut().expect("running");
+        // A scripted drag goes step by step as the synchronous one would: each move waits for
+        // the last step's contact to be weighed and on screen.
+        if model.weighing() {
+            return Ok(None);
+        }
         if let Some(input) = self.script_inputs.pop_front() {
             model.on_input(input)?;
             return Ok(None);

@@ -31,7 +31,9 @@ impl Model {
         }
         ui.checkbox(&mut self.prevent_on, "stop at contact")
             .on_hover_text("a drag that would make the mesh run into itself stops where it touches");
-        if let (true, Some(p)) = (self.prevent_on, &self.prevented) {
+        if self.weighing() {
+            ui.label("contact: weighing the step…");
+        } else if let (true, Some(p)) = (self.prevent_on, &self.prevented) {
             if p.requested_clean {
                 ui.label("contact: none on the last step");
             } else {
