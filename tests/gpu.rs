@@ -185,6 +185,10 @@ fn gpu_frames_table_matches_cpu_table() {
             let gp = DVec3::from_array(g.position.map(f64::from));
             assert!((gp - c.position).length() < 1e-5 * scale, "case {case} sample {k}: position");
             assert!((g.arc_length as f64 - c.arc_length).abs() < 1e-5 * scale, "case {case} sample {k}: arc length");
+            // The segment's chord is the Gauss points' derivatives summed (the stage's own
+            // derivative-alone evaluation, `curve_derivative`, against the CPU's full one).
+            let chord = DVec3::from_array(g.chord.map(f64::from));
+            assert!((chord - c.chord).length() < 1e-5 * scale, "case {case} sample {k}: chord {chord} vs {}", c.chord);
             let gx = DVec3::from_array(g.frame_x.map(f64::from));
             worst_x = worst_x.max((gx - c.frame.x).length());
             assert!(

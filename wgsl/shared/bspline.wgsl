@@ -115,3 +115,44 @@ fn evaluate_curve(c: Curve, t_in: f32) -> CurvePoint {
     }
     return out;
 }
+
+// The first derivative alone (what the arc length's Gauss points need: five of a sample's six
+// evaluations): C'(t) is the degree p − 1 B-spline on the same knots whose control points are
+// Q_i = p (P_{i+1} − P_i) / (u_{i+p+1} − u_{i+1}) (Piegl & Tiller eq. 3.4), so one pass of the
+// basis functions of degree p − 1 (A2.2) does, a fraction of `evaluate_curve`'s work. A zero
+// denominator (a knot of full multiplicity) belongs to a basis function that is zero there.
+fn curve_derivative(c: Curve, t_in: f32) -> vec3<f32> {
+    let t = normalize_t(c, t_in);
+    let p = c.degree;
+    if p == 0u {
+        return vec3<f32>(0.0);
+    }
+    let span = find_span(c, t);
+    let ko = c.knot_offset;
+    let q = p - 1u;
+    var basis: array<f32, 6>;
+    var left: array<f32, 6>;
+    var right: array<f32, 6>;
+    basis[0] = 1.0;
+    for (var j = 1u; j <= q; j++) {
+        left[j] = t - knots[ko + span + 1u - j];
+        right[j] = knots[ko + span + j] - t;
+        var saved = 0.0;
+        for (var r = 0u; r < j; r++) {
+            let temp = basis[r] / (right[r + 1u] + left[j - r]);
+            basis[r] = saved + right[r + 1u] * temp;
+            saved = left[j - r] * temp;
+        }
+        basis[j] = saved;
+    }
+    var d1 = vec3<f32>(0.0);
+    for (var r = 0u; r <= q; r++) {
+        let i = span - p + r;
+        let gap = knots[ko + i + p + 1u] - knots[ko + i + 1u];
+        if gap > 0.0 {
+            let qi = (ctrl[c.ctrl_offset + i + 1u].xyz - ctrl[c.ctrl_offset + i].xyz) * (f32(p) / gap);
+            d1 += qi * basis[r];
+        }
+    }
+    return d1;
+}
