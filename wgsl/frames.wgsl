@@ -36,7 +36,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let mid = t + 0.5 * step;
         let half = 0.5 * step;
         for (var i = 0u; i < 5u; i++) {
-            let d = curve_derivative(c, mid + GAUSS_X[i] * half);
+            let d = evaluate_curve(c, mid + GAUSS_X[i] * half).d1;
             segment += GAUSS_W[i] * half * length(d);
             chord += d * (GAUSS_W[i] * half);
         }
