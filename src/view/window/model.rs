@@ -60,7 +60,8 @@ impl Model {
     /// Takes a weighed drag step where one is in ([`contact_stops`]): its stopped pose goes on
     /// screen if the pose it started from still is there; a step that could not be weighed (its
     /// pose does not solve, or the GPU failed) goes on unprevented, said in the panel. Then the
-    /// step kept meanwhile starts, from the pose now on screen. True where the pose changed.
+    /// step kept meanwhile starts, from the pose now on screen (or, with "stop at contact" turned
+    /// off meanwhile, goes on screen as it is). True where the pose changed.
     pub(super) fn take_stop(&mut self) -> bool {
         let Some(stops) = self.stops.as_mut() else { return false };
         let Some(answer) = stops.answer() else { return false };
@@ -81,7 +82,12 @@ impl Model {
             changed = edit.try_rig(&self.session.scene, pose);
         }
         if let Some(next) = stops.take_waiting() {
-            stops.ask(&edit.rig, next, edit.generation);
+            // Turned off meanwhile: the drag's newest pose goes on as it is.
+            if self.prevent_on {
+                stops.ask(&edit.rig, next, edit.generation);
+            } else {
+                changed |= edit.try_rig(&self.session.scene, next);
+            }
         }
         changed
     }
