@@ -276,29 +276,13 @@ fn the_gpus_verdict_alone_is_the_whole_detections_answer() {
         }
         for (p, pose) in poses.iter().enumerate() {
             let (posed, tables) = scene.pose(pose).unwrap();
-            let mut count = |verdict_only: bool| {
-                engine.set_verdict_only(verdict_only).unwrap();
-                engine.upload_pose(&posed).unwrap();
-                engine.upload_detection(&detector.sections, &detector.broad_phase(&tables)).unwrap();
-                engine
-                    .run(|e| {
-                        engine.encode_frames(e);
-                        engine.encode_deform(e);
-                        engine.encode_detect(e);
-                    })
-                    .unwrap();
-                engine.read_intersection_count_of(&detector).unwrap()
-            };
-            let (whole, verdict) = (count(false), count(true));
-            let flagged = engine.set_verdict_only(false).and_then(|()| {
-                engine.run(|e| {
-                    engine.encode_frames(e);
-                    engine.encode_deform(e);
-                    engine.encode_detect(e);
-                })?;
-                engine.read_detection()
-            });
-            let flagged = flagged.unwrap().flagged.len();
+            let broad = detector.broad_phase(&tables);
+            // The whole detection's count and flagged set, read off one run; then the verdict's.
+            run_pose(&mut engine, &detector, &posed, &broad, false);
+            let whole = engine.read_intersection_count_of(&detector).unwrap();
+            let flagged = engine.read_detection().unwrap().flagged.len();
+            run_pose(&mut engine, &detector, &posed, &broad, true);
+            let verdict = engine.read_intersection_count_of(&detector).unwrap();
             assert_eq!(whole == 0, flagged == 0, "{name}, pose {p}: the whole count {whole}, {flagged} flagged");
             assert_eq!(verdict == 0, whole == 0, "{name}, pose {p}: verdict {verdict}, whole {whole}");
             assert!(verdict <= whole, "{name}, pose {p}: verdict {verdict} > whole {whole}");
@@ -316,4 +300,24 @@ fn the_gpus_verdict_alone_is_the_whole_detections_answer() {
     // The early stop is taken (else the test would not tell the verdict mode from the whole).
     assert!(fewer > 0, "the verdict stopped early on no pose");
     eprintln!("verdict alone: {clean} clean, {not} not clean ({fewer} counted short)");
+}
+
+/// Runs one pose and its detection on `engine`, asking for the verdict alone or the whole.
+fn run_pose(
+    engine: &mut axdeform::gpu::GpuEngine,
+    detector: &Detector,
+    posed: &[axdeform::pose::hierarchy::PosedCurve],
+    broad: &axdeform::detect::broad::BroadPhase,
+    verdict_only: bool,
+) {
+    engine.set_verdict_only(verdict_only).unwrap();
+    engine.upload_pose(posed).unwrap();
+    engine.upload_detection(&detector.sections, broad).unwrap();
+    engine
+        .run(|e| {
+            engine.encode_frames(e);
+            engine.encode_deform(e);
+            engine.encode_detect(e);
+        })
+        .unwrap();
 }
