@@ -43,7 +43,7 @@ fn gpu_layouts_match_wgsl() {
                 GpuCurve,
                 degree,
                 n_ctrl,
-                ctrl_offset,
+                taylor_offset,
                 knot_offset,
                 sample_offset,
                 sample_count,

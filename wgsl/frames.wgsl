@@ -4,7 +4,7 @@
 
 @group(0) @binding(0) var<uniform> params: FramesParams;
 @group(0) @binding(1) var<storage, read> curves: array<Curve>;
-@group(0) @binding(2) var<storage, read> ctrl: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> taylor: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> knots: array<f32>;
 @group(0) @binding(4) var<storage, read_write> samples: array<Sample>;
 

@@ -333,9 +333,18 @@ impl BSpline {
         CurvePoint { position: c, d1, d2 }
     }
 
+    /// Per knot span `degree + i` (the spans of the domain, empty ones included, which hold
+    /// zeros), the curve as a polynomial in (t − knots[degree + i]): coefficients 0..=degree of
+    /// its Taylor series, c⁽ᵏ⁾/k!. What [`BSpline::evaluate`] runs its Horner step over, and what
+    /// the GPU's frames pass is given of a posed curve (`wgsl/shared/bspline.wgsl`).
+    #[must_use]
+    pub fn taylor_coefficients(&self) -> &[[DVec3; MAX_DEGREE + 1]] {
+        &self.taylor
+    }
+
     /// The same, by the de Boor recursion (Piegl & Tiller A2.3) instead of the Taylor cache:
-    /// the reference the cache is tested against, and the twin of `evaluate_curve` in
-    /// `wgsl/shared/bspline.wgsl`.
+    /// the reference the cache is tested against (and what the GPU evaluated before it was
+    /// given the cache, session 15).
     #[must_use]
     pub fn evaluate_de_boor(&self, t: f64) -> CurvePoint {
         let t = self.normalize_t(t);

@@ -14,10 +14,12 @@ use crate::pose::hierarchy::PosedCurve;
 pub struct GpuCurve {
     /// B-spline degree p.
     pub degree: u32,
-    /// Control points of the posed spline (a closed curve's repeated ones included).
+    /// Control points of the posed spline (a closed curve's repeated ones included); its knot
+    /// spans in the domain are `n_ctrl − degree`.
     pub n_ctrl: u32,
-    /// First control point in the shared control-point array.
-    pub ctrl_offset: u32,
+    /// First Taylor coefficient in the shared coefficient array: `degree + 1` a knot span, span
+    /// `degree + i` at `taylor_offset + i·(degree + 1)` ([`crate::curve::BSpline::taylor_coefficients`]).
+    pub taylor_offset: u32,
     /// First knot in the shared knot array.
     pub knot_offset: u32,
     /// First LCF table sample in the samples buffer.
@@ -370,8 +372,9 @@ fn v4(v: glam::DVec3) -> [f32; 4] {
 pub struct CurveUpload {
     /// One header a curve.
     pub headers: Vec<GpuCurve>,
-    /// Every curve's control points (xyz, w unused), one after the other.
-    pub ctrl: Vec<[f32; 4]>,
+    /// Every curve's Taylor coefficients per knot span (xyz, w unused), one curve after the
+    /// other ([`GpuCurve::taylor_offset`]).
+    pub taylor: Vec<[f32; 4]>,
     /// Every curve's knots.
     pub knots: Vec<f32>,
     /// Every curve's twist, scale and correction keys and measure records.
@@ -404,7 +407,7 @@ impl CurveUpload {
             up.headers.push(GpuCurve {
                 degree: s.degree as u32,
                 n_ctrl: s.len() as u32,
-                ctrl_offset: up.ctrl.len() as u32,
+                taylor_offset: up.taylor.len() as u32,
                 knot_offset: up.knots.len() as u32,
                 sample_offset: (i * samples_per_curve) as u32,
                 sample_count: samples_per_curve as u32,
@@ -429,7 +432,7 @@ impl CurveUpload {
                 local: u32::from(local.is_some()),
                 local_closing: local.map_or(0.0, |l| l.closing as f32),
             });
-            up.ctrl.extend(s.control_points.iter().map(|&q| v4(q)));
+            up.taylor.extend(s.taylor_coefficients().iter().flat_map(|span| span[..=s.degree].iter().map(|&a| v4(a))));
             up.knots.extend(s.knots.iter().map(|&k| k as f32));
         }
         // Storage bindings may not be empty.

@@ -1,5 +1,6 @@
 // B-spline evaluation with first and second derivatives, twin of `src/curve/bspline.rs`
-// (Piegl & Tiller A2.1 and A2.3). Expects the including stage to bind `ctrl` and `knots`.
+// (the span search of Piegl & Tiller A2.1, then the span's Taylor polynomial). Expects the
+// including stage to bind `taylor` and `knots`.
 
 
 struct CurvePoint {
@@ -43,75 +44,28 @@ fn normalize_t(c: Curve, t: f32) -> f32 {
     return clamp(t, 0.0, 1.0);
 }
 
+// Position and first two derivatives at t: the span's Taylor polynomial in (t − its left knot)
+// by Horner's rule, the coefficients c⁽ᵏ⁾/k! computed per pose on the CPU in f64
+// (`BSpline::taylor_coefficients`). The CPU's `BSpline::evaluate` is the same loop. (Until session
+// 15 this ran the de Boor recursion A2.3 over local arrays indexed by the degree: on llvmpipe such
+// arrays live in memory, and the frames pass took 1.7 ms at the fish's 512 samples.)
 fn evaluate_curve(c: Curve, t_in: f32) -> CurvePoint {
     let t = normalize_t(c, t_in);
     let p = c.degree;
     let span = find_span(c, t);
-    let ko = c.knot_offset;
-    var ndu: array<array<f32, 6>, 6>;
-    var left: array<f32, 6>;
-    var right: array<f32, 6>;
-    ndu[0][0] = 1.0;
-    for (var j = 1u; j <= p; j++) {
-        left[j] = t - knots[ko + span + 1u - j];
-        right[j] = knots[ko + span + j] - t;
-        var saved = 0.0;
-        for (var r = 0u; r < j; r++) {
-            ndu[j][r] = right[r + 1u] + left[j - r];
-            let temp = ndu[r][j - 1u] / ndu[j][r];
-            ndu[r][j] = saved + right[r + 1u] * temp;
-            saved = left[j - r] * temp;
-        }
-        ndu[j][j] = saved;
-    }
-    var ders: array<array<f32, 6>, 3>;
-    for (var j = 0u; j <= p; j++) {
-        ders[0][j] = ndu[j][p];
-    }
-    let order = min(2u, p);
-    var a: array<array<f32, 6>, 2>;
-    for (var r = 0u; r <= p; r++) {
-        var s1 = 0u;
-        var s2 = 1u;
-        a[0][0] = 1.0;
-        for (var k = 1u; k <= order; k++) {
-            var d = 0.0;
-            let rk = i32(r) - i32(k);
-            let pk = p - k;
-            if r >= k {
-                a[s2][0] = a[s1][0] / ndu[pk + 1u][u32(rk)];
-                d = a[s2][0] * ndu[u32(rk)][pk];
-            }
-            let j1 = select(u32(-rk), 1u, rk >= -1);
-            let j2 = select(p - r, k - 1u, i32(r) - 1 <= i32(pk));
-            for (var j = j1; j <= j2; j++) {
-                let idx = u32(rk + i32(j));
-                a[s2][j] = (a[s1][j] - a[s1][j - 1u]) / ndu[pk + 1u][idx];
-                d += a[s2][j] * ndu[idx][pk];
-            }
-            if r <= pk {
-                a[s2][k] = -a[s1][k - 1u] / ndu[pk + 1u][r];
-                d += a[s2][k] * ndu[r][pk];
-            }
-            ders[k][r] = d;
-            let tmp = s1;
-            s1 = s2;
-            s2 = tmp;
-        }
-    }
-    var factor = f32(p);
-    for (var k = 1u; k <= order; k++) {
-        for (var j = 0u; j <= p; j++) {
-            ders[k][j] *= factor;
-        }
-        factor *= f32(p - k);
-    }
+    let x = t - knots[c.knot_offset + span];
+    let base = c.taylor_offset + (span - p) * (p + 1u);
     var out = CurvePoint(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
-    for (var j = 0u; j <= p; j++) {
-        let q = ctrl[c.ctrl_offset + span - p + j].xyz;
-        out.position += q * ders[0][j];
-        out.d1 += q * ders[1][j];
-        out.d2 += q * ders[2][j];
+    for (var i = 0u; i <= p; i++) {
+        let k = p - i;
+        let a = taylor[base + k].xyz;
+        out.position = out.position * x + a;
+        if k >= 1u {
+            out.d1 = out.d1 * x + a * f32(k);
+        }
+        if k >= 2u {
+            out.d2 = out.d2 * x + a * f32(k * (k - 1u));
+        }
     }
     return out;
 }

@@ -5,7 +5,7 @@
 struct Curve {
     degree: u32,
     n_ctrl: u32,
-    ctrl_offset: u32,
+    taylor_offset: u32,
     knot_offset: u32,
     sample_offset: u32,
     sample_count: u32,

@@ -148,15 +148,16 @@ pub struct GpuEngine {
     samples_per_curve: usize,
     vertex_count: usize,
     headers: wgpu::Buffer,
-    /// Control points and knots of the pose: grown when a pose has more than the last.
-    ctrl: Slot<wgpu::Buffer>,
+    /// The pose's curves as Taylor coefficients per knot span, and its knots: grown when a pose
+    /// has more than the last.
+    taylor: Slot<wgpu::Buffer>,
     knots: Slot<wgpu::Buffer>,
     samples: wgpu::Buffer,
     /// One `GpuSpan` per sample (the last of each curve unused): what the deform pass reads.
     spans: wgpu::Buffer,
     keys: wgpu::Buffer,
     states: wgpu::Buffer,
-    /// The frames pass's bind group (rebuilt when a pose outgrows `ctrl` or `knots`).
+    /// The frames pass's bind group (rebuilt when a pose outgrows `taylor` or `knots`).
     frames_bg: Slot<wgpu::BindGroup>,
     frames_params: wgpu::Buffer,
     scan_bg: wgpu::BindGroup,
@@ -309,7 +310,8 @@ impl GpuEngine {
             let carried = rig.curves.iter().any(|c| c.frames.method != FrameMethod::NormalProjection);
             let curve_count = rig.curves.len();
             let k = rig.samples_per_curve;
-            let n_ctrl: usize = rig.curves.iter().map(|c| c.rest.len()).sum();
+            let n_taylor: usize =
+                rig.curves.iter().map(|c| c.rest.taylor_coefficients().len() * (c.rest.degree + 1)).sum();
             let n_knots: usize = rig.curves.iter().map(|c| c.rest.knots.len()).sum();
             let frames_params = ctx.buffer_with(
                 "axdeform.frames_params",
@@ -322,12 +324,12 @@ impl GpuEngine {
                 wgpu::BufferUsages::UNIFORM,
             );
             let headers = zeroed(ctx, "axdeform.curves", (curve_count * size_of::<GpuCurve>()) as u64);
-            let ctrl = zeroed(ctx, "axdeform.ctrl", (n_ctrl * 16) as u64);
+            let taylor = zeroed(ctx, "axdeform.taylor", (n_taylor * 16) as u64);
             let knots = zeroed(ctx, "axdeform.knots", (n_knots * 4) as u64);
             let samples = zeroed(ctx, "axdeform.samples", (curve_count * k * size_of::<GpuSample>()) as u64);
             let keys = zeroed(ctx, "axdeform.keys", (curve_count * KEY_SLOTS * size_of::<GpuKey>()) as u64);
             let states = zeroed(ctx, "axdeform.states", (curve_count * size_of::<GpuCurveState>()) as u64);
-            let frames_bg = p.frames.bind(&ctx.device, &[&frames_params, &headers, &ctrl, &knots, &samples]);
+            let frames_bg = p.frames.bind(&ctx.device, &[&frames_params, &headers, &taylor, &knots, &samples]);
             let scan_bg = p.frames_scan.bind(&ctx.device, &[&frames_params, &headers, &samples, &keys, &states]);
             let theta_bg = p.frames_theta.bind(&ctx.device, &[&frames_params, &headers, &samples, &keys, &states]);
             let spans = zeroed(ctx, "axdeform.spans", (curve_count * k * size_of::<GpuSpan>()) as u64);
@@ -495,7 +497,7 @@ impl GpuEngine {
                 samples_per_curve: k,
                 vertex_count: bindings.len(),
                 headers,
-                ctrl: Slot::new(ctrl),
+                taylor: Slot::new(taylor),
                 knots: Slot::new(knots),
                 samples,
                 spans,

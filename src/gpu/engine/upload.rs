@@ -32,25 +32,6 @@ impl GpuEngine {
                 c.samples, self.samples_per_curve
             )));
         }
-        // More control points or knots than any pose before (a curve given more points, a higher
-        // degree): the buffers grow and the frames pass is rebound.
-        let ctrl: usize = posed.iter().map(|c| c.spline.len()).sum();
-        let knots: usize = posed.iter().map(|c| c.spline.knots.len()).sum();
-        if (ctrl * 16) as u64 > self.ctrl.borrow().size() || (knots * 4) as u64 > self.knots.borrow().size() {
-            let grow = |label: &str, bytes: u64, old: &Slot<wgpu::Buffer>| {
-                if bytes > old.borrow().size() {
-                    *old.borrow_mut() = zeroed(&self.ctx, label, bytes.next_multiple_of(256));
-                }
-            };
-            grow("axdeform.ctrl", (ctrl * 16) as u64, &self.ctrl);
-            grow("axdeform.knots", (knots * 4) as u64, &self.knots);
-            *self.frames_bg.borrow_mut() = self.ctx.pipelines().frames.bind(
-                &self.ctx.device,
-                &[&self.frames_params, &self.headers, &self.ctrl.borrow(), &self.knots.borrow(), &self.samples],
-            );
-        }
-        // Another frame method: the deform build follows the pose.
-        self.carried.set(posed.iter().any(|c| c.settings.method != FrameMethod::NormalProjection));
         for (i, c) in posed.iter().enumerate() {
             if c.twist.keys.len() > MAX_KEYS || c.scale.keys.len() > MAX_KEYS {
                 return Err(Error::Unsupported {
@@ -66,9 +47,27 @@ impl GpuEngine {
                 message: format!("the pose's key records ({}) exceed the engine's {KEY_SLOTS} a curve", up.keys.len()),
             });
         }
+        // More knot spans or knots than any pose before (a curve given more points, a higher
+        // degree): the buffers grow and the frames pass is rebound.
+        let (taylor, knots) = ((up.taylor.len() * 16) as u64, (up.knots.len() * 4) as u64);
+        if taylor > self.taylor.borrow().size() || knots > self.knots.borrow().size() {
+            let grow = |label: &str, bytes: u64, old: &Slot<wgpu::Buffer>| {
+                if bytes > old.borrow().size() {
+                    *old.borrow_mut() = zeroed(&self.ctx, label, bytes.next_multiple_of(256));
+                }
+            };
+            grow("axdeform.taylor", taylor, &self.taylor);
+            grow("axdeform.knots", knots, &self.knots);
+            *self.frames_bg.borrow_mut() = self.ctx.pipelines().frames.bind(
+                &self.ctx.device,
+                &[&self.frames_params, &self.headers, &self.taylor.borrow(), &self.knots.borrow(), &self.samples],
+            );
+        }
+        // Another frame method: the deform build follows the pose.
+        self.carried.set(posed.iter().any(|c| c.settings.method != FrameMethod::NormalProjection));
         let q = &self.ctx.queue;
         q.write_buffer(&self.headers, 0, bytemuck::cast_slice(&up.headers));
-        q.write_buffer(&self.ctrl.borrow(), 0, bytemuck::cast_slice(&up.ctrl));
+        q.write_buffer(&self.taylor.borrow(), 0, bytemuck::cast_slice(&up.taylor));
         q.write_buffer(&self.knots.borrow(), 0, bytemuck::cast_slice(&up.knots));
         q.write_buffer(&self.keys, 0, bytemuck::cast_slice(&up.keys));
         let spans = keyed_spans(posed, self.samples_per_curve);
