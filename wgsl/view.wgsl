@@ -14,38 +14,64 @@ struct ViewCamera {
 
 @group(0) @binding(0) var<uniform> camera: ViewCamera;
 
+// The headlight's shade at a point with unit normal n seen from the eye: two-sided, never black.
+fn headlight(position: vec3<f32>, n: vec3<f32>) -> f32 {
+    return 0.3 + 0.7 * abs(dot(n, normalize(camera.eye.xyz - position)));
+}
+
+// The surface colour of a vertex's detect flags (FLAG_FOLD = 1, FLAG_OVERLAP = 2,
+// src/constants.rs): red wins over orange.
+fn flag_colour(flags: u32) -> vec3<f32> {
+    if (flags & 2u) != 0u {
+        return vec3<f32>(0.9, 0.05, 0.05);
+    } else if (flags & 1u) != 0u {
+        return vec3<f32>(1.0, 0.55, 0.0);
+    }
+    return vec3<f32>(0.72, 0.76, 0.82);
+}
+
+// A mesh with the engine's vertex normals: shaded per vertex (Gouraud), so a fragment
+// interpolates one value and looks up its colour. Per pixel, the same light cost 0.75 ms more a
+// frame for the fish and ~10 ms for 100 k vertices on lavapipe (BENCHMARKS.md, *The viewer's
+// frame*); with diffuse light alone the two differ by less than the mesh's own faceting.
 struct MeshOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) world: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) @interpolate(flat) flags: u32,
+    @location(0) shade: f32,
+    @location(1) @interpolate(flat) flags: u32,
 }
 
 @vertex
 fn vs_mesh(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, @location(2) flags: u32) -> MeshOut {
-    return MeshOut(camera.view_proj * vec4<f32>(position, 1.0), position, normal, flags);
+    // A zero normal (faces that cancel) is lit as if it faced the eye.
+    let l = length(normal);
+    let shade = select(1.0, headlight(position, normal / l), l > 0.0);
+    return MeshOut(camera.view_proj * vec4<f32>(position, 1.0), shade, flags);
 }
 
-// FLAG_FOLD = 1, FLAG_OVERLAP = 2 (src/constants.rs): red wins over orange.
 @fragment
 fn fs_mesh(f: MeshOut) -> @location(0) vec4<f32> {
-    // The face's own normal, from the screen derivatives, for a vertex without faces (no
-    // normal). Taken before the branch: WGSL allows derivatives only in uniform control flow
-    // (Chromium's compiler rejects the shader otherwise; naga does not check it).
+    return vec4<f32>(flag_colour(f.flags) * f.shade, 1.0);
+}
+
+// A mesh without vertex normals (its faces exceed the engine's one storage binding): each
+// face shaded flat from the screen derivatives of its position.
+struct FacetedOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) @interpolate(flat) flags: u32,
+}
+
+@vertex
+fn vs_faceted(@location(0) position: vec3<f32>, @location(2) flags: u32) -> FacetedOut {
+    return FacetedOut(camera.view_proj * vec4<f32>(position, 1.0), position, flags);
+}
+
+@fragment
+fn fs_faceted(f: FacetedOut) -> @location(0) vec4<f32> {
     let face = cross(dpdx(f.world), dpdy(f.world));
-    var n = f.normal;
-    if dot(n, n) < 1e-20 {
-        n = face;
-    }
-    let to_eye = normalize(camera.eye.xyz - f.world);
-    let shade = 0.3 + 0.7 * abs(dot(normalize(n), to_eye));
-    var color = vec3<f32>(0.72, 0.76, 0.82);
-    if (f.flags & 2u) != 0u {
-        color = vec3<f32>(0.9, 0.05, 0.05);
-    } else if (f.flags & 1u) != 0u {
-        color = vec3<f32>(1.0, 0.55, 0.0);
-    }
-    return vec4<f32>(color * shade, 1.0);
+    let l = length(face);
+    let shade = select(1.0, headlight(f.world, face / l), l > 0.0);
+    return vec4<f32>(flag_colour(f.flags) * shade, 1.0);
 }
 
 struct LineOut {

@@ -89,7 +89,10 @@ pub fn engine_and_renderer(
 pub struct Renderer {
     ctx: GpuContext,
     format: wgpu::TextureFormat,
+    /// The mesh with the engine's normals, lit per vertex.
     mesh: wgpu::RenderPipeline,
+    /// The mesh without normals, each face lit flat.
+    faceted: wgpu::RenderPipeline,
     lines: wgpu::RenderPipeline,
     camera: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
@@ -97,10 +100,6 @@ pub struct Renderer {
     index_count: u32,
     /// Zeros: the colours of a plain surface.
     zeros: wgpu::Buffer,
-    /// Zero normals for a mesh the engine has no GPU normals of (shaded from its faces' screen
-    /// derivatives instead), made on first need.
-    no_normals: Option<wgpu::Buffer>,
-    vertex_count: usize,
     /// The settled detection's colours.
     settled: wgpu::Buffer,
     line_buffer: wgpu::Buffer,
@@ -192,6 +191,15 @@ impl Renderer {
             true,
             wgpu::CompareFunction::Less,
         );
+        let faceted = pipeline(
+            "axdeform.view.faceted",
+            "vs_faceted",
+            "fs_faceted",
+            &[buffer(12, &position), None, buffer(4, &flags)],
+            wgpu::PrimitiveTopology::TriangleList,
+            true,
+            wgpu::CompareFunction::Less,
+        );
         // Curves and gizmos are drawn over the mesh: a curve runs inside its mesh, and a
         // handle must stay grabbable wherever it is.
         let lines = pipeline(
@@ -231,14 +239,13 @@ impl Renderer {
             ctx: ctx.clone(),
             format,
             mesh,
+            faceted,
             lines,
             camera,
             bind_group,
             indices,
             index_count: flat.len() as u32,
             zeros: colour_buffer("axdeform.view.plain"),
-            no_normals: None,
-            vertex_count,
             settled: colour_buffer("axdeform.view.settled"),
             line_buffer,
             line_count: 0,
@@ -333,14 +340,6 @@ impl Renderer {
         colours: Colours,
     ) -> wgpu::RenderPass<'static> {
         let depth = self.depth_view(size.0, size.1);
-        if normals.is_none() && self.no_normals.is_none() {
-            self.no_normals = Some(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("axdeform.view.no_normals"),
-                size: (self.vertex_count.max(1) * 12) as u64,
-                usage: wgpu::BufferUsages::VERTEX,
-                mapped_at_creation: false,
-            }));
-        }
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("axdeform.view"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -368,10 +367,14 @@ impl Renderer {
         pass.set_viewport(x0, y0, (v.width as f32).clamp(1.0, w - x0), (v.height as f32).clamp(1.0, h - y0), 0.0, 1.0);
         pass.set_bind_group(0, &self.bind_group, &[]);
         if self.index_count > 0 {
-            pass.set_pipeline(&self.mesh);
+            match normals {
+                Some(normals) => {
+                    pass.set_pipeline(&self.mesh);
+                    pass.set_vertex_buffer(1, normals.slice(..));
+                }
+                None => pass.set_pipeline(&self.faceted),
+            }
             pass.set_vertex_buffer(0, positions.slice(..));
-            let no_normals = self.no_normals.as_ref();
-            pass.set_vertex_buffer(1, normals.or(no_normals).expect("made above").slice(..));
             let colour_source = match colours {
                 Colours::Plain => &self.zeros,
                 Colours::Live => flags,
