@@ -674,3 +674,81 @@ fn a_device_below_the_stages_limits_is_refused_naming_the_limit() {
     assert!(small.check_limits().is_err());
     assert!(ctx.check_limits().is_ok(), "the adapter's own limits meet the stages'");
 }
+
+/// The viewer's 3D draw (`axdeform::view::draw::Renderer`) of the posed fish, with the engine's
+/// normals (lit per vertex) and without (each face lit from its screen derivatives): the same
+/// pixels covered, every one of them the plain surface colour times a shade in [0.3, 1], and the
+/// two lights alike on average.
+#[test]
+fn the_viewers_draw_lights_a_mesh_with_or_without_normals_alike() {
+    use axdeform::view::camera::{Camera, Rect, framing_box};
+    use axdeform::view::draw::{Colours, engine_and_renderer};
+    let Some(ctx) = gpu("the_viewers_draw_lights_a_mesh_with_or_without_normals_alike") else { return };
+    let s = axdeform::scenes::demo_scenes().into_iter().find(|s| s.name == "fish").expect("the fish");
+    let rig = rig(&s.rig_json);
+    let scene = BoundScene::bind(rig.clone(), s.mesh.positions.clone()).unwrap();
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let (engine, mut renderer) = engine_and_renderer(ctx, format, &scene, &s.mesh.triangles).unwrap();
+    let (posed, tables) = scene.pose(&rig).unwrap();
+    engine.pose(&posed).unwrap();
+    let (width, height) = (320u32, 200u32);
+    let (lo, hi) = framing_box(&scene.rest_positions, &tables);
+    let camera = Camera::framing(lo, hi, Rect { x: 0.0, y: 0.0, width: f64::from(width), height: f64::from(height) });
+    renderer.prepare(&camera, &[]);
+    let mut draw = |normals: Option<&wgpu::Buffer>| {
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("test.view_draw"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let target = texture.create_view(&Default::default());
+        engine
+            .run(|e| {
+                drop(renderer.encode(
+                    e,
+                    &target,
+                    (width, height),
+                    &camera,
+                    engine.positions(),
+                    normals,
+                    engine.flags(),
+                    Colours::Plain,
+                ))
+            })
+            .unwrap();
+        axdeform::render::read_texture(ctx, &texture).unwrap()
+    };
+    let lit = draw(Some(engine.normals().expect("the fish has faces")));
+    let faceted = draw(None);
+    // The clear is 0.98 grey; a mesh pixel is (0.72, 0.76, 0.82) × shade.
+    let covered = |px: &[u8]| px[0] < 240;
+    let shade = |px: &[u8]| f64::from(px[2]) / (0.82 * 255.0);
+    let mut shades = [0.0f64; 2];
+    let mut count = 0usize;
+    for (a, b) in lit.chunks_exact(4).zip(faceted.chunks_exact(4)) {
+        assert_eq!(covered(a), covered(b), "the two lights cover different pixels");
+        if !covered(a) {
+            continue;
+        }
+        count += 1;
+        for (k, px) in [a, b].into_iter().enumerate() {
+            let s = shade(px);
+            assert!((0.29..=1.01).contains(&s), "a shade of {s} ({px:?})");
+            // The plain colour's proportions (8-bit rounding of a dark shade allowed for).
+            let r = f64::from(px[0]) / 255.0 / 0.72;
+            assert!((r - s).abs() < 0.03, "pixel {px:?}: not the plain surface colour times one shade");
+            shades[k] += s;
+        }
+    }
+    assert!(count as f64 > 0.05 * f64::from(width * height), "the fish covers only {count} pixels");
+    let (mean_lit, mean_faceted) = (shades[0] / count as f64, shades[1] / count as f64);
+    assert!(
+        (mean_lit - mean_faceted).abs() < 0.03,
+        "mean shade {mean_lit:.3} lit per vertex, {mean_faceted:.3} per face"
+    );
+}
