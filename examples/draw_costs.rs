@@ -2,9 +2,10 @@
 //! scene posed once, then its mesh drawn by the viewer's renderer into a 1200 × 800 target (the
 //! 3D view 900 × 800, as the viewer lays out its default window), each draw submitted alone.
 //!
-//! Run: `cargo run --release --example draw_costs -- [fish|tube]` — the demo's fish (1,922
+//! Run: `cargo run --release --example draw_costs -- [fish|tube] [away]` — the demo's fish (1,922
 //! vertices) or a 100,000-vertex tube (400 rings of 250, bent): the median and the least of 120
-//! draws. `DRAW_PNG=path` writes the last frame.
+//! draws. `away` turns the camera from the mesh (every triangle clipped): what the pass costs
+//! with nothing to shade, its clear and store. `DRAW_PNG=path` writes the last frame.
 
 use std::error::Error;
 use std::time::Instant;
@@ -34,7 +35,17 @@ fn main() -> Result<(), Box<dyn Error>> {
     let (posed, tables) = scene.pose(&rig)?;
     engine.pose(&posed)?;
     let (lo, hi) = framing_box(&scene.rest_positions, &tables);
-    let camera = Camera::framing(lo, hi, Rect { x: 0.0, y: 0.0, width: 900.0, height: 800.0 });
+    let mut camera = Camera::framing(lo, hi, Rect { x: 0.0, y: 0.0, width: 900.0, height: 800.0 });
+    let away = std::env::args().nth(2).is_some_and(|a| a == "away");
+    if away {
+        // From the same eye, the other way: the target mirrored through the eye, the view
+        // direction reversed (yaw turned half round, pitch negated).
+        let eye = camera.eye();
+        camera.target = eye * 2.0 - camera.target;
+        camera.yaw += std::f64::consts::PI;
+        camera.pitch = -camera.pitch;
+        assert!((camera.eye() - eye).length() < 1e-9 * camera.distance, "the eye stays put");
+    }
     renderer.prepare(&camera, &[]);
     let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("draw_costs"),
@@ -66,8 +77,9 @@ fn main() -> Result<(), Box<dyn Error>> {
         times.push(clock.elapsed().as_secs_f64() * 1e3);
     }
     times.sort_by(f64::total_cmp);
+    let what = if away { "the camera turned away" } else { "draw" };
     println!(
-        "{name}: {} vertices, draw {:.3} ms (median of 120; least {:.3})",
+        "{name}: {} vertices, {what} {:.3} ms (median of 120; least {:.3})",
         mesh.positions.len(),
         times[60],
         times[0]
