@@ -47,16 +47,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         assert!((camera.eye() - eye).length() < 1e-9 * camera.distance, "the eye stays put");
     }
     renderer.prepare(&camera, &[]);
-    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("draw_costs"),
-        size: wgpu::Extent3d { width: 1200, height: 800, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let texture = draw::copyable_target(&ctx, "draw_costs", format, (1200, 800));
     let target = texture.create_view(&Default::default());
     let mut times = Vec::new();
     for _ in 0..120 {

@@ -682,7 +682,7 @@ fn a_device_below_the_stages_limits_is_refused_naming_the_limit() {
 #[test]
 fn the_viewers_draw_lights_a_mesh_with_or_without_normals_alike() {
     use axdeform::view::camera::{Camera, Rect, framing_box};
-    use axdeform::view::draw::{Colours, engine_and_renderer};
+    use axdeform::view::draw::{Colours, copyable_target, engine_and_renderer};
     let Some(ctx) = gpu("the_viewers_draw_lights_a_mesh_with_or_without_normals_alike") else { return };
     let s = axdeform::scenes::demo_scenes().into_iter().find(|s| s.name == "fish").expect("the fish");
     let rig = rig(&s.rig_json);
@@ -696,16 +696,7 @@ fn the_viewers_draw_lights_a_mesh_with_or_without_normals_alike() {
     let camera = Camera::framing(lo, hi, Rect { x: 0.0, y: 0.0, width: f64::from(width), height: f64::from(height) });
     renderer.prepare(&camera, &[]);
     let mut draw = |normals: Option<&wgpu::Buffer>| {
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("test.view_draw"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let texture = copyable_target(ctx, "test.view_draw", format, (width, height));
         let target = texture.create_view(&Default::default());
         engine
             .run(|e| {

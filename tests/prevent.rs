@@ -311,13 +311,5 @@ fn run_pose(
     verdict_only: bool,
 ) {
     engine.set_verdict_only(verdict_only).unwrap();
-    engine.upload_pose(posed).unwrap();
-    engine.upload_detection(&detector.sections, broad).unwrap();
-    engine
-        .run(|e| {
-            engine.encode_frames(e);
-            engine.encode_deform(e);
-            engine.encode_detect(e);
-        })
-        .unwrap();
+    crate::common::run_pose_detection(engine, detector, posed, broad);
 }

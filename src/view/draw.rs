@@ -393,6 +393,23 @@ impl Renderer {
     }
 }
 
+/// A `size`-pixel texture of `format` that [`Renderer::encode`] can draw into and
+/// [`crate::render::read_texture`] (or [`write_png`]) can read back: the viewer's screenshots
+/// drawn off the window, and drawing with no window at all.
+#[must_use]
+pub fn copyable_target(ctx: &GpuContext, label: &str, format: wgpu::TextureFormat, size: (u32, u32)) -> wgpu::Texture {
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
 /// Reads a texture of the view's format back and writes it as an RGBA PNG (the script's
 /// screenshots). Waits for the GPU.
 pub fn write_png(ctx: &GpuContext, texture: &wgpu::Texture, path: &Path) -> Result<(), Error> {

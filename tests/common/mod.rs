@@ -303,7 +303,20 @@ pub fn gpu_detect_flags(
         engine.set_faces(&detector.triangles).unwrap();
         engine.prepare_detection(detector).unwrap();
     }
-    engine.upload_pose(&axdeform::pose::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).unwrap();
+    let posed = axdeform::pose::hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap();
+    run_pose_detection(engine, detector, &posed, broad);
+    engine.read_flags().unwrap()
+}
+
+/// Uploads a pose and its broad phase and runs its frames, deform and detection on the GPU,
+/// waiting for them (detection already prepared on `engine`).
+pub fn run_pose_detection(
+    engine: &mut axdeform::gpu::GpuEngine,
+    detector: &axdeform::detect::Detector,
+    posed: &[axdeform::pose::hierarchy::PosedCurve],
+    broad: &axdeform::detect::broad::BroadPhase,
+) {
+    engine.upload_pose(posed).unwrap();
     engine.upload_detection(&detector.sections, broad).unwrap();
     engine
         .run(|e| {
@@ -312,5 +325,4 @@ pub fn gpu_detect_flags(
             engine.encode_detect(e);
         })
         .unwrap();
-    engine.read_flags().unwrap()
 }

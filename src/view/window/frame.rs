@@ -111,16 +111,7 @@ impl App {
         }
         if screenshot.is_some() && (frame.is_none() || !gfx.surface_copies) {
             // The same frame drawn once more where it can be copied from.
-            let texture = gfx.ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("axdeform.view.screenshot"),
-                size: wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: gfx.renderer.format(),
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
+            let texture = draw::copyable_target(&gfx.ctx, "axdeform.view.screenshot", gfx.renderer.format(), size);
             let target = texture.create_view(&Default::default());
             draw_frame(gfx, &mut encoder, &target, size, model, normals.as_ref(), colours);
             offscreen = Some(texture);
