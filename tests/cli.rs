@@ -210,14 +210,17 @@ fn auto_falls_back_to_cpu_when_the_gpu_fails_mid_run() {
 }
 
 #[test]
-fn meshes_too_large_for_memory_are_refused() {
+fn meshes_past_the_vertex_limit_are_refused() {
     let dir = setup("cli_memory");
     let out = p(&dir, "out.obj");
-    // A cap of 10 kB holds 40 vertices; the rod has 162.
-    let o = axdeform().env("AXDEFORM_MEMORY_LIMIT", "10000").args(rod_deform(&dir, &out, "cpu")).output().unwrap();
+    // A limit of 39 vertices; the rod has 162.
+    let o = axdeform().env("AXDEFORM_MAX_VERTICES", "39").args(rod_deform(&dir, &out, "cpu")).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("rod.obj: line 41: mesh too large for memory: 40 vertices"), "{err}");
+    assert!(
+        err.contains("rod.obj: line 41: mesh too large: 40 vertices are more than the 39 a mesh may have"),
+        "{err}"
+    );
     assert!(!Path::new(&out).exists());
 }
 

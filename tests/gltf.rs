@@ -135,7 +135,7 @@ fn bad_gltf_is_one_line_naming_the_place_and_nothing_is_written() {
             "bad.gltf",
             good.replace(r#""uri":"data:application/octet-stream;base64,"#, r#""uri":"missing.bin","x":""#)
                 .into_bytes(),
-            "buffers[0].uri: external buffer",
+            "buffers[0].uri: \"missing.bin\": external buffer",
         ),
         (
             "non-finite position",
@@ -164,6 +164,75 @@ fn bad_gltf_is_one_line_naming_the_place_and_nothing_is_written() {
         assert!(err.contains(&format!("{}: ", path.display())) && err.contains(want), "{case}: {err}");
         assert!(!out.exists(), "{case}: nothing written");
     }
+}
+
+/// The folder rule (RELIABILITY.md, *glTF URIs*): a hostile file whose buffer or image URI points
+/// at a file outside its folder — a secret the test writes beside the folder — is refused naming
+/// the file, the JSON path and the URI, with exit 2 and nothing written, so no output can carry
+/// the secret; a URI inside the folder with `%20` in its name reads.
+#[test]
+fn gltf_uris_outside_the_files_folder_are_refused_and_nothing_is_written() {
+    let dir = scratch("gltf_hostile");
+    let asset = dir.join("asset");
+    std::fs::create_dir_all(&asset).unwrap();
+    std::fs::write(
+        dir.join("rig.json"),
+        r#"{"version":1,"curves":[{"name":"c","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#,
+    )
+    .unwrap();
+    let mut bytes: Vec<u8> = TRI_FLOATS.iter().flat_map(|f| f.to_le_bytes()).collect();
+    bytes.extend([0u32, 1, 2].iter().flat_map(|i| i.to_le_bytes()));
+    // The secret outside the asset's folder: a real buffer, so a reader that followed the URI
+    // would succeed and embed it.
+    std::fs::write(dir.join("secret.bin"), &bytes).unwrap();
+    std::fs::write(asset.join("my mesh.bin"), &bytes).unwrap();
+    let secret = dir.join("secret.bin").display().to_string();
+    let with_buffer = |uri: &str| {
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":48,"uri":"{uri}"}}],{},"nodes":[{{"mesh":0}}]}}"#,
+            TRIANGLE.replace("MODE", "")
+        )
+    };
+    let png = "data:image/png;base64,".to_owned()
+        + &base64::engine::general_purpose::STANDARD.encode({
+            let mut png = Vec::new();
+            axdeform::render::encode_png(&mut png, 1, 1, &[1, 2, 3, 255]).unwrap();
+            png
+        });
+    let with_image = |uri: &str| {
+        with_buffer("my%20mesh.bin")
+            .replace(r#","nodes""#, &format!(r#","images":[{{"uri":"{png}"}},{{"uri":"{uri}"}}],"nodes""#))
+    };
+    let cases = [
+        ("buffers[0].uri", with_buffer("../secret.bin"), "../secret.bin", "climbs out of the file's folder"),
+        ("buffers[0].uri", with_buffer("%2E%2E/secret.bin"), "%2E%2E/secret.bin", "climbs out"),
+        ("buffers[0].uri", with_buffer(&secret), secret.as_str(), "an absolute path is not allowed"),
+        ("buffers[0].uri", with_buffer(&format!("file://{secret}")), "file://", "the scheme \"file\" is not allowed"),
+        ("images[1].uri", with_image("../secret.bin"), "../secret.bin", "climbs out of the file's folder"),
+        ("images[1].uri", with_image(&secret), secret.as_str(), "an absolute path is not allowed"),
+    ];
+    for (place, json, uri, why) in cases {
+        let path = asset.join("hostile.gltf");
+        std::fs::write(&path, json).unwrap();
+        for out in ["out.glb", "out.obj"] {
+            let out = dir.join(out);
+            let (code, err) = crate::cli::deform_cpu(&path, &dir.join("rig.json"), &out, &[]);
+            assert_eq!(code, 2, "{place} {uri}: {err}");
+            assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+            for part in [path.display().to_string().as_str(), place, uri, why] {
+                assert!(err.contains(part), "{place} {uri}: {part:?} missing from {err}");
+            }
+            assert!(!out.exists(), "{place} {uri}: nothing written");
+        }
+    }
+    // Inside the folder, percent-decoded: it reads, and the GLB written back embeds that buffer.
+    let path = asset.join("fine.gltf");
+    std::fs::write(&path, with_image("my%20mesh.bin")).unwrap();
+    assert_eq!(parse_at(&path).positions.len(), 3);
+}
+
+fn parse_at(path: &Path) -> Mesh {
+    mesh::read_mesh(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The Khronos glTF validator on what `deform` writes (with colours): zero errors and zero

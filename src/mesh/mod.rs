@@ -49,37 +49,39 @@ impl Mesh {
     }
 }
 
-/// Bytes one vertex costs through a whole run (rest and posed positions in f64, binding,
-/// normals, GPU staging), a deliberate over-estimate.
-pub const BYTES_PER_VERTEX: u64 = 256;
+/// The most vertices a mesh may have: 2^28 (268,435,456), the same on every platform. Faces
+/// index vertices with `u32` and the GPU's dispatches address them with 32-bit arithmetic (four
+/// vertices an invocation, 64 an invocation group), which this leaves room for; a mesh that size
+/// takes some 64 GiB through a whole run. `AXDEFORM_MAX_VERTICES` lowers it for a process (a
+/// service that takes uploads sets what its machine holds); it never raises it. The readers
+/// refuse a larger mesh by its count before they allocate, and reserve large buffers with
+/// `try_reserve` ([`reserve`]), so a count the memory cannot hold is an error, not an abort.
+pub const MAX_VERTICES: usize = 1 << 28;
 
-/// How many vertices fit the memory this process may use: `AXDEFORM_MEMORY_LIMIT` (bytes) if
-/// set, else the MemAvailable of /proc/meminfo (unbounded where that cannot be read).
+/// [`MAX_VERTICES`], or the lower `AXDEFORM_MAX_VERTICES` where set.
 #[must_use]
-pub fn vertex_capacity() -> usize {
-    memory_limit().map_or(usize::MAX, |b| (b / BYTES_PER_VERTEX) as usize)
+pub fn vertex_limit() -> usize {
+    std::env::var("AXDEFORM_MAX_VERTICES")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .map_or(MAX_VERTICES, |v| v.min(MAX_VERTICES))
 }
 
-fn memory_limit() -> Option<u64> {
-    if let Some(v) = std::env::var("AXDEFORM_MEMORY_LIMIT").ok().and_then(|v| v.trim().parse().ok()) {
-        return Some(v);
-    }
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
-}
-
-/// The message for a mesh that would not fit in memory.
+/// The message for a mesh of more than [`vertex_limit`] vertices.
 #[must_use]
 pub fn too_large(vertices: usize) -> String {
-    let need = vertices as u64 * BYTES_PER_VERTEX;
-    let have = memory_limit().unwrap_or(u64::MAX);
     format!(
-        "mesh too large for memory: {vertices} vertices need about {:.1} GiB, {:.1} GiB available (AXDEFORM_MEMORY_LIMIT sets the cap)",
-        need as f64 / (1u64 << 30) as f64,
-        have as f64 / (1u64 << 30) as f64
+        "mesh too large: {vertices} vertices are more than the {} a mesh may have (AXDEFORM_MAX_VERTICES lowers the limit)",
+        vertex_limit()
     )
+}
+
+/// Reserves room for `additional` more elements in `v`, as an error where the memory cannot
+/// hold them (a hostile count, or a machine short of memory) instead of an abort.
+pub fn reserve<T>(v: &mut Vec<T>, additional: usize, what: &str) -> Result<(), String> {
+    v.try_reserve(additional).map_err(|_| {
+        format!("out of memory: cannot hold {additional} {what} ({} bytes each)", std::mem::size_of::<T>())
+    })
 }
 
 /// For each vertex, the first vertex at exactly its position: the mesh welded by position, for

@@ -32,7 +32,7 @@ pub fn read_obj_from(path: &Path, reader: impl BufRead) -> Result<Mesh, Error> {
     // each face's first triangle for errors.
     let mut pending: Vec<(usize, [i64; 3])> = Vec::new();
     let mut corners: Vec<i64> = Vec::new();
-    let cap = super::vertex_capacity();
+    let cap = super::vertex_limit();
     for (i, line) in reader.split(b'\n').enumerate() {
         let lineno = i + 1;
         let raw = line.map_err(|e| Error::io(path, e))?;

@@ -169,7 +169,7 @@ fn read_ply_from(path: &Path, mut r: impl BufRead) -> Result<Mesh, Error> {
             ["comment", ..] | ["obj_info", ..] => {}
             ["element", name, count] => {
                 let count: usize = count.parse().map_err(|_| bad(&place, format!("bad element count `{count}`")))?;
-                if *name == "vertex" && count > super::vertex_capacity().min(u32::MAX as usize) {
+                if *name == "vertex" && count > super::vertex_limit() {
                     return Err(bad(&place, super::too_large(count)));
                 }
                 elements.push(Element { name: (*name).to_owned(), count, props: Vec::new() });
@@ -215,7 +215,9 @@ fn read_ply_from(path: &Path, mut r: impl BufRead) -> Result<Mesh, Error> {
             ));
         }
     }
-    let mut positions = Vec::with_capacity(elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count));
+    let mut positions = Vec::new();
+    let vertices = elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count);
+    super::reserve(&mut positions, vertices, "vertices").map_err(|e| bad("element `vertex`", e))?;
     let mut triangles = Vec::new();
     let mut words = match format {
         Format::Binary { .. } => None,
