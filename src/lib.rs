@@ -55,6 +55,7 @@ pub mod view;
 pub use error::{Error, Result};
 /// The vector types the API speaks (positions are `glam::DVec3`).
 pub use glam;
+pub use posing::{Backend, Deformer};
 pub use scene::BoundScene;
 /// The wgpu this crate is built on (its buffers, devices and encoders are this version's).
 pub use wgpu;

@@ -155,3 +155,66 @@ fn random_rig_values_are_ok_or_an_error_never_a_panic_or_a_hang() {
     let (refused, accepted) = (refused.get(), accepted.get());
     assert!(refused > 100 && accepted > 20, "{refused} refused, {accepted} accepted");
 }
+
+/// Two JSON documents alike, numbers to 1e-12 relative (twist goes degrees → radians → degrees).
+fn same_json(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!((x - y).abs() <= 1e-12 * (1.0 + x.abs()), "{at}: {x} vs {y}");
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}: lengths");
+            for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                same_json(p, q, &format!("{at}[{i}]"));
+            }
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>(), "{at}: keys");
+            for (k, p) in x {
+                same_json(p, &y[k], &format!("{at}.{k}"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
+/// `Rig::to_json` is what the parser reads back to the same rig: every demo and detection scene,
+/// the examples and this file's rig (hierarchy, through points, handles with reaches,
+/// animation), written, parsed and written again alike, and posing the same.
+#[test]
+fn a_rig_written_as_json_reads_back_as_the_same_rig() {
+    let mut rigs: Vec<(String, Rig)> = vec![("RIG".into(), base())];
+    for s in axdeform::scenes::demo_scenes().into_iter().chain(axdeform::scenes::detection_scenes()) {
+        rigs.push((s.name.to_owned(), axdeform::rig::parse_rig(Path::new(s.name), &s.rig_json).unwrap()));
+    }
+    for file in ["examples/rod/twist.json", "examples/rod/handles.json", "examples/fish/swim.json"] {
+        rigs.push((file.to_owned(), axdeform::rig::load_rig(Path::new(file)).unwrap()));
+    }
+    for (name, rig) in rigs {
+        let text = rig.to_json_string();
+        let back = axdeform::rig::parse_rig(Path::new("written.json"), &text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        same_json(&back.to_json(), &rig.to_json(), &name);
+        assert_eq!(back.curves.len(), rig.curves.len());
+        for (a, b) in back.curves.iter().zip(&rig.curves) {
+            assert_eq!(
+                (a.parent.map(|p| p.curve), a.handles.len()),
+                (b.parent.map(|p| p.curve), b.handles.len()),
+                "{name}"
+            );
+        }
+        // The same pose: the posed tables' LCFs agree at every sample to rounding.
+        let (rest_a, rest_b) = (hierarchy::rest_tables(&back), hierarchy::rest_tables(&rig));
+        let (_, ta) = hierarchy::pose(&back, &rest_a).unwrap();
+        let (_, tb) = hierarchy::pose(&rig, &rest_b).unwrap();
+        for (a, b) in ta.iter().zip(&tb) {
+            for k in 0..=16 {
+                let t = k as f64 / 16.0;
+                let (la, lb) = (a.lcf_at(t), b.lcf_at(t));
+                let off = (la.origin - lb.origin).length() + (la.frame.x - lb.frame.x).length();
+                assert!(off < 1e-9, "{name}: LCF at t = {t} off by {off}");
+            }
+        }
+    }
+}

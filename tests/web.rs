@@ -211,13 +211,13 @@ fn the_page_flags_the_tight_u_as_the_native_gpu_path_does() {
     let Some(r) = session("the_page_flags_the_tight_u_as_the_native_gpu_path_does") else { return };
     let Some(ctx) = crate::common::gpu("the_page_flags_the_tight_u_as_the_native_gpu_path_does") else { return };
     let s = scene("u_rod_tight");
-    let b = bound(&s);
-    let detector = Detector::of_scene(&b, &s.mesh.triangles);
+    let b = std::sync::Arc::new(bound(&s));
+    let detector = std::sync::Arc::new(Detector::of_scene(&b, &s.mesh.triangles));
     let posed = axdeform::posing::pose_on(
         axdeform::posing::Backend::Gpu,
         Some(ctx),
         &b,
-        &s.mesh.triangles,
+        &s.mesh.triangles.clone().into(),
         Some(&detector),
         &mut Default::default(),
         &mut Vec::new(),

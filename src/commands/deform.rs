@@ -118,8 +118,9 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
         Some(_) => Some(picture_context(ctx.as_ref())?),
         None => None,
     };
-    let done =
-        pose_on(args.backend, ctx.as_ref(), &scene, &rest.triangles, detector.as_ref(), &mut timings, &mut notes)?;
+    let (scene, triangles, detector) =
+        (std::sync::Arc::new(scene), rest.triangles.clone().into(), detector.map(std::sync::Arc::new));
+    let done = pose_on(args.backend, ctx.as_ref(), &scene, &triangles, detector.as_ref(), &mut timings, &mut notes)?;
     let normals = done.normals;
     let out_mesh = Mesh { positions: done.positions, triangles: rest.triangles.clone() };
     if let Some(vertex) = out_mesh.positions.iter().position(|v| !v.is_finite()) {

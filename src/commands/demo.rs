@@ -67,12 +67,12 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
     for s in scenes() {
         let clock = Instant::now();
         let rig = parse_rig(Path::new(&format!("<embedded scene {}>", s.name)), &s.rig_json)?;
-        let scene = BoundScene::bind(rig, s.mesh.positions.clone())?;
-        let detector = Detector::of_scene(&scene, &s.mesh.triangles);
+        let scene = std::sync::Arc::new(BoundScene::bind(rig, s.mesh.positions.clone())?);
+        let detector = std::sync::Arc::new(Detector::of_scene(&scene, &s.mesh.triangles));
         let mut timings = std::collections::BTreeMap::new();
         let mut notes = opening.clone();
-        let done =
-            pose_on(backend, ctx.as_ref(), &scene, &s.mesh.triangles, Some(&detector), &mut timings, &mut notes)?;
+        let triangles = s.mesh.triangles.clone().into();
+        let done = pose_on(backend, ctx.as_ref(), &scene, &triangles, Some(&detector), &mut timings, &mut notes)?;
         let found = done.detection.clone().unwrap_or_default();
         let colors = super::report::detection_colors(done.positions.len(), &found);
         let (backend_name, adapter) = (done.backend, done.adapter);

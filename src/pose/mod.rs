@@ -59,3 +59,27 @@ pub fn check_rig(file: &Path, rig: &Rig) -> Result<(), Error> {
     }
     Ok(())
 }
+
+/// The LCFs of curve `curve` of `rig` at each of `ts` (in [0, 1]): posed (handles and hierarchy
+/// solved, twist and scale applied), or the rest LCFs (untwisted, unscaled: what binding
+/// measures u, v, w in) with `rest`. The frames `deform` places vertices with: the same tables,
+/// evaluated by the same [`crate::frames::FrameTable::lcf_at`].
+pub fn lcfs(rig: &Rig, curve: usize, ts: &[f64], rest: bool) -> Result<Vec<crate::frames::table::Lcf>, Error> {
+    if curve >= rig.curves.len() {
+        return Err(Error::Usage {
+            place: "pose::lcfs".into(),
+            message: format!("curve {curve} of a rig of {} curves", rig.curves.len()),
+        });
+    }
+    if let Some(bad) = ts.iter().find(|t| !(t.is_finite() && (0.0..=1.0).contains(*t))) {
+        return Err(Error::Usage { place: "t".into(), message: format!("t = {bad} is outside [0, 1]") });
+    }
+    let rest_tables = hierarchy::rest_tables(rig);
+    let table = if rest {
+        rest_tables.into_iter().nth(curve)
+    } else {
+        hierarchy::pose(rig, &rest_tables)?.1.into_iter().nth(curve)
+    };
+    let table = table.expect("a table a curve");
+    Ok(ts.iter().map(|&t| table.lcf_at(t)).collect())
+}

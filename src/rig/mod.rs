@@ -6,10 +6,12 @@ mod handle;
 pub mod json;
 mod parse;
 mod validate;
+mod write;
 
 pub use builder::{CurveBuilder, RigBuilder};
 pub use handle::{Handle, Turn, check as check_handles, reach_contains};
 pub use validate::SAMPLES;
+pub use write::handle_json;
 
 use glam::DVec3;
 

@@ -12,37 +12,9 @@ use serde_json::{Value, json};
 
 use super::edit::Edit;
 use crate::error::Error;
-use crate::rig::{Handle, Rig, Turn};
+use crate::rig::Rig;
 
-/// A handle as the rig file writes it (docs/design.md §3).
-#[must_use]
-pub fn handle_json(h: &Handle) -> Value {
-    let v = |p: glam::DVec3| json!([p.x, p.y, p.z]);
-    let mut o = serde_json::Map::new();
-    o.insert("t".into(), json!(h.t));
-    if let Some(p) = h.position {
-        o.insert("position".into(), v(p));
-    }
-    if let Some(d) = h.tangent {
-        o.insert("tangent".into(), v(d));
-    }
-    match h.turn {
-        Some(Turn::X(x)) => {
-            o.insert("x".into(), v(x));
-        }
-        Some(Turn::Twist(a)) => {
-            o.insert("twist_degrees".into(), json!(a.to_degrees()));
-        }
-        None => {}
-    }
-    if let Some(s) = h.scale {
-        o.insert("scale".into(), json!(s));
-    }
-    if let Some((a, b)) = h.reach {
-        o.insert("reach".into(), json!([a, b]));
-    }
-    Value::Object(o)
-}
+use crate::rig::handle_json;
 
 /// A rig file's text parsed twice: as the rig, and as the JSON document a save keeps what the
 /// file had of (`saved_document`). Errors name the file and the place.
@@ -102,6 +74,7 @@ pub fn save(path: &Path, original: &Value, opened: &Rig, edit: &Edit) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rig::Handle;
     use crate::scene::BoundScene;
 
     const RIG: &str = r#"{"version":1,"curves":[{"name":"rod",

@@ -145,6 +145,12 @@ impl GpuEngine {
     }
 
     pub(super) fn read_buffer(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, Error> {
+        self.read_buffer_with(buffer, size, <[u8]>::to_vec)
+    }
+
+    /// Copies the first `size` bytes of `buffer` to a staging buffer, maps it and hands the
+    /// mapped bytes to `take` (blocking): what `take` copies out is the only copy made.
+    fn read_buffer_with<R>(&self, buffer: &wgpu::Buffer, size: u64, take: impl FnOnce(&[u8]) -> R) -> Result<R, Error> {
         self.ctx.checked("reading back", || {
             let staging = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("axdeform.readback"),
@@ -161,10 +167,42 @@ impl GpuEngine {
             rx.recv()
                 .map_err(|_| Error::Gpu("readback never completed".into()))?
                 .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
-            let bytes = staging.get_mapped_range(..).map_err(|e| Error::Gpu(format!("mapping: {e}")))?.to_vec();
+            let taken = take(&staging.get_mapped_range(..).map_err(|e| Error::Gpu(format!("mapping: {e}")))?);
             staging.unmap();
-            Ok(bytes)
+            Ok(taken)
         })
+    }
+
+    /// Reads an output buffer's first `out.len()` values (mesh order) into `out`.
+    fn read_per_vertex_into<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer, out: &mut [T]) -> Result<(), Error> {
+        if out.len() != self.vertex_count {
+            return Err(Error::Usage {
+                place: "GpuEngine::read_*_into".into(),
+                message: format!("room for {} vertices given; the mesh has {}", out.len(), self.vertex_count),
+            });
+        }
+        if out.is_empty() {
+            return Ok(());
+        }
+        let bytes = std::mem::size_of_val(out);
+        self.read_buffer_with(buffer, bytes as u64, |mapped| {
+            bytemuck::cast_slice_mut::<T, u8>(out).copy_from_slice(&mapped[..bytes]);
+        })
+    }
+
+    /// [`GpuEngine::read_positions`] written into `out` (one value a vertex, mesh order): the
+    /// mapped read-back copied once, straight into the caller's memory (a numpy array, say).
+    pub fn read_positions_into(&self, out: &mut [[f32; 3]]) -> Result<(), Error> {
+        self.read_per_vertex_into(&self.positions, out)
+    }
+
+    /// [`GpuEngine::read_normals`] written into `out`, as [`GpuEngine::read_positions_into`].
+    pub fn read_normals_into(&self, out: &mut [[f32; 3]]) -> Result<(), Error> {
+        let buffer = self.normals().ok_or_else(|| Error::Usage {
+            place: "GpuEngine::read_normals_into".into(),
+            message: "no faces given: call set_faces first".into(),
+        })?;
+        self.read_per_vertex_into(buffer, out)
     }
 
     /// The deformed positions of every vertex, in mesh order.

@@ -3,17 +3,21 @@
 //! adapter when one exists, else the CPU path, and says which). Every command — `deform`,
 //! `demo`, `animate`, `bench` — runs its per-pose work through [`run_with_fallback`], so a GPU
 //! that fails mid-run under `auto` is a note and a CPU result, never an error, in all of them.
+//! A scene posed again and again on one backend is a [`Deformer`] (`deformer.rs`).
+
+mod deformer;
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
 
 use glam::DVec3;
+
+pub use deformer::Deformer;
 
 use crate::detect::{Detection, Detector};
 use crate::error::Error;
 use crate::gpu::{GpuContext, GpuEngine};
-use crate::pose::hierarchy;
 use crate::scene::BoundScene;
 
 /// Which engine runs the per-pose stages.
@@ -119,150 +123,35 @@ pub struct Posed {
     pub detection: Option<Detection>,
 }
 
-/// Runs the per-pose stages of the scene's own rig (and detection when `detector` is given): on
-/// `ctx` when given, else on the CPU, through [`run_with_fallback`].
+/// Runs the per-pose stages of the scene's own rig (and detection when `detector` is given) on
+/// `ctx` when given, else on the CPU: one [`Deformer`] posed once, its positions, normals and
+/// detection read back (under `auto` a GPU failure anywhere redoes the pose on the CPU, noted).
 pub fn pose_on(
     backend: Backend,
     ctx: Option<&GpuContext>,
-    scene: &BoundScene,
-    triangles: &[[u32; 3]],
-    detector: Option<&Detector>,
+    scene: &Arc<BoundScene>,
+    triangles: &Arc<[[u32; 3]]>,
+    detector: Option<&Arc<Detector>>,
     timings: &mut BTreeMap<String, f64>,
     notes: &mut Vec<String>,
 ) -> Result<Posed, Error> {
-    let mut gpu_notes = Vec::new();
-    let mut gpu_timings = BTreeMap::new();
-    let done = run_with_fallback(
-        backend,
-        ctx,
-        notes,
-        |ctx| pose_gpu(ctx, scene, triangles, detector, &mut gpu_timings, &mut gpu_notes),
-        || pose_cpu(scene, triangles, detector, timings),
-    )?;
-    if done.backend == "gpu" {
-        timings.extend(gpu_timings);
-        notes.extend(gpu_notes);
+    let mut d = Deformer::new(backend, ctx, Arc::clone(scene), Arc::clone(triangles))?;
+    if let Some(detector) = detector {
+        d.set_detection(Arc::clone(detector));
     }
-    Ok(done)
-}
-
-fn pose_cpu(
-    scene: &BoundScene,
-    triangles: &[[u32; 3]],
-    detector: Option<&Detector>,
-    timings: &mut BTreeMap<String, f64>,
-) -> Result<Posed, Error> {
-    let clock = Instant::now();
-    let (_, tables) = scene.pose(&scene.rig)?;
-    timings.insert("frames".to_owned(), ms(clock));
-    let clock = Instant::now();
-    // With detection the fold measure comes from the same LCF evaluation, as on the GPU.
-    let (positions, measures) = match detector {
-        Some(d) => {
-            let (p, m) = crate::deform::cpu::deform_measuring(
-                &scene.bindings,
-                &scene.rest_positions,
-                &tables,
-                d.settings.local_criterion,
-            );
-            (p, Some(m))
-        }
-        None => (scene.deform_cpu(&tables), None),
+    d.pose(&scene.rig)?;
+    let detection = if detector.is_some() { Some(d.detect()?) } else { None };
+    let positions = d.positions()?;
+    let normals = d.normals()?;
+    // A fallback after the pose redid it on the CPU: the positions read are the CPU's, and so
+    // is the detection if it came before (detect again where it did not).
+    let detection = match detection {
+        Some(_) if d.backend_name() == "cpu" && ctx.is_some() => Some(d.detect()?),
+        other => other,
     };
-    timings.insert("deform".to_owned(), ms(clock));
-    let detection = detector.map(|d| {
-        let clock = Instant::now();
-        let found = d.detect_cpu_measured(&scene.bindings, &tables, &positions, measures.as_deref());
-        timings.insert("detect".to_owned(), ms(clock));
-        found
-    });
-    let clock = Instant::now();
-    let normals = cpu_normals(&positions, triangles);
-    timings.insert("normals".to_owned(), ms(clock));
-    Ok(Posed { backend: "cpu".to_owned(), adapter: None, positions, normals, detection })
-}
-
-fn pose_gpu(
-    ctx: &GpuContext,
-    scene: &BoundScene,
-    triangles: &[[u32; 3]],
-    detector: Option<&Detector>,
-    timings: &mut BTreeMap<String, f64>,
-    notes: &mut Vec<String>,
-) -> Result<Posed, Error> {
-    let clock = Instant::now();
-    let mut engine = GpuEngine::new(ctx, scene)?;
-    // Normals on the GPU where the mesh fits one storage binding (else from the CPU, said).
-    let gpu_normals = match engine.set_faces(triangles) {
-        Ok(()) => true,
-        Err(e @ Error::Unsupported { .. }) => {
-            notes.push(format!("{e}"));
-            false
-        }
-        Err(e) => return Err(e),
-    };
-    // With detection the deform pass writes the fold bits as it goes.
-    engine.set_detection(detector.is_some(), &scene.rig);
-    fault_point(ctx);
-    timings.insert("upload".to_owned(), ms(clock));
-    let clock = Instant::now();
-    let posed = hierarchy::resolve(&scene.rig, &scene.rest_tables)?;
-    ctx.checked("frames", || {
-        engine.upload_pose(&posed)?;
-        engine.run(|e| engine.encode_frames(e))
-    })?;
-    timings.insert("frames".to_owned(), ms(clock));
-    let clock = Instant::now();
-    ctx.checked("deform", || engine.run(|e| engine.encode_deform(e)))?;
-    timings.insert("deform".to_owned(), ms(clock));
-    if gpu_normals {
-        let clock = Instant::now();
-        ctx.checked("normals", || engine.run(|e| engine.encode_normals(e)))?;
-        timings.insert("normals".to_owned(), ms(clock));
-    }
-    // Detection whole on the GPU where the face pass fits the adapter (else the flags are
-    // finished on the CPU, said).
-    let mut on_gpu = false;
-    if let Some(d) = detector {
-        let clock = Instant::now();
-        match prepare_detection(&mut engine, d)? {
-            None => on_gpu = true,
-            Some(why) => notes.push(why),
-        }
-        timings.insert("detect_prepare".to_owned(), ms(clock));
-    }
-    let mut flags = None;
-    let mut detection = None;
-    if let Some(d) = detector {
-        let clock = Instant::now();
-        // The broad phase reads the posed curves on the CPU (O(samples), the same lists the CPU
-        // path uses); the rest runs on the GPU.
-        let (_, tables) = scene.pose(&scene.rig)?;
-        let broad = d.broad_phase(&tables);
-        engine.upload_detection(&d.sections, &broad)?;
-        ctx.checked("detect", || engine.run(|e| engine.encode_detect(e)))?;
-        if on_gpu {
-            detection = Some(engine.read_detection_of(d)?);
-        } else {
-            flags = Some(engine.read_flags()?);
-        }
-        timings.insert("detect".to_owned(), ms(clock));
-    }
-    let clock = Instant::now();
-    let out = engine.read_positions()?;
-    let positions: Vec<DVec3> = out.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect();
-    let normals: Vec<DVec3> = if gpu_normals {
-        engine.read_normals()?.iter().map(|n| DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64)).collect()
-    } else {
-        cpu_normals(&positions, triangles)
-    };
-    timings.insert("readback".to_owned(), ms(clock));
-    if let (Some(d), Some(flags)) = (detector, flags) {
-        let clock = Instant::now();
-        detection = Some(d.finish(&flags, &positions));
-        *timings.entry("detect".to_owned()).or_default() += ms(clock);
-    }
-    Ok(Posed { backend: "gpu".to_owned(), adapter: Some(ctx.adapter_name()), positions, normals, detection })
+    notes.extend(d.notes().iter().cloned());
+    timings.extend(d.timings().iter().map(|(k, v)| (k.clone(), *v)));
+    Ok(Posed { backend: d.backend_name().to_owned(), adapter: d.adapter(), positions, normals, detection })
 }
 
 /// Prepares `engine`'s detection ([`GpuEngine::prepare_detection`]): `None` when it runs whole on
@@ -274,13 +163,4 @@ pub fn prepare_detection(engine: &mut GpuEngine, detector: &Detector) -> Result<
         Err(e @ Error::Unsupported { .. }) => Ok(Some(e.to_string())),
         Err(e) => Err(e),
     }
-}
-
-/// The CPU path's normals: the area-weighted vertex normals of the posed mesh.
-fn cpu_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
-    crate::mesh::Mesh { positions: positions.to_vec(), triangles: triangles.to_vec() }.vertex_normals()
-}
-
-fn ms(since: Instant) -> f64 {
-    since.elapsed().as_secs_f64() * 1e3
 }

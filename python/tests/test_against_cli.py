@@ -1,0 +1,99 @@
+"""The module is the command line's engine: the same files give the same positions (within 1e-6
+of the bounding-box diagonal on the CPU, 1e-5 on the GPU), the same flagged vertices, and a
+baked animation equal to posing frame by frame."""
+
+import json
+
+import numpy as np
+import pytest
+
+import axdeform
+from conftest import EXAMPLES, diagonal, read_obj_positions, run_cli, tolerance
+
+CASES = [
+    ("rod/rod.obj", "rod/twist.json"),
+    ("rod/rod.obj", "rod/handles.json"),
+    ("fish/fish.obj", "fish/swim.json"),
+    ("fish/fish.obj", "fish/tail_drag.json"),
+]
+
+
+@pytest.mark.parametrize("mesh,rig", CASES)
+def test_positions_equal_axdeform_deform(engine, tmp_path, mesh, rig):
+    out = tmp_path / "posed.obj"
+    run_cli("deform", "--mesh", str(EXAMPLES / mesh), "--rig", str(EXAMPLES / rig), "--out", str(out), "--backend", "cpu")
+    expected = read_obj_positions(out)
+    scene = axdeform.Scene(axdeform.Mesh.load(EXAMPLES / mesh), axdeform.Rig.load(EXAMPLES / rig))
+    posed = engine.pose(scene)
+    assert posed.shape == expected.shape and posed.dtype == np.float32
+    assert posed.flags.owndata and posed.flags.c_contiguous
+    off = float(np.abs(posed.astype(np.float64) - expected).max()) / diagonal(expected)
+    assert off <= tolerance(engine), f"{engine.backend}: {off:.3g} of the diagonal"
+
+
+def test_detect_flags_exactly_what_the_report_lists(engine, tmp_path, tight_u):
+    mesh = EXAMPLES / "rod" / "rod.obj"
+    report = tmp_path / "report.json"
+    backend = engine.backend
+    run_cli("deform", "--mesh", str(mesh), "--rig", str(tight_u), "--out", str(tmp_path / "u.ply"),
+            "--detect", "--report", str(report), "--backend", backend)
+    listed = json.loads(report.read_text())["detection"]
+    scene = axdeform.Scene(axdeform.Mesh.load(mesh), axdeform.Rig.load(tight_u))
+    engine.pose(scene)
+    found = engine.detect(scene)
+    assert len(found.flagged) > 0, "the tight U's legs pass through each other"
+    assert found.flagged.tolist() == listed["flagged_vertices"]
+    assert found.folds.tolist() == listed["fold_vertices"]
+    assert found.crossing_pairs == listed["crossing_face_pairs"]
+    assert found.flagged.dtype == np.int64 and np.all(np.diff(found.flagged) > 0)
+
+
+def test_a_clean_pose_flags_nothing(engine):
+    scene = axdeform.Scene(axdeform.Mesh.load(EXAMPLES / "rod" / "rod.obj"), axdeform.Rig.load(EXAMPLES / "rod" / "twist.json"))
+    engine.pose(scene)
+    found = engine.detect(scene)
+    assert found.flagged.size == 0 and found.crossing_pairs == 0
+
+
+def test_pose_frames_equals_posing_frame_by_frame(engine):
+    rig = axdeform.Rig.load(EXAMPLES / "fish" / "swim.json")
+    scene = axdeform.Scene(axdeform.Mesh.load(EXAMPLES / "fish" / "fish.obj"), rig)
+    times = np.linspace(0.0, rig.duration, 7)
+    baked = engine.pose_frames(scene, times)
+    assert baked.shape == (7, scene.vertex_count, 3) and baked.dtype == np.float32
+    for k, t in enumerate(times):
+        assert np.array_equal(baked[k], engine.pose(scene, time=float(t))), f"frame {k} at {t} s"
+    assert not np.array_equal(baked[0], baked[3]), "the fish swims"
+
+
+def test_animate_frames_equal_pose_at_their_times(engine, tmp_path):
+    """`axdeform animate` writes frame k at time k / fps (float32 PLY): the module's pose at
+    that time is it."""
+    mesh, rig_path = EXAMPLES / "fish" / "fish.obj", EXAMPLES / "fish" / "swim.json"
+    run_cli("animate", "--mesh", str(mesh), "--rig", str(rig_path), "--out-dir", str(tmp_path), "--backend", "cpu")
+    rig = axdeform.Rig.load(rig_path)
+    scene = axdeform.Scene(axdeform.Mesh.load(mesh), rig)
+    for k in (0, 12, 24):
+        expected = read_ply_positions(tmp_path / f"frame_{k:04d}.ply")
+        posed = engine.pose(scene, time=k / rig.fps)
+        off = float(np.abs(posed - expected).max()) / diagonal(expected)
+        assert off <= tolerance(engine), f"frame {k}: {off:.3g}"
+
+
+def read_ply_positions(path):
+    """x y z of a binary little-endian PLY axdeform wrote (float32 or float64 properties)."""
+    data = path.read_bytes()
+    head, body = data.split(b"end_header\n", 1)
+    lines = head.decode().splitlines()
+    count = next(int(l.split()[2]) for l in lines if l.startswith("element vertex"))
+    props = []
+    in_vertex = False
+    for l in lines:
+        if l.startswith("element"):
+            in_vertex = l.startswith("element vertex")
+        elif l.startswith("property") and in_vertex:
+            props.append(l.split()[1])
+    sizes = {"float": "<f4", "float32": "<f4", "double": "<f8", "float64": "<f8", "uchar": "u1", "uint8": "u1"}
+    dtype = np.dtype([(f"p{i}", sizes[p]) for i, p in enumerate(props)])
+    rows = np.frombuffer(body[: count * dtype.itemsize], dtype=dtype)
+    return np.stack([rows["p0"], rows["p1"], rows["p2"]], axis=1).astype(np.float64)
