@@ -30,6 +30,7 @@
 #![deny(missing_docs)]
 
 pub mod bind;
+pub mod cache;
 #[cfg(feature = "cli")]
 pub mod commands;
 pub mod constants;

@@ -88,6 +88,16 @@ enum Command {
         /// that detection finds clean; DIR/animation.json lists each frame's fraction.
         #[arg(long)]
         prevent: bool,
+        /// Also write a PC2 point cache of the frames (Blender's Mesh Cache, 3ds Max, Houdini).
+        #[arg(long, value_name = "OUT.pc2")]
+        pc2: Option<PathBuf>,
+        /// Also write a USD text layer (.usda): one Mesh, points and normals a time sample a frame.
+        #[arg(long, value_name = "OUT.usda")]
+        usd: Option<PathBuf>,
+        /// Only frames A..B, both included, numbered as the whole run numbers them (each exactly
+        /// what the whole run writes for it; caches start at frame A): split a bake across machines.
+        #[arg(long, value_name = "A..B")]
+        frames: Option<String>,
     },
     /// Time every stage on a generated dense rod, beside the measured bandwidth ceiling.
     Bench {
@@ -201,7 +211,8 @@ fn main() -> ExitCode {
                 }
             })
         }
-        Command::Animate { mesh, rig, out_dir, backend, png, glb, glb_every, prevent } => {
+        Command::Animate { mesh, rig, out_dir, backend, png, glb, glb_every, prevent, pc2, usd, frames } => (|| {
+            let frames = frames.as_deref().map(commands::animate::parse_frame_range).transpose()?;
             let args = commands::animate::AnimateArgs {
                 mesh,
                 rig,
@@ -212,10 +223,14 @@ fn main() -> ExitCode {
                 glb_every: glb_every as usize,
                 prevent,
                 progress: true,
+                pc2,
+                usd,
+                frames,
             };
             commands::animate::run(&args)
                 .map(|frames| println!("{} frames written to {}", frames.len(), args.out_dir.display()))
-        }
+        })(
+        ),
         Command::Render { mesh, png } => commands::render::run(&mesh, &png),
         Command::Lcf { rig, curve, t, rest } => commands::lcf::run(&commands::lcf::LcfArgs { rig, curve, t, rest })
             .map(|r| {

@@ -58,6 +58,16 @@ impl Outputs {
         }
     }
 
+    /// Opens one output to be written piece by piece (a point cache, frame after frame): its
+    /// temporary file is registered at once, so a run that fails before [`StagedFile::finish`]
+    /// and [`Outputs::commit`] leaves nothing behind.
+    pub fn open(&mut self, path: &Path) -> Result<StagedFile, Error> {
+        let tmp = temporary(path, self.staged.len());
+        let file = std::fs::File::create(&tmp).map_err(|e| Error::io(path, e))?;
+        self.staged.push((tmp, path.to_owned()));
+        Ok(StagedFile { writer: std::io::BufWriter::new(file), path: path.to_owned() })
+    }
+
     /// Makes `dir` (and its missing parents) for outputs to be staged in; folders this made are
     /// removed again if the run fails (those that existed are left as they were).
     pub fn make_folder(&mut self, dir: &Path) -> Result<(), Error> {
@@ -89,6 +99,47 @@ impl Outputs {
             }
         }
         Ok(())
+    }
+}
+
+/// An output being written piece by piece ([`Outputs::open`]).
+#[derive(Debug)]
+pub struct StagedFile {
+    writer: std::io::BufWriter<std::fs::File>,
+    path: PathBuf,
+}
+
+impl StagedFile {
+    /// The writer.
+    pub fn writer(&mut self) -> &mut std::io::BufWriter<std::fs::File> {
+        &mut self.writer
+    }
+
+    /// The destination (for errors).
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Flushes and syncs it: ready for [`Outputs::commit`].
+    pub fn finish(self) -> Result<(), Error> {
+        let path = self.path;
+        (|| {
+            let mut w = self.writer;
+            w.flush()?;
+            w.into_inner().map_err(|e| e.into_error())?.sync_all()
+        })()
+        .map_err(|e| Error::io(&path, e))
+    }
+}
+
+impl Write for StagedFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.writer.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.writer.flush()
     }
 }
 

@@ -2,6 +2,7 @@
 
 mod common;
 
+mod caches;
 mod cli;
 mod core_analytic;
 mod degenerate;

@@ -78,3 +78,22 @@ def tight_u(tmp_path) -> pathlib.Path:
     path = tmp_path / "tight_u.json"
     path.write_text(json.dumps(rig))
     return path
+
+
+def read_ply_positions(path):
+    """x y z of a binary little-endian PLY axdeform wrote (float32 or float64 properties)."""
+    data = path.read_bytes()
+    head, body = data.split(b"end_header\n", 1)
+    lines = head.decode().splitlines()
+    count = next(int(l.split()[2]) for l in lines if l.startswith("element vertex"))
+    props = []
+    in_vertex = False
+    for l in lines:
+        if l.startswith("element"):
+            in_vertex = l.startswith("element vertex")
+        elif l.startswith("property") and in_vertex:
+            props.append(l.split()[1])
+    sizes = {"float": "<f4", "float32": "<f4", "double": "<f8", "float64": "<f8", "uchar": "u1", "uint8": "u1"}
+    dtype = np.dtype([(f"p{i}", sizes[p]) for i, p in enumerate(props)])
+    rows = np.frombuffer(body[: count * dtype.itemsize], dtype=dtype)
+    return np.stack([rows["p0"], rows["p1"], rows["p2"]], axis=1).astype(np.float64)

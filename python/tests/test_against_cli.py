@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import axdeform
-from conftest import EXAMPLES, diagonal, read_obj_positions, run_cli, tolerance
+from conftest import EXAMPLES, diagonal, read_obj_positions, read_ply_positions, run_cli, tolerance
 
 CASES = [
     ("rod/rod.obj", "rod/twist.json"),
@@ -78,22 +78,3 @@ def test_animate_frames_equal_pose_at_their_times(engine, tmp_path):
         posed = engine.pose(scene, time=k / rig.fps)
         off = float(np.abs(posed - expected).max()) / diagonal(expected)
         assert off <= tolerance(engine), f"frame {k}: {off:.3g}"
-
-
-def read_ply_positions(path):
-    """x y z of a binary little-endian PLY axdeform wrote (float32 or float64 properties)."""
-    data = path.read_bytes()
-    head, body = data.split(b"end_header\n", 1)
-    lines = head.decode().splitlines()
-    count = next(int(l.split()[2]) for l in lines if l.startswith("element vertex"))
-    props = []
-    in_vertex = False
-    for l in lines:
-        if l.startswith("element"):
-            in_vertex = l.startswith("element vertex")
-        elif l.startswith("property") and in_vertex:
-            props.append(l.split()[1])
-    sizes = {"float": "<f4", "float32": "<f4", "double": "<f8", "float64": "<f8", "uchar": "u1", "uint8": "u1"}
-    dtype = np.dtype([(f"p{i}", sizes[p]) for i, p in enumerate(props)])
-    rows = np.frombuffer(body[: count * dtype.itemsize], dtype=dtype)
-    return np.stack([rows["p0"], rows["p1"], rows["p2"]], axis=1).astype(np.float64)

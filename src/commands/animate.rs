@@ -40,6 +40,26 @@ pub struct AnimateArgs {
     /// Stop each frame at the contact ([`crate::prevent`]; also on with `detect.prevent`) and
     /// write `DIR/animation.json` with each frame's fraction.
     pub prevent: bool,
+    /// Also write a PC2 point cache of the frames written (`crate::cache::pc2`).
+    pub pc2: Option<PathBuf>,
+    /// Also write a USD text layer of the frames written (`crate::cache::usd`).
+    pub usd: Option<PathBuf>,
+    /// Only frames A..=B (numbered as in the whole run): each is what the whole run writes for
+    /// it, so a farm splits a bake into ranges (`None`: every frame).
+    pub frames: Option<(usize, usize)>,
+}
+
+/// `A..B` (both included) as `animate --frames` takes it.
+pub fn parse_frame_range(text: &str) -> Result<(usize, usize), Error> {
+    let bad = |message: String| Error::Usage { place: "--frames".into(), message };
+    let (a, b) = text.split_once("..").ok_or_else(|| bad(format!("`{text}` is not a range A..B (both included)")))?;
+    let number =
+        |s: &str| s.trim().parse::<usize>().map_err(|_| bad(format!("`{s}` in `{text}` is not a frame number")));
+    let (a, b) = (number(a)?, number(b)?);
+    if a > b {
+        return Err(bad(format!("the range {a}..{b} runs backwards")));
+    }
+    Ok((a, b))
 }
 
 /// One frame's prevention, as `animation.json` lists it.
@@ -81,6 +101,21 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         });
     }
     let frames = frame_count(rig.duration(), animation.fps);
+    let (first_out, last_out) = args.frames.unwrap_or((0, frames - 1));
+    if last_out >= frames {
+        return Err(Error::Usage {
+            place: "--frames".into(),
+            message: format!(
+                "frame {last_out} is past the animation's last, {} ({frames} frames at {} fps)",
+                frames - 1,
+                animation.fps
+            ),
+        });
+    }
+    let prevent = args.prevent || rig.detect.prevent;
+    // Frames posed: those written, and with prevention every frame before them too (each frame
+    // is held back from the one before, so a range starts where the whole run does).
+    let first_posed = if prevent { 0 } else { first_out };
     let mut notes = Vec::new();
     let ctx = open_backend(args.backend, &mut notes)?;
     // Pictures need wgpu's render pipeline whatever the backend (as in `deform`).
@@ -89,9 +124,10 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
     // Every frame's pose is resolved (handles solved) before any frame is written: per curve, no
     // vertex, cheap. A blend between keyframes that cannot be built or met is an error naming
     // the place and the time, with nothing on disk.
-    let mut poses = Vec::with_capacity(frames);
-    let mut resolved = Vec::with_capacity(frames);
-    for i in 0..frames {
+    // Frame i is `poses[i - first_posed]`.
+    let mut poses = Vec::with_capacity(last_out + 1 - first_posed);
+    let mut resolved = Vec::with_capacity(last_out + 1 - first_posed);
+    for i in first_posed..=last_out {
         let time = i as f64 / animation.fps;
         let at = rig.at_time(time).map_err(|e| at_frame(args, e, i, time))?;
         resolved.push(hierarchy::resolve(&at, &base.rest_tables).map_err(|e| at_frame(args, e, i, time))?);
@@ -99,17 +135,17 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
     }
     // Prevention: frame by frame, from the previous output frame (the rest before the first)
     // towards the frame's own pose, on the backend that poses.
-    let prevention = if args.prevent || rig.detect.prevent {
+    let prevention = if prevent {
         crate::prevent::check_flag(&rig, &args.rig)?;
         let first = crate::prevent::rest_pose(&rig, &base.rest_tables);
-        let bar = progress_bar(args.progress, frames, 1);
+        let bar = progress_bar(args.progress, last_out + 1, 1);
         if args.progress {
             // The bar says how many frames were held back as it goes.
             let template = "prevent {bar:40} {pos}/{len} frames, {elapsed} elapsed {msg}";
             bar.set_style(indicatif::ProgressStyle::with_template(template).expect("progress template"));
         }
         let hold_back = |p: &mut crate::prevent::Preventer| -> Result<(Vec<Rig>, Vec<FramePrevention>), Error> {
-            let (mut stopped, mut list) = (Vec::with_capacity(frames), Vec::with_capacity(frames));
+            let (mut stopped, mut list) = (Vec::with_capacity(last_out + 1), Vec::with_capacity(last_out + 1));
             let mut held = 0;
             for (i, pose) in poses.iter().enumerate() {
                 let time = i as f64 / animation.fps;
@@ -140,34 +176,36 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         // the requested poses, resolved above).
         let mut held = 0;
         for f in list.iter().filter(|f| !f.prevented.requested_clean) {
-            resolved[f.frame] = hierarchy::resolve(&stopped[f.frame], &base.rest_tables)
+            resolved[f.frame - first_posed] = hierarchy::resolve(&stopped[f.frame], &base.rest_tables)
                 .map_err(|e| at_frame(args, e, f.frame, f.time))?;
             held += 1;
         }
         if held > 0 {
-            notes.push(format!("prevent: {held} of {frames} frames held back at the contact (animation.json)"));
+            notes.push(format!("prevent: {held} of {} frames held back at the contact (animation.json)", last_out + 1));
         }
         poses = stopped;
-        Some(list)
+        // The list of the frames written.
+        Some(list.into_iter().filter(|f| f.frame >= first_out).collect::<Vec<_>>())
     } else {
         None
     };
     let run = |engine: Option<&GpuEngine>| -> Result<(Outputs, Vec<PathBuf>), Error> {
         let mut outputs = Outputs::new();
         outputs.make_folder(&args.out_dir)?;
-        let bar = progress_bar(args.progress, frames, if picture.is_some() { 2 } else { 1 });
+        let count = last_out - first_out + 1;
+        let bar = progress_bar(args.progress, count, if picture.is_some() { 2 } else { 1 });
         // Every frame poses the one bound scene with that frame's rig.
         let place = |i: usize| -> Result<Mesh, Error> {
             let positions: Vec<DVec3> = match engine {
                 Some(engine) => {
-                    engine.pose(&resolved[i])?;
+                    engine.pose(&resolved[i - first_posed])?;
                     if let Some(ctx) = &ctx {
                         fault_point(ctx);
                     }
                     engine.read_positions()?.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
                 }
                 None => {
-                    let (_, tables) = base.pose(&poses[i])?;
+                    let (_, tables) = base.pose(&poses[i - first_posed])?;
                     base.deform_cpu(&tables)
                 }
             };
@@ -177,32 +215,74 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             }
             Ok(Mesh { positions, triangles: rest.triangles.clone() })
         };
-        let mut written = Vec::with_capacity(frames);
+        let mut written = Vec::with_capacity(count);
         let mut baked = Vec::new();
+        // The point caches, written frame after frame as the meshes are.
+        let mut pc2 = match &args.pc2 {
+            Some(path) => {
+                let staged = outputs.open(path)?;
+                let vertices = rest.positions.len();
+                let writer = crate::cache::pc2::Pc2Writer::new(staged, vertices, first_out as f64, count as u32)
+                    .map_err(|e| Error::io(path, e))?;
+                Some((writer, path))
+            }
+            None => None,
+        };
         // One camera for the whole sequence: the union of every frame's picture bounds, so the
         // frames can be compared (a picture framed on itself zooms and drifts with the motion).
         let mut framing = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for i in 0..frames {
+        let mut usd = match &args.usd {
+            Some(path) => {
+                let stage = crate::cache::usd::UsdStage {
+                    start_frame: first_out,
+                    end_frame: last_out,
+                    fps: animation.fps,
+                    meters_per_unit: 1.0,
+                };
+                let staged = outputs.open(path)?;
+                let writer =
+                    crate::cache::usd::UsdWriter::new(staged, path, stage, rest.positions.len(), &rest.triangles)
+                        .map_err(|e| Error::io(path, e))?;
+                Some((writer, path))
+            }
+            None => None,
+        };
+        for i in first_out..=last_out {
             let posed = place(i)?;
             let path = frame_path(&args.out_dir, i);
             mesh::stage_mesh(&mut outputs, &path, &posed, None)?;
+            let normals = (args.glb || usd.is_some()).then(|| posed.vertex_normals());
             if args.glb && i % args.glb_every.max(1) == 0 {
-                let normals = posed.vertex_normals();
                 let time = i as f64 / animation.fps;
+                let normals = normals.clone().expect("computed for the bake");
                 baked.push(mesh::gltf::BakedFrame { time, positions: posed.positions.clone(), normals });
             }
+            if let Some((w, path)) = &mut pc2 {
+                w.sample(&posed.positions).map_err(|e| Error::io(*path, e))?;
+            }
+            if let (Some((w, path)), Some(normals)) = (&mut usd, &normals) {
+                w.frame(i, &posed.positions, normals).map_err(|e| Error::io(*path, e))?;
+            }
             if picture.is_some() {
-                let (lo, hi) = crate::render::bounds(&posed, &crate::render::scene_lines(&base, &poses[i], &posed)?);
+                let pose = &poses[i - first_posed];
+                let (lo, hi) = crate::render::bounds(&posed, &crate::render::scene_lines(&base, pose, &posed)?);
                 framing = (framing.0.min(lo), framing.1.max(hi));
             }
             written.push(path);
             bar.inc(1);
         }
+        if let Some((w, path)) = pc2 {
+            w.finish().map_err(|e| Error::io(path, e))?.finish()?;
+        }
+        if let Some((w, path)) = usd {
+            w.finish().map_err(|e| Error::io(path, e))?.finish()?;
+        }
         if let Some(ctx) = &picture {
-            for (i, path) in written.iter().enumerate() {
+            for (i, path) in (first_out..).zip(&written) {
                 let posed = place(i)?;
                 let png = path.with_extension("png");
-                crate::render::stage_scene_png(&mut outputs, ctx, &base, &poses[i], &posed, None, Some(framing), &png)?;
+                let pose = &poses[i - first_posed];
+                crate::render::stage_scene_png(&mut outputs, ctx, &base, pose, &posed, None, Some(framing), &png)?;
                 bar.inc(1);
             }
         }
