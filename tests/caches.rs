@@ -50,7 +50,8 @@ fn f32_positions(path: &Path) -> Vec<[f32; 3]> {
 #[test]
 fn the_pc2_cache_holds_every_frame_as_the_ply_frames_do() {
     let dir = animate(&scratch("cache_pc2"), SWIM, &[]);
-    let (n, start, rate, samples) = pc2::read(&std::fs::read(dir.join("fish.pc2")).unwrap()).unwrap();
+    let pc2::Pc2 { vertices: n, start_frame: start, sample_rate: rate, samples } =
+        pc2::read(&std::fs::read(dir.join("fish.pc2")).unwrap()).unwrap();
     assert_eq!((start, rate, samples.len()), (0.0, 1.0, 25), "25 frames from frame 0, one a frame");
     for (i, sample) in samples.iter().enumerate() {
         let ply = f32_positions(&frame(&dir, i));
@@ -75,7 +76,7 @@ fn the_pc2_cache_holds_every_frame_as_the_ply_frames_do() {
 #[test]
 fn frame_ranges_equal_the_whole_runs_frames_byte_for_byte() {
     let whole = animate(&scratch("cache_whole"), SWIM, &[]);
-    let whole_pc2 = pc2::read(&std::fs::read(whole.join("fish.pc2")).unwrap()).unwrap().3;
+    let whole_pc2 = pc2::read(&std::fs::read(whole.join("fish.pc2")).unwrap()).unwrap().samples;
     let mut seen = 0;
     for (a, b) in [(0, 7), (8, 15), (16, 24)] {
         let dir = animate(&scratch(&format!("cache_range_{a}")), SWIM, &["--frames", &format!("{a}..{b}")]);
@@ -88,9 +89,9 @@ fn frame_ranges_equal_the_whole_runs_frames_byte_for_byte() {
                 assert!(!got.exists(), "frame {i} is not in {a}..{b}");
             }
         }
-        let (_, start, _, samples) = pc2::read(&std::fs::read(dir.join("fish.pc2")).unwrap()).unwrap();
-        assert_eq!(start, a as f32, "the chunk's cache starts at its first frame");
-        assert_eq!(samples, whole_pc2[a..=b].to_vec(), "{a}..{b}: the whole run's samples");
+        let chunk = pc2::read(&std::fs::read(dir.join("fish.pc2")).unwrap()).unwrap();
+        assert_eq!(chunk.start_frame, a as f32, "the chunk's cache starts at its first frame");
+        assert_eq!(chunk.samples, whole_pc2[a..=b].to_vec(), "{a}..{b}: the whole run's samples");
         let usd = std::fs::read_to_string(dir.join("fish.usda")).unwrap();
         assert!(usd.contains(&format!("startTimeCode = {a}\n")) && usd.contains(&format!("endTimeCode = {b}\n")));
         let whole_usd = std::fs::read_to_string(whole.join("fish.usda")).unwrap();

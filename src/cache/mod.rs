@@ -14,7 +14,6 @@ pub mod pc2;
 pub mod usd;
 
 /// Positions narrowed to f32 as every output writes them (the PLY frames too): the same numbers.
-#[must_use]
 pub fn f32_triples(v: &[glam::DVec3]) -> impl Iterator<Item = [f32; 3]> + '_ {
     v.iter().map(|p| p.as_vec3().to_array())
 }

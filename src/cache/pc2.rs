@@ -72,9 +72,21 @@ impl<W: Write> Pc2Writer<W> {
     }
 }
 
-/// A PC2 file read back (the published layout): (vertex count, start frame, sampling rate,
-/// samples as f32 triples).
-pub fn read(bytes: &[u8]) -> Result<(usize, f32, f32, Vec<Vec<[f32; 3]>>), String> {
+/// A PC2 file as read back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pc2 {
+    /// Vertices a sample.
+    pub vertices: usize,
+    /// The first sample's frame.
+    pub start_frame: f32,
+    /// Frames a sample.
+    pub sample_rate: f32,
+    /// Every sample's positions.
+    pub samples: Vec<Vec<[f32; 3]>>,
+}
+
+/// A PC2 file read back by the published layout.
+pub fn read(bytes: &[u8]) -> Result<Pc2, String> {
     if bytes.len() < HEADER || &bytes[..12] != SIGNATURE {
         return Err("not a PC2 file (no POINTCACHE2 signature)".into());
     }
@@ -97,7 +109,7 @@ pub fn read(bytes: &[u8]) -> Result<(usize, f32, f32, Vec<Vec<[f32; 3]>>), Strin
         let base = HEADER + 12 * n * s;
         out.push((0..n).map(|i| [0, 1, 2].map(|c| f32_at(base + 12 * i + 4 * c))).collect());
     }
-    Ok((n, f32_at(20), f32_at(24), out))
+    Ok(Pc2 { vertices: n, start_frame: f32_at(20), sample_rate: f32_at(24), samples: out })
 }
 
 #[cfg(test)]
@@ -112,7 +124,7 @@ mod tests {
         let bytes = w.finish().unwrap();
         assert_eq!(bytes.len(), 32 + 2 * 2 * 12);
         assert_eq!(&bytes[..12], b"POINTCACHE2\0");
-        let (n, start, rate, samples) = read(&bytes).unwrap();
+        let Pc2 { vertices: n, start_frame: start, sample_rate: rate, samples } = read(&bytes).unwrap();
         assert_eq!((n, start, rate), (2, 5.0, 1.0));
         assert_eq!(samples[0], vec![[1.0, 2.0, 3.0], [-1.0, 0.5, 0.25]]);
         assert_eq!(samples[1], vec![[0.0; 3], [1.0; 3]]);
