@@ -33,6 +33,7 @@ const STAGES: &[(&str, &[&str])] = &[
             "shared/frame_math.wgsl",
             "shared/keys.wgsl",
             "shared/lcf.wgsl",
+            "shared/along.wgsl",
             "shared/dispatch.wgsl",
             "shared/place.wgsl",
             "deform_listed.wgsl",

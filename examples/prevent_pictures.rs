@@ -12,56 +12,24 @@ use std::path::{Path, PathBuf};
 use axdeform::BoundScene;
 use axdeform::commands::report::detection_colors;
 use axdeform::detect::Detector;
-use axdeform::glam::DVec3;
 use axdeform::gpu::GpuContext;
 use axdeform::mesh::{self, Mesh};
 use axdeform::prevent::{Preventer, rest_pose};
-use axdeform::render;
+use axdeform::render::{self, Shot};
 use axdeform::rig::Rig;
 
-/// A posed mesh with its detection colours and the scene's lines.
-struct Shot {
-    posed: Mesh,
-    colors: Vec<[f32; 3]>,
-    lines: Vec<render::Line>,
-}
-
+/// A posed scene with its detection colours and lines.
 fn shot(scene: &BoundScene, triangles: &[[u32; 3]], pose: &Rig) -> Result<Shot, Box<dyn Error>> {
     let (_, tables) = scene.pose(pose)?;
     let positions = scene.deform_cpu(&tables);
-    let found = Detector::of_scene(scene, triangles).detect_cpu(&scene.bindings, &tables, &positions);
-    let posed = Mesh { positions, triangles: triangles.to_vec() };
-    let lines = render::scene_lines(scene, pose, &posed)?;
-    Ok(Shot { colors: detection_colors(posed.positions.len(), &found), posed, lines })
+    let found = scene.detect_cpu(&Detector::of_scene(scene, triangles), &tables, &positions, None);
+    let colors = detection_colors(positions.len(), &found);
+    Ok(Shot::of_scene(scene, pose, Mesh { positions, triangles: triangles.to_vec() }, Some(colors))?)
 }
 
-/// The box holding every shot, so they compare at one scale.
-fn framing(shots: &[&Shot]) -> (DVec3, DVec3) {
-    shots
-        .iter()
-        .map(|s| render::bounds(&s.posed, &s.lines))
-        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |a, b| (a.0.min(b.0), a.1.max(b.1)))
-}
-
-/// Renders rows of shots as tiles of `w`×`h` into one PNG.
+/// Rows of shots as tiles of `w`×`h` into one PNG.
 fn tiles(ctx: &GpuContext, rows: &[Vec<&Shot>], w: u32, h: u32, path: &Path) -> Result<(), Box<dyn Error>> {
-    let all: Vec<&Shot> = rows.iter().flatten().copied().collect();
-    let frame = framing(&all);
-    let cols = rows.iter().map(Vec::len).max().unwrap_or(0) as u32;
-    let (width, height) = (w * cols, h * rows.len() as u32);
-    let mut rgba = vec![255u8; (width * height * 4) as usize];
-    for (r, row) in rows.iter().enumerate() {
-        for (c, s) in row.iter().enumerate() {
-            let tile = render::render_rgba(ctx, &s.posed, Some(&s.colors), &s.lines, Some(frame), w, h)?;
-            for y in 0..h {
-                let from = (y * w * 4) as usize;
-                let to = (((r as u32 * h + y) * width + c as u32 * w) * 4) as usize;
-                rgba[to..to + (w * 4) as usize].copy_from_slice(&tile[from..from + (w * 4) as usize]);
-            }
-        }
-    }
-    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
-    render::encode_png(file, width, height, &rgba)?;
+    render::tiles_png(ctx, rows, w, h, path)?;
     println!("{}", path.display());
     Ok(())
 }

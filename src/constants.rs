@@ -41,6 +41,16 @@ pub const METHOD_NORMAL_PROJECTION: u32 = 0;
 pub const METHOD_FRENET: u32 = 1;
 /// Rotation-minimizing frames (double reflection).
 pub const METHOD_ROTATION_MINIMIZING: u32 = 2;
+/// Newton steps the arc-length inverse takes in an interval (`FrameTable::t_at_arc_length`,
+/// `t_at_arc` in `wgsl/shared/along.wgsl`).
+pub const ARC_NEWTON_STEPS: u32 = 4;
+/// How a curve carries its vertices along it (`GpuCurve::along`, `crate::deform::along`):
+/// each vertex at its bound t.
+pub const ALONG_NONE: u32 = 0;
+/// At the posed arc length of its t, plus the slide.
+pub const ALONG_STRETCH: u32 = 1;
+/// At its rest arc length, plus the slide (`length: "keep"`).
+pub const ALONG_KEEP: u32 = 2;
 /// Key interpolations (`Interpolation::gpu_id`).
 pub const INTERP_LINEAR: u32 = 0;
 /// Cosine-eased blend between keys (eq 16).

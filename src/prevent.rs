@@ -354,6 +354,22 @@ impl Preventer {
     /// where no vertex is flagged.
     pub fn is_clean(&mut self, scene: &BoundScene, rig: &Rig) -> Result<bool, Error> {
         let (posed, tables) = scene.pose(rig)?;
+        if BoundScene::moves_along(&tables) {
+            // Slide or keep length: vertices sit off the segments they were bound to, which the
+            // GPU's per-vertex passes go by; the pose is judged on the CPU, whole.
+            let positions = match &mut self.gpu {
+                Some(engine) => {
+                    engine.upload_pose(&posed)?;
+                    engine.run(|e| {
+                        engine.encode_frames(e);
+                        engine.encode_deform(e);
+                    })?;
+                    engine.read_positions()?.iter().map(|p| glam::Vec3::from_array(*p).as_dvec3()).collect()
+                }
+                None => scene.deform_cpu(&tables),
+            };
+            return Ok(scene.detect_cpu(&self.detector, &tables, &positions, None).flagged.is_empty());
+        }
         match &mut self.gpu {
             Some(engine) => {
                 engine.upload_pose(&posed)?;
@@ -368,7 +384,7 @@ impl Preventer {
             }
             None => {
                 let positions = scene.deform_cpu(&tables);
-                Ok(self.detector.is_clean_cpu(&scene.bindings, &tables, &positions))
+                Ok(self.detector.is_clean_cpu(&scene.detection_bindings(Some(&tables)), &tables, &positions))
             }
         }
     }

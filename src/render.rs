@@ -519,6 +519,69 @@ pub fn scene_lines(scene: &crate::scene::BoundScene, rig: &crate::rig::Rig, pose
     Ok(lines)
 }
 
+/// One picture of a series ([`tiles_rgba`]): a posed mesh, its colours (`None`: the plain
+/// surface), and what else to draw.
+pub struct Shot {
+    /// The posed mesh.
+    pub posed: Mesh,
+    /// Colours per vertex, or the plain surface.
+    pub colors: Option<Vec<[f32; 3]>>,
+    /// Curves, axes and handles.
+    pub lines: Vec<Line>,
+}
+
+impl Shot {
+    /// A posed scene as `deform --png` draws it: the mesh with `colors` and [`scene_lines`].
+    pub fn of_scene(
+        scene: &crate::scene::BoundScene,
+        rig: &crate::rig::Rig,
+        posed: Mesh,
+        colors: Option<Vec<[f32; 3]>>,
+    ) -> Result<Self, Error> {
+        let lines = scene_lines(scene, rig, &posed)?;
+        Ok(Self { posed, colors, lines })
+    }
+}
+
+/// Rows of shots as tiles of `w` × `h` pixels in one RGBA8 picture ((width, height, pixels)),
+/// every tile framed on `framing` or on the box holding all of them, so they compare at one
+/// scale.
+pub fn tiles_rgba(
+    ctx: &GpuContext,
+    rows: &[Vec<&Shot>],
+    w: u32,
+    h: u32,
+    framing: Option<(DVec3, DVec3)>,
+) -> Result<(u32, u32, Vec<u8>), Error> {
+    let frame = framing.unwrap_or_else(|| {
+        rows.iter()
+            .flatten()
+            .map(|s| bounds(&s.posed, &s.lines))
+            .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |a, b| (a.0.min(b.0), a.1.max(b.1)))
+    });
+    let cols = rows.iter().map(Vec::len).max().unwrap_or(0) as u32;
+    let (width, height) = (w * cols, h * rows.len() as u32);
+    let mut rgba = vec![255u8; (width * height * 4) as usize];
+    for (r, row) in rows.iter().enumerate() {
+        for (c, s) in row.iter().enumerate() {
+            let tile = render_rgba(ctx, &s.posed, s.colors.as_deref(), &s.lines, Some(frame), w, h)?;
+            for y in 0..h {
+                let from = (y * w * 4) as usize;
+                let to = (((r as u32 * h + y) * width + c as u32 * w) * 4) as usize;
+                rgba[to..to + (w * 4) as usize].copy_from_slice(&tile[from..from + (w * 4) as usize]);
+            }
+        }
+    }
+    Ok((width, height, rgba))
+}
+
+/// [`tiles_rgba`] written to a PNG at `path`.
+pub fn tiles_png(ctx: &GpuContext, rows: &[Vec<&Shot>], w: u32, h: u32, path: &Path) -> Result<(), Error> {
+    let (width, height, rgba) = tiles_rgba(ctx, rows, w, h, None)?;
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    encode_png(std::io::BufWriter::new(file), width, height, &rgba).map_err(|e| Error::io(path, e))
+}
+
 /// Stages a picture of a posed scene (mesh, [`scene_lines`]) as one of a run's outputs, framed
 /// on `framing` or on the picture's own bounds.
 pub fn stage_scene_png(

@@ -66,7 +66,11 @@ fn gpu_layouts_match_wgsl() {
                 dtwist_interp,
                 dscale_interp,
                 local,
-                local_closing
+                local_closing,
+                along,
+                slide,
+                _pad0,
+                _pad1
             ),
         ),
         (
@@ -77,7 +81,7 @@ fn gpu_layouts_match_wgsl() {
             ),
         ),
         ("Span", rust_layout!(GpuSpan, c0, c1, c2, c3, d1, d2, more, axis, frame_z, normal_a, normal_b, kind)),
-        ("ListedVertex", rust_layout!(GpuListedVertex, index, binding)),
+        ("ListedVertex", rust_layout!(GpuListedVertex, index, binding, blend, rest_arc, parts)),
         ("Key", rust_layout!(GpuKey, t, value, s, m)),
         ("CurveState", rust_layout!(GpuCurveState, length, closing, _pad0, _pad1)),
         ("Binding", rust_layout!(GpuBinding, curve, t, u, v, w, weight)),

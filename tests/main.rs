@@ -2,6 +2,8 @@
 
 mod common;
 
+mod along;
+mod blend;
 mod caches;
 mod cli;
 mod core_analytic;

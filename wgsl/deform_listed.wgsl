@@ -4,7 +4,11 @@
 //   so they come from the keys at the arc length (`lcf_at`, the sample-based twin of
 //   `FrameTable::lcf_at`) instead of the Hermite interpolants the deform pass used;
 // - in chunks built with one span per quad (`ONE_SPAN_QUADS` in `deform.wgsl`), the vertices of
-//   quads whose vertices do not all lie in the span of the quad's first.
+//   quads whose vertices do not all lie in the span of the quad's first;
+// - the vertices of curves that slide or keep their length this pose (`along.wgsl`): they take
+//   their frames elsewhere than at their bound t, in spans the quad pass does not know;
+// - the vertices bound to several curves (`bind.blend`): a part per curve, the vertex the sum
+//   of each part's place times its weight (twin of `BoundScene::deform_cpu`).
 // A separate pass because on lavapipe any code in the deform pass costs every vertex, taken or
 // not: the key search behind a branch, taken by a few vertices, doubled its time (BENCHMARKS.md).
 // Elsewhere than at keys `lcf_at` and the deform pass's spans agree to f32 rounding (the keys'
@@ -26,20 +30,35 @@ fn main(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    // `vertex_count` here is the length of the list.
+    // `vertex_count` here is the length of the list (parts included).
     let n = invocation_index(wid, nwg, lid);
     if n >= params.vertex_count {
         return;
     }
-    let i = listed[n].index;
-    let b = listed[n].binding;
-    let l = lcf_at(b.curve, b.t);
-    if params.flags_mode == FLAGS_FOLD {
-        flags[i] = fold_bits(fold_measure(b, l, fold_terms(b.curve, b.t), params.criterion));
+    // A blended vertex's later parts are summed by the invocation of its first.
+    let parts = listed[n].parts;
+    if parts == 0u {
+        return;
     }
-    var p = at_lcf(b, l);
-    if b.weight < 1.0 {
-        p = blend(vec3<f32>(rest[3u * i], rest[3u * i + 1u], rest[3u * i + 2u]), p, b.weight);
+    let i = listed[n].index;
+    var p = vec3<f32>(0.0);
+    for (var k = 0u; k < parts; k++) {
+        let part = listed[n + k];
+        let b = along(part.binding, part.rest_arc);
+        let l = lcf_at(b.curve, b.t);
+        // The fold bit is the nearest curve's (the first part), as the CPU measures it.
+        if k == 0u && params.flags_mode == FLAGS_FOLD {
+            flags[i] = fold_bits(fold_measure(b, l, fold_terms(b.curve, b.t), params.criterion));
+        }
+        var q = at_lcf(b, l);
+        if b.weight < 1.0 {
+            q = blend(vec3<f32>(rest[3u * i], rest[3u * i + 1u], rest[3u * i + 2u]), q, b.weight);
+        }
+        if parts == 1u {
+            p = q;
+        } else {
+            p += part.blend * q;
+        }
     }
     deformed[3u * i] = p.x;
     deformed[3u * i + 1u] = p.y;

@@ -37,6 +37,39 @@ pub struct Binding {
 use crate::curve::closest::bracket;
 pub use crate::curve::closest::{Closest, closest_point_on, newton_closest};
 
+/// The most curves one vertex blends (`bind.blend`, docs/design.md §2).
+pub const MAX_BLEND: usize = 4;
+
+/// A vertex bound to several curves (`bind.blend`): its bindings, nearest first (the first is
+/// its binding in the scene's list), and their weights, which sum to 1. Its posed position is
+/// Σ wᵢ·pᵢ, pᵢ its place by binding i (each blended with the rest by its own influence zone).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Blend {
+    /// The vertex.
+    pub vertex: u32,
+    /// How many parts (2 to [`MAX_BLEND`]).
+    pub count: usize,
+    /// Its bindings, nearest curve first.
+    pub parts: [Binding; MAX_BLEND],
+    /// Their weights.
+    pub weights: [f64; MAX_BLEND],
+}
+
+impl Blend {
+    fn new(vertex: u32, parts: &[(Binding, f64)]) -> Self {
+        let mut b = Self { vertex, count: parts.len(), parts: [parts[0].0; MAX_BLEND], weights: [0.0; MAX_BLEND] };
+        for (k, (binding, w)) in parts.iter().enumerate() {
+            (b.parts[k], b.weights[k]) = (*binding, *w);
+        }
+        b
+    }
+
+    /// (binding, weight) of each part, nearest first.
+    pub fn each(&self) -> impl Iterator<Item = (&Binding, f64)> {
+        self.parts[..self.count].iter().zip(self.weights[..self.count].iter().copied())
+    }
+}
+
 /// Every how many samples the seed index keeps one (see [`Binder::closest`]).
 const SEED_STRIDE: usize = 16;
 
@@ -96,14 +129,17 @@ impl<'a> Binder<'a> {
     /// of a seed no farther than d₀ + window (d₀ the nearest seed's distance). Seeds are scanned
     /// in order of distance and a window is skipped once its seed is farther than
     /// best + window: the result is the exact nearest fine sample of every curve within reach.
-    fn nearest_samples(&self, p: DVec3, out: &mut Vec<(usize, usize, f64)>) {
+    ///
+    /// With `extra` > 0 (a blend's distance) every curve whose nearest sample is within `extra`
+    /// of the best is kept, not only those that tie with it.
+    fn nearest_samples(&self, p: DVec3, extra: f64, out: &mut Vec<(usize, usize, f64)>) {
         let window = (SEED_STRIDE / 2 + 1) as f64 * self.spacing;
         let (_, d0) = self.seeds.nearest(p);
         // Seeds in reach: a handful on ordinary meshes, kept on the stack.
         let mut stack = [(0u32, 0.0f64); 32];
         let mut count = 0;
         let mut spill: Vec<(u32, f64)> = Vec::new();
-        self.seeds.within(p, d0.sqrt() + window, &mut |id, d2| {
+        self.seeds.within(p, d0.sqrt() + extra + window, &mut |id, d2| {
             if count < stack.len() {
                 stack[count] = (id, d2);
                 count += 1;
@@ -121,7 +157,7 @@ impl<'a> Binder<'a> {
         let mut best = f64::INFINITY;
         let half = SEED_STRIDE / 2 + 1;
         for &(id, d2) in near.iter() {
-            if d2.sqrt() - window > best + self.spacing {
+            if d2.sqrt() - window > best + extra + self.spacing {
                 break;
             }
             let (ci, k) = (id as usize / self.samples, id as usize % self.samples);
@@ -151,23 +187,20 @@ impl<'a> Binder<'a> {
                 None => out.push((ci, wk, wd)),
             }
         }
-        // Only curves whose nearest sample is within half a spacing of the best can hold the
-        // closest point.
-        out.retain(|s| s.2.sqrt() <= best + 0.5 * self.spacing * 1.0001 + 1e-12);
+        // Only curves whose nearest sample is within half a spacing of the best (plus the
+        // blend's reach) can hold a closest point that counts.
+        out.retain(|s| s.2.sqrt() <= best + extra + 0.5 * self.spacing * 1.0001 + 1e-12);
     }
 
     /// Closest point of `p` over all curves: (curve, closest).
     #[must_use]
     pub fn closest(&self, p: DVec3) -> (u32, Closest) {
         let mut seeds = Vec::with_capacity(2);
-        self.nearest_samples(p, &mut seeds);
+        self.nearest_samples(p, 0.0, &mut seeds);
         let step = 1.0 / (self.samples - 1) as f64;
         let mut best: Option<(u32, Closest)> = None;
         for &(ci, k, _) in &seeds {
-            let curve = &self.curves[ci];
-            let t0 = k as f64 * step;
-            let (lo, hi) = bracket(curve.closed, t0, step);
-            let c = newton_closest(curve, p, t0, lo, hi);
+            let c = self.refine(ci, k, p, step);
             let better = match &best {
                 None => true,
                 Some((bc, b)) => {
@@ -182,17 +215,82 @@ impl<'a> Binder<'a> {
         best.expect("the nearest seed's window always yields a sample")
     }
 
+    /// Newton from sample `k` of curve `ci` to the closest point of `p` near it.
+    fn refine(&self, ci: usize, k: usize, p: DVec3, step: f64) -> Closest {
+        let curve = &self.curves[ci];
+        let t0 = k as f64 * step;
+        let (lo, hi) = bracket(curve.closed, t0, step);
+        newton_closest(curve, p, t0, lo, hi)
+    }
+
+    /// The binding of `p` to curve `curve` at its closest point there.
+    fn binding_at(&self, p: DVec3, curve: u32, c: &Closest) -> Binding {
+        let lcf = self.tables[curve as usize].lcf_at(c.t);
+        let o = p - lcf.origin;
+        let weight = self.influence[curve as usize].map_or(1.0, |z| z.weight(o.length()));
+        Binding { curve, t: c.t, u: o.dot(lcf.frame.x), v: o.dot(lcf.frame.y), w: o.dot(lcf.frame.z), weight }
+    }
+
+    /// Binds one vertex to every curve within `blend` of its nearest curve's distance d₀ (at most
+    /// [`MAX_BLEND`], nearest first; ties to the lower curve index), each at its own closest point,
+    /// with weights wᵢ = S(1 − (dᵢ − d₀)/blend) / Σⱼ S(1 − (dⱼ − d₀)/blend), S the smoothstep
+    /// (docs/design.md §2 "Blended curves"): they sum to 1 and fall to 0 as dᵢ − d₀ → blend, so
+    /// the blended position is continuous where the nearest curve changes. The first part is
+    /// [`Binder::bind_point`]'s binding.
+    #[must_use]
+    pub fn bind_point_blended(&self, p: DVec3, blend: f64) -> (Vec<(Binding, f64)>, u32) {
+        let (nearest, closest) = self.closest(p);
+        let mut iterations = closest.iterations;
+        let mut parts = vec![(nearest, closest.distance2.sqrt(), self.binding_at(p, nearest, &closest))];
+        if blend > 0.0 {
+            let mut seeds = Vec::with_capacity(MAX_BLEND);
+            self.nearest_samples(p, blend, &mut seeds);
+            let step = 1.0 / (self.samples - 1) as f64;
+            let d0 = parts[0].1;
+            for &(ci, k, _) in seeds.iter().filter(|s| s.0 as u32 != nearest) {
+                let c = self.refine(ci, k, p, step);
+                iterations = iterations.max(c.iterations);
+                let d = c.distance2.sqrt();
+                if d < d0 + blend {
+                    parts.push((ci as u32, d, self.binding_at(p, ci as u32, &c)));
+                }
+            }
+            parts[1..].sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            parts.truncate(MAX_BLEND);
+        }
+        let d0 = parts[0].1;
+        let smooth = |x: f64| x * x * (3.0 - 2.0 * x);
+        let raw: Vec<f64> = parts
+            .iter()
+            .map(|(_, d, _)| if blend > 0.0 { smooth((1.0 - (d - d0) / blend).clamp(0.0, 1.0)) } else { 1.0 })
+            .collect();
+        let sum: f64 = raw.iter().sum();
+        (parts.iter().zip(&raw).map(|((_, _, b), w)| (*b, w / sum)).collect(), iterations)
+    }
+
+    /// [`Binder::bind_all`] with blending (`bind.blend` > 0): every vertex's binding to its
+    /// nearest curve, and the vertices bound to several ([`Blend`]), in vertex order.
+    #[must_use]
+    pub fn bind_all_blended(&self, positions: &[DVec3], blend: f64) -> (Vec<Binding>, Vec<Blend>, BindStats) {
+        let out: Vec<(Vec<(Binding, f64)>, u32)> =
+            positions.par_iter().map(|&p| self.bind_point_blended(p, blend)).collect();
+        let max_iterations = out.iter().map(|b| b.1).max().unwrap_or(0);
+        let mean_iterations = out.iter().map(|b| b.1 as f64).sum::<f64>() / out.len().max(1) as f64;
+        let bindings = out.iter().map(|(parts, _)| parts[0].0).collect();
+        let blends = out
+            .iter()
+            .enumerate()
+            .filter(|(_, (parts, _))| parts.len() > 1)
+            .map(|(i, (parts, _))| Blend::new(i as u32, parts))
+            .collect();
+        (bindings, blends, BindStats { max_iterations, mean_iterations })
+    }
+
     /// Binds one vertex.
     #[must_use]
     pub fn bind_point(&self, p: DVec3) -> (Binding, u32) {
         let (curve, c) = self.closest(p);
-        let lcf = self.tables[curve as usize].lcf_at(c.t);
-        let o = p - lcf.origin;
-        let weight = self.influence[curve as usize].map_or(1.0, |z| z.weight(o.length()));
-        (
-            Binding { curve, t: c.t, u: o.dot(lcf.frame.x), v: o.dot(lcf.frame.y), w: o.dot(lcf.frame.z), weight },
-            c.iterations,
-        )
+        (self.binding_at(p, curve, &c), c.iterations)
     }
 
     /// Binds every vertex in parallel.
@@ -333,7 +431,7 @@ mod seed_tests {
             for _ in 0..2000 {
                 let p = DVec3::new(rnd() * 4.0 - 0.5, rnd() * 2.0 - 0.5, rnd() - 0.5);
                 let mut got = Vec::new();
-                binder.nearest_samples(p, &mut got);
+                binder.nearest_samples(p, 0.0, &mut got);
                 let last = if closed { 510 } else { 511 };
                 let want = (0..=last)
                     .min_by(|&a, &b| {

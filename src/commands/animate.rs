@@ -314,7 +314,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         &mut notes,
         |ctx| {
             // Bindings are uploaded once; each frame uploads only its posed curves.
-            let engine = GpuEngine::from_parts(ctx, &rig, &base.bindings, &base.rest_positions)?;
+            let engine = GpuEngine::new(ctx, &base)?;
             run(Some(&engine))
         },
         || run(None),

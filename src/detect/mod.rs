@@ -325,7 +325,20 @@ impl Detector {
         broad: &BroadPhase,
         measures: Option<&[f64]>,
     ) -> Vec<u32> {
-        let input = OverlapInput { bindings, positions, tables, sections: &self.sections, broad };
+        self.per_vertex_on(&self.sections, bindings, tables, positions, broad, measures)
+    }
+
+    /// [`Detector::per_vertex_measured`] against `sections`.
+    fn per_vertex_on(
+        &self,
+        sections: &Sections,
+        bindings: &[Binding],
+        tables: &[FrameTable],
+        positions: &[DVec3],
+        broad: &BroadPhase,
+        measures: Option<&[f64]>,
+    ) -> Vec<u32> {
+        let input = OverlapInput { bindings, positions, tables, sections, broad };
         (0..bindings.len())
             .into_par_iter()
             .map(|i| {
@@ -361,7 +374,7 @@ impl Detector {
                         }
                         GlobalCriterion::Thesis => {
                             let (flag, uncertain) =
-                                thesis::thesis_flag_measured(bindings, positions, tables, &self.sections, broad, i);
+                                thesis::thesis_flag_measured(bindings, positions, tables, sections, broad, i);
                             if flag {
                                 bits |= FLAG_OVERLAP;
                             }
@@ -560,6 +573,26 @@ impl Detector {
     #[must_use]
     pub fn detect_cpu(&self, bindings: &[Binding], tables: &[FrameTable], positions: &[DVec3]) -> Detection {
         self.detect_cpu_measured(bindings, tables, positions, None)
+    }
+
+    /// [`Detector::detect_cpu_measured`] for a pose whose vertices take their frames elsewhere
+    /// than at their bound t (slide, keep length: `bindings` are the pose's,
+    /// [`crate::deform::along`]): the sections are measured again from where the pose puts
+    /// each vertex on its curve (the rest's would sit at the wrong samples), the rest's
+    /// contacts and the face passes are the detector's own.
+    #[must_use]
+    pub fn detect_cpu_along(
+        &self,
+        bindings: &[Binding],
+        rest_tables: &[FrameTable],
+        tables: &[FrameTable],
+        positions: &[DVec3],
+        measures: Option<&[f64]>,
+    ) -> Detection {
+        let sections = Sections::build(bindings, rest_tables, self.mean_edge);
+        let broad = BroadPhase::build(tables, &sections, self.settings.global_criterion == GlobalCriterion::Winding);
+        let flags = self.per_vertex_on(&sections, bindings, tables, positions, &broad, measures);
+        self.finish(&flags, positions)
     }
 
     /// [`Detector::detect_cpu`] with the fold measures already taken.

@@ -9,4 +9,4 @@ pub mod table;
 pub use keys::{Interpolation, KeyCurve, Keys};
 pub use local::{LocalKeys, Measure};
 pub use methods::{Frame, FrameMethod, FrameSettings};
-pub use table::{FrameTable, Lcf};
+pub use table::{Along, FrameTable, Lcf};

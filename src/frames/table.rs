@@ -116,6 +116,28 @@ pub struct FrameTable {
     /// θ and scale at every sample with their t-derivatives, for the Hermite shortcut of
     /// [`FrameTable::lcf_at`].
     pub keyed: Vec<KeyedSample>,
+    /// Where on this (posed) curve vertices take their frames: slide and length
+    /// (`crate::deform::along`); none on rest tables.
+    pub along: Along,
+}
+
+/// How a posed curve carries its vertices along it (docs/design.md §2 "Slide and length"): the
+/// curve's `slide` at this pose and its `length` mode. The default moves nothing: a vertex bound
+/// at t takes its frame at t.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Along {
+    /// Fraction of the posed arc length the mesh is moved along the curve.
+    pub slide: f64,
+    /// A vertex keeps its rest arc length (else it sits at the posed arc length of its t).
+    pub keep: bool,
+}
+
+impl Along {
+    /// Whether any vertex takes its frame elsewhere than at its bound t.
+    #[must_use]
+    pub fn moves(&self) -> bool {
+        self.slide != 0.0 || self.keep
+    }
 }
 
 /// The local additions of a posed table (`super::local`): the key measure with its records at
@@ -296,6 +318,7 @@ pub fn scan_curve(
         local: None,
         key_length: length,
         keyed: Vec::new(),
+        along: Along::default(),
     };
     if let Some(l) = local {
         // t = 1 is the curve's end here, also on closed curves (a correction cut at the seam).
@@ -331,6 +354,11 @@ pub fn scan_curve(
         .collect();
     table
 }
+
+/// Newton steps [`FrameTable::t_at_arc_length`] takes within an interval: from the chord's
+/// guess the Hermite arc length is within O(h²) of linear, and each step squares the error, so
+/// four reach f64 rounding (the GPU takes the same four in f32; `src/constants.rs`).
+pub const ARC_NEWTON_STEPS: usize = crate::constants::ARC_NEWTON_STEPS as usize;
 
 /// Hermite basis at s ∈ [0, 1]: (h00, h10, h01, h11) and their derivatives.
 fn hermite(s: f64) -> ([f64; 4], [f64; 4]) {
@@ -438,6 +466,32 @@ impl FrameTable {
         let (a, b) = (&self.samples[k], &self.samples[k + 1]);
         let h = 1.0 / (self.samples.len() - 1) as f64;
         hermite_arc(a, b, h, &hermite(s).0)
+    }
+
+    /// The parameter t at which the arc length is `arc` (in [0, L]; clamped), the inverse of
+    /// [`FrameTable::arc_length_at`]: the sample interval by bisection over the samples' arc
+    /// lengths, then Newton on the interval's Hermite arc length from its chord's guess (twin of
+    /// `t_at_arc` in `wgsl/shared/along.wgsl`, which takes the same steps in f32).
+    #[must_use]
+    pub fn t_at_arc_length(&self, arc: f64) -> f64 {
+        let n = self.samples.len();
+        let arc = arc.clamp(0.0, self.length);
+        // The last sample k with arc_length ≤ arc, below the last one.
+        let k = self.samples[..n - 1].partition_point(|s| s.arc_length <= arc).saturating_sub(1);
+        let (a, b) = (&self.samples[k], &self.samples[k + 1]);
+        let h = 1.0 / (n - 1) as f64;
+        let span = b.arc_length - a.arc_length;
+        let mut s = if span > 0.0 { ((arc - a.arc_length) / span).clamp(0.0, 1.0) } else { 0.0 };
+        for _ in 0..ARC_NEWTON_STEPS {
+            let (w, dw) = hermite(s);
+            let f = hermite_arc(a, b, h, &w) - arc;
+            let df = hermite_arc(a, b, h, &dw);
+            if df <= 0.0 {
+                break;
+            }
+            s = (s - f / df).clamp(0.0, 1.0);
+        }
+        (k as f64 + s) * h
     }
 
     /// The LCF at t (twin of `lcf_at` in `wgsl/shared/lcf.wgsl`).

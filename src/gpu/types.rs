@@ -66,6 +66,14 @@ pub struct GpuCurve {
     pub local: u32,
     /// The pre-handle curve's closing angle (radians), used where `local` is 1.
     pub local_closing: f32,
+    /// Where its vertices take their frames (`ALONG_*` in `src/constants.rs`).
+    pub along: u32,
+    /// The slide: a fraction of the posed arc length.
+    pub slide: f32,
+    /// Padding to 16 bytes.
+    pub _pad0: u32,
+    /// Padding to 16 bytes.
+    pub _pad1: u32,
 }
 
 /// Mirrors `Sample`.
@@ -182,15 +190,22 @@ pub struct GpuBinding {
     pub weight: f32,
 }
 
-/// Mirrors `ListedVertex`: a vertex the quad deform pass cannot place (in an interval holding a
-/// key, or in a quad whose vertices lie in more than one span), for the listed deform pass.
+/// Mirrors `ListedVertex`: one part of a vertex the quad deform pass cannot place (in an
+/// interval holding a key, in a quad whose vertices lie in more than one span, on a curve that
+/// slides or keeps its length, or bound to several curves), for the listed deform pass.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuListedVertex {
     /// Index in its chunk.
     pub index: u32,
-    /// Its binding.
+    /// The part's binding.
     pub binding: GpuBinding,
+    /// The part's weight in the vertex's place (1 unless the vertex blends several curves).
+    pub blend: f32,
+    /// The binding's rest arc length (where `ALONG_KEEP` puts the vertex).
+    pub rest_arc: f32,
+    /// On a vertex's first part, its parts (this one and those after it); 0 on the others.
+    pub parts: u32,
 }
 
 /// Mirrors `FramesParams`.
@@ -329,10 +344,10 @@ impl GpuFaceParams {
 
 const _: () = assert!(size_of::<GpuDetectParams>() == 64);
 const _: () = assert!(size_of::<GpuFaceParams>() == 80);
-const _: () = assert!(size_of::<GpuCurve>() == 128);
+const _: () = assert!(size_of::<GpuCurve>() == 144);
 const _: () = assert!(size_of::<GpuSample>() == 112);
 const _: () = assert!(size_of::<GpuSpan>() == 192);
-const _: () = assert!(size_of::<GpuListedVertex>() == 28);
+const _: () = assert!(size_of::<GpuListedVertex>() == 40);
 const _: () = assert!(size_of::<GpuKey>() == 16);
 const _: () = assert!(size_of::<GpuCurveState>() == 16);
 const _: () = assert!(size_of::<GpuBinding>() == 24);
@@ -431,6 +446,14 @@ impl CurveUpload {
                 dscale_interp,
                 local: u32::from(local.is_some()),
                 local_closing: local.map_or(0.0, |l| l.closing as f32),
+                along: match (pc.along.moves(), pc.along.keep) {
+                    (false, _) => crate::constants::ALONG_NONE,
+                    (true, false) => crate::constants::ALONG_STRETCH,
+                    (true, true) => crate::constants::ALONG_KEEP,
+                },
+                slide: pc.along.slide as f32,
+                _pad0: 0,
+                _pad1: 0,
             });
             up.taylor.extend(s.taylor_coefficients().iter().flat_map(|span| span[..=s.degree].iter().map(|&a| v4(a))));
             up.knots.extend(s.knots.iter().map(|&k| k as f32));

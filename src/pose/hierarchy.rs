@@ -17,8 +17,8 @@ use super::handles::{self, HandleError};
 use super::local;
 use crate::curve::BSpline;
 use crate::error::Error;
-use crate::frames::{FrameMethod, FrameSettings, FrameTable, Keys, LocalKeys};
-use crate::rig::Rig;
+use crate::frames::{Along, FrameMethod, FrameSettings, FrameTable, Keys, LocalKeys};
+use crate::rig::{LengthMode, Rig};
 
 /// One curve as posed, before its frames are computed: what the GPU frames pass is given.
 #[derive(Clone, Debug)]
@@ -37,20 +37,24 @@ pub struct PosedCurve {
     /// keep the frames outside the reaches as they were (`crate::frames::local`); then `twist`
     /// and `scale` are the curve's own keys alone.
     pub local: Option<LocalKeys>,
+    /// Where its vertices take their frames: the curve's slide at this pose and its length mode.
+    pub along: Along,
 }
 
 impl PosedCurve {
     /// The curve's LCF table (the CPU frames stage for this curve).
     #[must_use]
     pub fn table(&self) -> FrameTable {
-        FrameTable::build_local(
+        let mut table = FrameTable::build_local(
             &self.spline,
             self.samples,
             self.settings,
             &self.twist,
             &self.scale,
             self.local.as_ref(),
-        )
+        );
+        table.along = self.along;
+        table
     }
 }
 
@@ -162,7 +166,8 @@ fn walk(
         } else {
             (c.twist.clone(), c.scale.clone())
         };
-        let pc = PosedCurve { spline, settings, twist, scale, samples: rig.samples_per_curve, local };
+        let along = Along { slide: c.slide, keep: c.length == LengthMode::Keep };
+        let pc = PosedCurve { spline, settings, twist, scale, samples: rig.samples_per_curve, local, along };
         if all_tables || is_parent[i] {
             tables[i] = Some(pc.table());
         }

@@ -73,6 +73,10 @@ struct Last {
     measures: Option<Vec<f64>>,
     /// Whether the GPU's deform pass wrote the fold bits detection reads.
     fold_bits: bool,
+    /// Whether some curve slides or keeps its length in this pose: vertices sit off the curve
+    /// segments they were bound to, which the GPU's per-vertex detection groups them by, so
+    /// detection runs on the CPU ([`BoundScene::detect_cpu`]).
+    along: bool,
 }
 
 impl Deformer {
@@ -214,7 +218,8 @@ impl Deformer {
         g.ctx.checked("deform", || g.engine.run(|e| g.engine.encode_deform(e)))?;
         time(&mut self.timings, "deform", clock);
         let fold_bits = self.detector.is_some();
-        self.last = Some(Last { rig: rig.clone(), tables: None, positions: None, measures: None, fold_bits });
+        let along = posed.iter().any(|c| c.along.moves());
+        self.last = Some(Last { rig: rig.clone(), tables: None, positions: None, measures: None, fold_bits, along });
         Ok(())
     }
 
@@ -227,8 +232,7 @@ impl Deformer {
         // With detection the fold measure comes from the same LCF evaluation, as on the GPU.
         let (positions, measures) = match &self.detector {
             Some(d) => {
-                let criterion = d.settings.local_criterion;
-                let (p, m) = crate::deform::cpu::deform_measuring(&s.bindings, &s.rest_positions, &tables, criterion);
+                let (p, m) = s.deform_cpu_measuring(&tables, d.settings.local_criterion);
                 (p, Some(m))
             }
             None => (s.deform_cpu(&tables), None),
@@ -237,12 +241,14 @@ impl Deformer {
         if let Some(vertex) = positions.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite { backend: "cpu".into(), vertex });
         }
+        let along = BoundScene::moves_along(&tables);
         self.last = Some(Last {
             rig: rig.clone(),
             tables: Some(tables),
             positions: Some(positions),
             measures,
             fold_bits: false,
+            along,
         });
         Ok(())
     }
@@ -354,15 +360,29 @@ impl Deformer {
         // The GPU's deform pass writes the fold bits only with detection on: a pose made
         // before it was is deformed again.
         let scene = Arc::clone(&self.scene);
-        let (rig, fold_bits) = {
+        let (rig, fold_bits, along) = {
             let l = self.last("detect")?;
-            (l.rig.clone(), l.fold_bits)
+            (l.rig.clone(), l.fold_bits, l.along)
         };
         let tables = match self.last.as_ref().and_then(|l| l.tables.clone()) {
             Some(t) => t,
             None => scene.pose(&rig)?.1,
         };
         let clock = Instant::now();
+        if along && self.gpu.is_some() && self.last.as_ref().is_some_and(|l| l.positions.is_none()) {
+            // The GPU's per-vertex passes find vertices by the segments they were bound to;
+            // a pose that slides them along is judged on the CPU, on the GPU's positions.
+            let positions = self.positions()?;
+            let found = scene.detect_cpu(&detector, &tables, &positions, None);
+            if !self.notes.iter().any(|n| n.starts_with("detection: slide")) {
+                self.notes.push(
+                    "detection: slide or keep length moves vertices off their bound segments; detection ran on the CPU"
+                        .into(),
+                );
+            }
+            time(&mut self.timings, "detect", clock);
+            return Ok(found);
+        }
         let mut prepare_note = None;
         let on_gpu = self.gpu_read(|g| {
             if !fold_bits {
@@ -420,7 +440,7 @@ impl Deformer {
                 let l = self.last.as_ref().expect("posed");
                 let positions = l.positions.as_ref().expect("posed on the CPU");
                 let tables = l.tables.as_ref().expect("posed on the CPU");
-                detector.detect_cpu_measured(&scene.bindings, tables, positions, l.measures.as_deref())
+                scene.detect_cpu(&detector, tables, positions, l.measures.as_deref())
             }
         };
         time(&mut self.timings, "detect", clock);

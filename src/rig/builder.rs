@@ -20,8 +20,8 @@
 use glam::DVec3;
 
 use super::{
-    CurvePoints, CurveRig, DEFAULT_SAMPLES, DetectSettings, EditSettings, Handle, Influence, ParentLink, PointKind,
-    Rig, Solve,
+    BindSettings, CurvePoints, CurveRig, DEFAULT_SAMPLES, DetectSettings, EditSettings, Handle, Influence, LengthMode,
+    ParentLink, PointKind, Rig, Solve,
 };
 use crate::error::Error;
 use crate::frames::{FrameMethod, FrameSettings, Interpolation, Keys};
@@ -32,6 +32,7 @@ pub struct RigBuilder {
     samples_per_curve: usize,
     curves: Vec<CurveBuilder>,
     detect: DetectSettings,
+    blend: f64,
 }
 
 /// One curve being built: its rest points (control or through), and what a rig file's curve
@@ -50,6 +51,8 @@ pub struct CurveBuilder {
     parent: Option<(String, Option<f64>)>,
     handles: Vec<Handle>,
     edit: EditSettings,
+    slide: f64,
+    length: LengthMode,
 }
 
 impl Default for RigBuilder {
@@ -62,7 +65,7 @@ impl RigBuilder {
     /// No curves yet, [`DEFAULT_SAMPLES`] samples a curve, default detection.
     #[must_use]
     pub fn new() -> Self {
-        Self { samples_per_curve: DEFAULT_SAMPLES, curves: Vec::new(), detect: DetectSettings::default() }
+        Self { samples_per_curve: DEFAULT_SAMPLES, curves: Vec::new(), detect: DetectSettings::default(), blend: 0.0 }
     }
 
     /// LCF samples a curve (16–65536).
@@ -83,6 +86,13 @@ impl RigBuilder {
     #[must_use]
     pub fn detect(mut self, detect: DetectSettings) -> Self {
         self.detect = detect;
+        self
+    }
+
+    /// Blends the curves within `distance` of each vertex's nearest (`bind.blend`).
+    #[must_use]
+    pub fn blend(mut self, distance: f64) -> Self {
+        self.blend = distance;
         self
     }
 
@@ -120,6 +130,8 @@ impl RigBuilder {
                 parent: None,
                 handles: c.handles.clone(),
                 edit: c.edit,
+                slide: c.slide,
+                length: c.length,
             });
         }
         for (i, c) in self.curves.iter().enumerate() {
@@ -134,7 +146,13 @@ impl RigBuilder {
                 curves[i].parent = Some(ParentLink { curve: j, t });
             }
         }
-        let rig = Rig { samples_per_curve: self.samples_per_curve, curves, detect: self.detect, animation: None };
+        let rig = Rig {
+            samples_per_curve: self.samples_per_curve,
+            curves,
+            detect: self.detect,
+            animation: None,
+            bind: BindSettings { blend: self.blend },
+        };
         rig.validate()?;
         Ok(rig)
     }
@@ -155,6 +173,8 @@ impl CurveBuilder {
             parent: None,
             handles: Vec::new(),
             edit: EditSettings::default(),
+            slide: 0.0,
+            length: LengthMode::Stretch,
         }
     }
 
@@ -269,6 +289,20 @@ impl CurveBuilder {
     #[must_use]
     pub fn edit(mut self, solve: Solve, falloff: f64) -> Self {
         self.edit = EditSettings { solve, falloff };
+        self
+    }
+
+    /// Slides the mesh along the posed curve by `fraction` of its arc length (`slide`).
+    #[must_use]
+    pub fn slide(mut self, fraction: f64) -> Self {
+        self.slide = fraction;
+        self
+    }
+
+    /// Stretch with the posed curve, or keep the mesh's length (`length`).
+    #[must_use]
+    pub fn length(mut self, length: LengthMode) -> Self {
+        self.length = length;
         self
     }
 }

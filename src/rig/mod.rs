@@ -107,6 +107,44 @@ pub struct CurveRig {
     pub handles: Vec<Handle>,
     /// How the handles change the control points (`edit`).
     pub edit: EditSettings,
+    /// How far the mesh slides along the posed curve, a fraction of its arc length
+    /// (`curves[].slide`, keyframe-animatable; 0: where it was bound). docs/design.md §2.
+    pub slide: f64,
+    /// Whether the mesh stretches with the posed curve's length or keeps its own
+    /// (`curves[].length`).
+    pub length: LengthMode,
+}
+
+/// How a curve carries its vertices along its length (`curves[].length`, docs/design.md §2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LengthMode {
+    /// A vertex bound at t sits at posed arc length L(t) (plus the slide): the mesh stretches
+    /// with the curve (the thesis's mapping by t).
+    #[default]
+    Stretch,
+    /// A vertex bound at rest arc length ℓ sits at posed arc length ℓ (plus the slide): the mesh
+    /// keeps its length along the curve, whatever the posed curve's.
+    Keep,
+}
+
+impl LengthMode {
+    /// The rig file's name for it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Stretch => "stretch",
+            Self::Keep => "keep",
+        }
+    }
+}
+
+/// How vertices are bound to the curves (`bind`, docs/design.md §2 "Blended curves").
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BindSettings {
+    /// A vertex follows every curve within `blend` (model units) of its nearest curve's
+    /// distance, at most [`crate::bind::MAX_BLEND`], with weights that fall smoothly to 0 at that
+    /// distance; 0 (the default): the nearest curve alone.
+    pub blend: f64,
 }
 
 /// How a curve's handles change its control points (`curves[].edit`, `docs/editing.md`).
@@ -303,6 +341,8 @@ pub struct CurveKey {
     /// The curve's handles at this keyframe: as many as the curve's own, at the same t, giving
     /// the same constraints (checked at load).
     pub handles: Option<Vec<Handle>>,
+    /// The slide at this keyframe.
+    pub slide: Option<f64>,
 }
 
 /// One animation keyframe.
@@ -334,6 +374,8 @@ pub struct Rig {
     pub detect: DetectSettings,
     /// The keyframe animation, if any.
     pub animation: Option<Animation>,
+    /// How vertices are bound (`bind`).
+    pub bind: BindSettings,
 }
 
 impl CurvePoints {
@@ -422,6 +464,8 @@ impl Rig {
                 lerp_keys(a.scale.as_ref().unwrap_or(&base.scale), bk.scale.as_ref().unwrap_or(&base.scale), x);
             let (ha, hb) = (a.handles.as_ref().unwrap_or(&base.handles), bk.handles.as_ref().unwrap_or(&base.handles));
             curve.handles = ha.iter().zip(hb).map(|(p, q)| lerp_handle(p, q, x)).collect();
+            let (sa, sb) = (a.slide.unwrap_or(base.slide), bk.slide.unwrap_or(base.slide));
+            curve.slide = sa + (sb - sa) * x;
         }
         Ok(out)
     }

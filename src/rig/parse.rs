@@ -20,7 +20,7 @@ pub fn load_rig(path: &Path) -> Result<Rig, Error> {
 pub fn parse_rig(file: &Path, text: &str) -> Result<Rig, Error> {
     let doc = parse_document(file, text)?;
     let root = Node::root(file, &doc);
-    let top = root.object(&["version", "samples_per_curve", "curves", "detect", "animation"])?;
+    let top = root.object(&["version", "samples_per_curve", "curves", "detect", "animation", "bind"])?;
     match top.get("version") {
         Some(v) => {
             let version = v.node().integer(0..=u64::MAX)?;
@@ -94,7 +94,11 @@ pub fn parse_rig(file: &Path, text: &str) -> Result<Rig, Error> {
         Some(a) => Some(parse_animation(a.node(), &curves)?),
         None => None,
     };
-    let rig = Rig { samples_per_curve, curves, detect, animation };
+    let bind = match top.get("bind") {
+        Some(b) => parse_bind(b.node())?,
+        None => BindSettings::default(),
+    };
+    let rig = Rig { samples_per_curve, curves, detect, animation, bind };
     // Every rule once more on the value: what the checks above may not have caught, the
     // rules a rig built in code must keep too.
     rig.validate().map_err(|e| match e {
@@ -266,7 +270,7 @@ fn check_keyframe_handles(node: Node<'_>, own: &[Handle], given: &[Handle]) -> R
     Ok(())
 }
 
-const CURVE_KEYS: [&str; 13] = [
+const CURVE_KEYS: [&str; 15] = [
     "name",
     "degree",
     "closed",
@@ -280,6 +284,8 @@ const CURVE_KEYS: [&str; 13] = [
     "parent",
     "handles",
     "edit",
+    "slide",
+    "length",
 ];
 
 /// Parent as written: (name, t, JSON path of the `parent` object).
@@ -374,7 +380,21 @@ fn parse_curve(node: Node<'_>) -> Result<(CurveRig, ParentRef), Error> {
         Some(e) => parse_edit(e.node())?,
         None => EditSettings::default(),
     };
+    let slide = match obj.get("slide") {
+        Some(s) => s.node().number()?,
+        None => 0.0,
+    };
+    let length = match obj.get("length") {
+        Some(l) => match l.node().string()? {
+            "stretch" => LengthMode::Stretch,
+            "keep" => LengthMode::Keep,
+            other => return Err(l.node().error(format!("unknown length `{other}` (stretch, keep)"))),
+        },
+        None => LengthMode::Stretch,
+    };
     let curve = CurveRig {
+        slide,
+        length,
         handles,
         edit,
         name,
@@ -542,6 +562,20 @@ fn parse_detect(node: Node<'_>) -> Result<DetectSettings, Error> {
     Ok(d)
 }
 
+/// `bind`: how vertices are bound (`blend`, a distance in model units, finite and ≥ 0).
+fn parse_bind(node: Node<'_>) -> Result<BindSettings, Error> {
+    let o = node.object(&["blend"])?;
+    let mut b = BindSettings::default();
+    if let Some(v) = o.get("blend") {
+        let d = v.node().number()?;
+        if d < 0.0 {
+            return Err(v.node().error(format!("blend = {d} must not be negative (a distance in model units)")));
+        }
+        b.blend = d;
+    }
+    Ok(b)
+}
+
 fn parse_animation(node: Node<'_>, curves: &[CurveRig]) -> Result<Animation, Error> {
     let o = node.object(&["fps", "keyframes"])?;
     let fps = match o.get("fps") {
@@ -586,7 +620,7 @@ fn parse_animation(node: Node<'_>, curves: &[CurveRig]) -> Result<Animation, Err
                     };
                     let curve = &curves[ci];
                     let en = child.node();
-                    let eo = en.object(&["pose", "twist", "scale", "handles"])?;
+                    let eo = en.object(&["pose", "twist", "scale", "handles", "slide"])?;
                     let mut key = CurveKey::default();
                     if let Some(p) = eo.get("pose") {
                         let pn = p.node();
@@ -619,6 +653,9 @@ fn parse_animation(node: Node<'_>, curves: &[CurveRig]) -> Result<Animation, Err
                         })?;
                         same_key_ts(s.node(), &keys, &curve.scale, "scale")?;
                         key.scale = Some(keys);
+                    }
+                    if let Some(v) = eo.get("slide") {
+                        key.slide = Some(v.node().number()?);
                     }
                     if let Some(h) = eo.get("handles") {
                         let given = parse_handles(h.node(), curve.closed)?;

@@ -40,6 +40,9 @@ impl Rig {
         if self.detect.prevent && !self.detect.can_prevent() {
             return Err(invalid("detect.prevent", super::PREVENT_NEEDS_DETECTION));
         }
+        if !(self.bind.blend.is_finite() && self.bind.blend >= 0.0) {
+            return Err(invalid("bind.blend", "blend must be a finite distance, not negative"));
+        }
         for (i, c) in self.curves.iter().enumerate() {
             if self.curves[..i].iter().any(|o| o.name == c.name) {
                 return Err(invalid(format!("curves[{i}].name"), format!("duplicate curve name `{}`", c.name)));
@@ -105,6 +108,9 @@ fn check_curve(i: usize, c: &CurveRig, curves: usize) -> Result<(), Error> {
     }
     check_keys(&at("twist"), &c.twist, c.closed, false)?;
     check_keys(&at("scale"), &c.scale, c.closed, true)?;
+    if !c.slide.is_finite() {
+        return Err(invalid(at("slide"), "slide is not finite"));
+    }
     if let Some(inf) = c.influence {
         if !(inf.r_min.is_finite() && inf.r_min >= 0.0) {
             return Err(invalid(at("influence.r_min"), "r_min must be finite and not negative"));
@@ -235,6 +241,9 @@ fn check_animation(a: &Animation, curves: &[CurveRig]) -> Result<(), Error> {
             let here = format!("{at}.curves.{}", curve.name);
             if k.curves[..n].iter().any(|(o, _)| o == ci) {
                 return Err(invalid(here, "the keyframe gives this curve twice"));
+            }
+            if key.slide.is_some_and(|v| !v.is_finite()) {
+                return Err(invalid(format!("{here}.slide"), "slide is not finite"));
             }
             if let Some(p) = &key.pose {
                 check_points(&format!("{here}.pose"), p, curve.degree, curve.closed)?;

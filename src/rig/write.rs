@@ -103,6 +103,8 @@ fn curve_json(rig: &Rig, c: &CurveRig) -> Value {
         o.insert("handles".into(), Value::Array(c.handles.iter().map(handle_json).collect()));
     }
     o.insert("edit".into(), json!({"solve": c.edit.solve.name(), "falloff": c.edit.falloff}));
+    o.insert("slide".into(), json!(c.slide));
+    o.insert("length".into(), json!(c.length.name()));
     Value::Object(o)
 }
 
@@ -120,6 +122,9 @@ fn curve_key_json(k: &CurveKey) -> Value {
     }
     if let Some(h) = &k.handles {
         o.insert("handles".into(), Value::Array(h.iter().map(handle_json).collect()));
+    }
+    if let Some(s) = k.slide {
+        o.insert("slide".into(), json!(s));
     }
     Value::Object(o)
 }
@@ -145,6 +150,7 @@ impl Rig {
                 "prevent": d.prevent,
             }),
         );
+        top.insert("bind".into(), json!({"blend": self.bind.blend}));
         if let Some(a) = &self.animation {
             let frames: Vec<Value> = a
                 .keyframes

@@ -33,6 +33,12 @@ struct Curve {
     // 1: the closing angle is `local_closing` (the pre-handle curve's), not the scan's own.
     local: u32,
     local_closing: f32,
+    // Where vertices take their frames (`ALONG_*`, `along.wgsl`) and the slide (a fraction of
+    // the posed arc length).
+    along: u32,
+    slide: f32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 // One LCF table sample (`src/frames/table.rs`, `Sample`).
@@ -107,11 +113,16 @@ struct CurveState {
     _pad1: f32,
 }
 
-// A vertex the quad deform pass cannot place, for `deform_listed.wgsl`: its index in the chunk
-// and its binding.
+// One part of a vertex the quad deform pass cannot place, for `deform_listed.wgsl`: its index
+// in the chunk, a binding and the weight of that binding's place in the vertex's (1 unless the
+// vertex blends several curves), its rest arc length (what `ALONG_KEEP` holds), and on a
+// vertex's first part how many parts follow from it (0 on the others).
 struct ListedVertex {
     index: u32,
     binding: Binding,
+    blend: f32,
+    rest_arc: f32,
+    parts: u32,
 }
 
 // Axial coordinates of one vertex (`src/bind/mod.rs`, `Binding`).

@@ -169,6 +169,12 @@ impl SpanIndex {
         Self { offsets, vertices }
     }
 
+    /// The vertices of curve `c`, K spans a curve (sorted by span, then index).
+    pub(super) fn of_curve(&self, c: usize, k: usize) -> &[u32] {
+        let (a, b) = ((c * k).min(self.offsets.len() - 1), ((c + 1) * k).min(self.offsets.len() - 1));
+        &self.vertices[self.offsets[a] as usize..self.offsets[b] as usize]
+    }
+
     /// The vertices reading span `s` (global index curve·K + k).
     pub(super) fn of(&self, s: u32) -> &[u32] {
         let s = s as usize;

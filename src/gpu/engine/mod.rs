@@ -105,6 +105,20 @@ struct Chunk {
     /// The listed deform pass over this chunk's vertices in intervals holding a key, and its
     /// stragglers (None: none).
     listed: Slot<Option<ListedPass>>,
+    /// The chunk's blended vertices, by index (always listed).
+    blends: Vec<ChunkBlend>,
+}
+
+/// What the listed pass's vertex lists were built for: the spans holding a key, and which
+/// curves moved their vertices along (slide, keep length); a pose that changes either rebuilds
+/// them.
+type ListedKey = (Vec<u32>, Vec<bool>);
+
+/// A blended vertex of a chunk (`bind.blend`): its index in the chunk and its parts as the
+/// listed pass takes them (binding, weight, rest arc length).
+struct ChunkBlend {
+    index: u32,
+    parts: Vec<(GpuBinding, f32, f32)>,
 }
 
 /// One chunk's listed deform pass (`wgsl/deform_listed.wgsl`): its vertex list and parameters.
@@ -176,7 +190,9 @@ pub struct GpuEngine {
     detect_layout: DetectLayout,
     /// The spans (curve·K + k) whose interval holds a key in the pose last uploaded, which the
     /// chunks' listed passes were built for (None: not built yet).
-    keyed_spans: Slot<Option<Vec<u32>>>,
+    keyed_spans: Slot<Option<ListedKey>>,
+    /// The rest tables (the rest arc length a curve that keeps its length holds).
+    rest_tables: Vec<crate::frames::FrameTable>,
     /// Whether a curve of the pose last uploaded carries its frames (Frenet,
     /// rotation-minimizing): picks the deform build.
     carried: Flag,
@@ -256,9 +272,17 @@ impl Flag {
 }
 
 impl GpuEngine {
-    /// Uploads a bound scene: its bindings and rest positions, sized for its rig.
+    /// Uploads a bound scene: its bindings (the blended vertices' parts too) and rest
+    /// positions, sized for its rig.
     pub fn new(ctx: &GpuContext, scene: &crate::scene::BoundScene) -> Result<Self, Error> {
-        Self::from_parts(ctx, &scene.rig, &scene.bindings, &scene.rest_positions)
+        Self::build(
+            ctx,
+            &scene.rig,
+            &scene.bindings,
+            &scene.blends,
+            &scene.rest_positions,
+            max_chunk_vertices(&ctx.limits),
+        )
     }
 
     /// [`GpuEngine::new`] from a scene's parts: a rig (checked, [`Rig::validate`]), bindings made
@@ -277,6 +301,22 @@ impl GpuEngine {
         rest: &[DVec3],
         max_chunk: usize,
     ) -> Result<Self, Error> {
+        Self::build(ctx, rig, bindings, &[], rest, max_chunk)
+    }
+
+    /// [`GpuEngine::with_chunk_limit`] of a scene's parts with its blended vertices.
+    pub fn with_blends(ctx: &GpuContext, scene: &crate::scene::BoundScene, max_chunk: usize) -> Result<Self, Error> {
+        Self::build(ctx, &scene.rig, &scene.bindings, &scene.blends, &scene.rest_positions, max_chunk)
+    }
+
+    fn build(
+        ctx: &GpuContext,
+        rig: &Rig,
+        bindings: &[Binding],
+        blends: &[crate::bind::Blend],
+        rest: &[DVec3],
+        max_chunk: usize,
+    ) -> Result<Self, Error> {
         if bindings.len() > u32::MAX as usize {
             return Err(Error::Unsupported {
                 place: "GpuEngine::new".into(),
@@ -286,14 +326,22 @@ impl GpuEngine {
         rig.validate()?;
         let mismatch = |message: String| Error::Usage { place: "GpuEngine::new".into(), message };
         // Rest positions are read only where an influence weight blends towards them.
-        if rest.len() < bindings.len() && bindings.iter().any(|b| b.weight < 1.0) {
+        let blended_part_zoned = blends.iter().any(|b| b.each().any(|(p, _)| p.weight < 1.0));
+        if rest.len() < bindings.len() && (blended_part_zoned || bindings.iter().any(|b| b.weight < 1.0)) {
             return Err(mismatch(format!(
                 "{} rest positions for {} bindings (influence zones blend towards the rest: one a vertex)",
                 rest.len(),
                 bindings.len()
             )));
         }
-        if let Some(b) = bindings.iter().find(|b| b.curve as usize >= rig.curves.len()) {
+        if let Some(b) = blends.iter().find(|b| b.vertex as usize >= bindings.len()) {
+            return Err(mismatch(format!("a blend names vertex {} of {} bindings", b.vertex, bindings.len())));
+        }
+        if let Some(b) = bindings
+            .iter()
+            .chain(blends.iter().flat_map(|b| b.each().map(|p| p.0)))
+            .find(|b| b.curve as usize >= rig.curves.len())
+        {
             return Err(mismatch(format!(
                 "a binding names curve {} of a rig with {} curves",
                 b.curve,
@@ -359,6 +407,8 @@ impl GpuEngine {
             };
             let positions = output("axdeform.positions", 12);
             let flags = output("axdeform.flags", 4);
+            // The rest tables: the rest arc lengths that curves keeping their length hold.
+            let rest_tables = crate::pose::hierarchy::rest_tables(rig);
             let mut chunks = Vec::new();
             let mut start = 0;
             while start < bindings.len() {
@@ -394,8 +444,24 @@ impl GpuEngine {
                         bytemuck::cast_slice(&pad),
                     );
                 }
+                // The chunk's blended vertices, their parts as the listed pass reads them.
+                let chunk_blends: Vec<ChunkBlend> = blends
+                    .iter()
+                    .filter(|b| (start..start + len).contains(&(b.vertex as usize)))
+                    .map(|b| ChunkBlend {
+                        index: b.vertex - start as u32,
+                        parts: b
+                            .each()
+                            .map(|(p, w)| {
+                                let curve = &rest_tables[p.curve as usize];
+                                (GpuBinding::new(p, curve.closed), w as f32, curve.arc_length_at(p.t) as f32)
+                            })
+                            .collect(),
+                    })
+                    .collect();
+                let zoned_part = chunk_blends.iter().any(|b| b.parts.iter().any(|p| p.0.weight < 1.0));
                 // Rest positions are read only where an influence weight is below 1.
-                let rest_buf = if part.iter().any(|b| b.weight < 1.0) {
+                let rest_buf = if zoned_part || part.iter().any(|b| b.weight < 1.0) {
                     let mut flat: Vec<f32> =
                         rest[start..start + len].iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
                     flat.resize(3 * padded, 0.0);
@@ -488,6 +554,7 @@ impl GpuEngine {
                     specials,
                     _compact: compact,
                     listed: Slot::new(None),
+                    blends: chunk_blends,
                 });
                 start += len;
             }
@@ -515,6 +582,7 @@ impl GpuEngine {
                 detect_data,
                 detect_layout: layout,
                 keyed_spans: Slot::new(None),
+                rest_tables,
                 carried: Flag::new(carried),
                 floor: OnceLock::new(),
                 overlap_enabled: rig.detect.global,

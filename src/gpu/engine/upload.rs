@@ -70,10 +70,10 @@ impl GpuEngine {
         q.write_buffer(&self.taylor.borrow(), 0, bytemuck::cast_slice(&up.taylor));
         q.write_buffer(&self.knots.borrow(), 0, bytemuck::cast_slice(&up.knots));
         q.write_buffer(&self.keys, 0, bytemuck::cast_slice(&up.keys));
-        let spans = keyed_spans(posed, self.samples_per_curve);
-        if self.keyed_spans.borrow().as_ref() != Some(&spans) {
-            self.build_listed(&spans);
-            *self.keyed_spans.borrow_mut() = Some(spans);
+        let key = (keyed_spans(posed, self.samples_per_curve), posed.iter().map(|c| c.along.moves()).collect());
+        if self.keyed_spans.borrow().as_ref() != Some(&key) {
+            self.build_listed(&key);
+            *self.keyed_spans.borrow_mut() = Some(key);
         }
         Ok(())
     }
@@ -140,20 +140,36 @@ impl GpuEngine {
 
     /// Lists each chunk's vertices in the keyed intervals `spans`, its stragglers and (with
     /// compact bindings) the vertices the compact pass cannot place, and builds its listed pass.
-    fn build_listed(&self, spans: &[u32]) {
+    fn build_listed(&self, (spans, along): &ListedKey) {
         let p = self.ctx.pipelines();
+        let k = self.samples_per_curve;
         for chunk in &self.chunks {
             // The keyed spans' vertices from the chunk's span index (what they hold, not a walk
-            // over the chunk), with its stragglers and specials, in order and once each.
+            // over the chunk), with its stragglers and specials, and every vertex of a curve that
+            // moves its vertices along it, in order and once each.
             let mut listed: Vec<u32> = spans.iter().flat_map(|&s| chunk.by_span.of(s).iter().copied()).collect();
             listed.extend(chunk.stragglers.iter().flatten().copied());
             listed.extend(chunk.specials.iter().copied());
+            for (c, _) in along.iter().enumerate().filter(|(_, moves)| **moves) {
+                listed.extend(chunk.by_span.of_curve(c, k).iter().copied());
+            }
             listed.sort_unstable();
             listed.dedup();
-            let vertices: Vec<GpuListedVertex> = listed
-                .into_iter()
-                .map(|i| GpuListedVertex { index: i, binding: chunk.gpu_bindings[i as usize] })
-                .collect();
+            // Blended vertices are listed with all their parts (every pose).
+            let blended: Vec<u32> = chunk.blends.iter().map(|b| b.index).collect();
+            listed.retain(|i| blended.binary_search(i).is_err());
+            let single = |i: u32| {
+                let binding = chunk.gpu_bindings[i as usize];
+                let rest_arc = self.rest_tables[binding.curve as usize].arc_length_at(f64::from(binding.t)) as f32;
+                GpuListedVertex { index: i, binding, blend: 1.0, rest_arc, parts: 1 }
+            };
+            let mut vertices: Vec<GpuListedVertex> = listed.into_iter().map(single).collect();
+            for b in &chunk.blends {
+                for (n, &(binding, blend, rest_arc)) in b.parts.iter().enumerate() {
+                    let parts = if n == 0 { b.parts.len() as u32 } else { 0 };
+                    vertices.push(GpuListedVertex { index: b.index, binding, blend, rest_arc, parts });
+                }
+            }
             *chunk.listed.borrow_mut() = (!vertices.is_empty()).then(|| {
                 let values = GpuDeformParams { vertex_count: vertices.len() as u32, ..chunk.deform_values };
                 // Written through the queue, not mapped at creation: this runs per pose, where a
