@@ -11,12 +11,7 @@ use crate::frames::FrameTable;
 use crate::gpu::{GpuContext, shaders};
 use crate::mesh::Mesh;
 
-/// Colour of vertices where only the local fold condition holds (docs/design.md §4).
-pub const FOLD: [f32; 3] = [1.0, 0.55, 0.0];
-/// Colour of vertices in self-intersecting regions (the thesis's figures).
-pub const FLAGGED: [f32; 3] = [0.9, 0.05, 0.05];
-/// Colour of unflagged surface.
-pub const SURFACE: [f32; 3] = [0.72, 0.76, 0.82];
+pub use crate::detect::{FLAGGED, FOLD, SURFACE};
 /// Background.
 pub const BACKGROUND: [u8; 3] = [250, 250, 250];
 

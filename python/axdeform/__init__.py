@@ -23,6 +23,20 @@ from ._axdeform import (
     Scene,
     __version__,
     lcf,
+    read_pc2,
+    write_pc2,
 )
 
-__all__ = ["Detection", "Engine", "GpuError", "InputError", "Mesh", "Rig", "Scene", "lcf", "__version__"]
+__all__ = [
+    "Detection",
+    "Engine",
+    "GpuError",
+    "InputError",
+    "Mesh",
+    "Rig",
+    "Scene",
+    "lcf",
+    "read_pc2",
+    "write_pc2",
+    "__version__",
+]

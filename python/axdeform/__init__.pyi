@@ -103,6 +103,10 @@ class Rig:
         and `reach` ((a, b): only that part of the curve may move). The rig is checked and the
         handle solved at once: a handle that cannot be met raises `InputError` and leaves the
         rig as it was."""
+    def control_points(self, curve: str, pose: bool = False) -> npt.NDArray[np.float64]:
+        """The distinct control points of `curve`'s rest curve (or, with `pose=True`, of its
+        pose before handles), a new (m, 3) float64 array: for `through_points` curves, those of
+        the curve the library interpolated through them."""
     def handles(self, curve: str) -> list[dict[str, Any]]:
         """The handles of `curve`, each a dict as the rig file writes it."""
     def copy(self) -> Rig:
@@ -151,6 +155,10 @@ class Detection:
     @property
     def near(self) -> int:
         """Vertices near a contact (seeds of the exact face pass)."""
+    def colors(self) -> npt.NDArray[np.float32]:
+        """Per-vertex colours, a new (n, 3) float32 array of linear RGB: vertices in
+        self-intersecting regions red, fold-only vertices orange, the rest the plain surface —
+        the colours of the command line's outputs."""
 
 class Engine:
     """The backend that poses: `Engine("auto")` takes a GPU adapter when one opens (else the
@@ -190,3 +198,11 @@ def lcf(rig: Rig, curve: str, t: Sequence[float], rest: bool = False) -> dict[st
     solved, twist and scale applied), or the rest frames with `rest=True`. A dict: `origin`,
     `lx`, `ly`, `lz` as (k, 3) float64 arrays, and `theta` (degrees), `scale` and `arc_length`
     as (k,)."""
+
+def write_pc2(path: _Path, frames: npt.ArrayLike, start_frame: float = 0.0) -> None:
+    """Writes `frames` — a (k, n, 3) array of positions, k samples of n vertices — as a PC2
+    point cache (the command line's writer: Blender's Mesh Cache, 3ds Max and Houdini read it),
+    the first sample at frame `start_frame`. All or nothing: a failed write leaves no file."""
+
+def read_pc2(path: _Path) -> tuple[float, npt.NDArray[np.float32]]:
+    """Reads a PC2 point cache: (start frame, samples as a (k, n, 3) float32 array)."""

@@ -376,6 +376,21 @@ impl Rig {
         Ok(())
     }
 
+    /// The distinct control points of `curve`'s rest curve (or, with `pose=True`, of its pose
+    /// before handles), a new (m, 3) float64 array: for `through_points` curves, those of the
+    /// curve the library interpolated through them.
+    #[pyo3(signature = (curve, pose = false))]
+    fn control_points<'py>(&self, py: Python<'py>, curve: &str, pose: bool) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rig = self.value();
+        let c = rig
+            .curves
+            .iter()
+            .find(|c| c.name == curve)
+            .ok_or_else(|| input(format!("curve: the rig has no curve `{curve}`")))?;
+        let spline = if pose { &c.pose } else { &c.rest };
+        Ok(f64_rows(py, spline.distinct_points().iter().copied()))
+    }
+
     /// The handles of `curve`, each a dict as the rig file writes it.
     fn handles<'py>(&self, py: Python<'py>, curve: &str) -> PyResult<Bound<'py, PyList>> {
         let rig = self.value();
@@ -486,10 +501,20 @@ struct Detection {
     /// Vertices near a contact (seeds of the exact face pass).
     #[pyo3(get)]
     near: usize,
+    found: axdeform::detect::Detection,
+    vertices: usize,
 }
 
 #[pymethods]
 impl Detection {
+    /// Per-vertex colours, a new (n, 3) float32 array of linear RGB: vertices in
+    /// self-intersecting regions red, fold-only vertices orange, the rest the plain surface — the
+    /// colours of the command line's outputs.
+    fn colors<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let flat: Vec<f32> = self.found.colors(self.vertices).into_iter().flatten().collect();
+        PyArray1::from_vec(py, flat).reshape([self.vertices, 3]).expect("n × 3 values")
+    }
+
     fn __repr__(&self, py: Python<'_>) -> String {
         format!(
             "axdeform.Detection(flagged={}, folds={}, crossing_pairs={})",
@@ -665,6 +690,8 @@ impl Engine {
             crossing_pairs: found.crossing_faces,
             rest_crossing_faces: found.rest_crossing_faces,
             near: found.near,
+            vertices: scene.scene.rest_positions.len(),
+            found,
         })
     }
 
@@ -693,6 +720,45 @@ fn lcf<'py>(py: Python<'py>, rig: &Rig, curve: &str, t: Vec<f64>, rest: bool) ->
     Ok(d)
 }
 
+/// Writes `frames` — a (k, n, 3) array of positions, k samples of n vertices — as a PC2 point
+/// cache (the command line's writer: Blender's Mesh Cache, 3ds Max and Houdini read it), the
+/// first sample at frame `start_frame`. All or nothing: a failed write leaves no file.
+#[pyfunction]
+#[pyo3(signature = (path, frames, start_frame = 0.0))]
+fn write_pc2(py: Python<'_>, path: PathBuf, frames: &Bound<'_, PyAny>, start_frame: f64) -> PyResult<()> {
+    let a = ndarray(frames)?;
+    let [k, n, 3] = *a.shape() else {
+        return Err(input(format!("frames: expected an array of shape (k, n, 3), got shape {}", py_shape(a.shape()))));
+    };
+    let flat = a.call_method1("reshape", ((k * n, 3),))?;
+    let positions = positions_from(&flat, "frames")?;
+    if !start_frame.is_finite() {
+        return Err(input(format!("start_frame: {start_frame} is not finite")));
+    }
+    py.detach(|| -> Result<(), Error> {
+        let mut outputs = axdeform::output::Outputs::new();
+        let staged = outputs.open(&path)?;
+        let io = |e| Error::Io { file: path.clone(), source: e };
+        let mut w = axdeform::cache::pc2::Pc2Writer::new(staged, n, start_frame, k as u32).map_err(io)?;
+        for frame in positions.chunks(n.max(1)).take(k) {
+            w.sample(frame).map_err(io)?;
+        }
+        w.finish().map_err(io)?.finish()?;
+        outputs.commit()
+    })
+    .map_err(py_err)
+}
+
+/// Reads a PC2 point cache: (start frame, samples as a (k, n, 3) float32 array).
+#[pyfunction]
+fn read_pc2<'py>(py: Python<'py>, path: PathBuf) -> PyResult<(f32, Bound<'py, PyArray3<f32>>)> {
+    let bytes = std::fs::read(&path).map_err(|e| input(format!("{}: {e}", path.display())))?;
+    let pc2 = axdeform::cache::pc2::read(&bytes).map_err(|e| input(format!("{}: {e}", path.display())))?;
+    let (k, n) = (pc2.samples.len(), pc2.vertices);
+    let flat: Vec<f32> = pc2.samples.into_iter().flatten().flatten().collect();
+    Ok((pc2.start_frame, PyArray1::from_vec(py, flat).reshape([k, n, 3])?))
+}
+
 #[pymodule]
 fn _axdeform(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Mesh>()?;
@@ -701,6 +767,8 @@ fn _axdeform(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Engine>()?;
     m.add_class::<Detection>()?;
     m.add_function(wrap_pyfunction!(lcf, m)?)?;
+    m.add_function(wrap_pyfunction!(write_pc2, m)?)?;
+    m.add_function(wrap_pyfunction!(read_pc2, m)?)?;
     m.add("InputError", m.py().get_type::<InputError>())?;
     m.add("GpuError", m.py().get_type::<GpuError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -37,17 +37,10 @@ pub struct Report {
 }
 
 /// Per-vertex colours: vertices in self-intersecting regions red, fold-only vertices orange
-/// (docs/design.md §4), the rest the plain surface.
+/// (docs/design.md §4), the rest the plain surface ([`Detection::colors`]).
 #[must_use]
 pub fn detection_colors(vertices: usize, found: &Detection) -> Vec<[f32; 3]> {
-    let mut c = vec![crate::render::SURFACE; vertices];
-    for &i in &found.folds {
-        c[i as usize] = crate::render::FOLD;
-    }
-    for &i in &found.flagged {
-        c[i as usize] = crate::render::FLAGGED;
-    }
-    c
+    found.colors(vertices)
 }
 
 /// The eq 34 mesh-density warning for a posed mesh of `scene`, as the report's one line.

@@ -144,6 +144,30 @@ pub struct Detection {
     pub exact_faces: usize,
 }
 
+/// Colour of vertices where only the local fold condition holds (docs/design.md §4): orange.
+pub const FOLD: [f32; 3] = [1.0, 0.55, 0.0];
+/// Colour of vertices in self-intersecting regions (the thesis's figures): red.
+pub const FLAGGED: [f32; 3] = [0.9, 0.05, 0.05];
+/// Colour of unflagged surface.
+pub const SURFACE: [f32; 3] = [0.72, 0.76, 0.82];
+
+impl Detection {
+    /// Per-vertex colours of a mesh of `vertices` vertices: those in self-intersecting regions
+    /// red ([`FLAGGED`]), fold-only vertices orange ([`FOLD`]),
+    /// the rest the plain surface — what every output of axdeform colours by.
+    #[must_use]
+    pub fn colors(&self, vertices: usize) -> Vec<[f32; 3]> {
+        let mut c = vec![SURFACE; vertices];
+        for &i in self.folds.iter().filter(|&&i| (i as usize) < vertices) {
+            c[i as usize] = FOLD;
+        }
+        for &i in self.flagged.iter().filter(|&&i| (i as usize) < vertices) {
+            c[i as usize] = FLAGGED;
+        }
+        c
+    }
+}
+
 /// Mean edge length of a mesh (0 without faces).
 #[must_use]
 pub fn mean_edge(positions: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
