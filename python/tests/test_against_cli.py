@@ -78,3 +78,15 @@ def test_animate_frames_equal_pose_at_their_times(engine, tmp_path):
         posed = engine.pose(scene, time=k / rig.fps)
         off = float(np.abs(posed - expected).max()) / diagonal(expected)
         assert off <= tolerance(engine), f"frame {k}: {off:.3g}"
+
+
+def test_detection_colours_are_red_where_flagged_and_orange_where_only_folded(engine, tight_u):
+    scene = axdeform.Scene(axdeform.Mesh.load(EXAMPLES / "rod" / "rod.obj"), axdeform.Rig.load(tight_u))
+    engine.pose(scene)
+    found = engine.detect(scene)
+    colors = found.colors()
+    assert colors.shape == (scene.vertex_count, 3) and colors.dtype == np.float32
+    red = np.flatnonzero(np.all(np.isclose(colors, [0.9, 0.05, 0.05]), axis=1))
+    orange = np.flatnonzero(np.all(np.isclose(colors, [1.0, 0.55, 0.0]), axis=1))
+    assert np.array_equal(red, found.flagged)
+    assert np.array_equal(orange, np.setdiff1d(found.folds, found.flagged))

@@ -144,3 +144,26 @@ def test_set_handle_moves_the_lcf_and_replaces_the_handle_at_its_t():
     assert [h["t"] for h in rig.handles("rod")] == [0.5, 1.0]
     # The same rig through a file gives the same pose on the command line's loader.
     assert axdeform.Rig.from_json(rig.to_json()).to_json() == rig.to_json()
+
+
+def test_point_caches_round_trip_and_refuse_bad_arrays(tmp_path):
+    frames = np.random.default_rng(3).random((4, 10, 3)).astype(np.float32)
+    path = tmp_path / "x.pc2"
+    axdeform.write_pc2(path, frames, start_frame=7)
+    start, back = axdeform.read_pc2(path)
+    assert start == 7.0 and np.array_equal(back, frames)
+    assert path.read_bytes()[:12] == b"POINTCACHE2\0" and len(path.read_bytes()) == 32 + frames.nbytes
+    with pytest.raises(axdeform.InputError, match=r"frames: expected an array of shape \(k, n, 3\), got shape \(10, 3\)"):
+        axdeform.write_pc2(tmp_path / "y.pc2", frames[0])
+    with pytest.raises(axdeform.InputError, match=r"frames\[5\] is not finite"):
+        bad = frames.copy()
+        bad[0, 5, 1] = np.nan
+        axdeform.write_pc2(tmp_path / "y.pc2", bad)
+    assert not (tmp_path / "y.pc2").exists(), "nothing written"
+
+
+def test_control_points_are_the_librarys_curve(tmp_path):
+    rig = axdeform.Rig.load(EXAMPLES / "fish" / "swim.json")
+    rest = rig.control_points("spine")
+    assert rest.shape[1] == 3 and rest.shape[0] >= 5, "through points: the interpolated curve's control points"
+    assert not np.allclose(rig.control_points("spine", pose=True), rest)
