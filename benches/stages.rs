@@ -1,4 +1,4 @@
-//! Per-stage throughput, CPU and GPU apart (docs/design.md §7). Inputs are built before the timed
+//! Per-stage throughput, CPU reference, fast CPU backend and GPU apart (docs/design.md §7). Inputs are built before the timed
 //! loops. Run: `cargo bench --bench stages`. GPU groups name their adapter, or skip with a message.
 
 use std::hint::black_box;
@@ -72,6 +72,35 @@ fn cpu(c: &mut Criterion) {
             black_box(out)
         })
     });
+    g.finish();
+}
+
+/// The fast CPU backend (`--backend cpu-fast`) on the same rod and pose: its layout once, then
+/// the deform (f32 lanes from the span records, into kept buffers), with the fold measure, and
+/// the normals.
+fn cpu_fast(c: &mut Criterion) {
+    use axdeform::fast::FastDeformer;
+    let (rig, mesh) = scene();
+    let scene = BoundScene::bind(rig.clone(), mesh.positions.clone()).unwrap();
+    let (_, tables) = scene.pose(&rig).unwrap();
+    let mut g = c.benchmark_group("cpu-fast");
+    g.sample_size(10).measurement_time(Duration::from_secs(5));
+    g.throughput(Throughput::Elements(scene.bindings.len() as u64));
+    g.bench_function("layout_1m_vertices", |b| b.iter(|| black_box(FastDeformer::new(&scene, &mesh.triangles))));
+    let fast = FastDeformer::new(&scene, &mesh.triangles);
+    let mut pose = fast.pose(&scene, &tables, None);
+    g.bench_function("deform_1m_vertices", |b| b.iter(|| fast.pose_into(&scene, black_box(&tables), None, &mut pose)));
+    let fold = Some(axdeform::rig::LocalCriterion::PrincipalNormal);
+    g.bench_function("deform_with_fold_measure_1m_vertices", |b| {
+        b.iter(|| fast.pose_into(&scene, black_box(&tables), fold, &mut pose))
+    });
+    g.bench_function("pose_1m_vertices", |b| {
+        b.iter(|| {
+            let (_, tables) = scene.pose(black_box(&rig)).unwrap();
+            fast.pose_into(&scene, &tables, None, &mut pose)
+        })
+    });
+    g.bench_function("normals_1m_vertices", |b| b.iter(|| black_box(fast.normals(&pose.positions))));
     g.finish();
 }
 
@@ -186,5 +215,5 @@ fn handles(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, cpu, gpu, handles);
+criterion_group!(benches, cpu, cpu_fast, gpu, handles);
 criterion_main!(benches);

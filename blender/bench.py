@@ -9,7 +9,9 @@ every frame poses anew. Each side runs alone in its own scene (the other not eva
 is `scene.frame_set(f)` until the evaluated mesh holds the new pose, median of the frames. The
 extension's frame is split into its parts: reading the rig (curve, Empties, settings), the pose
 and its read-back (the engine), the world → mesh-space transform, and writing the positions
-into Blender (`foreach_set`, `mesh.update`, re-evaluation).
+into Blender (`foreach_set`, `mesh.update`, re-evaluation). Last, the same pose on each of the
+module's backends alone (`cpu-fast`, `cpu`, and `gpu` where an adapter opens): frames + deform +
+read-back, what the modifier's frame is weighed against in BENCHMARKS.md.
 """
 
 import argparse
@@ -126,6 +128,26 @@ def main():
     ob2.data.update()
     bpy.context.view_layer.update()
     write_ms = (time.perf_counter() - clock) * 1e3
+    # The same bound scene and pose on each of the module's backends, alone (no Blender
+    # write): frames + deform + the read-back into a kept numpy array, and frames + deform
+    # alone (the engine's own timings), medians of the frames.
+    engines = {}
+    for name in ("cpu-fast", "cpu", "gpu"):
+        try:
+            e = axdeform.Engine(name)
+        except axdeform.GpuError:
+            continue
+        out = e.pose(bound, rig=rig)
+        times, inner = [], []
+        for _ in range(args.frames):
+            clock = time.perf_counter()
+            e.pose(bound, rig=rig, out=out)
+            times.append((time.perf_counter() - clock) * 1e3)
+            t = e.timings(bound)
+            inner.append(t.get("frames", 0.0) + t["deform"])
+        label = name if name != "gpu" else f"gpu ({e.adapter})"
+        engines[label] = {"pose_and_readback": round(statistics.median(times), 2),
+                          "frames_plus_deform": round(statistics.median(inner), 2)}
     print(json.dumps({
         "vertices": vertices,
         "frames": args.frames,
@@ -137,6 +159,8 @@ def main():
         "ratio_modifier_to_axdeform": round(modifier_ms / extension_ms, 2),
         "axdeform_parts_ms": {"rig": round(rig_ms, 1), "pose_and_readback": round(pose_ms, 1),
                               "to_mesh_space": round(transform_ms, 1), "write_and_evaluate": round(write_ms, 1)},
+        "engine_pose_ms": engines,
+        "ratio_modifier_to_cpu_fast_frames_plus_deform": round(modifier_ms / engines["cpu-fast"]["frames_plus_deform"], 1),
     }, indent=2))
 
 

@@ -38,6 +38,7 @@ pub mod curve;
 pub mod deform;
 pub mod detect;
 pub mod error;
+pub mod fast;
 pub mod frames;
 pub mod gpu;
 pub mod limits;

@@ -13,7 +13,8 @@ use axdeform::{Backend, BoundScene, Deformer, shapes};
 
 use crate::common::{gpu, rig};
 
-/// The scene posed by its own rig on the CPU reference, and on the GPU where there is one.
+/// The scene posed by its own rig on the CPU reference, and on the GPU where there is one; the
+/// fast CPU backend is checked against the reference here too (within 1e-5 of the diagonal).
 pub fn both(test: &str, mesh: &Mesh, rig_json: &str) -> (Vec<DVec3>, Option<Vec<DVec3>>) {
     let scene = Arc::new(BoundScene::bind(rig(rig_json), mesh.positions.clone()).unwrap());
     let faces: Arc<[[u32; 3]]> = mesh.triangles.clone().into();
@@ -23,11 +24,13 @@ pub fn both(test: &str, mesh: &Mesh, rig_json: &str) -> (Vec<DVec3>, Option<Vec<
         d.positions().unwrap()
     };
     let cpu = pose(Backend::Cpu, None);
+    gpu_agrees(&format!("{test} (cpu-fast)"), &cpu, &Some(pose(Backend::CpuFast, None)));
     let gpu = gpu(test).map(|ctx| pose(Backend::Gpu, Some(ctx)));
     (cpu, gpu)
 }
 
-/// The GPU's positions within 1e-5 of the posed bounding-box diagonal of the reference's.
+/// The GPU's (or the fast backend's) positions within 1e-5 of the posed bounding-box diagonal
+/// of the reference's.
 pub fn gpu_agrees(what: &str, cpu: &[DVec3], gpu: &Option<Vec<DVec3>>) {
     let Some(gpu) = gpu else { return };
     let diagonal = axdeform::mesh::bbox_diagonal(cpu);

@@ -146,6 +146,16 @@ fn detection_leaves_blended_vertices_out_of_the_overlap_test_and_both_backends_a
         found.overlaps.iter().all(|v| blended.binary_search(v).is_err()),
         "a blended vertex is on no one curve's axial map: the overlap test leaves it out"
     );
+    // The fast CPU backend: its pose judged by the reference's detection, the same flags.
+    let mut fast = Deformer::new(Backend::CpuFast, None, scene.clone(), faces.clone()).unwrap();
+    fast.pose(&scene.rig).unwrap();
+    assert_eq!(fast.backend_name(), "cpu-fast");
+    gpu_agrees("blended octopus (cpu-fast)", &cpu.positions().unwrap(), &Some(fast.positions().unwrap()));
+    let on_fast = fast.detect().unwrap();
+    assert!(on_fast.overlaps.iter().all(|v| blended.binary_search(v).is_err()));
+    let differ = on_fast.flagged.iter().filter(|v| found.flagged.binary_search(v).is_err()).count()
+        + found.flagged.iter().filter(|v| on_fast.flagged.binary_search(v).is_err()).count();
+    assert!(differ <= 2 + found.flagged.len() / 50, "cpu-fast: flags differ at {differ} of {}", found.flagged.len());
     if let Some(ctx) = gpu("detection_leaves_blended_vertices_out_of_the_overlap_test_and_both_backends_agree") {
         let mut g = Deformer::new(Backend::Gpu, Some(ctx), scene.clone(), faces).unwrap();
         g.pose(&scene.rig).unwrap();

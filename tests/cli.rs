@@ -14,6 +14,14 @@ pub fn axdeform() -> Command {
     c
 }
 
+/// `axdeform` whose `auto` takes `ctx`'s adapter even where it is software (lavapipe, which
+/// `auto` otherwise passes over for the fast CPU backend): `WGPU_ADAPTER_NAME` names it.
+pub fn axdeform_auto_on(ctx: &axdeform::gpu::GpuContext) -> Command {
+    let mut c = axdeform();
+    c.env("WGPU_ADAPTER_NAME", &ctx.info.name);
+    c
+}
+
 /// Runs and returns (exit code, stderr).
 pub fn run(args: &[&str]) -> (i32, String) {
     let out = axdeform().args(args).output().unwrap();
@@ -111,34 +119,51 @@ fn bad_inputs_exit_2_with_one_line_and_no_output() {
 
 #[test]
 fn gpu_and_cpu_backends_write_the_same_mesh() {
-    if crate::common::gpu("gpu_and_cpu_backends_write_the_same_mesh").is_none() {
+    let Some(ctx) = crate::common::gpu("gpu_and_cpu_backends_write_the_same_mesh") else {
         return;
-    }
+    };
     let dir = setup("cli_backends");
     let mut outs = Vec::new();
-    for backend in ["cpu", "gpu", "auto"] {
+    // `auto` twice: as it chooses (a software adapter passed over for cpu-fast), and told to
+    // take the test's adapter.
+    for backend in ["cpu", "cpu-fast", "gpu", "auto", "auto-gpu"] {
         let out = p(&dir, &format!("{backend}.ply"));
         let report = p(&dir, &format!("{backend}.json"));
-        let (code, err) = run(&[
-            "deform",
-            "--mesh",
-            &p(&dir, "rod.obj"),
-            "--rig",
-            &p(&dir, "rod.json"),
-            "--out",
-            &out,
-            "--backend",
-            backend,
-            "--report",
-            &report,
-        ]);
-        assert_eq!(code, 0, "{backend}: {err}");
+        let mut command = if backend == "auto-gpu" { axdeform_auto_on(ctx) } else { axdeform() };
+        let o = command
+            .args([
+                "deform",
+                "--mesh",
+                &p(&dir, "rod.obj"),
+                "--rig",
+                &p(&dir, "rod.json"),
+                "--out",
+                &out,
+                "--backend",
+                backend.trim_end_matches("-gpu"),
+                "--report",
+                &report,
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{backend}: {err}");
         let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
-        if backend == "auto" {
-            assert!(err.contains("backend auto: using GPU adapter"), "auto says what it picked: {err}");
-            assert_eq!(r["backend"], "gpu");
+        let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
+        match backend {
+            "auto-gpu" => {
+                assert!(err.contains("backend auto: using GPU adapter"), "auto says what it picked: {err}");
+                assert_eq!(r["backend"], "gpu");
+            }
+            "auto" if software => {
+                assert!(err.contains("is software") && err.contains("cpu-fast"), "auto says why: {err}");
+                assert_eq!(r["backend"], "cpu-fast");
+                assert!(r["notes"].to_string().contains("is software"), "the report says so too: {r}");
+            }
+            "auto" => assert_eq!(r["backend"], "gpu"),
+            other => assert_eq!(r["backend"], other),
         }
-        if backend != "cpu" {
+        if r["backend"] == "gpu" {
             assert!(r["adapter"].as_str().is_some_and(|a| !a.is_empty()));
         }
         outs.push(mesh::read_mesh(Path::new(&out)).unwrap());
@@ -164,7 +189,7 @@ fn gpu_backend_without_an_adapter_exits_3() {
     assert_eq!(o.status.code(), Some(3), "{err}");
     assert!(err.contains("no GPU adapter"), "{err}");
     assert!(!Path::new(&out).exists());
-    // auto falls back to the CPU path and says so.
+    // auto falls back to the fast CPU backend and says so.
     let o = axdeform()
         .env("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")
         .args(rod_deform(&dir, &out, "auto"))
@@ -172,7 +197,7 @@ fn gpu_backend_without_an_adapter_exits_3() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{err}");
-    assert!(err.contains("using the CPU reference path"), "{err}");
+    assert!(err.contains("using the fast CPU backend (cpu-fast)"), "{err}");
     assert!(Path::new(&out).exists());
 }
 
@@ -181,7 +206,7 @@ fn info_lists_adapters() {
     let o = axdeform().arg("info").output().unwrap();
     assert_eq!(o.status.code(), Some(0));
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("selected: "), "{text}");
+    assert!(text.contains("selected: ") && text.contains("auto poses on: "), "{text}");
     if crate::common::gpu("info_lists_adapters").is_some() {
         assert!(text.contains("adapter: ") && text.contains("max_storage_buffer_binding_size"), "{text}");
     }
@@ -189,16 +214,21 @@ fn info_lists_adapters() {
 
 #[test]
 fn auto_falls_back_to_cpu_when_the_gpu_fails_mid_run() {
-    if crate::common::gpu("auto_falls_back_to_cpu_when_the_gpu_fails_mid_run").is_none() {
+    let Some(ctx) = crate::common::gpu("auto_falls_back_to_cpu_when_the_gpu_fails_mid_run") else {
         return;
-    }
+    };
     let dir = setup("cli_lost_device");
     let out = p(&dir, "out.obj");
     let args = ["deform", "--mesh", &p(&dir, "rod.obj"), "--rig", &p(&dir, "rod.json"), "--out", &out];
-    let o = axdeform().env("AXDEFORM_TEST_LOSE_DEVICE", "1").args(args).args(["--backend", "auto"]).output().unwrap();
+    let o = axdeform_auto_on(ctx)
+        .env("AXDEFORM_TEST_LOSE_DEVICE", "1")
+        .args(args)
+        .args(["--backend", "auto"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{err}");
-    assert!(err.contains("GPU failed") && err.contains("using the CPU reference path"), "{err}");
+    assert!(err.contains("GPU failed") && err.contains("using the fast CPU backend (cpu-fast)"), "{err}");
     assert!(Path::new(&out).exists());
     std::fs::remove_file(&out).unwrap();
     // With --backend gpu the failure is the answer: exit 1, one line, no output.
@@ -227,7 +257,7 @@ fn meshes_past_the_vertex_limit_are_refused() {
 #[test]
 fn bench_prevent_times_the_stop_at_contact_on_each_backend() {
     let with_gpu = crate::common::gpu("bench_prevent_times_the_stop_at_contact_on_each_backend").is_some();
-    for backend in if with_gpu { vec!["cpu", "gpu"] } else { vec!["cpu"] } {
+    for backend in if with_gpu { vec!["cpu", "cpu-fast", "gpu"] } else { vec!["cpu", "cpu-fast"] } {
         let o = axdeform()
             .args(["bench", "--vertices", "4096", "--frames", "1", "--backend", backend, "--json", "--prevent"])
             .output()
@@ -250,7 +280,7 @@ fn bench_prevent_times_the_stop_at_contact_on_each_backend() {
 #[test]
 fn bench_json_has_the_contract_fields() {
     let with_gpu = crate::common::gpu("bench_json_has_the_contract_fields").is_some();
-    for backend in if with_gpu { vec!["cpu", "gpu"] } else { vec!["cpu"] } {
+    for backend in if with_gpu { vec!["cpu", "cpu-fast", "gpu"] } else { vec!["cpu", "cpu-fast"] } {
         let o = axdeform()
             .args(["bench", "--vertices", "20000", "--frames", "3", "--backend", backend, "--json"])
             .output()
@@ -261,8 +291,11 @@ fn bench_json_has_the_contract_fields() {
         assert_eq!(r["frames"], 3);
         assert!(r["vertices"].as_u64().unwrap() >= 19_000);
         let mut stages = vec!["bind", "frames", "deform", "detect", "normals"];
-        if backend == "gpu" {
-            stages.extend(["upload", "readback", "draw"]);
+        match backend {
+            "gpu" => stages.extend(["upload", "readback", "draw"]),
+            // Its upload is the layout for the kernel, once per rest state.
+            "cpu-fast" => stages.push("upload"),
+            _ => {}
         }
         for stage in stages {
             assert!(r["stages"][stage]["ms"].as_f64().unwrap() > 0.0, "{backend} {stage}");
@@ -273,8 +306,13 @@ fn bench_json_has_the_contract_fields() {
         }
         assert!(r["ceiling_source"].as_str().unwrap().contains("copy"), "{}", r["ceiling_source"]);
         // Binding read, position and detect flags written: 24 + 12 + 4 on the CPU path; the GPU
-        // reads the bench rod's compact bindings (t, u, v: 12 bytes).
-        let want = if backend == "gpu" { 28 } else { 40 };
+        // reads the bench rod's compact bindings (t, u, v: 12 bytes); cpu-fast its span and
+        // s, u, v, w (20 bytes) and writes the position and the fold measure.
+        let want = match backend {
+            "gpu" => 28,
+            "cpu-fast" => 36,
+            _ => 40,
+        };
         assert_eq!(r["bytes_per_vertex"], want, "{backend}");
     }
     let bad = run(&["bench", "--vertices", "3"]);

@@ -336,13 +336,19 @@ fn deform_detect_reports_overlaps_on_both_backends() {
     };
     let (precision, recall) = oracle::score(&cpu.iter().map(|&v| v as u32).collect::<Vec<_>>(), &truth);
     assert!(precision >= 0.95 && recall >= 0.95, "{precision} {recall}");
+    let differ = |other: &[u64]| {
+        cpu.iter().filter(|v| !other.contains(v)).count() + other.iter().filter(|v| !cpu.contains(v)).count()
+    };
+    // The fast CPU backend: its f32 pose judged by the same detection.
+    let (fast, report) = run("cpu-fast");
+    assert_eq!(report["backend"], "cpu-fast");
+    assert!(differ(&fast) * 100 <= cpu.len(), "{} of {} flags differ from cpu-fast", differ(&fast), cpu.len());
     if crate::common::gpu("deform_detect_reports_overlaps_on_both_backends (gpu)").is_none() {
         return;
     }
     let (gpu, report) = run("gpu");
     assert_eq!(report["backend"], "gpu");
-    let differ = cpu.iter().filter(|v| !gpu.contains(v)).count() + gpu.iter().filter(|v| !cpu.contains(v)).count();
-    assert!(differ * 100 <= cpu.len(), "{differ} of {} flags differ between backends", cpu.len());
+    assert!(differ(&gpu) * 100 <= cpu.len(), "{} of {} flags differ between backends", differ(&gpu), cpu.len());
 }
 
 /// Random rigs (every frame method and interpolation, influence zones, strong bends that fold

@@ -333,12 +333,27 @@ fn only_what_does_not_fit_the_adapter_falls_back_a_misuse_is_an_error() {
     let unsupported = || Error::Unsupported { place: "GpuEngine::set_faces".into(), message: "too large".into() };
     let usage = || Error::Usage { place: "GpuEngine::prepare_detection".into(), message: "no faces given".into() };
     let mut notes = Vec::new();
-    let r = run_with_fallback(Backend::Auto, Some(ctx), &mut notes, |_| Err::<u32, _>(unsupported()), || Ok(7));
+    let r = run_with_fallback(
+        Backend::Auto,
+        Some(ctx),
+        &mut notes,
+        Backend::CpuFast,
+        |_| Err::<u32, _>(unsupported()),
+        || Ok(7),
+    );
     assert_eq!(r.unwrap(), 7);
-    assert!(notes[0].contains("does not fit the GPU"), "{notes:?}");
-    let r = run_with_fallback(Backend::Auto, Some(ctx), &mut notes, |_| Err::<u32, _>(usage()), || Ok(7));
+    assert!(notes[0].contains("does not fit the GPU") && notes[0].contains("using the fast CPU backend"), "{notes:?}");
+    let r =
+        run_with_fallback(Backend::Auto, Some(ctx), &mut notes, Backend::CpuFast, |_| Err::<u32, _>(usage()), || Ok(7));
     assert!(matches!(r, Err(Error::Usage { .. })), "a misuse is the answer, not a fallback: {r:?}");
-    let r = run_with_fallback(Backend::Gpu, Some(ctx), &mut notes, |_| Err::<u32, _>(unsupported()), || Ok(7));
+    let r = run_with_fallback(
+        Backend::Gpu,
+        Some(ctx),
+        &mut notes,
+        Backend::Cpu,
+        |_| Err::<u32, _>(unsupported()),
+        || Ok(7),
+    );
     assert!(matches!(r, Err(Error::Unsupported { .. })), "--backend gpu gets the answer: {r:?}");
     assert_eq!(unsupported().exit_code(), 3);
 }

@@ -160,11 +160,14 @@ fn reliability_rows_name_real_tests() {
     let root = env!("CARGO_MANIFEST_DIR");
     let table = std::fs::read_to_string(format!("{root}/RELIABILITY.md")).unwrap();
     let mut sources = String::new();
-    for dir in ["tests", "src/bind", "src/frames", "src/curve", "src/view", "src/rig", "src/pose"] {
+    // Rust tests (`fn name(`) and the Python module's (`def name(`, spelt `fn name(` here).
+    for dir in ["tests", "src/bind", "src/frames", "src/curve", "src/view", "src/rig", "src/pose", "python/tests"] {
         for entry in std::fs::read_dir(format!("{root}/{dir}")).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "rs") {
                 sources += &std::fs::read_to_string(path).unwrap();
+            } else if path.extension().is_some_and(|e| e == "py") {
+                sources += &std::fs::read_to_string(path).unwrap().replace("def test_", "fn test_");
             }
         }
     }

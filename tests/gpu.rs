@@ -8,31 +8,25 @@ use axdeform::pose::hierarchy;
 use axdeform::shapes;
 use glam::DVec3;
 
-use crate::common::{Rng, assert_close, gpu, points_json, random_rig, rig};
+use crate::common::{Judged, Rng, assert_close, gpu, judged, points_json, random_rig, rig};
 
 /// GPU positions must match the f64 CPU reference within this fraction of the posed bounding-box
 /// diagonal (issue: GPU engine). f32 rounding of t, offsets and the table, plus the f32 walk of
 /// the RMF propagation over 512–1024 samples, stays around 1e-6 of the diagonal.
 const POSITION_TOLERANCE: f64 = 1e-5;
 
-fn check_scene(what: &str, ctx: &axdeform::gpu::GpuContext, scene: &BoundScene, max_chunk: Option<usize>) {
+/// The scene posed by its own rig on `backend` against the f64 reference, element-wise.
+fn check_scene(what: &str, backend: Judged, scene: &BoundScene, max_chunk: Option<usize>) {
     let rig = &scene.rig;
     let (_, tables) = scene.pose(rig).unwrap();
     let cpu = scene.deform_cpu(&tables);
-    let engine = match max_chunk {
-        Some(m) => GpuEngine::with_chunk_limit(ctx, rig, &scene.bindings, &scene.rest_positions, m),
-        None => GpuEngine::from_parts(ctx, rig, &scene.bindings, &scene.rest_positions),
-    }
-    .unwrap();
-    let posed = hierarchy::resolve(rig, &scene.rest_tables).unwrap();
-    engine.pose(&posed).unwrap_or_else(|e| panic!("{what}: {e}"));
-    let gpu_out = engine.read_positions().unwrap();
-    assert_close(what, &cpu, &gpu_out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
+    let out = backend.pose(scene, rig, max_chunk);
+    assert_close(&format!("{} {what}", backend.name()), &cpu, &out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
 }
 
 #[test]
 fn gpu_matches_cpu_on_random_rigs() {
-    let Some(ctx) = gpu("gpu_matches_cpu_on_random_rigs") else { return };
+    let backends = judged("gpu_matches_cpu_on_random_rigs");
     let mut rng = Rng(31337);
     let mesh = shapes::tube(-0.2, 4.2, 0.3, 48, 12);
     for case in 0..36 {
@@ -42,7 +36,9 @@ fn gpu_matches_cpu_on_random_rigs() {
         }
         let r = rig(&json);
         let scene = BoundScene::bind(r, mesh.positions.clone()).unwrap();
-        check_scene(&format!("case {case}: {json}"), ctx, &scene, None);
+        for &b in &backends {
+            check_scene(&format!("case {case}: {json}"), b, &scene, None);
+        }
     }
 }
 
@@ -78,7 +74,7 @@ fn random_handles(rng: &mut Rng, length: f64) -> String {
 /// any pose, and must place every vertex as the CPU reference does.
 #[test]
 fn gpu_matches_cpu_on_random_rigs_with_handles() {
-    let Some(ctx) = gpu("gpu_matches_cpu_on_random_rigs_with_handles") else { return };
+    let backends = judged("gpu_matches_cpu_on_random_rigs_with_handles");
     let mut rng = Rng(4242);
     let mesh = shapes::tube(-0.2, 4.2, 0.3, 48, 12);
     let (mut checked, mut refused) = (0, 0);
@@ -105,7 +101,9 @@ fn gpu_matches_cpu_on_random_rigs_with_handles() {
             continue;
         }
         let scene = BoundScene::bind(r, mesh.positions.clone()).unwrap();
-        check_scene(&format!("case {case}: {json}"), ctx, &scene, None);
+        for &b in &backends {
+            check_scene(&format!("case {case}: {json}"), b, &scene, None);
+        }
         checked += 1;
     }
     assert!(checked >= 30, "{checked} checked, {refused} skipped");
@@ -113,7 +111,7 @@ fn gpu_matches_cpu_on_random_rigs_with_handles() {
 
 #[test]
 fn gpu_matches_cpu_on_hierarchies_and_influence() {
-    let Some(ctx) = gpu("gpu_matches_cpu_on_hierarchies_and_influence") else { return };
+    let backends = judged("gpu_matches_cpu_on_hierarchies_and_influence");
     let mut rng = Rng(99);
     for case in 0..8 {
         let body: Vec<DVec3> = (0..6).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
@@ -145,7 +143,9 @@ fn gpu_matches_cpu_on_hierarchies_and_influence() {
         pts.extend(shapes::tube(0.5, 2.3, 0.25, 20, 10).positions.iter().map(|p| DVec3::new(2.5 + p.z, p.x, p.y)));
         pts.extend(shapes::tube(0.0, 1.0, 0.1, 10, 8).positions.iter().map(|p| DVec3::new(2.5 + p.x, 2.6 + p.y, p.z)));
         let scene = BoundScene::bind(r, pts).unwrap();
-        check_scene(&format!("hierarchy case {case}"), ctx, &scene, None);
+        for &b in &backends {
+            check_scene(&format!("hierarchy case {case}"), b, &scene, None);
+        }
     }
 }
 
@@ -221,7 +221,7 @@ fn chunked_dispatch_matches_cpu() {
     // (so each chunk's part of the output buffers is 256-byte aligned): 26 of 960 and one of 642.
     assert_eq!(scene.bindings.len(), 25_602);
     assert_eq!(engine.chunk_count(), 27, "chunks of 960 vertices, the last one partial");
-    check_scene("chunks of 1000", ctx, &scene, Some(1000));
+    check_scene("chunks of 1000", Judged::Gpu(ctx), &scene, Some(1000));
 }
 
 /// Ten million vertices: beyond lavapipe's 128 MiB storage binding (5.6 M vertices of 24 bytes),
@@ -308,7 +308,7 @@ fn lost_device_is_an_error_not_a_hang() {
 /// above sample the same space; this makes sure no combination is left out).
 #[test]
 fn gpu_matches_cpu_on_every_method_interpolation_and_closure() {
-    let Some(ctx) = gpu("gpu_matches_cpu_on_every_method_interpolation_and_closure") else { return };
+    let backends = judged("gpu_matches_cpu_on_every_method_interpolation_and_closure");
     let mesh = shapes::tube(-0.2, 4.2, 0.3, 40, 10);
     for method in ["normal_projection", "frenet", "rotation_minimizing"] {
         for interp in ["linear", "cosine", "cubic"] {
@@ -322,7 +322,9 @@ fn gpu_matches_cpu_on_every_method_interpolation_and_closure() {
                     "scale":{{"interpolation":"{interp}","keys":[{{"t":0.2,"value":1.2}},{{"t":0.7,"value":0.6}}]}}}}]}}"#
                 );
                 let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
-                check_scene(&format!("{method} {interp} closed={closed}"), ctx, &scene, None);
+                for &b in &backends {
+                    check_scene(&format!("{method} {interp} closed={closed}"), b, &scene, None);
+                }
             }
         }
     }
@@ -435,6 +437,23 @@ fn keyed_intervals_follow_the_keys_across_poses() {
         engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
         let gpu_out = engine.read_positions().unwrap();
         assert_close(&format!("key at t = {at}"), &cpu, &gpu_out, POSITION_TOLERANCE * bbox_diagonal(&cpu));
+        let fast = Judged::Fast.pose(&scene, &r, None);
+        assert_close(&format!("cpu-fast: key at t = {at}"), &cpu, &fast, POSITION_TOLERANCE * bbox_diagonal(&cpu));
+    }
+}
+
+/// Every demo and detection scene on each judged backend against the f64 reference (issue:
+/// the fast CPU backend is checked as the GPU is, on every scene).
+#[test]
+fn every_demo_and_detection_scene_matches_the_reference_on_each_backend() {
+    let backends = judged("every_demo_and_detection_scene_matches_the_reference_on_each_backend");
+    let mut scenes = axdeform::scenes::demo_scenes();
+    scenes.extend(axdeform::scenes::detection_scenes());
+    for s in scenes {
+        let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
+        for &b in &backends {
+            check_scene(s.name, b, &scene, None);
+        }
     }
 }
 
@@ -491,7 +510,9 @@ fn quads_straddling_spans_are_placed_from_their_own_spans() {
     let engine = GpuEngine::from_parts(ctx, &r, &ordered.bindings, &ordered.rest_positions).unwrap();
     let (one_span, stragglers) = engine.quad_layout()[0];
     assert!(one_span && stragglers >= 4, "one span a quad, with the straddling quads listed: {stragglers}");
-    check_scene("ordered", ctx, &ordered, None);
+    for b in [Judged::Gpu(ctx), Judged::Fast] {
+        check_scene("ordered", b, &ordered, None);
+    }
 
     let mut rng = Rng(8);
     for i in (1..positions.len()).rev() {
@@ -500,7 +521,9 @@ fn quads_straddling_spans_are_placed_from_their_own_spans() {
     let shuffled = BoundScene::bind(r.clone(), positions).unwrap();
     let engine = GpuEngine::from_parts(ctx, &r, &shuffled.bindings, &shuffled.rest_positions).unwrap();
     assert_eq!(engine.quad_layout(), vec![(false, 0)], "shuffled: the span-sharing build");
-    check_scene("shuffled", ctx, &shuffled, None);
+    for b in [Judged::Gpu(ctx), Judged::Fast] {
+        check_scene("shuffled", b, &shuffled, None);
+    }
 }
 
 /// Compact bindings (t, u, v only) on one-curve chunks: the vertices past the curve's ends and in
@@ -549,7 +572,9 @@ fn compact_bindings_place_every_vertex_as_the_cpu_does() {
         assert!(layout.iter().all(|&(compact, _)| compact), "{what}: {layout:?}");
         let specials: usize = layout.iter().map(|l| l.1).sum();
         assert!(specials > 0, "{what}: some vertices are the listed pass's");
-        check_scene(what, ctx, &scene, None);
+        for b in [Judged::Gpu(ctx), Judged::Fast] {
+            check_scene(what, b, &scene, None);
+        }
     }
     // Two curves in one chunk: full bindings.
     let mut two = shapes::tube(0.0, 4.0, 0.3, 40, 12);
@@ -559,7 +584,9 @@ fn compact_bindings_place_every_vertex_as_the_cpu_does() {
     let scene = BoundScene::bind(rig(json), two.positions).unwrap();
     let engine = GpuEngine::new(ctx, &scene).unwrap();
     assert_eq!(engine.compact_layout(), vec![(false, 0)]);
-    check_scene("two curves", ctx, &scene, None);
+    for b in [Judged::Gpu(ctx), Judged::Fast] {
+        check_scene("two curves", b, &scene, None);
+    }
 }
 
 /// `cos_sin` (`wgsl/shared/frame_math.wgsl`), the stages' own cosine and sine, run on the GPU

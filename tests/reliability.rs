@@ -6,7 +6,7 @@ use std::path::Path;
 
 use axdeform::{mesh, shapes};
 
-use crate::cli::{axdeform, run};
+use crate::cli::run;
 use crate::common::{gpu, scratch};
 
 const ROD: &str = r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],
@@ -67,9 +67,11 @@ fn a_failed_deform_writes_none_of_its_outputs() {
 
 #[test]
 fn every_command_falls_back_to_the_cpu_when_the_gpu_dies_mid_run() {
-    if gpu("every_command_falls_back_to_the_cpu_when_the_gpu_dies_mid_run").is_none() {
+    let Some(ctx) = gpu("every_command_falls_back_to_the_cpu_when_the_gpu_dies_mid_run") else {
         return;
-    }
+    };
+    // `auto` told to take the test's adapter (it passes a software one over otherwise).
+    let axdeform = || crate::cli::axdeform_auto_on(ctx);
     let dir = setup("rel_fallback", DRIFT);
     let (mesh_in, rig) = (s(&dir.join("rod.obj")), s(&dir.join("rig.json")));
     // animate: the device is lost at its third frame.
@@ -83,7 +85,7 @@ fn every_command_falls_back_to_the_cpu_when_the_gpu_dies_mid_run() {
         axdeform().env("AXDEFORM_TEST_LOSE_DEVICE", "3").args(animate).args(["--backend", "auto"]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "auto: {err}");
-    assert!(err.contains("GPU failed") && err.contains("using the CPU reference path"), "{err}");
+    assert!(err.contains("GPU failed") && err.contains("using the fast CPU backend (cpu-fast)"), "{err}");
     assert_eq!(files_in(&frames).len(), 5, "every frame, from the CPU path: {:?}", files_in(&frames));
     // bench: lost at its second pose; under auto the JSON is the CPU path's, and says why.
     let o = axdeform()
@@ -93,7 +95,7 @@ fn every_command_falls_back_to_the_cpu_when_the_gpu_dies_mid_run() {
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(report["backend"], "cpu");
+    assert_eq!(report["backend"], "cpu-fast");
     assert!(report["notes"].as_array().unwrap().iter().any(|n| n.as_str().unwrap().contains("GPU failed")), "{report}");
     let o = axdeform()
         .env("AXDEFORM_TEST_LOSE_DEVICE", "2")
@@ -114,7 +116,7 @@ fn every_command_falls_back_to_the_cpu_when_the_gpu_dies_mid_run() {
     assert_eq!(files_in(&out).iter().filter(|f| f.ends_with(".ply")).count(), scenes, "{err}");
     let first: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("s_ribbon.json")).unwrap()).unwrap();
-    assert_eq!(first["backend"], "cpu", "{first}");
+    assert_eq!(first["backend"], "cpu-fast", "{first}");
 }
 
 /// Centroid (x, y) of the pixels that are not background.

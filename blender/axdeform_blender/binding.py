@@ -38,11 +38,14 @@ SAMPLES = 1024
 # Per bound object (by its bind id): the bound scene, and the inputs of its last pose.
 _scenes = {}
 _last_inputs = {}
+# Per bound object: the array its poses are written into.
+_buffers = {}
 _engine = None
 
 
 def engine():
-    """The one engine of this Blender session (a GPU when one opens, else the CPU reference)."""
+    """The one engine of this Blender session: a hardware GPU when one opens, else the fast CPU
+    backend (`auto`: lavapipe is passed over for it, as the engine's notes say)."""
     global _engine
     if _engine is None:
         _engine = axdeform.Engine("auto")
@@ -53,6 +56,7 @@ def forget():
     """Drops the bound scenes (a file was opened: they are rebuilt from what it keeps)."""
     _scenes.clear()
     _last_inputs.clear()
+    _buffers.clear()
 
 
 def mesh_positions(mesh):
@@ -243,7 +247,13 @@ def update(obj, depsgraph=None, force=False):
     scene = scene_of(obj)
     rig = axdeform.Rig.from_dict(json.loads(inputs[0]))
     eng = engine()
-    world = eng.pose(scene, rig=rig)
+    # The engine writes into the object's own buffer, kept from frame to frame (no 12 MB
+    # allocation a frame at 1 M vertices).
+    buf = _buffers.get(s.bind_id)
+    if buf is not None and buf.shape[0] != scene.vertex_count:
+        buf = None
+    world = eng.pose(scene, rig=rig, out=buf)
+    _buffers[s.bind_id] = world
     set_mesh_positions(obj.data, to_mesh_space(obj, world))
     if s.detect:
         write_flags(obj, eng.detect(scene))

@@ -161,9 +161,11 @@ class Detection:
         the colours of the command line's outputs."""
 
 class Engine:
-    """The backend that poses: `Engine("auto")` takes a GPU adapter when one opens (else the
-    CPU reference), `Engine("gpu")` must have one (`GpuError` otherwise), `Engine("cpu")` is the
-    f64 CPU reference.
+    """The backend that poses: `Engine("auto")` takes a hardware GPU adapter when one opens,
+    else the fast CPU backend (a software adapter such as lavapipe runs slower on the same
+    cores; `WGPU_ADAPTER_NAME` naming one makes "auto" take it) and says why in `notes`;
+    `Engine("gpu")` must have an adapter (`GpuError` otherwise); `Engine("cpu-fast")` is the
+    fast CPU backend (f32, vectorised); `Engine("cpu")` is the f64 CPU reference.
 
     Threads: the GIL is released while posing, reading back and detecting, and one engine may
     be shared by threads. Each scene's state on an engine (its uploaded buffers, its last pose)
@@ -171,18 +173,31 @@ class Engine:
     exactly what one thread would, while different scenes pose at once. `normals` and `detect`
     describe the scene's last pose on this engine, whichever thread made it."""
 
-    def __init__(self, backend: Literal["auto", "gpu", "cpu"] = "auto") -> None:
-        """Opens the backend (a GPU device for "gpu", and for "auto" where one opens)."""
+    def __init__(self, backend: Literal["auto", "gpu", "cpu-fast", "cpu"] = "auto") -> None:
+        """Opens the backend (a GPU device for "gpu", and for "auto" where a hardware one opens)."""
     @property
-    def backend(self) -> Literal["gpu", "cpu"]:
-        """`"gpu"` or `"cpu"`: what this engine poses on."""
+    def backend(self) -> Literal["gpu", "cpu-fast", "cpu"]:
+        """`"gpu"`, `"cpu-fast"` or `"cpu"`: what this engine poses on."""
     @property
     def adapter(self) -> str:
-        """The GPU adapter's name, or `"cpu"` for the CPU reference."""
-    def pose(self, scene: Scene, rig: Rig | None = None, time: float | None = None) -> npt.NDArray[np.float32]:
-        """Poses `scene` and returns its deformed positions: a new (n, 3) float32 array in
-        mesh order, which the engine writes in place. The scene's own rig by default, or `rig`
-        (a rig with the same curves), at animation time `time` (seconds) where given."""
+        """The GPU adapter's name, or the CPU backend's (`"cpu-fast"`, `"cpu"`)."""
+    @property
+    def notes(self) -> list[str]:
+        """What opening the backend noticed: under "auto", which backend it took and why."""
+    def pose(
+        self,
+        scene: Scene,
+        rig: Rig | None = None,
+        time: float | None = None,
+        out: npt.NDArray[np.float32] | None = None,
+    ) -> npt.NDArray[np.float32]:
+        """Poses `scene` and returns its deformed positions: an (n, 3) float32 array in mesh
+        order, which the engine writes in place — a new one, or `out` (a C-contiguous (n, 3)
+        float32 array, returned again: no allocation a frame). The scene's own rig by default,
+        or `rig` (a rig with the same curves), at animation time `time` (seconds) where given."""
+    def timings(self, scene: Scene) -> dict[str, float]:
+        """Milliseconds per stage of this scene's calls on this engine, each the last call's
+        (`upload`, `frames`, `deform`, `readback`, `normals`, `detect`, ...)."""
     def pose_frames(self, scene: Scene, times: Sequence[float] | npt.ArrayLike, rig: Rig | None = None) -> npt.NDArray[np.float32]:
         """The scene's animation baked: one pose per time (seconds), as one (k, n, 3) float32
         array (frame, vertex, xyz), each frame exactly what `pose(scene, time=t)` gives."""

@@ -531,9 +531,12 @@ fn ids<'py>(py: Python<'py>, v: &[u32]) -> Py<PyArray1<i64>> {
 
 static ENGINES: AtomicU64 = AtomicU64::new(1);
 
-/// The backend that poses: `Engine("auto")` takes a GPU adapter when one opens (else the CPU
-/// reference), `Engine("gpu")` must have one (`GpuError` otherwise), `Engine("cpu")` is the f64
-/// CPU reference.
+/// The backend that poses: `Engine("auto")` takes a hardware GPU adapter when one opens, else
+/// the fast CPU backend (a software adapter such as lavapipe is slower than it on the same
+/// cores; `WGPU_ADAPTER_NAME` naming one makes `auto` take it), and says why in `notes`;
+/// `Engine("gpu")` must have an adapter (`GpuError` otherwise); `Engine("cpu-fast")` is the fast
+/// CPU backend (f32, the GPU's arithmetic on the CPU's vector units); `Engine("cpu")` is the
+/// f64 CPU reference that judges the others.
 ///
 /// Threads: the GIL is released while posing, reading back and detecting, and one engine may
 /// be shared by threads. Each scene's state on an engine (its uploaded buffers, its last pose)
@@ -545,6 +548,8 @@ struct Engine {
     id: u64,
     asked: Backend,
     ctx: Option<GpuContext>,
+    /// What opening the backend noticed (`auto`'s choice and why).
+    notes: Vec<String>,
 }
 
 impl Engine {
@@ -575,44 +580,72 @@ impl Engine {
     #[new]
     #[pyo3(signature = (backend = "auto"))]
     fn new(py: Python<'_>, backend: &str) -> PyResult<Self> {
-        let asked = match backend {
-            "auto" => Backend::Auto,
-            "gpu" => Backend::Gpu,
-            "cpu" => Backend::Cpu,
-            other => return Err(input(format!("backend: `{other}` is not \"auto\", \"gpu\" or \"cpu\""))),
-        };
-        let ctx = py.detach(|| axdeform::posing::open_backend(asked, &mut Vec::new())).map_err(py_err)?;
-        Ok(Self { id: ENGINES.fetch_add(1, Ordering::Relaxed), asked, ctx })
+        let asked = Backend::parse(backend)
+            .ok_or_else(|| input(format!("backend: `{backend}` is not \"auto\", \"gpu\", \"cpu-fast\" or \"cpu\"")))?;
+        let mut notes = Vec::new();
+        let ctx = py.detach(|| axdeform::posing::open_backend(asked, &mut notes)).map_err(py_err)?;
+        Ok(Self { id: ENGINES.fetch_add(1, Ordering::Relaxed), asked, ctx, notes })
     }
 
-    /// `"gpu"` or `"cpu"`: what this engine poses on.
+    /// `"gpu"`, `"cpu-fast"` or `"cpu"`: what this engine poses on.
     #[getter]
     fn backend(&self) -> &'static str {
-        if self.ctx.is_some() { "gpu" } else { "cpu" }
+        match (&self.ctx, self.asked) {
+            (Some(_), _) => "gpu",
+            (None, Backend::Cpu) => "cpu",
+            (None, _) => "cpu-fast",
+        }
     }
 
-    /// The GPU adapter's name, or `"cpu"` for the CPU reference.
+    /// The GPU adapter's name, or the CPU backend's (`"cpu-fast"`, `"cpu"`).
     #[getter]
     fn adapter(&self) -> String {
-        self.ctx.as_ref().map_or_else(|| "cpu".to_owned(), GpuContext::adapter_name)
+        self.ctx.as_ref().map_or_else(|| self.backend().to_owned(), GpuContext::adapter_name)
     }
 
-    /// Poses `scene` and returns its deformed positions: a new (n, 3) float32 array in mesh
-    /// order, which the engine writes in place. The scene's own rig by default, or `rig` (a rig
-    /// with the same curves), at animation time `time` (seconds) where given.
-    #[pyo3(signature = (scene, rig = None, time = None))]
+    /// What opening the backend noticed: under `"auto"`, which backend it took and why.
+    #[getter]
+    fn notes(&self) -> Vec<String> {
+        self.notes.clone()
+    }
+
+    /// Poses `scene` and returns its deformed positions: an (n, 3) float32 array in mesh
+    /// order, which the engine writes in place — a new one, or `out` (a C-contiguous (n, 3)
+    /// float32 array, returned again; a caller posing frame after frame keeps one and pays no
+    /// allocation). The scene's own rig by default, or `rig` (a rig with the same curves), at
+    /// animation time `time` (seconds) where given.
+    #[pyo3(signature = (scene, rig = None, time = None, out = None))]
     fn pose<'py>(
         &self,
         py: Python<'py>,
         scene: &Bound<'py, Scene>,
         rig: Option<&Bound<'py, Rig>>,
         time: Option<f64>,
+        out: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let scene = scene.get();
         let rig = rig.map(|r| r.get());
-        let out = PyArray2::<f32>::zeros(py, [scene.scene.rest_positions.len(), 3], false);
+        let n = scene.scene.rest_positions.len();
+        let out = match out {
+            Some(o) => {
+                let Ok(o) = o.cast_into::<PyArray2<f32>>() else {
+                    return Err(input(format!("out: a C-contiguous ({n}, 3) float32 numpy array is needed")));
+                };
+                if o.shape() != [n, 3] || !o.is_c_contiguous() {
+                    return Err(input(format!(
+                        "out: a C-contiguous ({n}, 3) float32 array is needed, not shape {:?}{}",
+                        o.shape(),
+                        if o.is_c_contiguous() { "" } else { " (not C-contiguous)" }
+                    )));
+                }
+                o
+            }
+            None => PyArray2::<f32>::zeros(py, [n, 3], false),
+        };
         {
-            let mut rw = out.readwrite();
+            let mut rw = out.try_readwrite().map_err(|e| {
+                input(format!("out: the array cannot be written ({e}): a writeable array no view shares"))
+            })?;
             let rows = bytemuck::cast_slice_mut::<f32, [f32; 3]>(rw.as_slice_mut().expect("a new array is contiguous"));
             py.detach(|| -> Result<(), Error> {
                 let posed = Self::rig_at(scene, rig, time)?;
@@ -655,6 +688,19 @@ impl Engine {
             .map_err(py_err)?;
         }
         Ok(out)
+    }
+
+    /// Milliseconds per stage of this scene's calls on this engine, each the last call's:
+    /// `upload` (the scene laid out for the backend, once), `frames`, `deform`, `readback`,
+    /// `normals`, `detect`, `detect_setup` — the command line report's `timings_ms`.
+    fn timings(&self, py: Python<'_>, scene: &Bound<'_, Scene>) -> PyResult<std::collections::BTreeMap<String, f64>> {
+        let scene = scene.get();
+        py.detach(|| -> Result<_, Error> {
+            let d = self.deformer(scene)?;
+            let d = lock(&d);
+            Ok(d.timings().clone())
+        })
+        .map_err(py_err)
     }
 
     /// The area-weighted vertex normals of the scene's last pose on this engine: a new (n, 3)

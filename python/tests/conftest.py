@@ -52,11 +52,12 @@ def gpu_engine() -> axdeform.Engine | None:
         return None
 
 
-@pytest.fixture(scope="session", params=["cpu", "gpu"])
+@pytest.fixture(scope="session", params=["cpu", "cpu-fast", "gpu"])
 def engine(request) -> axdeform.Engine:
-    """Each backend in turn: the f64 CPU reference, then the GPU (lavapipe in CI)."""
-    if request.param == "cpu":
-        return axdeform.Engine("cpu")
+    """Each backend in turn: the f64 CPU reference, the fast CPU backend, then the GPU (lavapipe
+    in CI)."""
+    if request.param in ("cpu", "cpu-fast"):
+        return axdeform.Engine(request.param)
     e = gpu_engine()
     if e is None:
         pytest.skip("SKIPPED: no GPU adapter (set AXDEFORM_REQUIRE_GPU=1 to make this a failure)")
@@ -64,7 +65,8 @@ def engine(request) -> axdeform.Engine:
 
 
 def tolerance(engine: axdeform.Engine) -> float:
-    """Of the bounding-box diagonal: the f64 reference against f64 files, f32 GPU against them."""
+    """Of the bounding-box diagonal: the f64 reference against f64 files, f32 backends (the GPU,
+    cpu-fast) against them."""
     return 1e-6 if engine.backend == "cpu" else 1e-5
 
 

@@ -90,3 +90,33 @@ def test_detection_colours_are_red_where_flagged_and_orange_where_only_folded(en
     orange = np.flatnonzero(np.all(np.isclose(colors, [1.0, 0.55, 0.0]), axis=1))
     assert np.array_equal(red, found.flagged)
     assert np.array_equal(orange, np.setdiff1d(found.folds, found.flagged))
+
+
+def test_pose_into_a_kept_array_gives_what_a_new_one_does(engine):
+    """`out=`: the engine writes the caller's array (returned again), frame after frame, and
+    refuses one of the wrong shape, type or layout with the reason."""
+    scene = axdeform.Scene(axdeform.Mesh.load(EXAMPLES / "fish" / "fish.obj"), axdeform.Rig.load(EXAMPLES / "fish" / "swim.json"))
+    n = scene.vertex_count
+    kept = np.full((n, 3), np.nan, np.float32)
+    for t in (0.0, 0.5, 1.0):
+        fresh = engine.pose(scene, time=t)
+        again = engine.pose(scene, time=t, out=kept)
+        assert again is kept
+        assert np.array_equal(kept, fresh), f"{engine.backend} at t = {t}"
+    for bad, why in [(np.zeros((n, 3), np.float64), "float32"), (np.zeros((n + 1, 3), np.float32), "shape"),
+                     (np.zeros((3, n), np.float32).T, "C-contiguous"), ([[0, 0, 0]] * n, "float32")]:
+        with pytest.raises(axdeform.InputError, match=why):
+            engine.pose(scene, out=bad)
+    frozen = np.zeros((n, 3), np.float32)
+    frozen.flags.writeable = False
+    with pytest.raises(axdeform.InputError, match="cannot be written"):
+        engine.pose(scene, out=frozen)
+
+
+def test_timings_say_where_a_pose_went(engine):
+    scene = axdeform.Scene(axdeform.Mesh.load(EXAMPLES / "rod" / "rod.obj"), axdeform.Rig.load(EXAMPLES / "rod" / "twist.json"))
+    engine.pose(scene)
+    engine.normals(scene)
+    t = engine.timings(scene)
+    assert {"deform", "readback", "normals"} <= set(t), t
+    assert all(v >= 0 for v in t.values()), t

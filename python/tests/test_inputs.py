@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import axdeform
-from conftest import EXAMPLES
+from conftest import EXAMPLES, gpu_engine
 
 TRI = np.array([[0, 1, 2], [0, 2, 3]])
 QUAD = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float64)
@@ -114,7 +114,23 @@ def test_gpu_without_an_adapter_is_a_gpu_error(monkeypatch):
     monkeypatch.setenv("WGPU_ADAPTER_NAME", "no such adapter anywhere")
     with pytest.raises(axdeform.GpuError, match="no GPU adapter"):
         axdeform.Engine("gpu")
-    assert axdeform.Engine("auto").backend == "cpu"
+    auto = axdeform.Engine("auto")
+    assert auto.backend == "cpu-fast" and auto.adapter == "cpu-fast"
+    assert any("no adapter" in n or "no GPU adapter" in n for n in auto.notes), auto.notes
+
+
+def test_auto_takes_the_fast_cpu_backend_over_a_software_adapter(monkeypatch):
+    """A software adapter (lavapipe) shares the CPU's cores: "auto" poses on cpu-fast there and
+    says so, unless WGPU_ADAPTER_NAME names the adapter."""
+    gpu = gpu_engine()
+    if gpu is None or "llvmpipe" not in gpu.adapter.lower():
+        pytest.skip("SKIPPED: needs a software adapter (lavapipe)")
+    monkeypatch.delenv("WGPU_ADAPTER_NAME", raising=False)
+    auto = axdeform.Engine("auto")
+    assert auto.backend == "cpu-fast"
+    assert any("software" in n and "cpu-fast" in n for n in auto.notes), auto.notes
+    monkeypatch.setenv("WGPU_ADAPTER_NAME", "llvmpipe")
+    assert axdeform.Engine("auto").backend == "gpu"
     assert issubclass(axdeform.GpuError, RuntimeError)
 
 

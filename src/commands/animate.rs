@@ -169,6 +169,8 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             args.backend,
             ctx.as_ref(),
             &mut notes,
+            // Prevention's host path is the reference (its detection runs there whatever poses).
+            Backend::Cpu,
             |ctx| hold_back(&mut crate::prevent::Preventer::gpu(ctx, &base, &rest.triangles)?),
             || hold_back(&mut crate::prevent::Preventer::cpu(&base, &rest.triangles)),
         )?;
@@ -189,29 +191,33 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
     } else {
         None
     };
-    let run = |engine: Option<&GpuEngine>| -> Result<(Outputs, Vec<PathBuf>), Error> {
+    let run = |poser: Poser| -> Result<(Outputs, Vec<PathBuf>), Error> {
         let mut outputs = Outputs::new();
         outputs.make_folder(&args.out_dir)?;
         let count = last_out - first_out + 1;
         let bar = progress_bar(args.progress, count, if picture.is_some() { 2 } else { 1 });
         // Every frame poses the one bound scene with that frame's rig.
         let place = |i: usize| -> Result<Mesh, Error> {
-            let positions: Vec<DVec3> = match engine {
-                Some(engine) => {
+            let widen = |p: &[[f32; 3]]| p.iter().map(|p| glam::Vec3::from_array(*p).as_dvec3()).collect();
+            let positions: Vec<DVec3> = match &poser {
+                Poser::Gpu(engine) => {
                     engine.pose(&resolved[i - first_posed])?;
                     if let Some(ctx) = &ctx {
                         fault_point(ctx);
                     }
-                    engine.read_positions()?.iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
+                    widen(&engine.read_positions()?)
                 }
-                None => {
+                Poser::Fast(fast) => {
+                    let (_, tables) = base.pose(&poses[i - first_posed])?;
+                    widen(&fast.pose(&base, &tables, None).positions)
+                }
+                Poser::Reference => {
                     let (_, tables) = base.pose(&poses[i - first_posed])?;
                     base.deform_cpu(&tables)
                 }
             };
             if let Some(vertex) = positions.iter().position(|v| !v.is_finite()) {
-                let backend = if engine.is_some() { "gpu" } else { "cpu" };
-                return Err(Error::NonFinite { backend: backend.into(), vertex });
+                return Err(Error::NonFinite { backend: poser.name().into(), vertex });
             }
             Ok(Mesh { positions, triangles: rest.triangles.clone() })
         };
@@ -312,18 +318,39 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         args.backend,
         ctx.as_ref(),
         &mut notes,
+        args.backend.host(),
         |ctx| {
             // Bindings are uploaded once; each frame uploads only its posed curves.
             let engine = GpuEngine::new(ctx, &base)?;
-            run(Some(&engine))
+            run(Poser::Gpu(&engine))
         },
-        || run(None),
+        || match args.backend.host() {
+            Backend::CpuFast => run(Poser::Fast(&crate::fast::FastDeformer::new(&base, &rest.triangles))),
+            _ => run(Poser::Reference),
+        },
     )?;
     for n in &notes {
         eprintln!("axdeform: {n}");
     }
     outputs.commit()?;
     Ok(written)
+}
+
+/// What poses the frames: the GPU engine, the fast CPU backend, or the f64 reference.
+enum Poser<'a> {
+    Gpu(&'a GpuEngine),
+    Fast(&'a crate::fast::FastDeformer),
+    Reference,
+}
+
+impl Poser<'_> {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Gpu(_) => "gpu",
+            Self::Fast(_) => "cpu-fast",
+            Self::Reference => "cpu",
+        }
+    }
 }
 
 /// A pose error at one frame, named with the rig file, the place and the time.

@@ -218,8 +218,12 @@ pub fn run(vertices: usize, frames: usize, backend: Backend, prevent: bool) -> R
         backend,
         ctx.as_ref(),
         &mut notes,
+        backend.host(),
         |ctx| bench_gpu(ctx, &scene, &mesh.triangles, &detector, frames),
-        || bench_cpu(&scene, &mesh.triangles, &detector, frames),
+        || match backend.host() {
+            Backend::CpuFast => bench_fast(&scene, &mesh.triangles, &detector, frames),
+            _ => bench_cpu(&scene, &mesh.triangles, &detector, frames),
+        },
     )?;
     if let Some(ms) = timed.upload_ms {
         stages.insert("upload".to_owned(), stage(ms, n));
@@ -249,6 +253,8 @@ pub fn run(vertices: usize, frames: usize, backend: Backend, prevent: bool) -> R
             backend,
             ctx.as_ref(),
             &mut notes,
+            // Prevention's host path is the reference (its detection runs there whatever poses).
+            Backend::Cpu,
             |ctx| {
                 let mut p = crate::prevent::Preventer::gpu(ctx, &u_scene, &mesh.triangles)?;
                 setup_ms.set(clock.elapsed().as_secs_f64() * 1e3);
@@ -456,36 +462,27 @@ fn bench_gpu(
     })
 }
 
-fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, frames: usize) -> Result<Timed, Error> {
+/// A host backend's run: `pose` times one posed rig's stages (frames, deform, detect, normals,
+/// in ms); the medians and the host's ceiling around them.
+fn bench_host(
+    frames: usize,
+    host: &str,
+    upload_ms: Option<f64>,
+    bytes_per_vertex: u64,
+    detect_note: &str,
+    mut pose: impl FnMut(&Rig) -> Result<[f64; 4], Error>,
+) -> Result<Timed, Error> {
     let (mut t_frames, mut t_deform, mut t_pose) = (Vec::new(), Vec::new(), Vec::new());
     let (mut t_detect, mut t_normals, mut t_frame, mut t_frame_detect) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for f in 0..frames {
-        let posed_rig = rig(f + 1);
-        let clock = Instant::now();
-        let (_, tables) = scene.pose(&posed_rig)?;
-        let a = clock.elapsed().as_secs_f64() * 1e3;
-        let clock = Instant::now();
-        // With detection on, as on the GPU: the fold measure from the same LCF.
-        let (out, measures) = crate::deform::cpu::deform_measuring(
-            &scene.bindings,
-            &scene.rest_positions,
-            &tables,
-            detector.settings.local_criterion,
-        );
-        let b = clock.elapsed().as_secs_f64() * 1e3;
-        let clock = Instant::now();
-        std::hint::black_box(detector.detect_cpu_measured(&scene.bindings, &tables, &out, Some(&measures)));
-        let d = clock.elapsed().as_secs_f64() * 1e3;
-        let clock = Instant::now();
-        std::hint::black_box(crate::mesh::Mesh { positions: out, triangles: triangles.to_vec() }.vertex_normals());
-        let n = clock.elapsed().as_secs_f64() * 1e3;
+        let [a, b, d, n] = pose(&rig(f + 1))?;
         t_frames.push(a);
         t_deform.push(b);
         t_detect.push(d);
         t_normals.push(n);
         t_pose.push(a + b + d);
-        // No draw on the CPU path: its frame is the pose and the normals.
+        // No draw on the host: its frame is the pose and the normals.
         t_frame.push(a + b + n);
         t_frame_detect.push(a + b + n + d);
     }
@@ -500,13 +497,75 @@ fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, fr
         t_draw: Vec::new(),
         t_frame,
         t_frame_detect,
-        upload_ms: None,
-        backend: "cpu".to_owned(),
+        upload_ms,
+        backend: host.to_owned(),
         adapter: None,
         bandwidth,
         ceiling_source,
-        bytes_per_vertex: DEFORM_BYTES_PER_VERTEX,
-        detect_note: "detect = the whole of detection on the CPU (rayon)".to_owned(),
+        bytes_per_vertex,
+        detect_note: detect_note.to_owned(),
+    })
+}
+
+fn ms_since(clock: Instant) -> f64 {
+    clock.elapsed().as_secs_f64() * 1e3
+}
+
+fn bench_cpu(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, frames: usize) -> Result<Timed, Error> {
+    let note = "detect = the whole of detection on the CPU (rayon)";
+    bench_host(frames, "cpu", None, DEFORM_BYTES_PER_VERTEX, note, |posed_rig| {
+        let clock = Instant::now();
+        let (_, tables) = scene.pose(posed_rig)?;
+        let a = ms_since(clock);
+        let clock = Instant::now();
+        // With detection on, as on the GPU: the fold measure from the same LCF.
+        let (out, measures) = crate::deform::cpu::deform_measuring(
+            &scene.bindings,
+            &scene.rest_positions,
+            &tables,
+            detector.settings.local_criterion,
+        );
+        let b = ms_since(clock);
+        let clock = Instant::now();
+        std::hint::black_box(detector.detect_cpu_measured(&scene.bindings, &tables, &out, Some(&measures)));
+        let d = ms_since(clock);
+        let clock = Instant::now();
+        std::hint::black_box(crate::mesh::Mesh { positions: out, triangles: triangles.to_vec() }.vertex_normals());
+        Ok([a, b, d, ms_since(clock)])
+    })
+}
+
+/// Bytes each vertex moves in the fast CPU backend's deform stage: its span (4) and s, u, v, w
+/// (16) read, its position (12) and, with detection on, its fold measure (4) written.
+pub const FAST_BYTES_PER_VERTEX: u64 = 4 + 16 + 12 + 4;
+
+fn bench_fast(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, frames: usize) -> Result<Timed, Error> {
+    let clock = Instant::now();
+    let fast = crate::fast::FastDeformer::new(scene, triangles);
+    let upload_ms = ms_since(clock);
+    let criterion = Some(detector.settings.local_criterion);
+    // Warm-up: the output's pages faulted in once, rayon's threads started; every pose after
+    // writes the same buffers, as the Deformer and the Python module do.
+    let mut pose = fast.pose(scene, &scene.rest_tables, criterion);
+    let note = "detect = the reference's detection (CPU, rayon, f64) on the fast pose and its fold measures; upload = laying the scene out for the fast kernel";
+    bench_host(frames, "cpu-fast", Some(upload_ms), FAST_BYTES_PER_VERTEX, note, |posed_rig| {
+        let clock = Instant::now();
+        let (_, tables) = scene.pose(posed_rig)?;
+        let a = ms_since(clock);
+        let clock = Instant::now();
+        // With detection on, as on the GPU: the fold measure from the same LCF.
+        fast.pose_into(scene, &tables, criterion, &mut pose);
+        let b = ms_since(clock);
+        // Detection's whole-mesh passes are the reference's (rayon, f64), fed the fast pose
+        // and its fold measures.
+        let clock = Instant::now();
+        let positions: Vec<DVec3> = pose.positions.iter().map(|p| glam::Vec3::from_array(*p).as_dvec3()).collect();
+        let measures: Option<Vec<f64>> = pose.measures.as_ref().map(|m| m.iter().map(|&v| f64::from(v)).collect());
+        std::hint::black_box(detector.detect_cpu_measured(&scene.bindings, &tables, &positions, measures.as_deref()));
+        let d = ms_since(clock);
+        let clock = Instant::now();
+        std::hint::black_box(fast.normals(&pose.positions));
+        Ok([a, b, d, ms_since(clock)])
     })
 }
 
@@ -516,7 +575,11 @@ pub fn table(r: &BenchReport) -> String {
     let mut t = format!(
         "backend {} ({}), {} vertices, {} frames\n{:<10} {:>10} {:>14} {:>12}\n",
         r.backend,
-        r.adapter.as_deref().unwrap_or("CPU reference, f64"),
+        r.adapter.as_deref().unwrap_or(if r.backend == "cpu-fast" {
+            "fast CPU backend, f32"
+        } else {
+            "CPU reference, f64"
+        }),
         r.vertices,
         r.frames,
         "stage",

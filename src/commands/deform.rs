@@ -87,6 +87,8 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
             args.backend,
             ctx.as_ref(),
             &mut notes,
+            // Prevention's host path is the reference (its detection runs there whatever poses).
+            Backend::Cpu,
             |ctx| {
                 crate::prevent::Preventer::gpu(ctx, &scene, &rest.triangles)?.stop_at_contact(&scene, &from, &scene.rig)
             },

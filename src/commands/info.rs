@@ -24,5 +24,12 @@ pub fn report() -> String {
         Ok(ctx) => out += &format!("selected: {}\n", ctx.adapter_name()),
         Err(e) => out += &format!("selected: none ({e})\n"),
     }
+    // What `--backend auto` poses on here, and why (`posing::open_backend`'s own note).
+    let mut notes = Vec::new();
+    match crate::posing::open_backend(crate::posing::Backend::Auto, &mut notes) {
+        Ok(Some(_)) => out += "auto poses on: gpu\n",
+        Ok(None) => out += &format!("auto poses on: cpu-fast ({})\n", notes.join("; ")),
+        Err(e) => out += &format!("auto poses on: none ({e})\n"),
+    }
     out
 }

@@ -43,6 +43,8 @@ pub struct Deformer {
     triangles: Arc<[[u32; 3]]>,
     backend: Backend,
     gpu: Option<Gpu>,
+    /// The fast CPU backend's layout of the scene (`crate::fast`), where it poses.
+    fast: Option<Box<crate::fast::FastDeformer>>,
     /// Detection: off until asked for ([`Deformer::set_detection`] or [`Deformer::detect`]).
     detector: Option<Arc<Detector>>,
     last: Option<Last>,
@@ -77,6 +79,15 @@ struct Last {
     /// segments they were bound to, which the GPU's per-vertex detection groups them by, so
     /// detection runs on the CPU ([`BoundScene::detect_cpu`]).
     along: bool,
+    /// The fast CPU backend's positions and fold measures (f32).
+    fast: Option<crate::fast::FastPose>,
+}
+
+impl Last {
+    /// Whether the pose is in host memory (the CPU reference's or the fast backend's).
+    fn on_host(&self) -> bool {
+        self.positions.is_some() || self.fast.is_some()
+    }
 }
 
 impl Deformer {
@@ -104,21 +115,25 @@ impl Deformer {
             triangles,
             backend,
             gpu: None,
+            fast: None,
             detector: None,
             last: None,
             notes: Vec::new(),
             timings: BTreeMap::new(),
         };
-        if let (Some(ctx), false) = (ctx, backend == Backend::Cpu) {
-            let clock = Instant::now();
+        let clock = Instant::now();
+        if let (Some(ctx), Backend::Gpu | Backend::Auto) = (ctx, backend) {
             match d.upload(ctx) {
                 Ok(gpu) => d.gpu = Some(gpu),
                 Err(e) => d.fall_back(e)?,
             }
-            time(&mut d.timings, "upload", clock);
         } else if backend == Backend::Gpu {
             return Err(Error::NoAdapter("Deformer::new: the GPU backend was asked for without a GPU context".into()));
         }
+        if d.gpu.is_none() && matches!(backend, Backend::CpuFast | Backend::Auto) {
+            d.fast = Some(Box::new(crate::fast::FastDeformer::new(&d.scene, &d.triangles)));
+        }
+        time(&mut d.timings, "upload", clock);
         Ok(d)
     }
 
@@ -138,22 +153,29 @@ impl Deformer {
     }
 
     /// Under [`Backend::Auto`], a GPU failure or a job the adapter cannot take is noted and
-    /// the GPU dropped (the CPU reference answers from now on); otherwise it is the error.
+    /// the GPU dropped (the fast CPU backend answers from now on); otherwise it is the error.
     fn fall_back(&mut self, e: Error) -> Result<(), Error> {
         let recoverable = matches!(e, Error::Gpu(_) | Error::Unsupported { .. });
         if !(recoverable && self.backend == Backend::Auto) {
             return Err(e);
         }
         let why = if matches!(e, Error::Unsupported { .. }) { "the job does not fit the GPU" } else { "GPU failed" };
-        self.notes.push(format!("backend auto: {why} ({e}); using the CPU reference path"));
+        self.notes.push(format!("backend auto: {why} ({e}); using the fast CPU backend (cpu-fast)"));
         self.gpu = None;
+        if self.fast.is_none() {
+            self.fast = Some(Box::new(crate::fast::FastDeformer::new(&self.scene, &self.triangles)));
+        }
         Ok(())
     }
 
-    /// `gpu` or `cpu`: the path that poses now.
+    /// `gpu`, `cpu-fast` or `cpu`: the path that poses now.
     #[must_use]
     pub fn backend_name(&self) -> &'static str {
-        if self.gpu.is_some() { "gpu" } else { "cpu" }
+        match (&self.gpu, &self.fast) {
+            (Some(_), _) => "gpu",
+            (None, Some(_)) => "cpu-fast",
+            (None, None) => "cpu",
+        }
     }
 
     /// The GPU adapter's name (`None` on the CPU reference).
@@ -202,7 +224,39 @@ impl Deformer {
                 Err(e) => self.fall_back(e)?,
             }
         }
-        self.pose_cpu(rig)
+        self.pose_host(rig)
+    }
+
+    /// The pose on the host: the fast backend where it poses, else the reference.
+    fn pose_host(&mut self, rig: &Rig) -> Result<(), Error> {
+        if self.fast.is_some() { self.pose_fast(rig) } else { self.pose_cpu(rig) }
+    }
+
+    fn pose_fast(&mut self, rig: &Rig) -> Result<(), Error> {
+        let clock = Instant::now();
+        let (_, tables) = self.scene.pose(rig)?;
+        time(&mut self.timings, "frames", clock);
+        let clock = Instant::now();
+        let criterion = self.detector.as_ref().map(|d| d.settings.local_criterion);
+        let fast = self.fast.as_ref().expect("posing on the fast backend");
+        // The last pose's buffers are written again (no allocation, no page faults a pose).
+        let mut pose = self.last.take().and_then(|l| l.fast).unwrap_or_default();
+        fast.pose_into(&self.scene, &tables, criterion, &mut pose);
+        time(&mut self.timings, "deform", clock);
+        if let Some(vertex) = pose.positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(Error::NonFinite { backend: "cpu-fast".into(), vertex });
+        }
+        let along = BoundScene::moves_along(&tables);
+        self.last = Some(Last {
+            rig: rig.clone(),
+            tables: Some(tables),
+            positions: None,
+            measures: None,
+            fold_bits: false,
+            along,
+            fast: Some(pose),
+        });
+        Ok(())
     }
 
     fn pose_gpu(&mut self, rig: &Rig) -> Result<(), Error> {
@@ -219,7 +273,15 @@ impl Deformer {
         time(&mut self.timings, "deform", clock);
         let fold_bits = self.detector.is_some();
         let along = posed.iter().any(|c| c.along.moves());
-        self.last = Some(Last { rig: rig.clone(), tables: None, positions: None, measures: None, fold_bits, along });
+        self.last = Some(Last {
+            rig: rig.clone(),
+            tables: None,
+            positions: None,
+            measures: None,
+            fold_bits,
+            along,
+            fast: None,
+        });
         Ok(())
     }
 
@@ -249,6 +311,7 @@ impl Deformer {
             measures,
             fold_bits: false,
             along,
+            fast: None,
         });
         Ok(())
     }
@@ -265,7 +328,7 @@ impl Deformer {
     /// last rig again on the CPU reference and returns `None` (the caller reads the CPU's).
     fn gpu_read<T>(&mut self, read: impl FnOnce(&Gpu) -> Result<T, Error>) -> Result<Option<T>, Error> {
         let Some(g) = &self.gpu else { return Ok(None) };
-        if self.last.as_ref().is_some_and(|l| l.positions.is_some()) {
+        if self.last.as_ref().is_some_and(Last::on_host) {
             return Ok(None);
         }
         match read(g) {
@@ -273,7 +336,7 @@ impl Deformer {
             Err(e) => {
                 self.fall_back(e)?;
                 let rig = self.last("read")?.rig.clone();
-                self.pose_cpu(&rig)?;
+                self.pose_host(&rig)?;
                 Ok(None)
             }
         }
@@ -293,9 +356,15 @@ impl Deformer {
         let clock = Instant::now();
         let read = self.gpu_read(|g| g.engine.read_positions_into(out))?;
         if read.is_none() {
-            let cpu = self.last.as_ref().and_then(|l| l.positions.as_ref()).expect("posed on the CPU");
-            for (o, p) in out.iter_mut().zip(cpu) {
-                *o = p.as_vec3().to_array();
+            let l = self.last.as_ref().expect("posed");
+            match (&l.fast, &l.positions) {
+                (Some(fast), _) => out.copy_from_slice(&fast.positions),
+                (None, Some(cpu)) => {
+                    for (o, p) in out.iter_mut().zip(cpu) {
+                        *o = p.as_vec3().to_array();
+                    }
+                }
+                (None, None) => unreachable!("a pose on the host has positions"),
             }
         }
         time(&mut self.timings, "readback", clock);
@@ -315,7 +384,7 @@ impl Deformer {
         })?;
         let positions = match read {
             Some(p) => widen(&p),
-            None => self.last.as_ref().and_then(|l| l.positions.clone()).expect("posed on the CPU"),
+            None => self.host_positions(),
         };
         time(&mut self.timings, "readback", clock);
         Ok(positions)
@@ -336,9 +405,11 @@ impl Deformer {
             g.engine.read_normals_into(&mut out)?;
             Ok(Some(widen(&out)))
         })?;
-        let normals = match read.flatten() {
-            Some(n) => n,
-            None => {
+        let fast = self.last.as_ref().and_then(|l| l.fast.as_ref()).zip(self.fast.as_ref());
+        let normals = match (read.flatten(), fast) {
+            (Some(n), _) => n,
+            (None, Some((pose, fast))) => widen(&fast.normals(&pose.positions)),
+            (None, None) => {
                 crate::mesh::Mesh { positions: self.positions()?, triangles: self.triangles.to_vec() }.vertex_normals()
             }
         };
@@ -369,7 +440,7 @@ impl Deformer {
             None => scene.pose(&rig)?.1,
         };
         let clock = Instant::now();
-        if along && self.gpu.is_some() && self.last.as_ref().is_some_and(|l| l.positions.is_none()) {
+        if along && self.gpu.is_some() && self.last.as_ref().is_some_and(|l| !l.on_host()) {
             // The GPU's per-vertex passes find vertices by the segments they were bound to;
             // a pose that slides them along is judged on the CPU, on the GPU's positions.
             let positions = self.positions()?;
@@ -424,7 +495,7 @@ impl Deformer {
                 Ok(found) => Some(found),
                 Err(e) => {
                     self.fall_back(e)?;
-                    self.pose_cpu(&rig)?;
+                    self.pose_host(&rig)?;
                     None
                 }
             }
@@ -437,10 +508,15 @@ impl Deformer {
         let found = match found {
             Some(f) => f,
             None => {
+                let positions = self.host_positions();
                 let l = self.last.as_ref().expect("posed");
-                let positions = l.positions.as_ref().expect("posed on the CPU");
-                let tables = l.tables.as_ref().expect("posed on the CPU");
-                scene.detect_cpu(&detector, tables, positions, l.measures.as_deref())
+                let tables = l.tables.as_ref().expect("posed on the host");
+                let fast_measures: Option<Vec<f64>> = l
+                    .fast
+                    .as_ref()
+                    .and_then(|f| f.measures.as_ref())
+                    .map(|m| m.iter().map(|&v| f64::from(v)).collect());
+                scene.detect_cpu(&detector, tables, &positions, l.measures.as_deref().or(fast_measures.as_deref()))
             }
         };
         time(&mut self.timings, "detect", clock);
@@ -451,6 +527,18 @@ impl Deformer {
 /// Records a stage's milliseconds since `since`.
 fn time(timings: &mut BTreeMap<String, f64>, stage: &str, since: Instant) {
     timings.insert(stage.to_owned(), since.elapsed().as_secs_f64() * 1e3);
+}
+
+impl Deformer {
+    /// The last pose's positions in host memory (the reference's, or the fast backend's widened).
+    fn host_positions(&self) -> Vec<DVec3> {
+        let l = self.last.as_ref().expect("posed");
+        match (&l.positions, &l.fast) {
+            (Some(p), _) => p.clone(),
+            (None, Some(f)) => widen(&f.positions),
+            (None, None) => unreachable!("a pose on the host has positions"),
+        }
+    }
 }
 
 /// f32 triples widened to f64 vectors.

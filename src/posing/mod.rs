@@ -23,37 +23,85 @@ use crate::scene::BoundScene;
 /// Which engine runs the per-pose stages.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "kebab-case")]
 pub enum Backend {
-    /// A GPU adapter when one opens, else the CPU path (and say which); falls back to the CPU
-    /// path if the GPU fails mid-run, and says so.
+    /// A hardware GPU adapter when one opens, else the fast CPU backend (a software adapter such
+    /// as lavapipe runs on the same cores, slower: it is taken only where `WGPU_ADAPTER_NAME`
+    /// names it), and say which; falls back to the fast CPU backend if the GPU fails mid-run,
+    /// and says so.
     Auto,
     /// The GPU; exit 3 when there is no adapter.
     Gpu,
-    /// The f64 CPU reference.
+    /// The f64 CPU reference, which judges the other backends.
     Cpu,
+    /// The fast CPU backend (`crate::fast`): the GPU's f32 arithmetic on the CPU's vector units.
+    CpuFast,
 }
 
-/// Runs `gpu` on `ctx` when there is one, else `cpu`. Under [`Backend::Auto`] a GPU failure
-/// (validation, out of memory, a lost device) or a job that does not fit the adapter
-/// ([`Error::Unsupported`]) is noted and `cpu` runs instead; under [`Backend::Gpu`] it is the
-/// answer. Every other error (bad input, a misuse of the engine, [`Error::Usage`]) is the answer
-/// on every backend: a mistake is never hidden as a fallback. `cpu` must redo the whole job: what `gpu` did is dropped.
+impl Backend {
+    /// The name the command line and the reports use (`auto`, `gpu`, `cpu`, `cpu-fast`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Gpu => "gpu",
+            Self::Cpu => "cpu",
+            Self::CpuFast => "cpu-fast",
+        }
+    }
+
+    /// The host path this backend poses on without a GPU: the fast CPU backend for `auto` and
+    /// `cpu-fast`, the reference for `cpu` (and `gpu`, which never runs on the host).
+    #[must_use]
+    pub fn host(self) -> Self {
+        match self {
+            Self::Auto | Self::CpuFast => Self::CpuFast,
+            Self::Gpu | Self::Cpu => Self::Cpu,
+        }
+    }
+
+    /// How notes name the path: `the CPU reference path`, `the fast CPU backend (cpu-fast)`, …
+    #[must_use]
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Auto => "the automatic choice",
+            Self::Gpu => "the GPU",
+            Self::Cpu => "the CPU reference path",
+            Self::CpuFast => "the fast CPU backend (cpu-fast)",
+        }
+    }
+
+    /// The backend named so, if any.
+    #[must_use]
+    pub fn parse(name: &str) -> Option<Self> {
+        [Self::Auto, Self::Gpu, Self::Cpu, Self::CpuFast].into_iter().find(|b| b.name() == name)
+    }
+}
+
+/// Runs `gpu` on `ctx` when there is one, else `cpu`, the host path `host` names (the CPU
+/// reference or the fast CPU backend: what the caller's `cpu` runs, for the note). Under
+/// [`Backend::Auto`] a GPU failure (validation, out of memory, a lost device) or a job that does
+/// not fit the adapter ([`Error::Unsupported`]) is noted and `cpu` runs instead; under
+/// [`Backend::Gpu`] it is the answer. Every other error (bad input, a misuse of the engine,
+/// [`Error::Usage`]) is the answer on every backend: a mistake is never hidden as a fallback.
+/// `cpu` must redo the whole job: what `gpu` did is dropped.
 pub fn run_with_fallback<T>(
     backend: Backend,
     ctx: Option<&GpuContext>,
     notes: &mut Vec<String>,
+    host: Backend,
     gpu: impl FnOnce(&GpuContext) -> Result<T, Error>,
     cpu: impl FnOnce() -> Result<T, Error>,
 ) -> Result<T, Error> {
     if let Some(ctx) = ctx {
+        let host = host.describe();
         match gpu(ctx) {
             Ok(v) => return Ok(v),
             Err(e @ Error::Gpu(_)) if backend == Backend::Auto => {
-                notes.push(format!("backend auto: GPU failed ({e}); using the CPU reference path"));
+                notes.push(format!("backend auto: GPU failed ({e}); using {host}"));
             }
             Err(e @ Error::Unsupported { .. }) if backend == Backend::Auto => {
-                notes.push(format!("backend auto: the job does not fit the GPU ({e}); using the CPU reference path"));
+                notes.push(format!("backend auto: the job does not fit the GPU ({e}); using {host}"));
             }
             Err(e) => return Err(e),
         }
@@ -89,23 +137,39 @@ pub fn picture_context(ctx: Option<&GpuContext>) -> Result<GpuContext, Error> {
 }
 
 #[cfg(not(target_arch = "wasm32"))]
-/// Opens the GPU a backend asks for: `gpu` must have one (exit 3 otherwise), `auto` takes one if
-/// it opens and notes the fallback if not, `cpu` never opens one.
+/// Opens the GPU a backend asks for: `gpu` must have one (exit 3 otherwise); `auto` takes a
+/// hardware adapter if one opens, and otherwise — no adapter, or only a software one such as
+/// lavapipe, which shares the CPU's cores and loses to the fast CPU backend on them — goes to
+/// the fast CPU backend and says why (`WGPU_ADAPTER_NAME` naming the software adapter makes
+/// `auto` take it); `cpu` and `cpu-fast` never open one.
 pub fn open_backend(backend: Backend, notes: &mut Vec<String>) -> Result<Option<GpuContext>, Error> {
     match backend {
-        Backend::Cpu => Ok(None),
+        Backend::Cpu | Backend::CpuFast => Ok(None),
         Backend::Gpu => Ok(Some(GpuContext::new()?)),
         Backend::Auto => match GpuContext::new() {
+            Ok(ctx) if is_software(&ctx.info) && std::env::var_os("WGPU_ADAPTER_NAME").is_none() => {
+                notes.push(format!(
+                    "backend auto: the GPU adapter {} is software, on the CPU's own cores; using the fast CPU backend (cpu-fast), faster there (WGPU_ADAPTER_NAME naming the adapter makes auto take it)",
+                    ctx.adapter_name()
+                ));
+                Ok(None)
+            }
             Ok(ctx) => {
                 notes.push(format!("backend auto: using GPU adapter {}", ctx.adapter_name()));
                 Ok(Some(ctx))
             }
             Err(e) => {
-                notes.push(format!("backend auto: {e}; using the CPU reference path"));
+                notes.push(format!("backend auto: {e}; using {}", Backend::CpuFast.describe()));
                 Ok(None)
             }
         },
     }
+}
+
+/// Whether an adapter is software (lavapipe, SwiftShader, WARP): wgpu says so by its device type.
+#[must_use]
+pub fn is_software(info: &wgpu::AdapterInfo) -> bool {
+    info.device_type == wgpu::DeviceType::Cpu
 }
 
 /// What the per-pose stages produced.
@@ -146,7 +210,7 @@ pub fn pose_on(
     // A fallback after the pose redid it on the CPU: the positions read are the CPU's, and so
     // is the detection if it came before (detect again where it did not).
     let detection = match detection {
-        Some(_) if d.backend_name() == "cpu" && ctx.is_some() => Some(d.detect()?),
+        Some(_) if d.backend_name() != "gpu" && ctx.is_some() => Some(d.detect()?),
         other => other,
     };
     notes.extend(d.notes().iter().cloned());

@@ -326,3 +326,53 @@ pub fn run_pose_detection(
         })
         .unwrap();
 }
+
+/// A backend judged against the f64 reference: the GPU (where an adapter opens) or the fast CPU
+/// backend (always). The tests that check one check both, through [`judged`].
+#[derive(Clone, Copy)]
+pub enum Judged {
+    /// The GPU engine on this adapter.
+    Gpu(&'static axdeform::gpu::GpuContext),
+    /// `cpu-fast` (`axdeform::fast`).
+    Fast,
+}
+
+impl Judged {
+    /// The backend's name, for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Gpu(_) => "gpu",
+            Self::Fast => "cpu-fast",
+        }
+    }
+
+    /// `scene` posed by `rig` on this backend, positions in mesh order (the GPU engine in chunks
+    /// of at most `max_chunk` vertices where given).
+    pub fn pose(self, scene: &axdeform::BoundScene, rig: &Rig, max_chunk: Option<usize>) -> Vec<[f32; 3]> {
+        match self {
+            Self::Gpu(ctx) => {
+                let engine = match max_chunk {
+                    Some(m) => axdeform::gpu::GpuEngine::with_blends(ctx, scene, m),
+                    None => axdeform::gpu::GpuEngine::new(ctx, scene),
+                }
+                .unwrap();
+                let posed = axdeform::pose::hierarchy::resolve(rig, &scene.rest_tables).unwrap();
+                engine.pose(&posed).unwrap();
+                engine.read_positions().unwrap()
+            }
+            Self::Fast => {
+                let fast = axdeform::fast::FastDeformer::new(scene, &[]);
+                let (_, tables) = scene.pose(rig).unwrap();
+                fast.pose(scene, &tables, None).positions
+            }
+        }
+    }
+}
+
+/// The backends `test` judges: the GPU where an adapter opens (skipped loudly, or a failure with
+/// `AXDEFORM_REQUIRE_GPU=1`, where none does), then the fast CPU backend.
+pub fn judged(test: &str) -> Vec<Judged> {
+    let mut out: Vec<Judged> = gpu(test).map(Judged::Gpu).into_iter().collect();
+    out.push(Judged::Fast);
+    out
+}
