@@ -274,6 +274,50 @@ pub fn fold_sweep() -> Vec<SweepScene> {
     sweep(&[0.4, 0.6, 0.8, 0.95, 1.15], &SWEEP_DENSITIES)
 }
 
+/// The tight-fold tube's radius (`tight_folds`).
+pub const TIGHT_RADIUS: f64 = 0.1;
+
+/// Tight folds at high density (issue: detection on tight folds, round two): a closed (capped)
+/// tube of radius r = 0.1, 64 segments around, 1.2 long, bent into an S (two opposite quarter
+/// turns, 0.3 of straight between them) or a U (a half turn) whose turn radius is 0.5, 0.6 or
+/// 0.8 r — below the tube's radius, so the inside of each turn folds through itself, many rings
+/// deep — with rings 0.05, 0.1 or 0.2 r apart (3.9 k to 15.4 k vertices), on both frame
+/// methods. Labels: `shape  turn/r  spacing/r  method`.
+#[must_use]
+pub fn tight_folds() -> Vec<SweepScene> {
+    let r = TIGHT_RADIUS;
+    let length = 1.2;
+    let mut out = Vec::new();
+    for shape in ["s", "u"] {
+        for factor in [0.5, 0.6, 0.8] {
+            for spacing in [0.05, 0.1, 0.2] {
+                for method in ["rotation_minimizing", "normal_projection"] {
+                    let bend = factor * r;
+                    let rings = (length / (spacing * r)).round() as usize + 1;
+                    let mesh = shapes::tube(0.0, length, r, rings, 64);
+                    let pose: Box<dyn Fn(f64) -> DVec3> = match shape {
+                        "s" => Box::new(s_path(length, bend, 0.3)),
+                        // The U's path is laid out for a rod 0.2 longer, so the second leg
+                        // stops 0.1 short of the first's end: no two caps in one plane.
+                        _ => Box::new(u_path(length + 0.2, bend)),
+                    };
+                    // Through points 0.01 apart: the turns keep their radius.
+                    let extra = format!(r#","frames":{{"method":"{method}"}}"#);
+                    let rig_json = format!(
+                        r#"{{"version":1,"samples_per_curve":1024,"curves":[{}]}}"#,
+                        curve("axis", DVec3::ZERO, length, 121, pose, &extra)
+                    );
+                    out.push(SweepScene {
+                        label: format!("{shape} {factor:.1}r {spacing:.2}r {method}"),
+                        scene: Scene { name: "tight_folds", figure: "tight", mesh, rig_json, intersecting: true },
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
 /// The fine end of the sweep: the folding bends (0.4, 0.6, 0.8 r) of every shape with 3× and 5×
 /// the finest density's rings along the rod (rings 0.04 r and 0.024 r apart, where the sweep's
 /// are 0.12–0.33 r: the density at which a fold's or a dilation's extra ring of flags would be a

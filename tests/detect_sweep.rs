@@ -115,6 +115,68 @@ fn the_dense_sweep_scores_above_the_targets_on_both_backends() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+/// Tight folds at high density (`scenes::tight_folds`: S and U tubes of radius r turned at
+/// 0.5, 0.6 and 0.8 r, rings 0.05, 0.1 and 0.2 r apart, both frame methods; the inside of each
+/// turn folds through itself many rings deep): `flagged_vertices` is what crosses or is inside
+/// — never a fold or a ring around it for that alone — with precision and recall ≥ 0.98 against
+/// the exact oracle on every scene, on the f64 reference, the GPU and the fast CPU backend.
+#[test]
+fn tight_folds_flag_what_crosses_or_is_inside_on_every_backend() {
+    use axdeform::detect::{Detector, oracle};
+    use axdeform::gpu::GpuEngine;
+    use axdeform::{Backend, BoundScene, Deformer};
+    use std::sync::Arc;
+    let ctx = crate::common::gpu("tight_folds_flag_what_crosses_or_is_inside_on_every_backend");
+    let mut failures = Vec::new();
+    let scenes = axdeform::scenes::tight_folds();
+    assert_eq!(scenes.len(), 36);
+    let mut orange_only = 0;
+    for s in scenes {
+        let triangles = s.scene.mesh.triangles.clone();
+        let scene =
+            Arc::new(BoundScene::bind(crate::common::rig(&s.scene.rig_json), s.scene.mesh.positions.clone()).unwrap());
+        let (_, tables) = scene.pose(&scene.rig).unwrap();
+        let positions = scene.deform_cpu(&tables);
+        let detector = Detector::of_scene(&scene, &triangles);
+        let truth = oracle::truth(&positions, &triangles);
+        assert!(truth.closed && truth.inside > 0, "{}: a closed tube with vertices inside", s.label);
+        let cpu = detector.detect_cpu(&scene.bindings, &tables, &positions);
+        assert!(!cpu.folds.is_empty(), "{}: the turns fold", s.label);
+        let mut scores = vec![("cpu", oracle::score(&cpu.flagged, &truth.vertices))];
+        // A fold vertex is flagged only where it crosses or is inside (precision against the
+        // oracle says so); those that do neither stay orange.
+        let fold_only = cpu.folds.iter().filter(|v| cpu.flagged.binary_search(v).is_err()).count();
+        orange_only += fold_only;
+        let mut fast = Deformer::new(Backend::CpuFast, None, Arc::clone(&scene), triangles.clone().into()).unwrap();
+        fast.pose(&scene.rig).unwrap();
+        scores.push(("cpu-fast", oracle::score(&fast.detect().unwrap().flagged, &truth.vertices)));
+        if let Some(ctx) = ctx {
+            let mut engine = GpuEngine::new(ctx, &scene).unwrap();
+            let flags = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
+            crate::common::assert_gpu_detection(&s.label, &mut engine, &detector, &flags);
+            let gpu = engine.read_detection().unwrap();
+            scores.push(("gpu", oracle::score(&gpu.flagged, &truth.vertices)));
+        }
+        println!(
+            "{:<40} vertices {:>6} truth {:>5} flagged {:>5} folds {:>5} (orange only {:>4})  {}",
+            s.label,
+            positions.len(),
+            truth.vertices.len(),
+            cpu.flagged.len(),
+            cpu.folds.len(),
+            fold_only,
+            scores.iter().map(|(b, (p, r))| format!("{b} P {p:.3} R {r:.3}")).collect::<Vec<_>>().join("  ")
+        );
+        for (backend, (p, r)) in scores {
+            if p < 0.98 || r < 0.98 {
+                failures.push(format!("{} ({backend}): precision {p:.3} recall {r:.3}", s.label));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+    println!("fold vertices neither crossing nor inside (orange only), all scenes: {orange_only}");
+}
+
 /// Two rods crossing at rest (a thin one pushed through a thick one, like an eye or a limb put
 /// into a body): the rest's crossings are reported as such and flag nothing; a pose that moves
 /// something else flags nothing; a pose that makes a new crossing is flagged.
