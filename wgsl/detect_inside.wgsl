@@ -25,7 +25,9 @@ override PHASE: u32 = 0u;
 @group(0) @binding(1) var<storage, read> positions: array<f32>;
 @group(0) @binding(2) var<storage, read> mesh: array<u32>;
 @group(0) @binding(3) var<storage, read> offsets: array<u32>;
-@group(0) @binding(4) var<storage, read> ring: array<vec2<u32>>;
+// The faces around each vertex as fans (`layout::vertex_fans`): consecutive entries b, c are the
+// face (v, b, c), FAN_BREAK between chains.
+@group(0) @binding(4) var<storage, read> fans: array<u32>;
 @group(0) @binding(5) var<storage, read_write> region: array<atomic<u32>>;
 @group(0) @binding(6) var<storage, read_write> state: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read_write> lists: array<u32>;
@@ -107,8 +109,11 @@ struct OwnShare {
 fn own_faces_share(v: u32, p: vec3<f32>, axis: u32) -> OwnShare {
     var share = OwnShare(0, 0, 0.0);
     let at = vertex_position(v);
-    for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
-        let corners = ring[k];
+    for (var k = offsets[v]; k + 1u < offsets[v + 1u]; k++) {
+        let corners = vec2<u32>(fans[k], fans[k + 1u]);
+        if corners.x == FAN_BREAK || corners.y == FAN_BREAK {
+            continue;
+        }
         let b = vertex_position(corners.x);
         let c = vertex_position(corners.y);
         let angle = solid_angle(p, at, b, c);
@@ -164,8 +169,8 @@ fn main(
             return;
         }
         for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
-            let corners = ring[k];
-            if is_marked(corners.x) || is_marked(corners.y) {
+            let u = fans[k];
+            if u != FAN_BREAK && is_marked(u) {
                 atomicAdd(&state[STATE_RING], 1u);
                 atomicOr(&region[v], REGION_RING);
                 return;
@@ -181,9 +186,11 @@ fn main(
     }
     let p = vertex_position(v);
     var n = vec3<f32>(0.0);
-    for (var k = offsets[v]; k < offsets[v + 1u]; k++) {
-        let corners = ring[k];
-        n += cross(vertex_position(corners.x) - p, vertex_position(corners.y) - p);
+    for (var k = offsets[v]; k + 1u < offsets[v + 1u]; k++) {
+        let corners = vec2<u32>(fans[k], fans[k + 1u]);
+        if corners.x != FAN_BREAK && corners.y != FAN_BREAK {
+            n += cross(vertex_position(corners.x) - p, vertex_position(corners.y) - p);
+        }
     }
     // `outward_axis`.
     let a = abs(n);

@@ -11,16 +11,17 @@
 // Three phases (PHASE): 0 counts the seeds and the raw overlaps (an atomic a vertex that has one:
 // none on a clean pose); 1 writes the region, dispatched indirectly only when the pose has a
 // seed (wgsl/detect_args.wgsl); 2 clears it, dispatched only when a pose without a seed follows
-// one with. A run of clean poses costs a read of the flags a vertex. It reads the faces around each vertex the
-// normals pass uses (`ring`, CSR by `offsets`: the other two corners of each face) and writes
-// `region`, so no vertex reads what another writes.
+// one with. A run of clean poses costs a read of the flags a vertex. It reads the neighbours of
+// each vertex in the fans the normals pass uses (`fans`, CSR by `offsets`: chains of the other
+// corners of its faces, `layout::vertex_fans`; the welded faces' own fans where a seam splits
+// vertices) and writes `region`, so no vertex reads what another writes.
 
 override PHASE: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> params: FaceParams;
 @group(0) @binding(1) var<storage, read> flags: array<u32>;
 @group(0) @binding(2) var<storage, read> offsets: array<u32>;
-@group(0) @binding(3) var<storage, read> ring: array<vec2<u32>>;
+@group(0) @binding(3) var<storage, read> fans: array<u32>;
 @group(0) @binding(4) var<storage, read> mesh: array<u32>;
 @group(0) @binding(5) var<storage, read_write> state: array<atomic<u32>>;
 @group(0) @binding(6) var<storage, read_write> region: array<u32>;
@@ -85,8 +86,8 @@ fn main(
     let candidates = params.exact_mode == EXACT_CANDIDATES;
     var near = is_seed(v);
     for (var k = offsets[v]; k < offsets[v + 1u] && candidates && !near; k++) {
-        let corners = ring[k];
-        near = is_seed(corners.x) || is_seed(corners.y);
+        let u = fans[k];
+        near = u != FAN_BREAK && is_seed(u);
     }
     var out = flags[v] & FLAG_FOLD;
     if counted_overlap(v) {

@@ -41,7 +41,14 @@ pub struct BroadPhase {
 #[derive(Clone, Copy, Debug)]
 struct Sphere {
     centre: DVec3,
+    /// Its own vertices' ball grown by the near band (what the per-vertex pass skips by).
     radius: f64,
+    /// The ball grown by half the near band: two segments can be near each other only where
+    /// their balls lie within one near band, so the pair search sums two of these.
+    half_near: f64,
+    /// The radius without the near band: the ball that holds the segment's own vertices (the
+    /// band reaches from another part's section towards them, not from them).
+    ball: f64,
     /// Reach of the sections (scaled), without the chord or the cap.
     reach: f64,
 }
@@ -77,9 +84,12 @@ impl BroadPhase {
                 // the winding count: a vertex near another part must see that part's segments
                 // (the thesis's test has no near band and keeps its own reach).
                 let near = if allow_clean { sections.near * scale_at(k).max(scale_at(k + 1)) } else { 0.0 };
+                let ball = 1.1 * half + 1.02 * reach + cap + 1e-7 * diag;
                 spheres.push(Sphere {
                     centre: a.position + a.chord * 0.5,
-                    radius: 1.1 * half + 1.02 * (reach + near) + cap + 1e-7 * diag,
+                    radius: ball + 1.02 * near,
+                    half_near: ball + 0.51 * near,
+                    ball,
                     reach,
                 });
             }
@@ -87,9 +97,13 @@ impl BroadPhase {
         use rayon::prelude::*;
         // Each segment's monotone window first, so the pairs it drops are never listed.
         let windows: Vec<Option<Window>> = if allow_clean {
+            let bends: Vec<SegmentBends> = tables.iter().map(|t| SegmentBends::new(t, per_curve)).collect();
             (0..spheres.len())
                 .into_par_iter()
-                .map(|g| monotone_window(&tables[g / per_curve], g % per_curve, spheres[g].reach, per_curve))
+                .map(|g| {
+                    let c = g / per_curve;
+                    monotone_window(&tables[c], &bends[c], g % per_curve, spheres[g].reach, per_curve)
+                })
                 .collect()
         } else {
             vec![None; spheres.len()]
@@ -167,23 +181,23 @@ fn overlapping(spheres: &[Sphere], keeps: impl Fn(usize, usize) -> bool) -> Vec<
     };
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_unstable_by(|&a, &b| {
-        (spheres[a].centre[axis] - spheres[a].radius).total_cmp(&(spheres[b].centre[axis] - spheres[b].radius))
+        (spheres[a].centre[axis] - spheres[a].half_near).total_cmp(&(spheres[b].centre[axis] - spheres[b].half_near))
     });
     let mut lists: Vec<Vec<usize>> = vec![Vec::new(); n];
     for (a, &i) in order.iter().enumerate() {
         let si = &spheres[i];
-        let end = si.centre[axis] + si.radius;
+        let end = si.centre[axis] + si.half_near;
         if keeps(i, i) {
             lists[i].push(i);
         }
         for &j in &order[a + 1..] {
             let sj = &spheres[j];
-            if sj.centre[axis] - sj.radius > end {
+            if sj.centre[axis] - sj.half_near > end {
                 break;
             }
             // The windows first: on a clean pose they drop nearly every pair, before a distance.
             let (ij, ji) = (keeps(i, j), keeps(j, i));
-            if (ij || ji) && (si.centre - sj.centre).length_squared() <= (si.radius + sj.radius).powi(2) {
+            if (ij || ji) && (si.centre - sj.centre).length_squared() <= (si.half_near + sj.half_near).powi(2) {
                 if ij {
                     lists[i].push(j);
                 }
@@ -200,9 +214,10 @@ fn overlapping(spheres: &[Sphere], keeps: impl Fn(usize, usize) -> bool) -> Vec<
 }
 
 /// Drops the candidates whose two planes have the whole of `ball` (every vertex of the segment
-/// the list belongs to) strictly on one side: f = lz·(p − c) cannot change sign between their
-/// samples for any such vertex, so they hold no crossing. End segments with a cap stay while the
-/// ball reaches past their end plane. Exact, so both backends see the same lists and the same
+/// the list belongs to: its sphere without the near band, which only widens the section a
+/// crossing is judged against) strictly on one side: f = lz·(p − c) cannot change sign between
+/// their samples for any such vertex, so they hold no crossing, and no nearness either. End
+/// segments with a cap stay while the ball reaches past their end plane. Exact, so both backends see the same lists and the same
 /// counts; on parallel legs it leaves the few segments whose planes cut the ball.
 fn drop_one_sided(tables: &[FrameTable], sections: &Sections, ball: &Sphere, list: &mut Vec<usize>, per_curve: usize) {
     list.retain(|&g| {
@@ -211,9 +226,9 @@ fn drop_one_sided(tables: &[FrameTable], sections: &Sections, ball: &Sphere, lis
         let side = |m: usize| {
             let s = &table.samples[m];
             let f = s.frame.z.dot(ball.centre - s.position);
-            if f - ball.radius > 0.0 {
+            if f - ball.ball > 0.0 {
                 1
-            } else if f + ball.radius < 0.0 {
+            } else if f + ball.ball < 0.0 {
                 -1
             } else {
                 0
@@ -250,19 +265,63 @@ impl Window {
     }
 }
 
+/// Each segment's largest curvature (of its two samples), with a sparse table over them: the
+/// largest over any run of segments in O(1), the run's indices possibly past a closed curve's
+/// seam (in (−n, 2n)).
+struct SegmentBends {
+    /// `levels[j][m]`: the largest of segments m..m + 2^j.
+    levels: Vec<Vec<f64>>,
+}
+
+impl SegmentBends {
+    fn new(table: &FrameTable, per_curve: usize) -> Self {
+        let first: Vec<f64> =
+            (0..per_curve).map(|m| table.samples[m].curvature.max(table.samples[m + 1].curvature)).collect();
+        let mut levels = vec![first];
+        let mut width = 1;
+        while 2 * width <= per_curve {
+            let below = levels.last().expect("a level");
+            let next: Vec<f64> = (0..=per_curve - 2 * width).map(|m| below[m].max(below[m + width])).collect();
+            levels.push(next);
+            width *= 2;
+        }
+        Self { levels }
+    }
+
+    /// The largest over segments a..=b, 0 ≤ a ≤ b < n.
+    fn within(&self, a: usize, b: usize) -> f64 {
+        let j = (usize::BITS - 1 - (b - a + 1).leading_zeros()) as usize;
+        self.levels[j][a].max(self.levels[j][b + 1 - (1 << j)])
+    }
+
+    /// The largest over the run lo..=hi (−n < lo ≤ hi < 2n, fewer than n segments).
+    fn over(&self, lo: isize, hi: isize, n: isize) -> f64 {
+        let mut most = 0.0f64;
+        for (from, to, shift) in [(lo, hi.min(-1), n), (lo.max(0), hi.min(n - 1), 0), (lo.max(n), hi, -n)] {
+            if from <= to {
+                most = most.max(self.within((from + shift) as usize, (to + shift) as usize));
+            }
+        }
+        most
+    }
+}
+
 /// Segment k's **monotone window** on its curve: the largest run of segments around k over which
 /// κ_max·(R + W) < 1, W the farthest arc length from segment k to the run's ends and R the
 /// segment's reach (None where not even k itself qualifies). For every vertex of segment k,
 /// |p − c(t)| ≤ R + W over the run, so f(t) = lz·(p − c(t)) strictly decreases there and its only
 /// zero is the vertex's own crossing, which the count adds without looking: the run's segments
 /// leave k's list. What remains is what can cross; an empty list is clean.
-fn monotone_window(table: &FrameTable, k: usize, reach: f64, per_curve: usize) -> Option<Window> {
+///
+/// The run grows a segment a side in turn (below, then above) while the condition holds. Growing
+/// only raises κ_max and W, so a side that fails once fails for good: the run grows on both
+/// sides to the largest r with [k − r, k + r] admissible, then on the one side that still can,
+/// each found by bisection over the admissible test (O(1): arc lengths by subtraction, κ_max from
+/// the sparse table) — the same run as growing it a segment at a time (tested), in O(log K)
+/// instead of O(K) a segment.
+fn monotone_window(table: &FrameTable, bends: &SegmentBends, k: usize, reach: f64, per_curve: usize) -> Option<Window> {
     let arc = |m: usize| table.samples[m].arc_length;
-    let kappa = |m: usize| table.samples[m].curvature.max(table.samples[m + 1].curvature);
     let n = per_curve as isize;
-    // A window holds fewer than n segments around k ∈ [0, n), so its ends lie in (−n, 2n): one
-    // comparison each finds the lap (no integer division: this runs for every step of every
-    // segment's window).
     let lap = |m: isize| -> (usize, f64) {
         if m < 0 {
             ((m + n) as usize, -1.0)
@@ -273,37 +332,122 @@ fn monotone_window(table: &FrameTable, k: usize, reach: f64, per_curve: usize) -
         }
     };
     let length_of = |lo: isize, hi: isize| {
-        // Arc length of segments lo..=hi (indices may run past the seam on closed curves).
         let ((a, lap_a), (b, lap_b)) = (lap(lo), lap(hi));
         arc(b + 1) - arc(a) + (lap_b - lap_a) * table.length
     };
-    // The farthest a point of the run is from segment k along the curve (k's own length
-    // included: the vertex may sit at either end of it).
-    let reach_of = |lo: isize, hi: isize| length_of(k as isize, hi).max(length_of(lo, k as isize));
-    let (mut lo, mut hi) = (k as isize, k as isize);
-    let mut bend = kappa(k);
-    if bend * (reach + reach_of(lo, hi)) >= 1.0 {
+    let k = k as isize;
+    let reach_of = |lo: isize, hi: isize| length_of(k, hi).max(length_of(lo, k));
+    let holds = |lo: isize, hi: isize| bends.over(lo, hi, n) * (reach + reach_of(lo, hi)) < 1.0;
+    if !holds(k, k) {
         return None;
     }
-    loop {
-        let mut grew = false;
-        for side in [-1isize, 1] {
-            let (nlo, nhi) = if side < 0 { (lo - 1, hi) } else { (lo, hi + 1) };
-            if !table.closed && (nlo < 0 || nhi >= n) {
-                continue;
-            }
-            if nhi - nlo + 1 >= n {
-                continue;
-            }
-            let m = lap(if side < 0 { nlo } else { nhi }).0;
-            let b = bend.max(kappa(m));
-            if b * (reach + reach_of(nlo, nhi)) < 1.0 {
-                (lo, hi, bend, grew) = (nlo, nhi, b, true);
-            }
+    // A grown run stays on an open curve and holds fewer than n segments.
+    let admissible = |lo: isize, hi: isize| (table.closed || (lo >= 0 && hi < n)) && hi - lo + 1 < n && holds(lo, hi);
+    // The largest x in [0, limit] with ok(x), ok(0) given and ok monotone (true, then false).
+    let largest = |limit: isize, ok: &dyn Fn(isize) -> bool| {
+        let (mut good, mut bad) = (0isize, limit + 1);
+        while bad - good > 1 {
+            let mid = good + (bad - good) / 2;
+            if ok(mid) { good = mid } else { bad = mid }
         }
-        if !grew {
-            break;
-        }
+        good
+    };
+    let r = largest(n, &|r| r == 0 || admissible(k - r, k + r));
+    let (lo, hi) = (k - r, k + r);
+    if admissible(lo - 1, hi) {
+        // Below grew once more and above failed: below goes on alone.
+        let more = largest(n, &|a| a == 0 || admissible(lo - a, hi));
+        Some(Window { lo: lo - more, hi })
+    } else if admissible(lo, hi + 1) {
+        let more = largest(n, &|b| b == 0 || admissible(lo, hi + b));
+        Some(Window { lo, hi: hi + more })
+    } else {
+        Some(Window { lo, hi })
     }
-    Some(Window { lo, hi })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The run grown a segment at a time, a side in turn (the definition the bisection
+    /// computes).
+    fn stepwise(table: &FrameTable, k: usize, reach: f64, per_curve: usize) -> Option<Window> {
+        let arc = |m: usize| table.samples[m].arc_length;
+        let kappa = |m: usize| table.samples[m].curvature.max(table.samples[m + 1].curvature);
+        let n = per_curve as isize;
+        let lap = |m: isize| -> (usize, f64) {
+            if m < 0 {
+                ((m + n) as usize, -1.0)
+            } else if m >= n {
+                ((m - n) as usize, 1.0)
+            } else {
+                (m as usize, 0.0)
+            }
+        };
+        let length_of = |lo: isize, hi: isize| {
+            let ((a, lap_a), (b, lap_b)) = (lap(lo), lap(hi));
+            arc(b + 1) - arc(a) + (lap_b - lap_a) * table.length
+        };
+        let reach_of = |lo: isize, hi: isize| length_of(k as isize, hi).max(length_of(lo, k as isize));
+        let (mut lo, mut hi) = (k as isize, k as isize);
+        let mut bend = kappa(k);
+        if bend * (reach + reach_of(lo, hi)) >= 1.0 {
+            return None;
+        }
+        loop {
+            let mut grew = false;
+            for side in [-1isize, 1] {
+                let (nlo, nhi) = if side < 0 { (lo - 1, hi) } else { (lo, hi + 1) };
+                if !table.closed && (nlo < 0 || nhi >= n) {
+                    continue;
+                }
+                if nhi - nlo + 1 >= n {
+                    continue;
+                }
+                let m = lap(if side < 0 { nlo } else { nhi }).0;
+                let b = bend.max(kappa(m));
+                if b * (reach + reach_of(nlo, nhi)) < 1.0 {
+                    (lo, hi, bend, grew) = (nlo, nhi, b, true);
+                }
+            }
+            if !grew {
+                break;
+            }
+        }
+        Some(Window { lo, hi })
+    }
+
+    #[test]
+    fn bisected_windows_are_the_stepwise_ones() {
+        let rigs = [
+            crate::scenes::bench_rig_json(3),
+            r#"{"version":1,"samples_per_curve":200,"curves":[{"name":"loop","closed":true,
+              "control_points":[[1,0,0],[0,1,0],[-1,0,0],[0,-1,0]],
+              "pose":{"control_points":[[1.5,0,0],[0,0.4,0.2],[-1,0,0],[0,-0.2,0]]}}]}"#
+                .to_owned(),
+            r#"{"version":1,"samples_per_curve":97,"curves":[{"name":"hook","degree":2,
+              "control_points":[[0,0,0],[1,0,0],[1.2,0.3,0],[1,0.5,0],[0.6,0.4,0]]}]}"#
+                .to_owned(),
+        ];
+        let mut compared = 0;
+        for json in rigs {
+            let rig = crate::rig::parse_rig(std::path::Path::new("w.json"), &json).unwrap();
+            let rest = crate::pose::hierarchy::rest_tables(&rig);
+            let (_, posed) = crate::pose::hierarchy::pose(&rig, &rest).unwrap();
+            for table in rest.iter().chain(&posed) {
+                let per_curve = table.samples.len() - 1;
+                let bends = SegmentBends::new(table, per_curve);
+                for k in 0..per_curve {
+                    for reach in [0.0, 0.05, 0.3, 0.9] {
+                        let (a, b) =
+                            (monotone_window(table, &bends, k, reach, per_curve), stepwise(table, k, reach, per_curve));
+                        assert_eq!(a.map(|w| (w.lo, w.hi)), b.map(|w| (w.lo, w.hi)), "segment {k}, reach {reach}");
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert!(compared > 1000);
+    }
 }

@@ -587,6 +587,12 @@ impl Detector {
         Seeds { folds: with(FLAG_FOLD), overlaps, near, rest_crossing_faces }
     }
 
+    /// The faces around each vertex, over the welded faces ([`Detector::triangles`]).
+    #[must_use]
+    pub fn adjacency(&self) -> &Adjacency {
+        &self.adjacency
+    }
+
     /// Vertices near a contact at rest already (sorted; their nearness seeds nothing).
     #[must_use]
     pub fn rest_near(&self) -> &[u32] {

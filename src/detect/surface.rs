@@ -52,6 +52,13 @@ impl Adjacency {
         Self { offsets: count, faces }
     }
 
+    /// Where each vertex's faces start in the CSR (one more than the vertices: the last is the
+    /// total).
+    #[must_use]
+    pub fn offsets(&self) -> &[u32] {
+        &self.offsets
+    }
+
     /// The faces around vertex `v`.
     #[must_use]
     pub fn of(&self, v: u32) -> &[u32] {

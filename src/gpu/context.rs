@@ -224,6 +224,31 @@ impl GpuContext {
         }
     }
 
+    /// A buffer holding `parts` one after the other (each a multiple of 4 bytes), copied
+    /// straight into the queue's staging memory: what [`GpuContext::buffer_with`] does without
+    /// the parts first joined into one allocation.
+    #[must_use]
+    pub fn buffer_with_parts(&self, label: &str, parts: &[&[u8]], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        let total: usize = parts.iter().map(|p| p.len()).sum();
+        debug_assert!(parts.iter().all(|p| p.len() % 4 == 0), "{label}: parts of whole words");
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (total as u64).max(16),
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        if let Some(size) = wgpu::BufferSize::new(total as u64)
+            && let Some(mut view) = self.queue.write_buffer_with(&buffer, 0, size)
+        {
+            let mut at = 0;
+            for p in parts {
+                view.slice(at..at + p.len()).copy_from_slice(p);
+                at += p.len();
+            }
+        }
+        buffer
+    }
+
     /// A buffer holding `contents`, written through the queue rather than mapped at creation,
     /// so that a device lost meanwhile surfaces as an error of the next submission, not a panic.
     #[must_use]

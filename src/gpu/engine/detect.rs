@@ -39,7 +39,8 @@ pub(super) struct FacePass {
     pairs_group: wgpu::BindGroup,
     inside_group: wgpu::BindGroup,
     /// The welded faces' vertex rings (offsets, ring) the region and inside passes read.
-    _rings: (wgpu::Buffer, wgpu::Buffer),
+    /// The welded faces' own fans, where they are not the normals pass's.
+    _fans: Option<(wgpu::Buffer, wgpu::Buffer)>,
     /// The rest's contact zone's vertices (sorted): overlaps there are the rest's.
     zone_vertices: Vec<u32>,
     /// Vertices near a contact at rest (sorted): their nearness seeds nothing.
@@ -143,14 +144,16 @@ impl GpuEngine {
         let rest = detector.rest_contacts_built();
         // The mesh: faces, then the zone's face bits, then its vertex bits, then the bits of the
         // vertices near a contact at rest.
-        let mut mesh: Vec<u32> = triangles.iter().flatten().copied().collect();
-        mesh.extend(zone_bits(f, v, rest));
+        // Written in its parts straight into the upload's staging memory (no copy of the faces
+        // assembled first: 24 MB at a million faces).
+        let zone = zone_bits(f, v, rest);
         let mut near_bits = vec![0u32; v.div_ceil(32)];
         for &n in detector.rest_near() {
             set_bit(&mut near_bits, n);
         }
-        mesh.extend(near_bits);
-        debug_assert_eq!(4 * mesh.len(), mesh_bytes);
+        let mesh_parts: [&[u8]; 3] =
+            [bytemuck::cast_slice(triangles), bytemuck::cast_slice(&zone), bytemuck::cast_slice(&near_bits)];
+        debug_assert_eq!(mesh_parts.iter().map(|p| p.len()).sum::<usize>(), mesh_bytes);
         let rest_box = detector.rest_box();
         let cell = (f64::from(GRID_CELL) * detector.mean_edge()).max(1e-12);
         let mut values = GpuFaceParams {
@@ -188,9 +191,9 @@ impl GpuEngine {
                 bytemuck::bytes_of(&values),
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             );
-            let mesh = ctx.buffer_with(
+            let mesh = ctx.buffer_with_parts(
                 "axdeform.detect_mesh",
-                bytemuck::cast_slice(&mesh),
+                &mesh_parts,
                 wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             );
             let state = zeroed(&ctx, "axdeform.detect_state", u64::from(STATE_WORDS) * 4);
@@ -205,19 +208,24 @@ impl GpuEngine {
             let pairs = zeroed(&ctx, "axdeform.crossing_pairs", pairs_bytes as u64);
             let boxes = zeroed(&ctx, "axdeform.face_boxes", boxes_bytes as u64);
             let region = &normals.region;
-            // The passes' vertex rings come from the welded faces (the detector's), as the CPU's
-            // adjacency does: a seam's split vertices are one vertex to them. (The normals pass
-            // reads fans of the mesh's own faces, another layout.)
-            let rings = {
-                let (offsets, ring) = vertex_rings(v, triangles);
+            // The passes read each vertex's faces as fans of the welded faces (the detector's),
+            // as the CPU's adjacency does: a seam's split vertices are one vertex to them. Where
+            // those are the mesh's own faces (no seam), the normals pass's fans serve.
+            let own = if normals.faces_key == super::upload::faces_key(triangles) {
+                None
+            } else {
+                let (offsets, fans) = vertex_fans(v, triangles);
                 let usage = wgpu::BufferUsages::STORAGE;
-                let ring_bytes: &[u8] = if ring.is_empty() { &[0u8; 16] } else { bytemuck::cast_slice(&ring) };
-                (
-                    ctx.buffer_with("axdeform.detect_ring_offsets", bytemuck::cast_slice(&offsets), usage),
-                    ctx.buffer_with("axdeform.detect_ring", ring_bytes, usage),
-                )
+                let fan_bytes: &[u8] = if fans.is_empty() { &[0u8; 16] } else { bytemuck::cast_slice(&fans) };
+                Some((
+                    ctx.buffer_with("axdeform.detect_fan_offsets", bytemuck::cast_slice(&offsets), usage),
+                    ctx.buffer_with("axdeform.detect_fans", fan_bytes, usage),
+                ))
             };
-            let (offsets, ring) = (&rings.0, &rings.1);
+            let (offsets, ring) = match &own {
+                Some((o, f)) => (o, f),
+                None => (&normals.fan_offsets, &normals.fans),
+            };
             let region_group = p.region[0]
                 .bind(&ctx.device, &[&params, &self.flags, offsets, ring, &mesh, &state, region, &self.flags]);
             let args_group = p.args[0].bind(&ctx.device, &[&params, &state, &args]);
@@ -244,7 +252,7 @@ impl GpuEngine {
                 faces_group,
                 pairs_group,
                 inside_group,
-                _rings: rings,
+                _fans: own,
                 zone_vertices: rest.map(|r| r.zone_vertices.clone()).unwrap_or_default(),
                 rest_near: detector.rest_near().to_vec(),
                 rest_pairs: rest.map_or(0, |r| r.pairs.len()),

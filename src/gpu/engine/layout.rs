@@ -8,20 +8,56 @@ use super::*;
 /// product points the face's way).
 #[must_use]
 pub fn vertex_rings(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<[u32; 2]>) {
-    let around = crate::detect::surface::Adjacency::new(vertex_count, triangles);
-    let mut offsets = Vec::with_capacity(vertex_count + 1);
-    let mut ring = Vec::with_capacity(triangles.len() * 3);
-    offsets.push(0);
-    for v in 0..vertex_count as u32 {
-        for &f in around.of(v) {
-            let t = triangles[f as usize];
-            // v's corner, then the next two in the face's winding order.
-            let c = t.iter().position(|&x| x == v).expect("the face is around v");
-            ring.push([t[(c + 1) % 3], t[(c + 2) % 3]]);
-        }
-        offsets.push(ring.len() as u32);
+    vertex_rings_of(&crate::detect::surface::Adjacency::new(vertex_count, triangles), vertex_count, triangles)
+}
+
+/// [`vertex_rings`] from the faces' adjacency already built (the detector's, over its welded
+/// faces).
+#[must_use]
+pub fn vertex_rings_of(
+    around: &crate::detect::surface::Adjacency,
+    vertex_count: usize,
+    triangles: &[[u32; 3]],
+) -> (Vec<u32>, Vec<[u32; 2]>) {
+    use rayon::prelude::*;
+    let offsets = around.offsets().to_vec();
+    let mut ring = vec![[0u32; 2]; offsets[vertex_count] as usize];
+    // Pieces of vertices in parallel, each writing its own stretch of the ring.
+    let mut pieces = Vec::with_capacity(vertex_count.div_ceil(PIECE));
+    let mut rest = &mut ring[..];
+    for first in (0..vertex_count).step_by(PIECE) {
+        let last = (first + PIECE).min(vertex_count);
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut((offsets[last] - offsets[first]) as usize);
+        pieces.push((first..last, head));
+        rest = tail;
     }
+    pieces.into_par_iter().for_each(|(vertices, out)| {
+        let mut at = 0;
+        for v in vertices {
+            for pair in ring_of(around, triangles, v as u32) {
+                out[at] = pair;
+                at += 1;
+            }
+        }
+    });
     (offsets, ring)
+}
+
+/// Vertices a rayon piece of the ring and fan builders takes.
+const PIECE: usize = 4096;
+
+/// Vertex v's faces as the other two corners of each, in its winding order.
+fn ring_of<'a>(
+    around: &'a crate::detect::surface::Adjacency,
+    triangles: &'a [[u32; 3]],
+    v: u32,
+) -> impl Iterator<Item = [u32; 2]> + 'a {
+    around.of(v).iter().map(move |&f| {
+        let t = triangles[f as usize];
+        // v's corner, then the next two in the face's winding order.
+        let c = t.iter().position(|&x| x == v).expect("the face is around v");
+        [t[(c + 1) % 3], t[(c + 2) % 3]]
+    })
 }
 
 /// The faces around each vertex as fans, for the normals pass: `offsets[v]..offsets[v + 1]`
@@ -34,46 +70,98 @@ pub fn vertex_rings(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, V
 /// [`vertex_rings`], reading each neighbour once instead of twice.
 #[must_use]
 pub fn vertex_fans(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
-    let (ring_offsets, ring) = vertex_rings(vertex_count, triangles);
+    use rayon::prelude::*;
+    let around = crate::detect::surface::Adjacency::new(vertex_count, triangles);
+    // Pieces of vertices in parallel, each its fans and their lengths; stitched after. A
+    // vertex's ring is gathered where it is used (no ring of the whole mesh is kept).
+    let pieces: Vec<(Vec<u32>, Vec<u32>)> = (0..vertex_count.div_ceil(PIECE))
+        .into_par_iter()
+        .map(|p| {
+            let (mut lengths, mut fans) = (Vec::with_capacity(PIECE), Vec::with_capacity(PIECE * 7));
+            let mut pairs: Vec<[u32; 2]> = Vec::with_capacity(16);
+            for v in p * PIECE..((p + 1) * PIECE).min(vertex_count) {
+                let before = fans.len();
+                pairs.clear();
+                pairs.extend(ring_of(&around, triangles, v as u32));
+                fan_of(&pairs, &mut fans);
+                lengths.push((fans.len() - before) as u32);
+            }
+            (lengths, fans)
+        })
+        .collect();
     let mut offsets = Vec::with_capacity(vertex_count + 1);
-    let mut fans = Vec::with_capacity(ring.len() + vertex_count);
-    offsets.push(0);
-    for v in 0..vertex_count {
-        let pairs = &ring[ring_offsets[v] as usize..ring_offsets[v + 1] as usize];
-        let mut used = vec![false; pairs.len()];
-        // The faces by first corner, and the second corners, sorted: lookups stay O(log n) at
-        // a vertex with many faces (a cone's apex).
-        let mut by_first: Vec<(u32, usize)> = pairs.iter().enumerate().map(|(i, p)| (p[0], i)).collect();
-        by_first.sort_unstable();
-        let mut seconds: Vec<u32> = pairs.iter().map(|p| p[1]).collect();
-        seconds.sort_unstable();
-        let next_from = |corner: u32, used: &[bool]| {
-            let from = by_first.partition_point(|&(c, _)| c < corner);
-            by_first[from..].iter().take_while(|&&(c, _)| c == corner).map(|&(_, i)| i).find(|&i| !used[i])
-        };
-        // Chains start where a face's first corner is no face's second (a boundary), then
-        // anywhere (a closed fan).
-        let opens = (0..pairs.len()).filter(|&i| seconds.binary_search(&pairs[i][0]).is_err());
-        let order: Vec<usize> = opens.chain(0..pairs.len()).collect();
-        for start in order {
-            if used[start] {
-                continue;
-            }
-            if fans.len() > *offsets.last().expect("pushed") as usize {
-                fans.push(crate::constants::FAN_BREAK);
-            }
-            used[start] = true;
-            fans.extend(pairs[start]);
-            let mut last = pairs[start][1];
-            while let Some(next) = next_from(last, &used) {
-                used[next] = true;
-                last = pairs[next][1];
-                fans.push(last);
-            }
+    let mut fans = Vec::with_capacity(pieces.iter().map(|(_, f)| f.len()).sum());
+    offsets.push(0u32);
+    for (lengths, piece) in pieces {
+        for l in lengths {
+            offsets.push(offsets.last().expect("pushed") + l);
         }
-        offsets.push(fans.len() as u32);
+        fans.extend(piece);
     }
     (offsets, fans)
+}
+
+/// One vertex's fan (see [`vertex_fans`]) from its faces' other corners `pairs`, appended to
+/// `fans`: chains start where a face's first corner is no face's second (a boundary), then
+/// anywhere (a closed fan); each chain follows, from its last corner, the first unused face
+/// that starts there.
+fn fan_of(pairs: &[[u32; 2]], fans: &mut Vec<u32>) {
+    let start_len = fans.len();
+    // Up to 64 faces (every ordinary vertex) the used set is a bit mask and lookups scan;
+    // past that (a cone's apex) the faces are sorted by first corner so lookups stay O(log n).
+    let mut small = 0u64;
+    let mut large = if pairs.len() > 64 { vec![false; pairs.len()] } else { Vec::new() };
+    let by_first: Vec<(u32, usize)> = if pairs.len() > 64 {
+        let mut b: Vec<(u32, usize)> = pairs.iter().enumerate().map(|(i, p)| (p[0], i)).collect();
+        b.sort_unstable();
+        b
+    } else {
+        Vec::new()
+    };
+    let seconds: Vec<u32> = if pairs.len() > 64 {
+        let mut s: Vec<u32> = pairs.iter().map(|p| p[1]).collect();
+        s.sort_unstable();
+        s
+    } else {
+        Vec::new()
+    };
+    let is_used = |i: usize, small: u64, large: &[bool]| if large.is_empty() { small >> i & 1 == 1 } else { large[i] };
+    let opens_at = |i: usize| {
+        let corner = pairs[i][0];
+        if seconds.is_empty() { !pairs.iter().any(|p| p[1] == corner) } else { seconds.binary_search(&corner).is_err() }
+    };
+    let next_from = |corner: u32, small: u64, large: &[bool]| -> Option<usize> {
+        if by_first.is_empty() {
+            (0..pairs.len()).find(|&i| pairs[i][0] == corner && !is_used(i, small, large))
+        } else {
+            let from = by_first.partition_point(|&(c, _)| c < corner);
+            by_first[from..]
+                .iter()
+                .take_while(|&&(c, _)| c == corner)
+                .map(|&(_, i)| i)
+                .find(|&i| !is_used(i, small, large))
+        }
+    };
+    let order = (0..pairs.len()).filter(|&i| opens_at(i)).chain(0..pairs.len());
+    for start in order {
+        if is_used(start, small, &large) {
+            continue;
+        }
+        if fans.len() > start_len {
+            fans.push(crate::constants::FAN_BREAK);
+        }
+        let mark = |i: usize, small: &mut u64, large: &mut Vec<bool>| {
+            if large.is_empty() { *small |= 1 << i } else { large[i] = true }
+        };
+        mark(start, &mut small, &mut large);
+        fans.extend(pairs[start]);
+        let mut last = pairs[start][1];
+        while let Some(next) = next_from(last, small, &large) {
+            mark(next, &mut small, &mut large);
+            last = pairs[next][1];
+            fans.push(last);
+        }
+    }
 }
 
 /// The span (curve·K + k) the deform pass reads for a vertex: `span_of` in

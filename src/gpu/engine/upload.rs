@@ -13,9 +13,30 @@ pub(super) struct NormalsPass {
     /// detection's passes once [`GpuEngine::prepare_detection`] has run.
     pub(super) region: wgpu::Buffer,
     _params: wgpu::Buffer,
-    /// The faces around each vertex as fans ([`vertex_fans`]: CSR offsets, then the chains).
-    _fan_offsets: wgpu::Buffer,
-    _fans: wgpu::Buffer,
+    /// The faces around each vertex as fans ([`vertex_fans`]: CSR offsets, then the chains);
+    /// detection's region and inside passes read them too where its welded faces are these.
+    pub(super) fan_offsets: wgpu::Buffer,
+    pub(super) fans: wgpu::Buffer,
+    /// Which faces the fans are of: their count and a hash of their corners.
+    pub(super) faces_key: (usize, u64),
+}
+
+/// A key for a list of faces (their count and an FNV-1a hash of every corner), so detection can
+/// tell whether its welded faces are the ones the normals' fans were built from.
+pub(super) fn faces_key(triangles: &[[u32; 3]]) -> (usize, u64) {
+    use rayon::prelude::*;
+    let hash = triangles
+        .par_chunks(1 << 16)
+        .enumerate()
+        .map(|(i, piece)| {
+            let mut h = 0xcbf2_9ce4_8422_2325u64 ^ i as u64;
+            for &c in piece.iter().flatten() {
+                h = (h ^ u64::from(c)).wrapping_mul(0x0100_0000_01b3);
+            }
+            h
+        })
+        .reduce(|| 0, |a, b| a.rotate_left(7) ^ b);
+    (triangles.len(), hash)
 }
 
 impl GpuEngine {
@@ -130,7 +151,15 @@ impl GpuEngine {
                 usage: self.flags.usage(),
                 mapped_at_creation: false,
             });
-            Ok(NormalsPass { normals, bind_group, region, _params: params, _fan_offsets: offsets, _fans: fans_buf })
+            Ok(NormalsPass {
+                normals,
+                bind_group,
+                region,
+                _params: params,
+                fan_offsets: offsets,
+                fans: fans_buf,
+                faces_key: faces_key(triangles),
+            })
         })?;
         self.normals = Some(pass);
         // Detection prepared for other faces is not this mesh's.
