@@ -52,7 +52,7 @@ fn cpu(c: &mut Criterion) {
     g.throughput(Throughput::Elements(positions.len() as u64));
     g.bench_function("deform_1m_vertices", |b| b.iter(|| black_box(scene.deform_cpu(black_box(&tables)))));
     // Detection per pose: broad phase, fold + winding count per vertex, face passes.
-    let det = Detector::of_scene(&scene, &mesh.triangles);
+    let det = Detector::of_scene(&scene, &mesh.triangles).unwrap();
     let posed_positions = scene.deform_cpu(&tables);
     // Its per-pose part that no vertex is involved in, shared by both backends.
     g.bench_function("broad_phase_1023_segments", |b| b.iter(|| black_box(det.broad_phase(black_box(&tables)))));
@@ -86,8 +86,10 @@ fn cpu_fast(c: &mut Criterion) {
     let mut g = c.benchmark_group("cpu-fast");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
     g.throughput(Throughput::Elements(scene.bindings.len() as u64));
-    g.bench_function("layout_1m_vertices", |b| b.iter(|| black_box(FastDeformer::new(&scene, &mesh.triangles))));
-    let fast = FastDeformer::new(&scene, &mesh.triangles);
+    g.bench_function("layout_1m_vertices", |b| {
+        b.iter(|| black_box(FastDeformer::new(&scene, &mesh.triangles).unwrap()))
+    });
+    let fast = FastDeformer::new(&scene, &mesh.triangles).unwrap();
     let mut pose = fast.pose(&scene, &tables, None);
     g.bench_function("deform_1m_vertices", |b| b.iter(|| fast.pose_into(&scene, black_box(&tables), None, &mut pose)));
     let fold = Some(axdeform::rig::LocalCriterion::PrincipalNormal);
@@ -114,7 +116,7 @@ fn gpu(c: &mut Criterion) {
     };
     let (rig, mesh) = scene();
     let scene = BoundScene::bind(rig.clone(), mesh.positions.clone()).unwrap();
-    let det = Detector::of_scene(&scene, &mesh.triangles);
+    let det = Detector::of_scene(&scene, &mesh.triangles).unwrap();
     let (_, tables) = scene.pose(&rig).unwrap();
     let mut engine = GpuEngine::from_parts(&ctx, &rig, &scene.bindings, &scene.rest_positions).expect("engine");
     let posed = hierarchy::resolve(&rig, &scene.rest_tables).unwrap();

@@ -72,7 +72,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         let scene = BoundScene::bind(rig, mesh.positions.clone())?;
         let bind = ms(clock);
         let clock = Instant::now();
-        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let detector = Detector::of_scene(&scene, &mesh.triangles).unwrap();
         let setup = ms(clock);
         println!(
             "{case}: {} vertices, {} triangles; bind {bind:.0} ms, detection setup {setup:.0} ms",
@@ -91,7 +91,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         assert_eq!(first, again);
         println!("  cpu: first pose {cpu_first:.0} ms, again {cpu_again:.0} ms; {}", summary(&again));
         // The GPU engine, with a detector of its own (so the rest's contacts are built anew).
-        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let detector = Detector::of_scene(&scene, &mesh.triangles).unwrap();
         let mut engine = GpuEngine::new(&ctx, &scene)?;
         engine.set_faces(&mesh.triangles)?;
         engine.set_detection(true, &scene.rig);

@@ -31,7 +31,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let rig = parse_rig(std::path::Path::new(&name), &rig_json)?;
     let scene = BoundScene::bind(rig.clone(), mesh.positions.clone())?;
     let format = wgpu::TextureFormat::Bgra8Unorm;
-    let (engine, mut renderer) = draw::engine_and_renderer(&ctx, format, &scene, &mesh.triangles)?;
+    let (mut engine, mut renderer) = draw::engine_and_renderer(&ctx, format, &scene, &mesh.triangles)?;
     let (posed, tables) = scene.pose(&rig)?;
     engine.pose(&posed)?;
     let (lo, hi) = framing_box(&scene.rest_positions, &tables);

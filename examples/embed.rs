@@ -175,7 +175,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let color = texture(format, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
     let depth = texture(depth_format, wgpu::TextureUsages::RENDER_ATTACHMENT);
     let (color_view, depth_view) = (color.create_view(&Default::default()), depth.create_view(&Default::default()));
-    let normals = engine.normals().expect("faces were given");
+    let normals = engine.normals().expect("faces were given").clone();
 
     for frame in 0..FRAMES {
         // The user drags the frame at the rod's middle up and turns it; the tip follows a second

@@ -28,7 +28,7 @@ fn main() {
     let mesh = axdeform::scenes::bench_tube(vertices);
     let rig = |f: usize| parse_rig(std::path::Path::new("bench"), &axdeform::scenes::bench_rig_json(f)).unwrap();
     let scene = BoundScene::bind(rig(0), mesh.positions.clone()).unwrap();
-    let fast = FastDeformer::new(&scene, &mesh.triangles);
+    let fast = FastDeformer::new(&scene, &mesh.triangles).unwrap();
     let posed = rig(3);
     let (_, tables) = scene.pose(&posed).unwrap();
     let runs = 40;
@@ -48,7 +48,7 @@ fn main() {
     let step = (n / 3..n).find(|s| gcd(*s, n) == 1).unwrap();
     let scrambled: Vec<glam::DVec3> = (0..n).map(|i| mesh.positions[i * step % n]).collect();
     let scrambled = BoundScene::bind(rig(0), scrambled).unwrap();
-    let fast_scrambled = FastDeformer::new(&scrambled, &[]);
+    let fast_scrambled = FastDeformer::new(&scrambled, &[]).unwrap();
     let mut into_scrambled = fast_scrambled.pose(&scrambled, &tables, None);
     let scrambled_ms = median_ms(runs, || fast_scrambled.pose_into(&scrambled, &tables, None, &mut into_scrambled));
     let p = fast.pose(&scene, &tables, None).positions;

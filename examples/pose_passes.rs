@@ -26,7 +26,7 @@ fn bound(s: &Scene) -> Result<(axdeform::rig::Rig, BoundScene), Box<dyn Error>> 
 fn gaps(ctx: &GpuContext) -> Result<(), Box<dyn Error>> {
     for s in axdeform::scenes::demo_scenes().into_iter().chain(axdeform::scenes::detection_scenes()) {
         let (rig, scene) = bound(&s)?;
-        let engine = GpuEngine::new(ctx, &scene)?;
+        let mut engine = GpuEngine::new(ctx, &scene)?;
         let (posed, tables) = scene.pose(&rig)?;
         engine.pose(&posed)?;
         let gpu = engine.read_positions()?;
@@ -83,6 +83,14 @@ fn main() -> Result<(), Box<dyn Error>> {
     println!("  frames stage {:.3} ms", time(&|e| engine.encode_frames(e))?);
     println!("  deform {:.3} ms", time(&|e| engine.encode_deform(e))?);
     println!("  normals {:.3} ms", time(&|e| engine.encode_normals(e))?);
-    println!("  whole pose, upload included {:.3} ms", time(&|e| engine.encode_pose(e, &posed).expect("uploads"))?);
+    // The whole pose re-uploads its curves, so it times `pose` itself (which waits, as `run` does).
+    let mut whole = Vec::new();
+    for _ in 0..80 {
+        let clock = Instant::now();
+        engine.pose(&posed)?;
+        whole.push(clock.elapsed().as_secs_f64() * 1e3);
+    }
+    whole.sort_by(f64::total_cmp);
+    println!("  whole pose, upload included {:.3} ms", whole[whole.len() / 2]);
     Ok(())
 }

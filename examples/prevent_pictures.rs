@@ -22,7 +22,7 @@ use axdeform::rig::Rig;
 fn shot(scene: &BoundScene, triangles: &[[u32; 3]], pose: &Rig) -> Result<Shot, Box<dyn Error>> {
     let (_, tables) = scene.pose(pose)?;
     let positions = scene.deform_cpu(&tables);
-    let found = scene.detect_cpu(&Detector::of_scene(scene, triangles), &tables, &positions, None);
+    let found = scene.detect_cpu(&Detector::of_scene(scene, triangles).unwrap(), &tables, &positions, None);
     let colors = detection_colors(positions.len(), &found);
     Ok(Shot::of_scene(scene, pose, Mesh { positions, triangles: triangles.to_vec() }, Some(colors))?)
 }

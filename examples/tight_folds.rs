@@ -21,7 +21,7 @@ fn main() {
         let scene = BoundScene::bind(rig, s.scene.mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let posed = scene.deform_cpu(&tables);
-        let detector = Detector::of_scene(&scene, &s.scene.mesh.triangles);
+        let detector = Detector::of_scene(&scene, &s.scene.mesh.triangles).unwrap();
         let clock = std::time::Instant::now();
         let found = scene.detect_cpu(&detector, &tables, &posed, None);
         let ms = clock.elapsed().as_secs_f64() * 1e3;
@@ -72,7 +72,7 @@ fn picture(dir: &std::path::Path) {
     let scene = BoundScene::bind(rig, rest.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let posed = scene.deform_cpu(&tables);
-    let detector = Detector::of_scene(&scene, &s.scene.mesh.triangles);
+    let detector = Detector::of_scene(&scene, &s.scene.mesh.triangles).unwrap();
     let found = scene.detect_cpu(&detector, &tables, &posed, None);
     let colors = found.colors(posed.len());
     // The S is drawn in its bend plane (XZ) turned to face the camera (XY).

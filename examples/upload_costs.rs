@@ -31,7 +31,7 @@ fn main() {
     for n in sizes {
         let mesh = axdeform::scenes::bench_tube(n);
         let scene = BoundScene::bind(rig(0), mesh.positions.clone()).unwrap();
-        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let detector = Detector::of_scene(&scene, &mesh.triangles).unwrap();
         let n = mesh.positions.len();
         // The faces around each vertex, as detection's adjacency, the normals pass's fans (which
         // detection's region and inside passes read too) and the fast backend's rings hold them.

@@ -87,7 +87,19 @@ pub enum Error {
         /// The first such vertex.
         vertex: usize,
     },
-    /// The GPU failed during a run (validation, device lost, out of memory).
+    /// The GPU device was lost during a run (destroyed, reset by its driver, removed): the
+    /// engine on it is gone; a new [`crate::gpu::GpuContext`] may work, or the CPU
+    /// ([`crate::posing::run_with_fallback`] falls back on it).
+    #[error("GPU error: device lost: {0}")]
+    GpuLost(String),
+    /// The GPU ran out of memory for a buffer or a pass (a smaller mesh, or the CPU, fits).
+    #[error("GPU error: out of GPU memory: {0}")]
+    GpuOutOfMemory(String),
+    /// wgpu refused a call as invalid: a limit axdeform did not check first, or a bug in it
+    /// (worth a report, with the message).
+    #[error("GPU error: validation: {0}")]
+    GpuValidation(String),
+    /// Another GPU failure during a run: a wait that timed out, a read-back that never came.
     #[error("GPU error: {0}")]
     Gpu(String),
 }
@@ -100,8 +112,19 @@ impl Error {
             Self::Rig { .. } | Self::Mesh { .. } | Self::Usage { .. } | Self::Pose { .. } | Self::Invalid { .. } => 2,
             Self::Io { .. } => 2,
             Self::NoAdapter(_) | Self::NoWindow(_) | Self::Unsupported { .. } => 3,
-            Self::Gpu(_) | Self::NonFinite { .. } => 1,
+            Self::Gpu(_)
+            | Self::GpuLost(_)
+            | Self::GpuOutOfMemory(_)
+            | Self::GpuValidation(_)
+            | Self::NonFinite { .. } => 1,
         }
+    }
+
+    /// Whether the GPU failed during a run (lost, out of memory, invalid, or another failure):
+    /// the errors after which the same work on the CPU is the answer where the caller allows it.
+    #[must_use]
+    pub fn is_gpu_failure(&self) -> bool {
+        matches!(self, Self::Gpu(_) | Self::GpuLost(_) | Self::GpuOutOfMemory(_) | Self::GpuValidation(_))
     }
 
     pub(crate) fn io(file: impl Into<PathBuf>, source: std::io::Error) -> Self {

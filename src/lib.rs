@@ -46,6 +46,7 @@ pub mod mesh;
 pub mod output;
 pub mod pose;
 pub mod posing;
+pub mod prelude;
 pub mod prevent;
 pub mod render;
 pub mod rig;

@@ -50,6 +50,7 @@ pub const RESOLUTION: u32 = 256;
 
 /// What prevention did to one requested pose (the report's `prevent`).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[non_exhaustive]
 pub struct Prevented {
     /// The requested pose was clean and is the output as it is.
     pub requested_clean: bool,
@@ -322,17 +323,16 @@ pub struct Preventer {
 }
 
 impl Preventer {
-    /// The CPU reference's clean test.
-    #[must_use]
-    pub fn cpu(scene: &BoundScene, triangles: &[[u32; 3]]) -> Self {
-        Self { detector: Detector::of_scene(scene, triangles), gpu: None }
+    /// The CPU reference's clean test (an error where the faces name vertices past the scene's).
+    pub fn cpu(scene: &BoundScene, triangles: &[[u32; 3]]) -> Result<Self, Error> {
+        Ok(Self { detector: Detector::of_scene(scene, triangles)?, gpu: None })
     }
 
     /// The clean test on `ctx`: an engine of the scene with its faces and detection prepared
     /// (whole on the GPU; a face pass that does not fit the adapter is [`Error::Unsupported`],
     /// which falls back).
     pub fn gpu(ctx: &GpuContext, scene: &BoundScene, triangles: &[[u32; 3]]) -> Result<Self, Error> {
-        let detector = Detector::of_scene(scene, triangles);
+        let detector = Detector::of_scene(scene, triangles)?;
         let mut engine = GpuEngine::new(ctx, scene)?;
         engine.set_faces(triangles)?;
         engine.set_detection(true, &scene.rig);

@@ -343,9 +343,9 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<Vec<u8>
     });
     ctx.wait()?;
     rx.recv()
-        .map_err(|_| Error::Gpu("picture readback never completed".into()))?
-        .map_err(|e| Error::Gpu(format!("mapping the picture: {e}")))?;
-    let mapped = readback.get_mapped_range(..).map_err(|e| Error::Gpu(format!("mapping: {e}")))?;
+        .map_err(|_| ctx.failure("picture readback never completed".into()))?
+        .map_err(|e| ctx.failure(format!("mapping the picture: {e}")))?;
+    let mapped = readback.get_mapped_range(..).map_err(|e| ctx.failure(format!("mapping: {e}")))?;
     let mut texels = Vec::with_capacity((width * height * 4) as usize);
     for y in 0..height as usize {
         texels.extend_from_slice(&mapped[y * row as usize..y * row as usize + width as usize * 4]);

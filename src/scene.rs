@@ -32,9 +32,9 @@ impl BoundScene {
     pub fn bind(rig: Rig, rest_positions: Vec<DVec3>) -> Result<Self, crate::Error> {
         rig.validate()?;
         if let Some(i) = rest_positions.iter().position(|p| !p.is_finite()) {
-            return Err(crate::Error::Usage {
-                place: "BoundScene::bind".into(),
-                message: format!("rest position {i} is not finite"),
+            return Err(crate::Error::Invalid {
+                place: format!("rest_positions[{i}]"),
+                message: format!("{} is not finite", rest_positions[i]),
             });
         }
         let rest_tables = hierarchy::rest_tables(&rig);
@@ -68,6 +68,14 @@ impl BoundScene {
     /// handle cannot be met (`Error::Pose`, naming it).
     pub fn pose(&self, posed_rig: &Rig) -> Result<(Vec<PosedCurve>, Vec<FrameTable>), crate::Error> {
         hierarchy::pose(posed_rig, &self.rest_tables)
+    }
+
+    /// The whole CPU reference pose in one call: [`BoundScene::pose`] (handles, hierarchy, LCF
+    /// tables), then [`BoundScene::deform_cpu`] — the deformed positions of `posed_rig`, in
+    /// mesh order, in f64 (what [`crate::gpu::GpuEngine::read_positions_f64`] compares with).
+    pub fn deform(&self, posed_rig: &Rig) -> Result<Vec<DVec3>, crate::Error> {
+        let (_, tables) = self.pose(posed_rig)?;
+        Ok(self.deform_cpu(&tables))
     }
 
     /// Deformed positions on posed tables (stage 3, CPU): each vertex at its frame where its
@@ -172,8 +180,7 @@ impl BoundScene {
 impl crate::detect::Detector {
     /// [`crate::detect::Detector::new`] for a bound scene with its rig's detection settings
     /// (defined here, beside the scene, so that `detect` needs nothing above it).
-    #[must_use]
-    pub fn of_scene(scene: &BoundScene, triangles: &[[u32; 3]]) -> Self {
+    pub fn of_scene(scene: &BoundScene, triangles: &[[u32; 3]]) -> Result<Self, crate::Error> {
         Self::new(
             scene.rig.detect,
             &scene.detection_bindings(None),

@@ -508,7 +508,7 @@ const FISH: &str = r#"{"version":1,"curves":[{"name":"spine",
 
 // The arms are separate tubes pushed into the head, so the surface intersects itself at every
 // joint by construction (the oracle agrees), and the head's rim near an arm binds to the arm.
-// The scene shows the hierarchy, not detection: its global test is off (README, "Detection").
+// The scene shows the hierarchy, not detection: its global test is off (docs/detection.md).
 const OCTOPUS: &str = r#"{"version":1,"curves":[
   {"name":"body","through_points":[[-0.3,0,0],[0.5,0,0],[1.2,0,0],[1.8,0,0]],
    "pose":{"through_points":[[-0.3,0,0],[0.5,0.05,0],[1.2,0.2,0],[1.7,0.45,0]]}},

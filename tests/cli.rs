@@ -235,7 +235,7 @@ fn auto_falls_back_to_cpu_when_the_gpu_fails_mid_run() {
     let o = axdeform().env("AXDEFORM_TEST_LOSE_DEVICE", "1").args(args).args(["--backend", "gpu"]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("axdeform: GPU error"), "{err}");
+    assert!(err.contains("axdeform: GPU error: device lost: "), "{err}");
     assert!(!Path::new(&out).exists());
 }
 

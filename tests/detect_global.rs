@@ -19,7 +19,7 @@ pub fn score_scene(s: &Scene) -> Scored {
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
-    let detector = Detector::of_scene(&scene, &s.mesh.triangles);
+    let detector = Detector::of_scene(&scene, &s.mesh.triangles).unwrap();
     let detection = detector.detect_cpu(&scene.bindings, &tables, &positions);
     let truth = oracle::truth(&positions, &s.mesh.triangles);
     let (precision, recall) = oracle::score(&detection.flagged, &truth.vertices);
@@ -98,7 +98,7 @@ fn gpu_flags_match_cpu_on_every_scene() {
         let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let cpu_positions = scene.deform_cpu(&tables);
-        let detector = Detector::of_scene(&scene, &s.mesh.triangles);
+        let detector = Detector::of_scene(&scene, &s.mesh.triangles).unwrap();
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &cpu_positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene).unwrap();
@@ -121,7 +121,7 @@ fn gpu_flags_match_cpu_on_every_scene() {
     }
 }
 
-/// Scores of one scene under the three detectors the README compares.
+/// Scores of one scene under the three detectors docs/detection.md compares.
 fn variants(s: &Scene) -> [(f64, f64); 3] {
     use axdeform::rig::GlobalCriterion;
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
@@ -136,7 +136,8 @@ fn variants(s: &Scene) -> [(f64, f64); 3] {
     {
         let mut settings = scene.rig.detect;
         settings.global_criterion = criterion;
-        let d = Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles);
+        let d = Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles)
+            .unwrap();
         let broad = d.broad_phase(&tables);
         let flags = d.per_vertex(&scene.bindings, &tables, &positions, &broad);
         out[n] = oracle::score(&d.finish_with(&flags, &positions, exact).flagged, &truth.vertices);
@@ -144,11 +145,11 @@ fn variants(s: &Scene) -> [(f64, f64); 3] {
     out
 }
 
-/// The README's table: the shipped detector, its per-vertex pass alone (winding count plus one
+/// docs/detection.md's table: the shipped detector, its per-vertex pass alone (winding count plus one
 /// ring, no exact face pass), and the thesis's own test. The per-vertex pass must carry the
 /// overlap scenes by itself; the exact pass is what the local fold needs.
 #[test]
-fn readme_table_of_detectors() {
+fn the_detection_guides_table_of_detectors() {
     println!("| scene | oracle | shipped P / R | per-vertex only P / R | thesis test P / R |");
     for s in detection_scenes() {
         let [full, per_vertex, thesis] = variants(&s);
@@ -178,7 +179,7 @@ fn winding_count_on_parallel_legs_is_the_analytic_inside_test() {
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
-    let d = Detector::of_scene(&scene, &s.mesh.triangles);
+    let d = Detector::of_scene(&scene, &s.mesh.triangles).unwrap();
     let broad = d.broad_phase(&tables);
     let input = OverlapInput {
         bindings: &scene.bindings,
@@ -221,9 +222,11 @@ fn the_thesis_test_misses_parallel_legs_and_the_winding_count_does_not() {
     let mut settings = scene.rig.detect;
     let winding =
         Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles)
+            .unwrap()
             .detect_cpu(&scene.bindings, &tables, &positions);
     settings.global_criterion = GlobalCriterion::Thesis;
     let thesis = Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &s.mesh.triangles)
+        .unwrap()
         .detect_cpu(&scene.bindings, &tables, &positions);
     let (w, t) = (legs(&winding.flagged), legs(&thesis.flagged));
     assert!(w > 300 && t * 10 < w, "winding count {w}, thesis test {t} flagged vertices on the legs");
@@ -240,7 +243,7 @@ fn the_broad_phase_keeps_per_vertex_work_local() {
         let s = detection_scenes().into_iter().find(|s| s.name == name).unwrap();
         let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
-        let d = Detector::of_scene(&scene, &s.mesh.triangles);
+        let d = Detector::of_scene(&scene, &s.mesh.triangles).unwrap();
         let broad = d.broad_phase(&tables);
         let segments = broad.offsets.len() - 1;
         let busy = broad.busy_segments();
@@ -369,7 +372,7 @@ fn gpu_overlap_flags_match_cpu_on_random_rigs() {
         let scene = BoundScene::bind(rig(&json.to_string()), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
-        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let detector = Detector::of_scene(&scene, &mesh.triangles).unwrap();
         let broad = detector.broad_phase(&tables);
         let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
         let mut engine = GpuEngine::new(ctx, &scene).unwrap();
@@ -399,14 +402,16 @@ fn detection_handles_point_clouds_sheets_and_disabled_tests() {
         let scene = BoundScene::bind(rig(json), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
-        let full = Detector::of_scene(&scene, &mesh.triangles).detect_cpu(&scene.bindings, &tables, &positions);
-        let cloud = Detector::of_scene(&scene, &[]).detect_cpu(&scene.bindings, &tables, &positions);
+        let full =
+            Detector::of_scene(&scene, &mesh.triangles).unwrap().detect_cpu(&scene.bindings, &tables, &positions);
+        let cloud = Detector::of_scene(&scene, &[]).unwrap().detect_cpu(&scene.bindings, &tables, &positions);
         assert_eq!(cloud.crossing_faces, 0, "{name}");
         assert!(cloud.flagged.iter().all(|v| full.flagged.contains(v)), "{name}: no faces flags a subset");
         let mut off = scene.rig.detect;
         off.local = false;
         off.global = false;
         let none = Detector::new(off, &scene.bindings, &scene.rest_positions, &scene.rest_tables, &mesh.triangles)
+            .unwrap()
             .detect_cpu(&scene.bindings, &tables, &positions);
         assert!(none.flagged.is_empty() && none.folds.is_empty(), "{name}");
         if name == "tube" {
@@ -429,7 +434,7 @@ fn gpu_overlap_pass_works_across_chunks_and_grows_its_buffer() {
     let scene = BoundScene::bind(rig(&json), s.mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
-    let detector = Detector::of_scene(&scene, &s.mesh.triangles);
+    let detector = Detector::of_scene(&scene, &s.mesh.triangles).unwrap();
     let broad = detector.broad_phase(&tables);
     assert!(broad.candidates.len() + broad.busy_segments() > 9 * 63, "the buffer must grow");
     let cpu = detector.per_vertex(&scene.bindings, &tables, &positions, &broad);
@@ -457,7 +462,7 @@ fn gpu_detection_with_tests_turned_off_is_the_cpus() {
         v["detect"]["global"] = serde_json::json!(global);
         let scene = BoundScene::bind(rig(&v.to_string()), s.mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
-        let detector = Detector::of_scene(&scene, &s.mesh.triangles);
+        let detector = Detector::of_scene(&scene, &s.mesh.triangles).unwrap();
         let mut engine = GpuEngine::new(ctx, &scene).unwrap();
         let gpu = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
         let what = format!("local {local}, global {global}");

@@ -83,7 +83,7 @@ fn the_dense_sweep_scores_above_the_targets_on_both_backends() {
         let scene = BoundScene::bind(crate::common::rig(&s.scene.rig_json), s.scene.mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
-        let detector = Detector::of_scene(&scene, &s.scene.mesh.triangles);
+        let detector = Detector::of_scene(&scene, &s.scene.mesh.triangles).unwrap();
         let truth = oracle::truth(&positions, &s.scene.mesh.triangles);
         assert!(!truth.vertices.is_empty(), "{}: the oracle finds no intersection", s.label);
         let cpu = detector.detect_cpu(&scene.bindings, &tables, &positions);
@@ -137,7 +137,7 @@ fn tight_folds_flag_what_crosses_or_is_inside_on_every_backend() {
             Arc::new(BoundScene::bind(crate::common::rig(&s.scene.rig_json), s.scene.mesh.positions.clone()).unwrap());
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
-        let detector = Detector::of_scene(&scene, &triangles);
+        let detector = Detector::of_scene(&scene, &triangles).unwrap();
         let truth = oracle::truth(&positions, &triangles);
         assert!(truth.closed && truth.inside > 0, "{}: a closed tube with vertices inside", s.label);
         let cpu = detector.detect_cpu(&scene.bindings, &tables, &positions);
@@ -198,7 +198,7 @@ fn parts_crossing_at_rest_are_rest_crossings_and_only_what_a_pose_adds_is_flagge
         let scene = BoundScene::bind(crate::common::rig(rig_json), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let posed = scene.deform_cpu(&tables);
-        let d = Detector::of_scene(&scene, &mesh.triangles);
+        let d = Detector::of_scene(&scene, &mesh.triangles).unwrap();
         (d.detect_cpu(&scene.bindings, &tables, &posed), posed)
     };
     // At rest: the pin's faces cross the body's; none of it is flagged.
@@ -237,7 +237,7 @@ fn gpu_detection_reports_rest_crossings_and_every_exact_mode_as_the_cpu() {
     let run = |name: &str, mesh: &axdeform::mesh::Mesh, rig_json: &str| {
         let scene = BoundScene::bind(crate::common::rig(rig_json), mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
-        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let detector = Detector::of_scene(&scene, &mesh.triangles).unwrap();
         let mut engine = GpuEngine::new(ctx, &scene).unwrap();
         let flags = crate::common::gpu_detect_flags(&mut engine, &scene, &detector, &detector.broad_phase(&tables));
         assert!(!engine.rest_zone_ready(), "{name}: the rest's contacts wait for a pose that needs them");

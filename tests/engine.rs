@@ -17,7 +17,7 @@ fn one_engine_follows_poses_that_change_anything_the_rig_can() {
         r#"{"version":1,"samples_per_curve":512,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#,
     );
     let scene = BoundScene::bind(base.clone(), mesh.positions.clone()).unwrap();
-    let engine = GpuEngine::from_parts(ctx, &base, &scene.bindings, &scene.rest_positions).unwrap();
+    let mut engine = GpuEngine::from_parts(ctx, &base, &scene.bindings, &scene.rest_positions).unwrap();
     // Each pose is a rig value of the same curve with something else changed: more control
     // points and another degree, another frame method, keys added, moved and removed, handles.
     let poses = [
@@ -221,7 +221,7 @@ fn detection_calls_out_of_order_are_errors_that_say_what_to_do() {
     let mesh = shapes::tube(0.0, 3.0, 0.25, 40, 12);
     let json = r#"{"version":1,"samples_per_curve":64,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]}"#;
     let scene = BoundScene::bind(rig(json), mesh.positions.clone()).unwrap();
-    let detector = Detector::of_scene(&scene, &mesh.triangles);
+    let detector = Detector::of_scene(&scene, &mesh.triangles).unwrap();
     let mut engine = GpuEngine::new(ctx, &scene).unwrap();
     let usage = |r: Result<(), Error>, place: &str, says: &str| match r {
         Err(Error::Usage { place: p, message }) => {
@@ -239,7 +239,7 @@ fn detection_calls_out_of_order_are_errors_that_say_what_to_do() {
     // A detector of another rig's sampling.
     let other = rig(&json.replace("64", "128"));
     let other_scene = BoundScene::bind(other, mesh.positions.clone()).unwrap();
-    let wrong = Detector::of_scene(&other_scene, &mesh.triangles);
+    let wrong = Detector::of_scene(&other_scene, &mesh.triangles).unwrap();
     engine.set_faces(&mesh.triangles).unwrap();
     usage(engine.prepare_detection(&wrong), "GpuEngine::prepare_detection", "curve segments");
     engine.prepare_detection(&detector).unwrap();
@@ -267,7 +267,7 @@ fn async_read_backs_see_what_was_submitted_before_them() {
         r#"{"version":1,"curves":[{"name":"rod","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],"pose":{"control_points":[[0,0,0],[1,1,0],[2,1,0],[3,0,0]]}}]}"#,
     );
     let scene = BoundScene::bind(straight.clone(), mesh.positions.clone()).unwrap();
-    let engine = GpuEngine::new(ctx, &scene).unwrap();
+    let mut engine = GpuEngine::new(ctx, &scene).unwrap();
     engine.pose(&hierarchy::resolve(&straight, &scene.rest_tables).unwrap()).unwrap();
     let first = engine.read_positions().unwrap();
     // The bent pose recorded into the app's encoder, not submitted: the read-back started now
@@ -303,7 +303,7 @@ fn awaited_read_backs_give_what_the_blocking_ones_give() {
     let Some(ctx) = gpu("awaited_read_backs_give_what_the_blocking_ones_give") else { return };
     let s = axdeform::scenes::detection_scenes().into_iter().find(|s| s.name == "u_rod_tight").unwrap();
     let scene = BoundScene::bind(rig(&s.rig_json), s.mesh.positions.clone()).unwrap();
-    let detector = axdeform::detect::Detector::of_scene(&scene, &s.mesh.triangles);
+    let detector = axdeform::detect::Detector::of_scene(&scene, &s.mesh.triangles).unwrap();
     let mut engine = GpuEngine::new(ctx, &scene).unwrap();
     engine.set_faces(&s.mesh.triangles).unwrap();
     engine.set_detection(true, &scene.rig);

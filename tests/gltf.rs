@@ -466,7 +466,7 @@ fn quantized_mirrored_and_sparse_gltf_reads_right_and_its_seams_weld_closed() {
         r#"{"version":1,"curves":[{"name":"c","control_points":[[-2.5,0,0],[-1,0,0],[1,0,0],[2.5,0,0]]}]}"#,
     );
     let scene = axdeform::BoundScene::bind(r, m.positions.clone()).unwrap();
-    assert!(axdeform::detect::Detector::of_scene(&scene, &m.triangles).is_closed());
+    assert!(axdeform::detect::Detector::of_scene(&scene, &m.triangles).unwrap().is_closed());
     // A sparse accessor: the triangle's third vertex substituted to (0, 2, 0).
     let sparse = gltf_json(
         &[TRI_FLOATS.as_slice(), &[0.0, 2.0, 0.0]].concat(),

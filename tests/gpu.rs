@@ -167,7 +167,7 @@ fn gpu_frames_table_matches_cpu_table() {
         let r = rig(&json);
         let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]).unwrap();
         let (_, tables) = scene.pose(&r).unwrap();
-        let engine = GpuEngine::from_parts(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+        let mut engine = GpuEngine::from_parts(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
         engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
         let samples = engine.read_samples().unwrap();
         let states = engine.read_states().unwrap();
@@ -245,7 +245,7 @@ fn ten_million_vertices_in_chunks_match_cpu() {
             Binding { curve: 0, t: rng.unit(), u: rad * a.cos(), v: rad * a.sin(), w: 0.0, weight: 1.0 }
         })
         .collect();
-    let engine = GpuEngine::from_parts(ctx, &r, &bindings, &[]).unwrap();
+    let mut engine = GpuEngine::from_parts(ctx, &r, &bindings, &[]).unwrap();
     assert!(engine.chunk_count() >= 2, "10 M vertices must not fit one binding on this adapter");
     engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
     let gpu_out = engine.read_positions().unwrap();
@@ -275,8 +275,11 @@ fn validation_errors_are_caught_by_error_scopes() {
         });
         Ok(())
     });
-    let e = r.unwrap_err().to_string();
-    assert!(e.contains("a bad buffer: validation error"), "{e}");
+    let e = r.unwrap_err();
+    assert!(matches!(e, axdeform::Error::GpuValidation(_)), "the validation variant: {e:?}");
+    assert!(e.is_gpu_failure() && e.exit_code() == 1);
+    let e = e.to_string();
+    assert!(e.starts_with("GPU error: validation: a bad buffer: "), "{e}");
     // And the device still works afterwards.
     assert!(ctx.checked("nothing", || Ok(())).is_ok());
 }
@@ -294,13 +297,16 @@ fn lost_device_is_an_error_not_a_hang() {
         shapes::tube(0.0, 3.0, 0.2, 10, 8).positions,
     )
     .unwrap();
-    let engine = GpuEngine::new(&ctx, &scene).unwrap();
+    let mut engine = GpuEngine::new(&ctx, &scene).unwrap();
     ctx.device.destroy();
     let clock = std::time::Instant::now();
     let r =
         engine.pose(&hierarchy::resolve(&scene.rig, &scene.rest_tables).unwrap()).and_then(|_| engine.read_positions());
-    let e = r.expect_err("a destroyed device cannot pose").to_string();
-    assert!(e.starts_with("GPU error"), "{e}");
+    let e = r.expect_err("a destroyed device cannot pose");
+    assert!(matches!(e, axdeform::Error::GpuLost(_)), "the lost-device variant: {e:?}");
+    assert!(e.is_gpu_failure());
+    let e = e.to_string();
+    assert!(e.starts_with("GPU error: device lost: "), "{e}");
     assert!(clock.elapsed().as_secs() < 60, "no hang");
 }
 
@@ -345,7 +351,7 @@ fn gpu_spans_match_their_cpu_twin() {
         }
         let r = rig(&json);
         let scene = BoundScene::bind(r.clone(), vec![DVec3::ZERO]).unwrap();
-        let engine = GpuEngine::from_parts(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
+        let mut engine = GpuEngine::from_parts(ctx, &r, &scene.bindings, &scene.rest_positions).unwrap();
         engine.pose(&hierarchy::resolve(&r, &scene.rest_tables).unwrap()).unwrap();
         let samples = engine.read_samples().unwrap();
         let spans = engine.read_spans().unwrap();
@@ -428,7 +434,7 @@ fn keyed_intervals_follow_the_keys_across_poses() {
     // Rings ~0.002 apart: several in every table interval (0.004 long).
     let mesh = shapes::tube(0.0, 4.0, 0.3, 2000, 8);
     let first = BoundScene::bind(rig(&json(0.5)), mesh.positions.clone()).unwrap();
-    let engine = GpuEngine::new(ctx, &first).unwrap();
+    let mut engine = GpuEngine::new(ctx, &first).unwrap();
     for at in [0.5, 0.31, 0.5] {
         let r = rig(&json(at));
         let scene = BoundScene { rig: r.clone(), ..first.clone_rest() };
@@ -715,7 +721,7 @@ fn the_viewers_draw_lights_a_mesh_with_or_without_normals_alike() {
     let rig = rig(&s.rig_json);
     let scene = BoundScene::bind(rig.clone(), s.mesh.positions.clone()).unwrap();
     let format = wgpu::TextureFormat::Rgba8Unorm;
-    let (engine, mut renderer) = engine_and_renderer(ctx, format, &scene, &s.mesh.triangles).unwrap();
+    let (mut engine, mut renderer) = engine_and_renderer(ctx, format, &scene, &s.mesh.triangles).unwrap();
     let (posed, tables) = scene.pose(&rig).unwrap();
     engine.pose(&posed).unwrap();
     let (width, height) = (320u32, 200u32);

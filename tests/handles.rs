@@ -73,7 +73,7 @@ fn handles_are_met_on_every_degree_method_closure_and_point_kind() {
                     let before = &r.curves[0].pose;
                     let (curves, tables) = posed(&r);
                     let (spline, table) = (&curves[0].spline, &tables[0]);
-                    assert_eq!(spline.knots, before.knots, "{what}: the knots are kept");
+                    assert_eq!(spline.knots(), before.knots(), "{what}: the knots are kept");
                     for (t, p) in [(t0, p0), (t1, p1)] {
                         let got = spline.evaluate(t).position;
                         assert!((got - p).length() <= 1e-12 * p.length(), "{what}: c({t}) = {got:?}, want {p:?}");
@@ -178,7 +178,7 @@ fn a_position_handle_moves_only_its_support_and_the_vertices_bound_there() {
     // Vertices bound where no moved point has basis weight (and not in a sample interval that
     // reaches there) are placed from unchanged samples: exactly where they were.
     let (lo, hi) = (support[0], *support.last().unwrap());
-    let (t_lo, t_hi) = (curve.knots[lo], curve.knots[hi + curve.degree + 1]);
+    let (t_lo, t_hi) = (curve.knots()[lo], curve.knots()[hi + curve.degree() + 1]);
     let mesh = shapes::tube(0.0, 6.0, 0.2, 120, 8);
     let scene = BoundScene::bind(r.clone(), mesh.positions.clone()).unwrap();
     let (_, rest_pose) =
@@ -482,10 +482,10 @@ fn lcf_prints_the_frames_deform_uses() {
 #[test]
 fn the_shipped_handle_rigs_parse_and_meet_their_handles() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
-    let section = &readme[readme.find("## Rig file (version 1)").expect("README has the rig section")..];
+    let guide = std::fs::read_to_string(root.join("docs/rig.md")).unwrap();
+    let section = &guide[guide.find("## Rig file (version 1)").expect("docs/rig.md has the rig section")..];
     let start = section.find("```json").unwrap() + "```json".len();
-    let readme_rig = &section[start..start + section[start..].find("```").unwrap()];
+    let guide_rig = &section[start..start + section[start..].find("```").unwrap()];
     let example = std::fs::read_to_string(root.join("examples/rod/handles.json")).unwrap();
     let demo: Vec<String> = axdeform::commands::demo::scenes()
         .into_iter()
@@ -493,7 +493,7 @@ fn the_shipped_handle_rigs_parse_and_meet_their_handles() {
         .map(|s| s.rig_json)
         .collect();
     assert!(demo.len() >= 2, "the butterfly and the bar are built from handles");
-    for json in demo.iter().map(String::as_str).chain([readme_rig, example.as_str()]) {
+    for json in demo.iter().map(String::as_str).chain([guide_rig, example.as_str()]) {
         let r = rig(json);
         let (curves, tables) = posed(&r);
         let mut handles = 0;

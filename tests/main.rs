@@ -4,6 +4,7 @@ mod common;
 
 mod along;
 mod blend;
+mod built_in_code;
 mod caches;
 mod cli;
 mod core_analytic;
@@ -12,6 +13,7 @@ mod demo;
 mod detect_global;
 mod detect_local;
 mod detect_sweep;
+mod docs_commands;
 mod engine;
 mod fuzz_parsers;
 mod gltf;

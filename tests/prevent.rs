@@ -43,7 +43,7 @@ fn positions(scene: &BoundScene, pose: &Rig) -> Vec<glam::DVec3> {
 fn clean_by_oracle(scene: &BoundScene, triangles: &[[u32; 3]], pose: &Rig) -> bool {
     let mut settings = scene.rig.detect;
     settings.exact = ExactMode::All;
-    let d = Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, triangles);
+    let d = Detector::new(settings, &scene.bindings, &scene.rest_positions, &scene.rest_tables, triangles).unwrap();
     let (_, tables) = scene.pose(pose).unwrap();
     d.detect_cpu(&scene.bindings, &tables, &positions(scene, pose)).flagged.is_empty()
 }
@@ -55,7 +55,8 @@ fn prevented_poses_are_clean_and_the_next_step_is_not_on_both_backends() {
     for (name, mesh, json, intersecting) in scenes() {
         let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
         let from = prevent::rest_pose(&scene.rig, &scene.rest_tables);
-        let (pose, done) = Preventer::cpu(&scene, &mesh.triangles).stop_at_contact(&scene, &from, &scene.rig).unwrap();
+        let (pose, done) =
+            Preventer::cpu(&scene, &mesh.triangles).unwrap().stop_at_contact(&scene, &from, &scene.rig).unwrap();
         if done.requested_clean {
             assert!(!intersecting, "{name}: an intersecting scene came out clean");
             assert_eq!(done, Prevented::CLEAN);
@@ -240,7 +241,7 @@ fn the_cpus_early_clean_test_is_the_whole_detections_answer() {
     let (mut clean, mut not) = (0, 0);
     for (name, mesh, json, _) in scenes() {
         let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
-        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let detector = Detector::of_scene(&scene, &mesh.triangles).unwrap();
         for pose in [scene.rig.clone(), prevent::rest_pose(&scene.rig, &scene.rest_tables)] {
             let (_, tables) = scene.pose(&pose).unwrap();
             let positions = scene.deform_cpu(&tables);
@@ -263,7 +264,7 @@ fn the_gpus_verdict_alone_is_the_whole_detections_answer() {
     let (mut clean, mut not, mut fewer) = (0, 0, 0);
     for (name, mesh, json, _) in scenes() {
         let scene = BoundScene::bind(rig(&json), mesh.positions.clone()).unwrap();
-        let detector = Detector::of_scene(&scene, &mesh.triangles);
+        let detector = Detector::of_scene(&scene, &mesh.triangles).unwrap();
         let _ = detector.rest_contacts();
         let mut engine = axdeform::gpu::GpuEngine::new(ctx, &scene).unwrap();
         engine.set_faces(&mesh.triangles).unwrap();

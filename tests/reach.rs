@@ -69,7 +69,7 @@ fn check_cpu(case: &Case) {
 
 /// GPU positions of the scene posed by `r`.
 fn gpu_positions(ctx: &axdeform::gpu::GpuContext, scene: &BoundScene, r: &Rig) -> Vec<DVec3> {
-    let engine = GpuEngine::from_parts(ctx, r, &scene.bindings, &scene.rest_positions).unwrap();
+    let mut engine = GpuEngine::from_parts(ctx, r, &scene.bindings, &scene.rest_positions).unwrap();
     let posed = hierarchy::resolve(r, &scene.rest_tables).unwrap();
     engine.pose(&posed).unwrap();
     engine.read_positions().unwrap().iter().map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
@@ -79,7 +79,7 @@ fn gpu_positions(ctx: &axdeform::gpu::GpuContext, scene: &BoundScene, r: &Rig) -
 /// handles equals its pose without them to f32 rounding.
 fn check_gpu(ctx: &axdeform::gpu::GpuContext, case: &Case) {
     let cpu = cpu_positions(&case.scene, &case.with);
-    let engine = GpuEngine::from_parts(ctx, &case.with, &case.scene.bindings, &case.scene.rest_positions).unwrap();
+    let mut engine = GpuEngine::from_parts(ctx, &case.with, &case.scene.bindings, &case.scene.rest_positions).unwrap();
     engine.pose(&hierarchy::resolve(&case.with, &case.scene.rest_tables).unwrap()).unwrap();
     let with = engine.read_positions().unwrap();
     assert_close(&case.what, &cpu, &with, 1e-5 * diagonal(&cpu));
@@ -300,7 +300,7 @@ fn a_smooth_lift_is_one_bump_with_less_curvature_than_the_least_change() {
         smooth.0
     );
     assert!(smooth.1 < 0.5 * least.1, "bending energy: least {} smooth {}", least.1, smooth.1);
-    // The README's bar: three handles (root held, middle lifted and turned, tip swung down).
+    // The bar of docs/rig.md: three handles (root held, middle lifted and turned, tip swung down).
     let three = r#"{"t":0,"position":[0,0,0],"tangent":[1,0,0],"twist_degrees":0},
         {"t":0.5,"position":[1.9,0.5,0],"tangent":[1,-0.15,0],"x":[0,1,1]},
         {"t":1,"position":[3.7,-0.4,0],"tangent":[1,-0.9,0],"twist_degrees":150}"#;

@@ -215,7 +215,7 @@ fn mismatched_engine_calls_are_errors_not_panics() {
     assert!(e.to_string().contains("10 rest positions for"), "{e}");
     let rig = crate::common::rig(ROD);
     let scene = axdeform::BoundScene::bind(rig.clone(), mesh.positions.clone()).unwrap();
-    let engine = axdeform::gpu::GpuEngine::from_parts(ctx, &rig, &scene.bindings, &scene.rest_positions).unwrap();
+    let mut engine = axdeform::gpu::GpuEngine::from_parts(ctx, &rig, &scene.bindings, &scene.rest_positions).unwrap();
     // A pose of another rig: more curves than the engine's bindings know, or another sample count.
     let two = crate::common::rig(
         &ROD.replace(r#"}]}"#, r#"},{"name":"b","control_points":[[0,1,0],[1,1,0],[2,1,0],[3,1,0]]}]}"#),

@@ -520,8 +520,8 @@ fn no_adapter_that_can_present_exits_3_with_one_line() {
 }
 
 #[test]
-fn the_fish_tail_drag_of_the_readme_leaves_the_head_where_it_was() {
-    let Some(how) = display("the_fish_tail_drag_of_the_readme_leaves_the_head_where_it_was") else { return };
+fn the_fish_tail_drag_of_the_viewer_guide_leaves_the_head_where_it_was() {
+    let Some(how) = display("the_fish_tail_drag_of_the_viewer_guide_leaves_the_head_where_it_was") else { return };
     let dir = scratch("view_fish_local");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // examples/fish/view_session.json, with the mesh saved before and after.

@@ -212,7 +212,7 @@ fn the_page_flags_the_tight_u_as_the_native_gpu_path_does() {
     let Some(ctx) = crate::common::gpu("the_page_flags_the_tight_u_as_the_native_gpu_path_does") else { return };
     let s = scene("u_rod_tight");
     let b = std::sync::Arc::new(bound(&s));
-    let detector = std::sync::Arc::new(Detector::of_scene(&b, &s.mesh.triangles));
+    let detector = std::sync::Arc::new(Detector::of_scene(&b, &s.mesh.triangles).unwrap());
     let posed = axdeform::posing::pose_on(
         axdeform::posing::Backend::Gpu,
         Some(ctx),

@@ -45,7 +45,8 @@ pyo3::create_exception!(
 /// The library's error as the Python exception a user can act on.
 fn py_err(e: Error) -> PyErr {
     match e {
-        Error::NoAdapter(_) | Error::Gpu(_) | Error::Unsupported { .. } => GpuError::new_err(e.to_string()),
+        e if e.is_gpu_failure() => GpuError::new_err(e.to_string()),
+        Error::NoAdapter(_) | Error::Unsupported { .. } => GpuError::new_err(e.to_string()),
         Error::NonFinite { .. } | Error::NoWindow(_) => PyRuntimeError::new_err(e.to_string()),
         other => InputError::new_err(other.to_string()),
     }

@@ -90,6 +90,7 @@ pub struct Binder<'a> {
 
 /// Binding statistics, for tests and the report.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
 pub struct BindStats {
     /// Most Newton steps any vertex took.
     pub max_iterations: u32,
@@ -219,7 +220,7 @@ impl<'a> Binder<'a> {
     fn refine(&self, ci: usize, k: usize, p: DVec3, step: f64) -> Closest {
         let curve = &self.curves[ci];
         let t0 = k as f64 * step;
-        let (lo, hi) = bracket(curve.closed, t0, step);
+        let (lo, hi) = bracket(curve.closed(), t0, step);
         newton_closest(curve, p, t0, lo, hi)
     }
 
@@ -319,7 +320,7 @@ mod tests {
             })
             .unwrap();
         let (mut lo, mut hi) = ((k as f64 - 1.0) / n as f64, (k as f64 + 1.0) / n as f64);
-        if !curve.closed {
+        if !curve.closed() {
             lo = lo.max(0.0);
             hi = hi.min(1.0);
         }

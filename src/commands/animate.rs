@@ -172,7 +172,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             // Prevention's host path is the reference (its detection runs there whatever poses).
             Backend::Cpu,
             |ctx| hold_back(&mut crate::prevent::Preventer::gpu(ctx, &base, &rest.triangles)?),
-            || hold_back(&mut crate::prevent::Preventer::cpu(&base, &rest.triangles)),
+            || hold_back(&mut crate::prevent::Preventer::cpu(&base, &rest.triangles)?),
         )?;
         // Frames held back pose their blend, not their keyframes: resolved again (the others are
         // the requested poses, resolved above).
@@ -201,6 +201,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
             let widen = |p: &[[f32; 3]]| p.iter().map(|p| glam::Vec3::from_array(*p).as_dvec3()).collect();
             let positions: Vec<DVec3> = match &poser {
                 Poser::Gpu(engine) => {
+                    let mut engine = engine.borrow_mut();
                     engine.pose(&resolved[i - first_posed])?;
                     if let Some(ctx) = &ctx {
                         fault_point(ctx);
@@ -322,10 +323,10 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
         |ctx| {
             // Bindings are uploaded once; each frame uploads only its posed curves.
             let engine = GpuEngine::new(ctx, &base)?;
-            run(Poser::Gpu(&engine))
+            run(Poser::Gpu(Box::new(std::cell::RefCell::new(engine))))
         },
         || match args.backend.host() {
-            Backend::CpuFast => run(Poser::Fast(&crate::fast::FastDeformer::new(&base, &rest.triangles))),
+            Backend::CpuFast => run(Poser::Fast(&crate::fast::FastDeformer::new(&base, &rest.triangles)?)),
             _ => run(Poser::Reference),
         },
     )?;
@@ -338,7 +339,7 @@ pub fn run(args: &AnimateArgs) -> Result<Vec<PathBuf>, Error> {
 
 /// What poses the frames: the GPU engine, the fast CPU backend, or the f64 reference.
 enum Poser<'a> {
-    Gpu(&'a GpuEngine),
+    Gpu(Box<std::cell::RefCell<GpuEngine>>),
     Fast(&'a crate::fast::FastDeformer),
     Reference,
 }

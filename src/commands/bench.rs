@@ -209,7 +209,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend, prevent: bool) -> R
     let scene = BoundScene::bind(rig(0), mesh.positions)?;
     let bind_ms = clock.elapsed().as_secs_f64() * 1e3;
     // Sections and face adjacency: once per rest state, like binding (not timed per pose).
-    let detector = Detector::of_scene(&scene, &mesh.triangles);
+    let detector = Detector::of_scene(&scene, &mesh.triangles)?;
     let mut stages = BTreeMap::new();
     stages.insert("bind".to_owned(), stage(bind_ms, n));
     // One fallback for every command (crate::posing): under `auto` a GPU that fails mid-run
@@ -261,7 +261,7 @@ pub fn run(vertices: usize, frames: usize, backend: Backend, prevent: bool) -> R
                 p.stop_at_contact(&u_scene, &from, &u_scene.rig)
             },
             || {
-                let mut p = crate::prevent::Preventer::cpu(&u_scene, &mesh.triangles);
+                let mut p = crate::prevent::Preventer::cpu(&u_scene, &mesh.triangles)?;
                 setup_ms.set(clock.elapsed().as_secs_f64() * 1e3);
                 p.stop_at_contact(&u_scene, &from, &u_scene.rig)
             },
@@ -541,7 +541,7 @@ pub const FAST_BYTES_PER_VERTEX: u64 = 4 + 16 + 12 + 4;
 
 fn bench_fast(scene: &BoundScene, triangles: &[[u32; 3]], detector: &Detector, frames: usize) -> Result<Timed, Error> {
     let clock = Instant::now();
-    let fast = crate::fast::FastDeformer::new(scene, triangles);
+    let fast = crate::fast::FastDeformer::new(scene, triangles)?;
     let upload_ms = ms_since(clock);
     let criterion = Some(detector.settings.local_criterion);
     // Warm-up: the output's pages faulted in once, rayon's threads started; every pose after

@@ -72,7 +72,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     }
     let ctx = open_backend(args.backend, &mut notes)?;
     let clock = std::time::Instant::now();
-    let detector = (args.detect || prevent).then(|| Detector::of_scene(&scene, &rest.triangles));
+    let detector = (args.detect || prevent).then(|| Detector::of_scene(&scene, &rest.triangles)).transpose()?;
     if detector.is_some() {
         // Once per rest state: sections, adjacency, and what already crosses at rest.
         timings.insert("detect_setup".to_owned(), clock.elapsed().as_secs_f64() * 1e3);
@@ -92,7 +92,7 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
             |ctx| {
                 crate::prevent::Preventer::gpu(ctx, &scene, &rest.triangles)?.stop_at_contact(&scene, &from, &scene.rig)
             },
-            || crate::prevent::Preventer::cpu(&scene, &rest.triangles).stop_at_contact(&scene, &from, &scene.rig),
+            || crate::prevent::Preventer::cpu(&scene, &rest.triangles)?.stop_at_contact(&scene, &from, &scene.rig),
         )
         .map_err(|e| match e {
             // A pose on the way that cannot be built names the rig file and the place.

@@ -68,7 +68,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
         let clock = Instant::now();
         let rig = parse_rig(Path::new(&format!("<embedded scene {}>", s.name)), &s.rig_json)?;
         let scene = std::sync::Arc::new(BoundScene::bind(rig, s.mesh.positions.clone())?);
-        let detector = std::sync::Arc::new(Detector::of_scene(&scene, &s.mesh.triangles));
+        let detector = std::sync::Arc::new(Detector::of_scene(&scene, &s.mesh.triangles)?);
         let mut timings = std::collections::BTreeMap::new();
         let mut notes = opening.clone();
         let triangles = s.mesh.triangles.clone().into();
@@ -98,7 +98,7 @@ pub fn run(out: &Path, backend: Backend) -> Result<Vec<DemoRow>, Error> {
                 }
                 // Under `auto` a GPU that failed mid-run costs the pictures, not the run: the
                 // meshes and reports come from the CPU path (said in each report).
-                Err(e @ Error::Gpu(_)) if backend == Backend::Auto => {
+                Err(e) if e.is_gpu_failure() && backend == Backend::Auto => {
                     eprintln!("axdeform: {e}: pictures (PNG) are skipped from scene {} on", s.name);
                     notes.push(format!("picture skipped: {e}"));
                     pictures = false;

@@ -10,18 +10,22 @@ use glam::DVec3;
 pub const MAX_DEGREE: usize = crate::constants::MAX_DEGREE as usize;
 
 /// A B-spline curve in f64, with everything needed to evaluate it and its first two derivatives.
+/// Its fields are private so that the cache evaluation reads (each span's Taylor coefficients)
+/// always follows its points: read them by [`BSpline::degree`], [`BSpline::closed`],
+/// [`BSpline::control_points`] and [`BSpline::knots`]; change the points by
+/// [`BSpline::with_distinct_points`] or [`BSpline::map_points`], which rebuild it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BSpline {
     /// Degree p (1..=MAX_DEGREE).
-    pub degree: usize,
+    degree: usize,
     /// Whether the curve is periodic (t wraps modulo 1).
-    pub closed: bool,
+    closed: bool,
     /// The control points the basis runs over: for closed curves the user's points with the first
     /// `degree` repeated at the end.
-    pub control_points: Vec<DVec3>,
+    control_points: Vec<DVec3>,
     /// The knot vector, `control_points.len() + degree + 1` values; the domain is
     /// `[knots[degree], knots[n]]` = [0, 1].
-    pub knots: Vec<f64>,
+    knots: Vec<f64>,
     /// Per knot span i (index i − degree), the curve as a polynomial in (t − knots[i]): its
     /// Taylor coefficients c⁽ᵏ⁾/k!. Derived from the fields above by every constructor, so that
     /// evaluation is a Horner step instead of a de Boor recursion (binding evaluates millions).
@@ -53,6 +57,7 @@ impl CurvePoint {
 
 /// Why a set of points does not make a curve. The rig parser turns these into path-named errors.
 #[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum CurveDefectKind {
     /// The degree is outside 1–5.
     DegreeOutOfRange,
@@ -65,6 +70,15 @@ pub enum CurveDefectKind {
     ZeroLength,
     /// The interpolation system for `through_points` is singular.
     SingularInterpolation,
+    /// A point is not finite (its index).
+    NotFinite(usize),
+    /// Another curve's points were given: not as many as its distinct control points.
+    WrongPointCount {
+        /// How many the curve has.
+        expected: usize,
+        /// How many were given.
+        given: usize,
+    },
 }
 
 impl std::fmt::Display for CurveDefectKind {
@@ -75,6 +89,10 @@ impl std::fmt::Display for CurveDefectKind {
             Self::ZeroLength => write!(f, "all points coincide: the curve has zero length"),
             Self::SingularInterpolation => {
                 write!(f, "points repeat consecutively: no curve passes through them")
+            }
+            Self::NotFinite(i) => write!(f, "point {i} is not finite"),
+            Self::WrongPointCount { expected, given } => {
+                write!(f, "{given} points given for a curve of {expected} control points")
             }
         }
     }
@@ -91,6 +109,9 @@ impl BSpline {
         let needed = degree + 1;
         if points.len() < needed {
             return Err(CurveDefectKind::TooFewPoints { needed });
+        }
+        if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+            return Err(CurveDefectKind::NotFinite(i));
         }
         let first = points[0];
         if points.iter().all(|q| (*q - first).length() <= 1e-12 * (1.0 + first.length())) {
@@ -169,6 +190,32 @@ impl BSpline {
             shape.control_points = solve_dense(a, points).ok_or(CurveDefectKind::SingularInterpolation)?;
             Ok(shape.with_taylor())
         }
+    }
+
+    /// Degree p (1..=[`MAX_DEGREE`]).
+    #[must_use]
+    pub fn degree(&self) -> usize {
+        self.degree
+    }
+
+    /// Whether the curve is periodic (t wraps modulo 1).
+    #[must_use]
+    pub fn closed(&self) -> bool {
+        self.closed
+    }
+
+    /// The control points the basis runs over: for closed curves the user's points with the
+    /// first `degree` repeated at the end ([`BSpline::distinct_points`]: the user's alone).
+    #[must_use]
+    pub fn control_points(&self) -> &[DVec3] {
+        &self.control_points
+    }
+
+    /// The knot vector, `control_points().len() + degree + 1` values; the domain is
+    /// `[knots[degree], knots[n]]` = [0, 1].
+    #[must_use]
+    pub fn knots(&self) -> &[f64] {
+        &self.knots
     }
 
     /// Number of control points the basis runs over.
@@ -392,18 +439,24 @@ impl BSpline {
     /// The same curve (degree, knots, closure) on other distinct control points (as many as
     /// [`Self::distinct_points`]); a closed curve repeats the first `degree` again. Keeping the
     /// knots matters for curves given by `through_points`, whose knots are not uniform.
-    #[must_use]
-    pub fn with_distinct_points(&self, points: &[DVec3]) -> Self {
-        assert_eq!(points.len(), self.distinct_points().len(), "one point per distinct control point");
+    /// An error where the count differs or a point is not finite.
+    pub fn with_distinct_points(&self, points: &[DVec3]) -> Result<Self, CurveDefectKind> {
+        let expected = self.distinct_points().len();
+        if points.len() != expected {
+            return Err(CurveDefectKind::WrongPointCount { expected, given: points.len() });
+        }
+        if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+            return Err(CurveDefectKind::NotFinite(i));
+        }
         let mut control_points = points.to_vec();
         if self.closed {
             control_points.extend_from_slice(&points[..self.degree]);
         }
-        Self { control_points, ..self.clone() }.with_taylor()
+        Ok(Self { control_points, ..self.clone() }.with_taylor())
     }
 
-    /// Whether the fields (public, so an application can read them) still make a curve the
-    /// engine can evaluate: a degree in range, one knot more than points plus degree, finite
+    /// Whether the fields make a curve the engine can evaluate (true of every curve the
+    /// constructors build, the fields being private; the rig's validation keeps asking): a degree in range, one knot more than points plus degree, finite
     /// and non-decreasing knots over [0, 1], finite points, the per-span cache of the same
     /// length, and on closed curves the first `degree` points repeated at the end.
     #[must_use]
@@ -653,7 +706,7 @@ mod tests {
                     }
                 }
                 let moved: Vec<DVec3> = c.distinct_points().iter().map(|v| *v * 2.0).collect();
-                let d = c.with_distinct_points(&moved);
+                let d = c.with_distinct_points(&moved).unwrap();
                 assert!((d.position(0.3) - c.position(0.3) * 2.0).length() < 1e-12, "linear in the points");
             }
         }

@@ -86,7 +86,7 @@ pub fn closest_point_on(curve: &BSpline, p: DVec3) -> (f64, f64) {
         })
         .unwrap_or(0);
     let t0 = k as f64 * step;
-    let (lo, hi) = bracket(curve.closed, t0, step);
+    let (lo, hi) = bracket(curve.closed(), t0, step);
     let c = newton_closest(curve, p, t0, lo, hi);
     (c.t, c.distance2.sqrt())
 }

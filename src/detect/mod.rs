@@ -119,6 +119,7 @@ struct Seeds {
 
 /// The result of detection on one pose.
 #[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
 pub struct Detection {
     /// Sorted vertices where the fold condition holds.
     pub folds: Vec<u32>,
@@ -186,6 +187,35 @@ fn max_abs_coordinate(positions: &[DVec3]) -> f64 {
     positions.iter().fold(0.0, |m, p| m.max(p.abs().max_element()))
 }
 
+/// [`Detector::new`]'s checks: everything it indexes is in range and every position finite.
+fn check_inputs(
+    bindings: &[Binding],
+    rest_positions: &[DVec3],
+    rest_tables: &[FrameTable],
+    triangles: &[[u32; 3]],
+) -> Result<(), crate::Error> {
+    let invalid = |place: String, message: String| crate::Error::Invalid { place, message };
+    let n = rest_positions.len();
+    if let Some(i) = rest_positions.iter().position(|p| !p.is_finite()) {
+        return Err(invalid(format!("rest_positions[{i}]"), format!("{} is not finite", rest_positions[i])));
+    }
+    crate::mesh::check_faces(n, triangles)?;
+    if bindings.len() != n {
+        return Err(invalid("bindings".into(), format!("{} bindings for {n} vertices (one a vertex)", bindings.len())));
+    }
+    if let Some(i) = bindings.iter().position(|b| b.curve as usize >= rest_tables.len() || !b.t.is_finite()) {
+        let b = &bindings[i];
+        return Err(invalid(
+            format!("bindings[{i}]"),
+            format!("curve {} at t = {} is not one of the {} curves' places", b.curve, b.t, rest_tables.len()),
+        ));
+    }
+    if let Some(c) = rest_tables.iter().position(|t| t.samples.len() < 2) {
+        return Err(invalid(format!("rest_tables[{c}]"), "a frame table needs two samples or more".into()));
+    }
+    Ok(())
+}
+
 /// Adds to the sorted `flagged` every welded vertex whose first vertex is in it.
 pub fn spread_to_duplicates(flagged: &mut Vec<u32>, duplicates: &[(u32, u32)]) {
     if duplicates.is_empty() || flagged.is_empty() {
@@ -199,15 +229,17 @@ pub fn spread_to_duplicates(flagged: &mut Vec<u32>, duplicates: &[(u32, u32)]) {
 }
 
 impl Detector {
-    /// Prepares detection for a bound rest mesh.
-    #[must_use]
+    /// Prepares detection for a bound rest mesh. An error (naming the argument) where the faces
+    /// name vertices past `rest_positions`, a position is not finite, the bindings are not one a
+    /// vertex, or a binding names a curve past `rest_tables`.
     pub fn new(
         settings: DetectSettings,
         bindings: &[Binding],
         rest_positions: &[DVec3],
         rest_tables: &[FrameTable],
         triangles: &[[u32; 3]],
-    ) -> Self {
+    ) -> Result<Self, crate::Error> {
+        check_inputs(bindings, rest_positions, rest_tables, triangles)?;
         let edge = mean_edge(rest_positions, triangles);
         let per_curve = rest_tables.first().map_or(1, |t| t.samples.len() - 1);
         let segment_of = |b: &Binding| b.curve as usize * per_curve + rest_tables[b.curve as usize].interval(b.t).1;
@@ -259,7 +291,7 @@ impl Detector {
             }
             detector.rest_near = with(FLAG_NEAR);
         }
-        detector
+        Ok(detector)
     }
 
     /// Curve segments (curves × (samples − 1)).

@@ -411,7 +411,7 @@ impl<'a> InsideRays<'a> {
 ///
 /// The inside test's solid angles cost every face per vertex, so the vertices not already of
 /// crossing faces are decided by two rays where those are well decided
-/// ([`InsideRays::decide`]), by the solid angles where not.
+/// (`InsideRays::decide`), by the solid angles where not.
 #[must_use]
 pub fn truth(positions: &[DVec3], triangles: &[[u32; 3]]) -> Truth {
     let pairs = crossing_pairs(positions, triangles);

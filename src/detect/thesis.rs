@@ -10,7 +10,7 @@
 //! below the diameter 2r_i (eq 29–30) — and against the other section's disc — distance from c_k
 //! to L below its reach R_k. Both hold: flagged.
 //!
-//! As the thesis says (§4.2.1.3) and the README's detection table shows, this misses parallel planes
+//! As the thesis says (§4.2.1.3) and docs/detection.md's table of detectors shows, this misses parallel planes
 //! (a U's legs, a ring's ends) and flags whole cross-sections where it fires.
 
 use glam::DVec3;
@@ -134,7 +134,7 @@ mod tests {
         let scene = BoundScene::bind(rig, mesh.positions.clone()).unwrap();
         let (_, tables) = scene.pose(&scene.rig).unwrap();
         let positions = scene.deform_cpu(&tables);
-        let det = Detector::of_scene(&scene, &mesh.triangles);
+        let det = Detector::of_scene(&scene, &mesh.triangles).unwrap();
         let broad = det.broad_phase(&tables);
         (0..positions.len())
             .map(|i| thesis_flag(&scene.bindings, &positions, &tables, &det.sections, &broad, i))

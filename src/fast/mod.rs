@@ -98,9 +98,10 @@ pub struct FastPose {
 impl FastDeformer {
     /// Lays a bound scene out: every vertex's span and local parameter (from its f64 t, as
     /// `FrameTable::interval` finds them), its offsets in f32, runs of one curve, and the
-    /// indices the redone vertices and the normals need.
-    #[must_use]
-    pub fn new(scene: &BoundScene, triangles: &[[u32; 3]]) -> Self {
+    /// indices the redone vertices and the normals need. An error where a face names a vertex
+    /// past the scene's.
+    pub fn new(scene: &BoundScene, triangles: &[[u32; 3]]) -> Result<Self, crate::Error> {
+        crate::mesh::check_faces(scene.bindings.len(), triangles)?;
         let k = scene.rig.samples_per_curve;
         let n = scene.bindings.len();
         let (mut span, mut s) = (Vec::with_capacity(n), Vec::with_capacity(n));
@@ -188,7 +189,7 @@ impl FastDeformer {
         let (span_offsets, span_vertices) = csr(curves * k, &|i| span[i] as usize);
         let (curve_offsets, curve_vertices) = csr(curves, &|i| scene.bindings[i].curve as usize);
         let (ring_offsets, ring) = crate::gpu::engine::vertex_rings(n, triangles);
-        Self {
+        Ok(Self {
             k,
             u: f32s(|b| b.u),
             v: f32s(|b| b.v),
@@ -205,7 +206,7 @@ impl FastDeformer {
             curve_vertices,
             ring_offsets,
             ring,
-        }
+        })
     }
 
     /// Places every vertex on the posed `tables` of `scene` (the scene this was laid out from),
@@ -463,7 +464,7 @@ mod tests {
         let perm: Vec<usize> = (0..n).map(|i| i * step % n).collect();
         let shuffled_positions: Vec<DVec3> = perm.iter().map(|&i| tube.positions[i]).collect();
         let shuffled = BoundScene::bind(rig.clone(), shuffled_positions).unwrap();
-        let (a, b) = (FastDeformer::new(&ordered, &[]), FastDeformer::new(&shuffled, &[]));
+        let (a, b) = (FastDeformer::new(&ordered, &[]).unwrap(), FastDeformer::new(&shuffled, &[]).unwrap());
         assert!(a.slot_of.is_none(), "a tube ring by ring keeps mesh order");
         assert!(b.slot_of.is_some(), "shuffled vertices are sorted by span");
         assert!(b.stretches.len() < n / 8, "sorted, a stretch holds many vertices: {}", b.stretches.len());

@@ -185,7 +185,7 @@ pub fn sample_curve(curve: &BSpline, count: usize, settings: FrameSettings) -> V
         .map(|k| {
             let t = k as f64 * step;
             // On closed curves the last sample is t = 1 ≡ 0: evaluate at 0 so it repeats exactly.
-            let eval_t = if curve.closed && k == count - 1 { 0.0 } else { t };
+            let eval_t = if curve.closed() && k == count - 1 { 0.0 } else { t };
             let cp = curve.evaluate(eval_t);
             let (mut segment_length, mut chord) = (0.0, DVec3::ZERO);
             if k + 1 < count {
@@ -378,7 +378,7 @@ impl FrameTable {
     /// Samples the curve and walks it: the whole frames stage for one curve.
     #[must_use]
     pub fn build(curve: &BSpline, count: usize, settings: FrameSettings, twist_radians: &Keys, scale: &Keys) -> Self {
-        scan_curve(&sample_curve(curve, count, settings), curve.closed, settings, twist_radians, scale, None)
+        scan_curve(&sample_curve(curve, count, settings), curve.closed(), settings, twist_radians, scale, None)
     }
 
     /// [`Self::build`] with the additions of a curve whose handles all have reaches
@@ -392,7 +392,7 @@ impl FrameTable {
         scale: &Keys,
         local: Option<&LocalKeys>,
     ) -> Self {
-        scan_curve(&sample_curve(curve, count, settings), curve.closed, settings, twist_radians, scale, local)
+        scan_curve(&sample_curve(curve, count, settings), curve.closed(), settings, twist_radians, scale, local)
     }
 
     /// The key measure μ at posed arc length `arc`, and dμ/dL (μ = L without reaches).

@@ -37,7 +37,7 @@ pub struct Shared {
     pub limits: wgpu::Limits,
     lost: Arc<AtomicBool>,
     /// A GPU error that arrived after the call that caused it returned (the web's error scopes).
-    deferred: Arc<Mutex<Option<String>>>,
+    deferred: Arc<Mutex<Option<Fault>>>,
     pipelines: OnceLock<Pipelines>,
 }
 
@@ -162,7 +162,7 @@ impl GpuContext {
         let (flag, why) = (lost.clone(), deferred.clone());
         device.set_device_lost_callback(move |reason, message| {
             flag.store(true, Ordering::SeqCst);
-            why.lock().expect("deferred errors").get_or_insert(format!("the device was lost ({reason:?}): {message}"));
+            why.lock().expect("deferred errors").get_or_insert(Fault::Lost(format!("{reason:?}: {message}")));
         });
         // On the web an error outside every scope must not panic (wgpu's default): it is kept,
         // and the next check of the device returns it.
@@ -170,7 +170,7 @@ impl GpuContext {
         {
             let uncaptured = deferred.clone();
             device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-                uncaptured.lock().expect("deferred errors").get_or_insert(format!("GPU error: {e}"));
+                uncaptured.lock().expect("deferred errors").get_or_insert(Fault::of(&e, "uncaptured".into()));
             }));
         }
         Self {
@@ -215,12 +215,24 @@ impl GpuContext {
     pub fn alive(&self) -> Result<(), Error> {
         let deferred = self.deferred.lock().expect("deferred errors").clone();
         if self.is_lost() {
-            let why = deferred.map(|w| format!(": {w}")).unwrap_or_default();
-            return Err(Error::Gpu(format!("device lost on {}{why}", self.adapter_name())));
+            let why = match deferred {
+                Some(Fault::Lost(w)) => format!(" ({w})"),
+                Some(other) => format!(" (after {})", other.into_error()),
+                None => String::new(),
+            };
+            return Err(Error::GpuLost(format!("{}{why}", self.adapter_name())));
         }
-        match deferred {
-            Some(e) => Err(Error::Gpu(e)),
-            None => Ok(()),
+        deferred.map_or(Ok(()), |f| Err(f.into_error()))
+    }
+
+    /// The error for a GPU call that failed with `message`: the device's own (lost, out of
+    /// memory, invalid) where it has one, since a lost device is what most failed mappings and
+    /// waits are; else [`Error::Gpu`].
+    #[must_use]
+    pub fn failure(&self, message: String) -> Error {
+        match self.alive() {
+            Err(e) => e,
+            Ok(()) => Error::Gpu(message),
         }
     }
 
@@ -284,7 +296,7 @@ impl GpuContext {
         {
             self.device
                 .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(GPU_WAIT) })
-                .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.adapter_name())))?;
+                .map_err(|e| self.failure(format!("waiting for {}: {e}", self.adapter_name())))?;
             self.alive()
         }
     }
@@ -301,14 +313,18 @@ impl GpuContext {
         let result = work();
         let (validation, oom) = (validation.pop(), oom.pop());
         let what = what.to_owned();
-        let name = move |v: Option<wgpu::Error>, o: Option<wgpu::Error>| match (v, o) {
-            (Some(e), _) => Some(format!("{what}: validation error: {e}")),
-            (None, Some(e)) => Some(format!("{what}: out of GPU memory: {e}")),
-            (None, None) => None,
+        let name = move |v: Option<wgpu::Error>, o: Option<wgpu::Error>| {
+            v.or(o).map(|e| Fault::of(&e, format!("{what}: {e}")))
         };
         #[cfg(not(target_arch = "wasm32"))]
-        if let Some(e) = name(pollster::block_on(validation), pollster::block_on(oom)) {
-            return Err(Error::Gpu(e));
+        if let Some(f) = name(pollster::block_on(validation), pollster::block_on(oom)) {
+            // On a destroyed device every later call is invalid: the loss is the error to
+            // report (a poll lets its callback run), not the first invalid buffer it left.
+            let _ = self.device.poll(wgpu::PollType::Poll);
+            if self.is_lost() {
+                return Err(self.alive().err().unwrap_or_else(|| f.into_error()));
+            }
+            return Err(f.into_error());
         }
         #[cfg(target_arch = "wasm32")]
         {
@@ -335,5 +351,34 @@ impl GpuContext {
             }
         }
         Ok(())
+    }
+}
+
+/// A GPU failure kept until the next check of the device (the lost-device callback, and on the
+/// web every error scope's late answer): which [`Error`] it becomes.
+#[derive(Clone, Debug)]
+enum Fault {
+    Lost(String),
+    OutOfMemory(String),
+    Validation(String),
+    Other(String),
+}
+
+impl Fault {
+    fn of(e: &wgpu::Error, message: String) -> Self {
+        match e {
+            wgpu::Error::OutOfMemory { .. } => Self::OutOfMemory(message),
+            wgpu::Error::Validation { .. } => Self::Validation(message),
+            _ => Self::Other(message),
+        }
+    }
+
+    fn into_error(self) -> Error {
+        match self {
+            Self::Lost(m) => Error::GpuLost(m),
+            Self::OutOfMemory(m) => Error::GpuOutOfMemory(m),
+            Self::Validation(m) => Error::GpuValidation(m),
+            Self::Other(m) => Error::Gpu(m),
+        }
     }
 }

@@ -420,14 +420,14 @@ impl CurveUpload {
             let records = local.map_or(&[][..], |l| &l.measure[..]);
             up.keys.extend(records.iter().map(|&(t, mu)| GpuKey { t: t as f32, value: mu as f32, s: 0.0, m: 0.0 }));
             up.headers.push(GpuCurve {
-                degree: s.degree as u32,
+                degree: s.degree() as u32,
                 n_ctrl: s.len() as u32,
                 taylor_offset: up.taylor.len() as u32,
                 knot_offset: up.knots.len() as u32,
                 sample_offset: (i * samples_per_curve) as u32,
                 sample_count: samples_per_curve as u32,
                 method: pc.settings.method.gpu_id(),
-                closed: u32::from(s.closed),
+                closed: u32::from(s.closed()),
                 twist_offset,
                 twist_count,
                 twist_interp,
@@ -455,8 +455,9 @@ impl CurveUpload {
                 _pad0: 0,
                 _pad1: 0,
             });
-            up.taylor.extend(s.taylor_coefficients().iter().flat_map(|span| span[..=s.degree].iter().map(|&a| v4(a))));
-            up.knots.extend(s.knots.iter().map(|&k| k as f32));
+            up.taylor
+                .extend(s.taylor_coefficients().iter().flat_map(|span| span[..=s.degree()].iter().map(|&a| v4(a))));
+            up.knots.extend(s.knots().iter().map(|&k| k as f32));
         }
         // Storage bindings may not be empty.
         if up.keys.is_empty() {

@@ -20,6 +20,32 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// A checked mesh: every face's corners name one of the `positions`, every position is
+    /// finite, and there are no more than [`vertex_limit`] of them. The error names the first
+    /// face or position that breaks a rule (`mesh.triangles[7]`), as the library's entries that
+    /// take a mesh report it ([`Mesh::check`]).
+    pub fn new(positions: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Result<Self, Error> {
+        let mesh = Self { positions, triangles };
+        mesh.check()?;
+        Ok(mesh)
+    }
+
+    /// Whether this mesh keeps [`Mesh::new`]'s rules (its fields are public, so a mesh built or
+    /// changed in code may not): every entry of the library that indexes positions by face
+    /// calls this (or [`check_faces`]) first, so a bad value is an error naming it, not a panic.
+    pub fn check(&self) -> Result<(), Error> {
+        if self.positions.len() > vertex_limit() {
+            return Err(Error::Invalid { place: "mesh.positions".into(), message: too_large(self.positions.len()) });
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            return Err(Error::Invalid {
+                place: format!("mesh.positions[{i}]"),
+                message: format!("{} is not finite", self.positions[i]),
+            });
+        }
+        check_faces(self.positions.len(), &self.triangles)
+    }
+
     /// Appends `other` as a separate shell, each of its points moved by `place`.
     pub fn append(&mut self, other: &Mesh, place: impl Fn(DVec3) -> DVec3) {
         let base = self.positions.len() as u32;
@@ -34,10 +60,12 @@ impl Mesh {
     }
 
     /// Area-weighted vertex normals (unit length; zero for vertices on no face of non-zero area).
+    /// A face naming a vertex past the mesh's ([`Mesh::check`] refuses it) adds to none.
     #[must_use]
     pub fn vertex_normals(&self) -> Vec<DVec3> {
         let mut n = vec![DVec3::ZERO; self.positions.len()];
-        for t in &self.triangles {
+        let count = self.positions.len();
+        for t in self.triangles.iter().filter(|t| t.iter().all(|&i| (i as usize) < count)) {
             let (a, b, c) =
                 (self.positions[t[0] as usize], self.positions[t[1] as usize], self.positions[t[2] as usize]);
             let face = (b - a).cross(c - a);
@@ -46,6 +74,20 @@ impl Mesh {
             }
         }
         n.iter().map(|v| v.normalize_or_zero()).collect()
+    }
+}
+
+/// Whether every face of `triangles` names vertices below `vertex_count` (the rule of
+/// [`Mesh::check`] for faces given apart from their mesh); the error names the first that does
+/// not, as `mesh.triangles[i]`.
+pub fn check_faces(vertex_count: usize, triangles: &[[u32; 3]]) -> Result<(), Error> {
+    use rayon::prelude::*;
+    match triangles.par_iter().position_first(|t| t.iter().any(|&v| v as usize >= vertex_count)) {
+        None => Ok(()),
+        Some(i) => Err(Error::Invalid {
+            place: format!("mesh.triangles[{i}]"),
+            message: format!("face {:?} names a vertex past the mesh's {vertex_count}", triangles[i]),
+        }),
     }
 }
 
@@ -207,6 +249,15 @@ pub fn stage_mesh_like(
     source: Option<&gltf::GltfSource>,
 ) -> Result<(), Error> {
     check_output_path(path)?;
+    mesh.check()?;
+    for (what, len) in [("normals", normals.len()), ("colours", colors.map_or(mesh.positions.len(), <[_]>::len))] {
+        if len != mesh.positions.len() {
+            return Err(Error::Invalid {
+                place: format!("{}: {what}", path.display()),
+                message: format!("{len} {what} for a mesh of {} vertices", mesh.positions.len()),
+            });
+        }
+    }
     let ext = extension(path);
     outputs.stage(path, |w| match (ext.as_str(), source) {
         ("obj", _) => obj::write_obj(w, mesh, normals, colors),

@@ -114,6 +114,9 @@ pub fn write_obj(
     normals: &[DVec3],
     colors: Option<&[[f32; 3]]>,
 ) -> std::io::Result<()> {
+    super::gltf::check_mesh(mesh)?;
+    let n = mesh.positions.len();
+    super::gltf::check_lengths(n, &[("normals", normals.len()), ("colours", colors.map_or(n, <[_]>::len))])?;
     writeln!(out, "# written by axdeform {}", env!("CARGO_PKG_VERSION"))?;
     for (i, p) in mesh.positions.iter().enumerate() {
         match colors {

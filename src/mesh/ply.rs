@@ -17,6 +17,9 @@ pub fn write_ply(
     normals: &[DVec3],
     colors: Option<&[[f32; 3]]>,
 ) -> std::io::Result<()> {
+    super::gltf::check_mesh(mesh)?;
+    let n = mesh.positions.len();
+    super::gltf::check_lengths(n, &[("colours", colors.map_or(n, <[_]>::len))])?;
     let with_normals = normals.len() == mesh.positions.len();
     writeln!(out, "ply\nformat binary_little_endian 1.0\ncomment written by axdeform")?;
     writeln!(out, "element vertex {}", mesh.positions.len())?;

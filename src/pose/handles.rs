@@ -82,7 +82,7 @@ pub const SPANS_PER_FALLOFF: f64 = 4.0;
 pub fn movable(curve: &BSpline, reach: Option<(f64, f64)>, samples: usize) -> Vec<usize> {
     let m = curve.distinct_points().len();
     let Some((a, b)) = reach else { return (0..m).collect() };
-    (0..m).filter(|&j| hull_within(support_hull(curve, j, samples), (a, b), curve.closed)).collect()
+    (0..m).filter(|&j| hull_within(support_hull(curve, j, samples), (a, b), curve.closed())).collect()
 }
 
 /// The support of point j rounded outwards to the sample grid: the last sample strictly before
@@ -93,7 +93,7 @@ fn support_hull(curve: &BSpline, j: usize, samples: usize) -> (f64, f64) {
     // A margin of 1e-9 samples, so a knot that rounds onto a sample still counts as on it.
     let mut below = ((lo * k - 1e-9).ceil() - 1.0) / k;
     let mut above = ((hi * k + 1e-9).floor() + 1.0) / k;
-    if !curve.closed {
+    if !curve.closed() {
         below = if lo <= 0.0 { 0.0 } else { below.max(0.0) };
         above = if hi >= 1.0 { 1.0 } else { above.min(1.0) };
     }
@@ -183,8 +183,8 @@ fn narrowest_reach(curve: &BSpline, rows: &[Constraint], t: f64, samples: usize)
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for &j in run {
                 let (a, b) = support_hull(curve, j, samples);
-                let shift = if curve.closed { (t - a).div_euclid(1.0) } else { 0.0 };
-                let (a, b) = if curve.closed && b + shift < t {
+                let shift = if curve.closed() { (t - a).div_euclid(1.0) } else { 0.0 };
+                let (a, b) = if curve.closed() && b + shift < t {
                     (a + shift + 1.0, b + shift + 1.0)
                 } else {
                     (a + shift, b + shift)
@@ -199,7 +199,7 @@ fn narrowest_reach(curve: &BSpline, rows: &[Constraint], t: f64, samples: usize)
     }
     best.map(|(lo, hi)| {
         let (lo, hi) = ((lo * 1e4).floor() / 1e4, (hi * 1e4).ceil() / 1e4);
-        if curve.closed { (lo.rem_euclid(1.0), hi.rem_euclid(1.0)) } else { (lo.max(0.0), hi.min(1.0)) }
+        if curve.closed() { (lo.rem_euclid(1.0), hi.rem_euclid(1.0)) } else { (lo.max(0.0), hi.min(1.0)) }
     })
 }
 
@@ -220,7 +220,7 @@ pub fn solve_curve(
     edit: &EditSettings,
     samples: usize,
 ) -> Result<BSpline, HandleError> {
-    check(handles, curve.closed)?;
+    check(handles, curve.closed())?;
     if !handles.iter().any(Handle::moves_curve) {
         return Ok(curve.clone());
     }
@@ -265,7 +265,7 @@ pub fn solve_curve(
     // The smooth solve spreads a change over `falloff`: within reaches, the control net must
     // resolve that, so the curve is refined until its knot spans are a quarter of it.
     if reached && edit.solve == crate::rig::Solve::Smooth {
-        let widest = |c: &BSpline| c.knots.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+        let widest = |c: &BSpline| c.knots().windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
         while widest(&base) > edit.falloff / SPANS_PER_FALLOFF {
             let next = base.refined();
             if next.distinct_points().len() > MAX_REFINED_POINTS {
@@ -297,7 +297,7 @@ pub fn solve_curve(
         }
     }
     let m = base.distinct_points().len();
-    let metric = edit.metric(m, base.closed);
+    let metric = edit.metric(m, base.closed());
     let named = |involved: &[usize], condition: f64| {
         let first = owners[involved[0]];
         let mut names: Vec<String> =
@@ -320,7 +320,11 @@ pub fn solve_curve(
         grouped_change(base.distinct_points(), &constraints, &groups, metric)
             .map_err(|d| named(&d.involved, d.condition))?
     };
-    Ok(base.with_distinct_points(&points))
+    base.with_distinct_points(&points).map_err(|e| HandleError {
+        handle: owners.first().map_or(0, |o| o.0),
+        field: owners.first().map(|o| o.1),
+        message: format!("the solve gave no curve: {e}"),
+    })
 }
 
 /// Step 2: the curve's own twist and scale keys with the handles' keys merged in (sorted by t).

@@ -142,7 +142,7 @@ pub fn local_keys(
     if !is_local(handles) {
         return Ok(None);
     }
-    let closed = solved.closed;
+    let closed = solved.closed();
     let Some(pieces) = union(handles, closed) else { return Ok(None) };
     let pre_table = FrameTable::rest(pre, samples, settings);
     let posed = FrameTable::rest(solved, samples, settings);

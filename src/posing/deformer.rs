@@ -105,7 +105,7 @@ impl Deformer {
         if let Some((f, &v)) =
             triangles.iter().enumerate().find_map(|(f, t)| t.iter().find(|&&v| v as usize >= n).map(|v| (f, v)))
         {
-            return Err(Error::Usage {
+            return Err(Error::Invalid {
                 place: "Deformer::new".into(),
                 message: format!("face {f} names vertex {v} of a scene of {n} vertices"),
             });
@@ -131,7 +131,7 @@ impl Deformer {
             return Err(Error::NoAdapter("Deformer::new: the GPU backend was asked for without a GPU context".into()));
         }
         if d.gpu.is_none() && matches!(backend, Backend::CpuFast | Backend::Auto) {
-            d.fast = Some(Box::new(crate::fast::FastDeformer::new(&d.scene, &d.triangles)));
+            d.fast = Some(Box::new(crate::fast::FastDeformer::new(&d.scene, &d.triangles)?));
         }
         time(&mut d.timings, "upload", clock);
         Ok(d)
@@ -155,7 +155,7 @@ impl Deformer {
     /// Under [`Backend::Auto`], a GPU failure or a job the adapter cannot take is noted and
     /// the GPU dropped (the fast CPU backend answers from now on); otherwise it is the error.
     fn fall_back(&mut self, e: Error) -> Result<(), Error> {
-        let recoverable = matches!(e, Error::Gpu(_) | Error::Unsupported { .. });
+        let recoverable = e.is_gpu_failure() || matches!(e, Error::Unsupported { .. });
         if !(recoverable && self.backend == Backend::Auto) {
             return Err(e);
         }
@@ -163,7 +163,7 @@ impl Deformer {
         self.notes.push(format!("backend auto: {why} ({e}); using the fast CPU backend (cpu-fast)"));
         self.gpu = None;
         if self.fast.is_none() {
-            self.fast = Some(Box::new(crate::fast::FastDeformer::new(&self.scene, &self.triangles)));
+            self.fast = Some(Box::new(crate::fast::FastDeformer::new(&self.scene, &self.triangles)?));
         }
         Ok(())
     }
@@ -262,8 +262,9 @@ impl Deformer {
     fn pose_gpu(&mut self, rig: &Rig) -> Result<(), Error> {
         let clock = Instant::now();
         let posed = hierarchy::resolve(rig, &self.scene.rest_tables)?;
-        let g = self.gpu.as_ref().expect("posing on the GPU");
-        g.ctx.checked("frames", || {
+        let g = self.gpu.as_mut().expect("posing on the GPU");
+        let ctx = g.ctx.clone();
+        ctx.checked("frames", || {
             g.engine.upload_pose(&posed)?;
             g.engine.run(|e| g.engine.encode_frames(e))
         })?;
@@ -424,7 +425,7 @@ impl Deformer {
         self.last("detect")?;
         if self.detector.is_none() {
             let clock = Instant::now();
-            self.set_detection(Arc::new(Detector::of_scene(&self.scene, &self.triangles)));
+            self.set_detection(Arc::new(Detector::of_scene(&self.scene, &self.triangles)?));
             time(&mut self.timings, "detect_prepare", clock);
         }
         let detector = Arc::clone(self.detector.as_ref().expect("set above"));

@@ -97,7 +97,7 @@ pub fn run_with_fallback<T>(
         let host = host.describe();
         match gpu(ctx) {
             Ok(v) => return Ok(v),
-            Err(e @ Error::Gpu(_)) if backend == Backend::Auto => {
+            Err(e) if e.is_gpu_failure() && backend == Backend::Auto => {
                 notes.push(format!("backend auto: GPU failed ({e}); using {host}"));
             }
             Err(e @ Error::Unsupported { .. }) if backend == Backend::Auto => {

@@ -149,6 +149,7 @@ pub struct BindSettings {
 
 /// How a curve's handles change its control points (`curves[].edit`, `docs/editing.md`).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct EditSettings {
     /// Least change or smooth.
     pub solve: Solve,
@@ -182,7 +183,7 @@ impl Solve {
 }
 
 impl Default for EditSettings {
-    /// The smooth solve: on the README's bar the least change bends the curve into an S
+    /// The smooth solve: on the bar of docs/rig.md the least change bends the curve into an S
     /// between handles (peak κ 3.9) where the smooth one lifts it in one bend (κ 1.1), and on
     /// the fish it curls the free head less; `least_change` stays for the thesis's own rule.
     fn default() -> Self {
@@ -214,6 +215,7 @@ pub enum LocalCriterion {
 
 /// Detection settings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct DetectSettings {
     /// Whether the fold test runs.
     pub local: bool,

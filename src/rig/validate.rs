@@ -167,7 +167,7 @@ fn check_points(place: &str, points: &CurvePoints, degree: usize, _closed: bool)
 
 /// A spline whose fields were set in code must still be one the engine can evaluate.
 fn check_spline(place: &str, s: &BSpline, degree: usize, closed: bool) -> Result<(), Error> {
-    if s.degree != degree || s.closed != closed {
+    if s.degree() != degree || s.closed() != closed {
         return Err(invalid(place, "the spline's degree or closure is not the curve's"));
     }
     if !s.is_consistent() {
@@ -340,7 +340,7 @@ mod tests {
             "curves[0].handles[0].position",
         );
         broken(&|b| b.curves[0].frames.up = DVec3::ZERO, "curves[0].frames.up");
-        broken(&|b| b.curves[0].pose.control_points.push(DVec3::ZERO), "curves[0].pose");
+        // A curve's points cannot be changed without its cache: its fields are private.
         broken(&|b| b.samples_per_curve = 3, "samples_per_curve");
     }
 }

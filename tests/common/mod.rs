@@ -166,7 +166,11 @@ pub fn library_detection(mesh: &axdeform::mesh::Mesh, rig_json: &str) -> axdefor
     let scene = axdeform::BoundScene::bind(rig(rig_json), mesh.positions.clone()).unwrap();
     let (_, tables) = scene.pose(&scene.rig).unwrap();
     let positions = scene.deform_cpu(&tables);
-    axdeform::detect::Detector::of_scene(&scene, &mesh.triangles).detect_cpu(&scene.bindings, &tables, &positions)
+    axdeform::detect::Detector::of_scene(&scene, &mesh.triangles).unwrap().detect_cpu(
+        &scene.bindings,
+        &tables,
+        &positions,
+    )
 }
 
 /// The face pairs in one of two sorted pair lists and not the other.
@@ -351,7 +355,7 @@ impl Judged {
     pub fn pose(self, scene: &axdeform::BoundScene, rig: &Rig, max_chunk: Option<usize>) -> Vec<[f32; 3]> {
         match self {
             Self::Gpu(ctx) => {
-                let engine = match max_chunk {
+                let mut engine = match max_chunk {
                     Some(m) => axdeform::gpu::GpuEngine::with_blends(ctx, scene, m),
                     None => axdeform::gpu::GpuEngine::new(ctx, scene),
                 }
@@ -361,7 +365,7 @@ impl Judged {
                 engine.read_positions().unwrap()
             }
             Self::Fast => {
-                let fast = axdeform::fast::FastDeformer::new(scene, &[]);
+                let fast = axdeform::fast::FastDeformer::new(scene, &[]).unwrap();
                 let (_, tables) = scene.pose(rig).unwrap();
                 fast.pose(scene, &tables, None).positions
             }

@@ -603,7 +603,7 @@ impl State {
         self.dirty = true;
         let Some(l) = &mut self.loaded else { return Ok(()) };
         if on && l.detector.is_none() {
-            let d = Detector::of_scene(&l.scene, &l.triangles);
+            let d = Detector::of_scene(&l.scene, &l.triangles)?;
             l.whole_detection = axdeform::posing::prepare_detection(&mut l.engine, &d)?.is_none();
             l.detector = Some(d);
         }

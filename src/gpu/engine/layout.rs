@@ -290,7 +290,7 @@ pub(super) fn keyed_spans(posed: &[PosedCurve], k: usize) -> Vec<u32> {
         for t in ts {
             let at = (t * intervals as f64).floor() as i64;
             for j in at - 1..=at + 1 {
-                let j = if c.spline.closed { j.rem_euclid(intervals) } else { j.clamp(0, intervals - 1) };
+                let j = if c.spline.closed() { j.rem_euclid(intervals) } else { j.clamp(0, intervals - 1) };
                 spans.push((ci * k) as u32 + j as u32);
             }
         }

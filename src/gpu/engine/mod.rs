@@ -359,8 +359,8 @@ impl GpuEngine {
             let curve_count = rig.curves.len();
             let k = rig.samples_per_curve;
             let n_taylor: usize =
-                rig.curves.iter().map(|c| c.rest.taylor_coefficients().len() * (c.rest.degree + 1)).sum();
-            let n_knots: usize = rig.curves.iter().map(|c| c.rest.knots.len()).sum();
+                rig.curves.iter().map(|c| c.rest.taylor_coefficients().len() * (c.rest.degree() + 1)).sum();
+            let n_knots: usize = rig.curves.iter().map(|c| c.rest.knots().len()).sum();
             let frames_params = ctx.buffer_with(
                 "axdeform.frames_params",
                 bytemuck::bytes_of(&GpuFramesParams {
@@ -415,7 +415,7 @@ impl GpuEngine {
                 let len = max_chunk.min(bindings.len() - start);
                 let part = &bindings[start..start + len];
                 let gpu: Vec<GpuBinding> =
-                    part.iter().map(|b| GpuBinding::new(b, rig.curves[b.curve as usize].rest.closed)).collect();
+                    part.iter().map(|b| GpuBinding::new(b, rig.curves[b.curve as usize].rest.closed())).collect();
                 let deform_values = GpuDeformParams {
                     vertex_count: len as u32,
                     flags_mode: FLAGS_NONE,

@@ -27,7 +27,7 @@ impl GpuEngine {
     /// when a key's interval changes, the listed pass's vertex list. Detection adds the broad
     /// phase over curve samples on the CPU, [`GpuEngine::upload_detection`] (bytes per curve
     /// segment) and [`GpuEngine::encode_detect`]: nothing per vertex or face.
-    pub fn encode_pose(&self, encoder: &mut wgpu::CommandEncoder, posed: &[PosedCurve]) -> Result<(), Error> {
+    pub fn encode_pose(&mut self, encoder: &mut wgpu::CommandEncoder, posed: &[PosedCurve]) -> Result<(), Error> {
         self.upload_pose(posed)?;
         self.encode_frames(encoder);
         self.encode_deform(encoder);
@@ -184,8 +184,33 @@ impl GpuEngine {
 
     /// Uploads a pose and runs its passes ([`GpuEngine::encode_pose`]), waiting for the GPU: the
     /// CLI's and the tests' way; an app records [`GpuEngine::encode_pose`] into its own frame.
-    pub fn pose(&self, posed: &[PosedCurve]) -> Result<(), Error> {
-        self.ctx.checked("posing", || {
+    ///
+    /// Posing takes `&mut self`, as [`GpuEngine::upload_pose`] and [`GpuEngine::encode_pose`]
+    /// do: a pose's upload and the passes that read it cannot be interleaved with another
+    /// thread's. An engine shared by threads sits behind a `Mutex`, whose guard is held from the
+    /// upload to the read-back. Through a shared reference it does not compile:
+    ///
+    /// ```compile_fail
+    /// fn pose_shared(engine: &axdeform::gpu::GpuEngine, posed: &[axdeform::pose::hierarchy::PosedCurve]) {
+    ///     let _ = engine.pose(posed);
+    /// }
+    /// ```
+    ///
+    /// and through the lock it does:
+    ///
+    /// ```no_run
+    /// fn pose_locked(
+    ///     engine: &std::sync::Mutex<axdeform::gpu::GpuEngine>,
+    ///     posed: &[axdeform::pose::hierarchy::PosedCurve],
+    /// ) -> Result<Vec<[f32; 3]>, axdeform::Error> {
+    ///     let mut engine = engine.lock().expect("not poisoned");
+    ///     engine.pose(posed)?;
+    ///     engine.read_positions()
+    /// }
+    /// ```
+    pub fn pose(&mut self, posed: &[PosedCurve]) -> Result<(), Error> {
+        let ctx = self.ctx.clone();
+        ctx.checked("posing", || {
             let mut encoder = self
                 .ctx
                 .device

@@ -37,11 +37,11 @@ impl<T: bytemuck::Pod> PendingRead<T> {
         let _ = self.ctx.device.poll(wgpu::PollType::Poll);
         let state = self.state.lock().expect("read-back state").mapped.clone()?;
         Some(match state {
-            Err(e) => Err(Error::Gpu(format!("mapping the read-back buffer: {e}"))),
+            Err(e) => Err(self.ctx.failure(format!("mapping the read-back buffer: {e}"))),
             Ok(()) => {
                 let bytes = match self.staging.get_mapped_range(..) {
                     Ok(view) => view.to_vec(),
-                    Err(e) => return Some(Err(Error::Gpu(format!("mapping: {e}")))),
+                    Err(e) => return Some(Err(self.ctx.failure(format!("mapping: {e}")))),
                 };
                 self.staging.unmap();
                 // An error the web's error scopes reported since (the copy's own included).
@@ -165,9 +165,9 @@ impl GpuEngine {
             });
             self.ctx.wait()?;
             rx.recv()
-                .map_err(|_| Error::Gpu("readback never completed".into()))?
-                .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
-            let taken = take(&staging.get_mapped_range(..).map_err(|e| Error::Gpu(format!("mapping: {e}")))?);
+                .map_err(|_| self.ctx.failure("readback never completed".into()))?
+                .map_err(|e| self.ctx.failure(format!("mapping the readback buffer: {e}")))?;
+            let taken = take(&staging.get_mapped_range(..).map_err(|e| self.ctx.failure(format!("mapping: {e}")))?);
             staging.unmap();
             Ok(taken)
         })
@@ -203,6 +203,12 @@ impl GpuEngine {
             message: "no faces given: call set_faces first".into(),
         })?;
         self.read_per_vertex_into(buffer, out)
+    }
+
+    /// [`GpuEngine::read_positions`] widened to f64, the CPU reference's type
+    /// ([`crate::BoundScene::deform`]), so the two compare element by element.
+    pub fn read_positions_f64(&self) -> Result<Vec<glam::DVec3>, Error> {
+        Ok(self.read_positions()?.iter().map(|p| glam::DVec3::new(p[0].into(), p[1].into(), p[2].into())).collect())
     }
 
     /// The deformed positions of every vertex, in mesh order.

@@ -42,7 +42,7 @@ pub(super) fn faces_key(triangles: &[[u32; 3]]) -> (usize, u64) {
 impl GpuEngine {
     /// Writes a pose: the posed curves (after handles and hierarchy, `pose::hierarchy::resolve`)
     /// with their key sets.
-    pub fn upload_pose(&self, posed: &[PosedCurve]) -> Result<(), Error> {
+    pub fn upload_pose(&mut self, posed: &[PosedCurve]) -> Result<(), Error> {
         let mismatch = |message: String| Error::Usage { place: "GpuEngine::upload_pose".into(), message };
         if posed.len() != self.curve_count {
             return Err(mismatch(format!("a pose of {} curves for an engine of {}", posed.len(), self.curve_count)));
@@ -107,7 +107,7 @@ impl GpuEngine {
     pub fn set_faces(&mut self, triangles: &[[u32; 3]]) -> Result<(), Error> {
         let n = self.vertex_count;
         if let Some(t) = triangles.iter().find(|t| t.iter().any(|&v| v as usize >= n)) {
-            return Err(Error::Usage {
+            return Err(Error::Invalid {
                 place: "GpuEngine::set_faces".into(),
                 message: format!("triangle {t:?} names a vertex past the engine's {n}"),
             });

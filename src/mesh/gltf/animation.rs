@@ -11,7 +11,17 @@ use super::write_like::{LikeSource, to_node_space};
 use super::{BakedFrame, GltfSource};
 use crate::mesh::Mesh;
 
-/// [`write_animation_glb`] for a mesh read from glTF: the same document ([`write_glb_like`]) at
+/// Every array of a baked animation holds one entry a vertex of the mesh (`vertices`).
+fn check_frames(vertices: usize, rest: &Mesh, rest_normals: &[DVec3], frames: &[BakedFrame]) -> std::io::Result<()> {
+    super::check_lengths(vertices, &[("rest positions", rest.positions.len()), ("rest normals", rest_normals.len())])?;
+    for (k, f) in frames.iter().enumerate() {
+        let (positions, normals) = (format!("positions in frame {k}"), format!("normals in frame {k}"));
+        super::check_lengths(vertices, &[(&positions, f.positions.len()), (&normals, f.normals.len())])?;
+    }
+    Ok(())
+}
+
+/// [`write_animation_glb`] for a mesh read from glTF: the same document ([`super::write_glb_like`]) at
 /// rest, each primitive given one morph target per frame (position and normal deltas in its
 /// node's space) after any it had, and one more animation whose `weights` channels (one a node
 /// that draws a mesh) turn frame k's targets on alone at its time (STEP).
@@ -23,6 +33,7 @@ pub fn write_animation_glb_like(
     frames: &[BakedFrame],
 ) -> std::io::Result<()> {
     use serde_json::{Value, json};
+    check_frames(source.vertex_count(), rest, rest_normals, frames)?;
     let mut like = LikeSource::new(source)?;
     let k = frames.len();
     // Targets the meshes had already: their weights stay 0 in the new animation.
@@ -95,6 +106,8 @@ pub fn write_animation_glb(
     rest_normals: &[DVec3],
     frames: &[BakedFrame],
 ) -> std::io::Result<()> {
+    super::check_mesh(rest)?;
+    check_frames(rest.positions.len(), rest, rest_normals, frames)?;
     let mut glb = GlbData::default();
     let base_normals = unit_normals(rest_normals);
     let position = glb.vec3(&f32s(&rest.positions), true);

@@ -1,6 +1,6 @@
 //! glTF 2.0 in (`.gltf` with external or embedded buffers, `.glb`) and out (docs/design.md §4).
 //!
-//! In ([`read`]): every mesh primitive of the default scene (or of the first scene, or of every
+//! In ([`read_gltf`]): every mesh primitive of the default scene (or of the first scene, or of every
 //! root node when there is none) merged in world space with its nodes' transforms applied;
 //! triangles only (strips and fans converted, points and lines refused); each primitive's vertices
 //! kept in their order, primitive after primitive, so outputs map back. Every accessor is checked
@@ -8,7 +8,8 @@
 //! JSON path, never a panic, and every URI obeys the folder rule of [`uri`]. Out: a mesh of our
 //! own ([`write`]: positions with the `min` / `max` the specification requires, normals, colours
 //! when given, one mesh in one node), the input's own document with the posed attributes
-//! ([`write_like`]), and baked animations as morph targets ([`animation`]).
+//! ([`write_glb_like`]), and baked animations as morph targets ([`write_animation_glb`],
+//! [`write_animation_glb_like`]).
 
 mod animation;
 mod read;
@@ -17,6 +18,8 @@ mod write;
 mod write_like;
 
 use glam::{DMat4, DVec3};
+
+use crate::mesh::Mesh;
 
 pub use animation::{write_animation_glb, write_animation_glb_like};
 pub use read::{HANDLED_EXTENSIONS, parse_gltf, parse_gltf_source, read_gltf, read_gltf_source};
@@ -57,6 +60,31 @@ pub struct GltfSource {
     pub images: Vec<Option<uri::Resolved>>,
     /// The folder relative URIs resolve against.
     pub folder: std::path::PathBuf,
+}
+
+impl GltfSource {
+    /// The vertices of the merged mesh its primitives make (what the writers' arrays must hold).
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.instances.iter().map(|i| i.first + i.count).max().unwrap_or(0)
+    }
+}
+
+/// An `InvalidInput` error where any of `arrays` (a name and a length) does not hold
+/// `vertices` entries: the writers index them by vertex, so a short one would panic.
+pub(crate) fn check_lengths(vertices: usize, arrays: &[(&str, usize)]) -> std::io::Result<()> {
+    match arrays.iter().find(|(_, len)| *len != vertices) {
+        None => Ok(()),
+        Some((what, len)) => Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{len} {what} for a mesh of {vertices} vertices"),
+        )),
+    }
+}
+
+/// An `InvalidInput` error for a mesh that breaks [`Mesh::check`]'s rules.
+pub(crate) fn check_mesh(mesh: &Mesh) -> std::io::Result<()> {
+    mesh.check().map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e.to_string()))
 }
 
 /// One frame of a baked animation: posed positions and their normals, one a vertex.

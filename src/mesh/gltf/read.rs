@@ -15,7 +15,7 @@ pub fn read_gltf(path: &Path) -> Result<Mesh, Error> {
     parse_gltf(path, &bytes)
 }
 
-/// [`read_gltf`] keeping what a glTF written back needs ([`write_glb_like`]).
+/// [`read_gltf`] keeping what a glTF written back needs ([`super::write_glb_like`]).
 pub fn read_gltf_source(path: &Path) -> Result<(Mesh, GltfSource), Error> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     parse_gltf_source(path, &bytes)

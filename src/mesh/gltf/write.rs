@@ -129,6 +129,9 @@ pub fn write_glb(
     normals: &[DVec3],
     colors: Option<&[[f32; 3]]>,
 ) -> std::io::Result<()> {
+    super::check_mesh(mesh)?;
+    let n = mesh.positions.len();
+    super::check_lengths(n, &[("normals", normals.len()), ("colours", colors.map_or(n, <[_]>::len))])?;
     let mut glb = GlbData::default();
     let position = glb.vec3(&f32s(&mesh.positions), true);
     let normal = glb.vec3(&f32s(&unit_normals(normals)), false);

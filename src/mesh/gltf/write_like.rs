@@ -176,6 +176,9 @@ pub fn write_glb_like(
     normals: &[DVec3],
     colors: Option<&[[f32; 3]]>,
 ) -> std::io::Result<()> {
+    let n = source.vertex_count();
+    let colors_len = colors.map_or(n, <[_]>::len);
+    super::check_lengths(n, &[("positions", positions.len()), ("normals", normals.len()), ("colours", colors_len)])?;
     let mut like = LikeSource::new(source)?;
     for (k, inst) in source.instances.iter().enumerate() {
         let (position, normal, color) = like.attributes(inst, positions, normals, colors);

@@ -52,12 +52,17 @@ impl ContactStops {
         let (steps, step_rx) = channel::<Step>();
         let (answer_tx, answers) = channel();
         std::thread::spawn(move || {
+            // The scene's faces were checked when it loaded, so the CPU's test is there; were it
+            // not, every step answers why.
             let mut preventer =
-                Preventer::gpu(&ctx, &scene, &triangles).unwrap_or_else(|_| Preventer::cpu(&scene, &triangles));
+                Preventer::gpu(&ctx, &scene, &triangles).or_else(|_| Preventer::cpu(&scene, &triangles));
             // Ends when the viewer drops its side.
             while let Ok(step) = step_rx.recv() {
                 let clock = Instant::now();
-                let stopped = preventer.stop_at_contact(&scene, &step.from, &step.to);
+                let stopped = match &mut preventer {
+                    Ok(p) => p.stop_at_contact(&scene, &step.from, &step.to),
+                    Err(e) => Err(crate::Error::Invalid { place: "prevention".into(), message: e.to_string() }),
+                };
                 let ms = clock.elapsed().as_secs_f64() * 1e3;
                 let answer = Answer { generation: step.generation, to: step.to, stopped, ms };
                 if answer_tx.send(answer).is_err() {

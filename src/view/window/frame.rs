@@ -48,7 +48,7 @@ impl App {
         if model.detect_changed {
             model.detect_changed = false;
             if model.detect_on && model.detector.is_none() {
-                let d = new_detector(&model.session.scene, &model.session.triangles);
+                let d = new_detector(&model.session.scene, &model.session.triangles)?;
                 gfx.whole_detection = prepare_detection(&mut gfx.engine, &d)?;
                 model.detector = Some(d);
             }

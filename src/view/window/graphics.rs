@@ -82,7 +82,7 @@ impl App {
         let view = view_rect(size.width, size.height, window.scale_factor());
         let camera = Camera::framing(session.bounds.0, session.bounds.1, view);
         let gizmo_size = draw::gizmo_size((session.bounds.1 - session.bounds.0).length());
-        let detector = session.options.detect.then(|| new_detector(&session.scene, &session.triangles));
+        let detector = session.options.detect.then(|| new_detector(&session.scene, &session.triangles)).transpose()?;
         let mut whole_detection = false;
         if let Some(d) = &detector {
             engine.set_detection(true, &session.scene.rig);

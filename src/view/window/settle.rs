@@ -22,13 +22,13 @@ pub(super) fn prepare_detection(engine: &mut GpuEngine, detector: &Detector) -> 
 }
 
 /// The scene's detector, its rest's contacts already being built on a thread of their own.
-pub(super) fn new_detector(scene: &BoundScene, triangles: &[[u32; 3]]) -> Arc<Detector> {
-    let detector = Arc::new(Detector::of_scene(scene, triangles));
+pub(super) fn new_detector(scene: &BoundScene, triangles: &[[u32; 3]]) -> Result<Arc<Detector>, Error> {
+    let detector = Arc::new(Detector::of_scene(scene, triangles)?);
     let building = Arc::clone(&detector);
     std::thread::spawn(move || {
         building.rest_contacts();
     });
-    detector
+    Ok(detector)
 }
 
 /// Moves a still pose's detection on: starts its reads once, polls them, finishes when they
