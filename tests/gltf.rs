@@ -125,10 +125,24 @@ fn bad_gltf_is_one_line_naming_the_place_and_nothing_is_written() {
             "meshes[0].primitives[0].indices: index 7 is past the primitive's 3 vertices",
         ),
         (
-            "points",
+            "points alone",
             "bad.gltf",
             good.replace(r#""indices":1}"#, r#""indices":1,"mode":0}"#).into_bytes(),
-            "meshes[0].primitives[0].mode: Points are not a surface: triangles only",
+            "whole file: no triangle mesh in the scene (points and lines alone are no surface)",
+        ),
+        (
+            "skinned",
+            "bad.gltf",
+            gltf_json(&TRI_FLOATS, &[0, 1, 2], &(TRIANGLE.replace("MODE", "") + r#","nodes":[{"mesh":0,"skin":0},{"name":"joint"}],"skins":[{"joints":[1]}],"scenes":[{"nodes":[0,1]}],"scene":0"#))
+                .into_bytes(),
+            "nodes[0].skin: mesh 0 is skinned: axdeform deforms unskinned meshes",
+        ),
+        (
+            "singular transform",
+            "bad.gltf",
+            gltf_json(&TRI_FLOATS, &[0, 1, 2], &(TRIANGLE.replace("MODE", "") + r#","nodes":[{"mesh":0,"scale":[1,0,1]}]"#))
+                .into_bytes(),
+            "nodes[0]: its world transform is singular (determinant 0e0): mesh 0 would collapse",
         ),
         (
             "missing external buffer",
@@ -597,5 +611,76 @@ fn an_animated_gltf_keeps_its_document_with_a_morph_target_per_frame_on_each_nod
     }
     if let Some(result) = validate(&path) {
         assert_eq!(result, (0, 0), "the validator's errors and warnings on animation.glb");
+    }
+}
+
+/// A mesh of a triangle primitive and a line primitive: the triangles deform, the lines are
+/// carried through untouched (the same accessors, the same mode), in `deform`'s `.glb` and in
+/// `animate --glb`'s (where they get as many zero targets as the frames, as glTF wants), and
+/// both pass the Khronos validator.
+#[test]
+fn lines_beside_triangles_are_carried_through_untouched() {
+    let dir = scratch("gltf_lines");
+    // Views: the triangle's positions, its indices, the line's two positions.
+    let floats: Vec<f32> = TRI_FLOATS.iter().copied().chain([0.0, 0.0, 1.0, 1.0, 0.0, 1.0]).collect();
+    let mut bytes: Vec<u8> = floats[..9].iter().flat_map(|f| f.to_le_bytes()).collect();
+    bytes.extend([0u32, 1, 2].iter().flat_map(|i| i.to_le_bytes()));
+    bytes.extend(floats[9..].iter().flat_map(|f| f.to_le_bytes()));
+    let uri = base64::engine::general_purpose::STANDARD.encode(&bytes);
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":{},"uri":"data:application/octet-stream;base64,{uri}"}}],
+  "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":12}},{{"buffer":0,"byteOffset":48,"byteLength":24}}],
+  "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+               {{"bufferView":1,"componentType":5125,"count":3,"type":"SCALAR"}},
+               {{"bufferView":2,"componentType":5126,"count":2,"type":"VEC3","min":[0,0,1],"max":[1,0,1]}}],
+  "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}},{{"attributes":{{"POSITION":2}},"mode":1}}]}}],
+  "nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0}}"#,
+        bytes.len()
+    );
+    std::fs::write(dir.join("mixed.gltf"), &json).unwrap();
+    let read = mesh::read_mesh(&dir.join("mixed.gltf")).unwrap();
+    assert_eq!((read.positions.len(), read.triangles.len()), (3, 1), "the line is no part of the mesh");
+    std::fs::write(
+        dir.join("rig.json"),
+        r#"{"version":1,"curves":[{"name":"c","control_points":[[0,0,0],[0.4,0,0],[0.7,0,0],[1,0,0]],
+            "pose":{"control_points":[[0,0,0],[0.4,0.2,0],[0.7,0.3,0],[1,0.3,0]]}}],
+            "animation":{"fps":4,"keyframes":[
+              {"time":0,"curves":{"c":{"pose":{"control_points":[[0,0,0],[0.4,0,0],[0.7,0,0],[1,0,0]]}}}},
+              {"time":0.5,"curves":{"c":{"pose":{"control_points":[[0,0,0],[0.4,0.2,0],[0.7,0.3,0],[1,0.3,0]]}}}}]}}"#,
+    )
+    .unwrap();
+    let out = dir.join("posed.glb");
+    let (code, err) = crate::cli::deform_cpu(&dir.join("mixed.gltf"), &dir.join("rig.json"), &out, &[]);
+    assert_eq!(code, 0, "{err}");
+    let posed = std::fs::read(&out).unwrap();
+    let doc = glb_json(&posed);
+    let line = &doc["meshes"][0]["primitives"][1];
+    assert_eq!((line["mode"].as_u64(), line["attributes"]["POSITION"].as_u64()), (Some(1), Some(2)), "{line}");
+    assert_eq!(glb_vec3s(&posed, &doc, 2), vec![DVec3::new(0.0, 0.0, 1.0), DVec3::new(1.0, 0.0, 1.0)], "untouched");
+    let triangle = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"].as_u64().unwrap() as usize;
+    assert_ne!(glb_vec3s(&posed, &doc, triangle)[1], DVec3::X, "the triangle deformed");
+    let frames = dir.join("anim");
+    let (code, err) = run(&[
+        "animate",
+        "--mesh",
+        &dir.join("mixed.gltf").display().to_string(),
+        "--rig",
+        &dir.join("rig.json").display().to_string(),
+        "--out-dir",
+        &frames.display().to_string(),
+        "--backend",
+        "cpu",
+        "--glb",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let baked = frames.join("animation.glb");
+    let doc = glb_json(&std::fs::read(&baked).unwrap());
+    let targets = |p: usize| doc["meshes"][0]["primitives"][p]["targets"].as_array().map_or(0, Vec::len);
+    assert_eq!(targets(0), 3, "three frames: 0, 0.25, 0.5 s");
+    assert_eq!(targets(1), targets(0), "the line holds as many (zero) targets");
+    for path in [&out, &baked] {
+        if let Some((errors, warnings)) = validate(path) {
+            assert_eq!((errors, warnings), (0, 0), "{}", path.display());
+        }
     }
 }

@@ -67,6 +67,37 @@ pub fn write_animation_glb_like(
     if k == 0 {
         return like.finish(out, None);
     }
+    // Points and lines sharing a mesh with posed triangles are carried through untouched, but
+    // glTF wants every primitive of a mesh to hold as many targets: theirs are the frames' count
+    // of nothing (an accessor without a buffer view is zeros).
+    let posed: std::collections::BTreeSet<(usize, usize)> =
+        source.instances.iter().zip(&like.targets).map(|(inst, &m)| (m, inst.primitive)).collect();
+    let touched: std::collections::BTreeSet<usize> = like.targets.iter().copied().collect();
+    for &m in &touched {
+        let count = like.meshes[m]["primitives"].as_array().map_or(0, Vec::len);
+        for p in (0..count).filter(|&p| !posed.contains(&(m, p))) {
+            let primitive = &like.meshes[m]["primitives"][p];
+            let vertices = primitive["attributes"]["POSITION"]
+                .as_u64()
+                .and_then(|a| like.glb.accessors.get(a as usize))
+                .and_then(|a| a["count"].as_u64())
+                .unwrap_or(0);
+            let have = primitive.get("targets").and_then(Value::as_array).map_or(0, Vec::len);
+            let want = before[m] + k;
+            let zero = like.glb.accessor(
+                json!({"componentType": 5126, "count": vertices, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0]}),
+            );
+            let primitive = &mut like.meshes[m]["primitives"][p];
+            let list = primitive
+                .as_object_mut()
+                .expect("a primitive is an object")
+                .entry("targets")
+                .or_insert_with(|| json!([]));
+            if let Some(l) = list.as_array_mut() {
+                l.extend((have..want).map(|_| json!({"POSITION": zero})));
+            }
+        }
+    }
     // Per mesh: weights of its own targets (0) then of the frames'; one sampler a count.
     let times: Vec<f32> = frames.iter().map(|f| f.time as f32).collect();
     let input = like.glb.scalars(&times, true);

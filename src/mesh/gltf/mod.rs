@@ -2,7 +2,8 @@
 //!
 //! In ([`read_gltf`]): every mesh primitive of the default scene (or of the first scene, or of every
 //! root node when there is none) merged in world space with its nodes' transforms applied;
-//! triangles only (strips and fans converted, points and lines refused); each primitive's vertices
+//! triangles only (strips and fans converted; points and lines left out of the mesh and carried
+//! through untouched; skinned meshes and singular node transforms refused); each primitive's vertices
 //! kept in their order, primitive after primitive, so outputs map back. Every accessor is checked
 //! against its buffer view and buffer before it is read, so a hostile file is an error naming its
 //! JSON path, never a panic, and every URI obeys the folder rule of [`uri`]. Out: a mesh of our

@@ -56,7 +56,30 @@ pub fn parse_gltf_source(path: &Path, bytes: &[u8]) -> Result<(Mesh, GltfSource)
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         let world = parent * local;
         if let Some(m) = node.mesh() {
+            let place = format!("nodes[{}]", node.index());
+            // A skinned mesh's vertices follow its joints, and glTF ignores its node's transform:
+            // deforming its bind pose here would not be what a player shows.
+            if node.skin().is_some() {
+                return Err(bad(
+                    &format!("{place}.skin"),
+                    format!(
+                        "mesh {} is skinned: axdeform deforms unskinned meshes (export it without its skin)",
+                        m.index()
+                    ),
+                ));
+            }
+            // A transform that flattens the mesh cannot be undone to write the posed mesh back.
+            if let Some(why) = singular(&world) {
+                return Err(bad(
+                    &place,
+                    format!("its world transform is singular ({why}): mesh {} would collapse", m.index()),
+                ));
+            }
             for primitive in m.primitives() {
+                // Points and lines are no surface: not deformed, carried through untouched.
+                if !is_surface(primitive.mode()) {
+                    continue;
+                }
                 let first = mesh.positions.len();
                 append_primitive(&mut mesh, &primitive, m.index(), &world, &buffers, &bad)?;
                 instances.push(Instance {
@@ -75,7 +98,7 @@ pub fn parse_gltf_source(path: &Path, bytes: &[u8]) -> Result<(Mesh, GltfSource)
         }
     }
     if mesh.positions.is_empty() {
-        return Err(bad("whole file", "no triangle mesh in the scene".into()));
+        return Err(bad("whole file", "no triangle mesh in the scene (points and lines alone are no surface)".into()));
     }
     if mesh.positions.len() > mesh::vertex_limit() {
         return Err(bad("whole file", mesh::too_large(mesh.positions.len())));
@@ -321,6 +344,24 @@ fn read_accessor(
     Ok(out)
 }
 
+/// Whether a primitive's mode draws a surface (triangles, strips, fans).
+fn is_surface(mode: gltf::mesh::Mode) -> bool {
+    use gltf::mesh::Mode;
+    matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan)
+}
+
+/// Why a world transform cannot be inverted, if it cannot: a non-finite entry, or a linear part
+/// whose volume is nothing beside its axes' lengths (a zero scale, two axes made one).
+fn singular(world: &DMat4) -> Option<String> {
+    if !world.is_finite() {
+        return Some("a non-finite entry".into());
+    }
+    let linear = glam::DMat3::from_mat4(*world);
+    let det = linear.determinant();
+    let axes = linear.x_axis.length() * linear.y_axis.length() * linear.z_axis.length();
+    (axes == 0.0 || det.abs() <= 1e-12 * axes).then(|| format!("determinant {det:e}"))
+}
+
 fn append_primitive(
     mesh: &mut Mesh,
     primitive: &gltf::Primitive<'_>,
@@ -332,9 +373,7 @@ fn append_primitive(
     use gltf::mesh::Mode;
     let place = format!("meshes[{mesh_index}].primitives[{}]", primitive.index());
     let mode = primitive.mode();
-    if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
-        return Err(bad(&format!("{place}.mode"), format!("{mode:?} are not a surface: triangles only")));
-    }
+    debug_assert!(is_surface(mode), "points and lines are skipped before");
     let Some(positions) = primitive.get(&gltf::Semantic::Positions) else {
         return Err(bad(&format!("{place}.attributes"), "no POSITION attribute".into()));
     };
