@@ -102,6 +102,28 @@ impl BoundScene {
         (out, measures)
     }
 
+    /// Each vertex's turn from its rest LCF to its posed LCF on `tables` (R = posed · restᵀ, as a
+    /// unit quaternion): what carries a direction attached to the surface — a glTF `TANGENT` —
+    /// along with the mesh (exact for the axial map's rotation; it leaves out the bend's and the
+    /// scale's shear). A vertex in an influence zone turns by its weight's share (slerp from
+    /// none); a blended vertex by its first curve's.
+    #[must_use]
+    pub fn vertex_rotations(&self, tables: &[FrameTable]) -> Vec<glam::DQuat> {
+        use rayon::prelude::*;
+        let posed = self.posed_bindings(tables);
+        let frame = |f: &crate::frames::Frame| glam::DMat3::from_cols(f.x, f.y, f.z);
+        self.bindings
+            .par_iter()
+            .zip(posed.par_iter())
+            .map(|(rest, now)| {
+                let c = rest.curve as usize;
+                let (a, b) = (self.rest_tables[c].lcf_at(rest.t), tables[c].lcf_at(now.t));
+                let turn = glam::DQuat::from_mat3(&(frame(&b.frame) * frame(&a.frame).transpose())).normalize();
+                if rest.weight >= 1.0 { turn } else { glam::DQuat::IDENTITY.slerp(turn, rest.weight.max(0.0)) }
+            })
+            .collect()
+    }
+
     /// Whether a pose on `tables` takes some vertex's frame elsewhere than at its bound t
     /// (a curve's slide or keep length, [`crate::deform::along`]).
     #[must_use]

@@ -684,3 +684,83 @@ fn lines_beside_triangles_are_carried_through_untouched() {
         }
     }
 }
+
+/// A glTF's `TANGENT`s turn with the mesh: on a straight tube whose tangents all run along the
+/// axis (half of them left-handed, w = −1), every written tangent is the posed curve's tangent
+/// lz at its vertex (the rest frame's lz turned to the posed one), w kept, and the file passes
+/// the Khronos validator.
+#[test]
+fn tangents_turn_with_the_mesh() {
+    let dir = scratch("gltf_tangents");
+    let tube = shapes::tube(0.0, 3.0, 0.2, 30, 12);
+    let n = tube.positions.len();
+    let normals = tube.vertex_normals();
+    let tangents: Vec<[f32; 4]> = (0..n).map(|i| [1.0, 0.0, 0.0, if i % 2 == 0 { 1.0 } else { -1.0 }]).collect();
+    let mut bytes: Vec<u8> = Vec::new();
+    for p in &tube.positions {
+        bytes.extend([p.x as f32, p.y as f32, p.z as f32].iter().flat_map(|f| f.to_le_bytes()));
+    }
+    for v in &normals {
+        bytes.extend([v.x as f32, v.y as f32, v.z as f32].iter().flat_map(|f| f.to_le_bytes()));
+    }
+    bytes.extend(tangents.iter().flatten().flat_map(|f| f.to_le_bytes()));
+    bytes.extend(tube.triangles.iter().flatten().flat_map(|i| i.to_le_bytes()));
+    let (p, t) = (12 * n, 16 * n);
+    let (lo, hi) = mesh::bbox(&tube.positions).unwrap();
+    let uri = base64::engine::general_purpose::STANDARD.encode(&bytes);
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":{len},"uri":"data:application/octet-stream;base64,{uri}"}}],
+  "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":{p},"target":34962}},{{"buffer":0,"byteOffset":{p},"byteLength":{p},"target":34962}},
+                 {{"buffer":0,"byteOffset":{o2},"byteLength":{t},"target":34962}},{{"buffer":0,"byteOffset":{o3},"byteLength":{ib},"target":34963}}],
+  "accessors":[{{"bufferView":0,"componentType":5126,"count":{n},"type":"VEC3","min":[{lx},{ly},{lz}],"max":[{hx},{hy},{hz}]}},
+               {{"bufferView":1,"componentType":5126,"count":{n},"type":"VEC3"}},
+               {{"bufferView":2,"componentType":5126,"count":{n},"type":"VEC4"}},
+               {{"bufferView":3,"componentType":5125,"count":{m},"type":"SCALAR"}}],
+  "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TANGENT":2}},"indices":3}}]}}],
+  "nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0}}"#,
+        len = bytes.len(),
+        o2 = 2 * p,
+        o3 = 2 * p + t,
+        ib = 12 * tube.triangles.len(),
+        m = 3 * tube.triangles.len(),
+        lx = lo.x as f32,
+        ly = lo.y as f32,
+        lz = lo.z as f32,
+        hx = hi.x as f32,
+        hy = hi.y as f32,
+        hz = hi.z as f32,
+    );
+    std::fs::write(dir.join("tube.gltf"), &json).unwrap();
+    let rig_json = r#"{"version":1,"curves":[{"name":"c","control_points":[[0,0,0],[1,0,0],[2,0,0],[3,0,0]],
+        "pose":{"control_points":[[0,0,0],[1,0,0],[1.8,0.4,0],[2,1.4,0]]}}]}"#;
+    std::fs::write(dir.join("rig.json"), rig_json).unwrap();
+    let out = dir.join("posed.glb");
+    let (code, err) = crate::cli::deform_cpu(&dir.join("tube.gltf"), &dir.join("rig.json"), &out, &[]);
+    assert_eq!(code, 0, "{err}");
+    let written = std::fs::read(&out).unwrap();
+    let doc = glb_json(&written);
+    let accessor = doc["meshes"][0]["primitives"][0]["attributes"]["TANGENT"].as_u64().unwrap() as usize;
+    assert_ne!(accessor, 2, "a new TANGENT accessor");
+    let a = &doc["accessors"][accessor];
+    assert_eq!((a["type"].as_str(), a["count"].as_u64()), (Some("VEC4"), Some(n as u64)));
+    let view = &doc["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+    let len = u32::from_le_bytes(written[12..16].try_into().unwrap()) as usize;
+    let bin = &written[20 + len + 8..];
+    let start = view["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let f = |i: usize| f64::from(f32::from_le_bytes(bin[start + 4 * i..start + 4 * i + 4].try_into().unwrap()));
+    // The reference: each vertex's posed lz.
+    let scene = axdeform::BoundScene::bind(crate::common::rig(rig_json), tube.positions.clone()).unwrap();
+    let (_, tables) = scene.pose(&scene.rig).unwrap();
+    let mut turned = 0;
+    for (i, b) in scene.bindings.iter().enumerate() {
+        let want = tables[b.curve as usize].lcf_at(b.t).frame.z;
+        let got = DVec3::new(f(4 * i), f(4 * i + 1), f(4 * i + 2));
+        assert!((got - want).length() < 1e-5, "vertex {i}: {got} vs {want}");
+        assert_eq!(f(4 * i + 3), if i % 2 == 0 { 1.0 } else { -1.0 }, "vertex {i}: handedness kept");
+        turned += usize::from(want.x < 0.9);
+    }
+    assert!(turned > n / 4, "the bend turns a good part of the tangents ({turned} of {n})");
+    if let Some((errors, warnings)) = validate(&out) {
+        assert_eq!((errors, warnings), (0, 0), "{}", out.display());
+    }
+}

@@ -143,7 +143,17 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     report.prevent = prevented;
     // All outputs or none: each is written to a temporary file, and they are renamed together.
     let mut outputs = crate::output::Outputs::new();
-    mesh::stage_mesh_like(&mut outputs, &args.out, &out_mesh, &normals, colors.as_deref(), source.as_ref())?;
+    // A glTF's tangents turn with the mesh (normal maps follow the bend).
+    let rotations = source.as_ref().map(|_| scene.vertex_rotations(&tables));
+    mesh::stage_mesh_like(
+        &mut outputs,
+        &args.out,
+        &out_mesh,
+        &normals,
+        colors.as_deref(),
+        source.as_ref(),
+        rotations.as_deref(),
+    )?;
     if let (Some(png), Some(ctx)) = (&args.png, &picture) {
         crate::render::stage_scene_png(&mut outputs, ctx, &scene, &scene.rig, &out_mesh, colors.as_deref(), None, png)?;
     }

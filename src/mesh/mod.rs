@@ -235,11 +235,12 @@ pub fn stage_mesh_with_normals(
     normals: &[DVec3],
     colors: Option<&[[f32; 3]]>,
 ) -> Result<(), Error> {
-    stage_mesh_like(outputs, path, mesh, normals, colors, None)
+    stage_mesh_like(outputs, path, mesh, normals, colors, None, None)
 }
 
 /// [`stage_mesh_with_normals`]; a `.glb` of a mesh read from glTF (`source`) is the same document
-/// with the posed positions and normals ([`gltf::write_glb_like`]).
+/// with the posed positions and normals ([`gltf::write_glb_like`]) and, given each vertex's
+/// `rotations`, its tangents turned with them ([`gltf::write_glb_like_turned`]).
 pub fn stage_mesh_like(
     outputs: &mut crate::output::Outputs,
     path: &Path,
@@ -247,6 +248,7 @@ pub fn stage_mesh_like(
     normals: &[DVec3],
     colors: Option<&[[f32; 3]]>,
     source: Option<&gltf::GltfSource>,
+    rotations: Option<&[glam::DQuat]>,
 ) -> Result<(), Error> {
     check_output_path(path)?;
     mesh.check()?;
@@ -261,7 +263,7 @@ pub fn stage_mesh_like(
     let ext = extension(path);
     outputs.stage(path, |w| match (ext.as_str(), source) {
         ("obj", _) => obj::write_obj(w, mesh, normals, colors),
-        ("glb", Some(s)) => gltf::write_glb_like(w, s, &mesh.positions, normals, colors),
+        ("glb", Some(s)) => gltf::write_glb_like_turned(w, s, &mesh.positions, normals, colors, rotations),
         ("glb", None) => gltf::write_glb(w, mesh, normals, colors),
         _ => ply::write_ply(w, mesh, normals, colors),
     })

@@ -25,7 +25,7 @@ use crate::mesh::Mesh;
 pub use animation::{write_animation_glb, write_animation_glb_like};
 pub use read::{HANDLED_EXTENSIONS, parse_gltf, parse_gltf_source, read_gltf, read_gltf_source};
 pub use write::write_glb;
-pub use write_like::write_glb_like;
+pub use write_like::{write_glb_like, write_glb_like_turned};
 
 /// One primitive as merged into the mesh: which node drew which mesh's primitive, where its
 /// vertices start in the merged mesh, how many, and the node's world transform.

@@ -58,6 +58,15 @@ impl GlbData {
         self.accessor(a)
     }
 
+    /// Float VEC4s (tangents: a vertex attribute, no bounds).
+    pub(super) fn vec4(&mut self, data: &[[f32; 4]]) -> usize {
+        let bytes: Vec<u8> = data.iter().flat_map(|p| p.map(f32::to_le_bytes)).flatten().collect();
+        let view = self.view(&bytes, Some(ARRAY_BUFFER));
+        self.accessor(
+            serde_json::json!({"bufferView": view, "componentType": 5126, "count": data.len(), "type": "VEC4"}),
+        )
+    }
+
     /// Float scalars (animation times and weights: no view target); with `bounds` their range.
     pub(super) fn scalars(&mut self, data: &[f32], bounds: bool) -> usize {
         let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();

@@ -118,6 +118,33 @@ impl LikeSource {
         (position, normal, color)
     }
 
+    /// An instance's `TANGENT` (when its primitive has a float VEC4 one) turned by each vertex's
+    /// rotation (world space, merged mesh order), in its node's space again, as a new accessor;
+    /// the handedness w kept. None where the primitive has none this can read (then the
+    /// document's own stays).
+    pub(super) fn turned_tangents(
+        &mut self,
+        source: &GltfSource,
+        inst: &Instance,
+        rotations: &[glam::DQuat],
+    ) -> Option<usize> {
+        let attributes = &source.json["meshes"][inst.mesh]["primitives"][inst.primitive]["attributes"];
+        let accessor = attributes.get("TANGENT")?.as_u64()? as usize;
+        let tangents = read_vec4s(source, accessor, inst.count)?;
+        let linear = glam::DMat3::from_mat4(inst.world);
+        let back = linear.inverse();
+        let turned: Vec<[f32; 4]> = tangents
+            .iter()
+            .zip(&rotations[inst.first..inst.first + inst.count])
+            .map(|(t, q)| {
+                let local = DVec3::new(t[0].into(), t[1].into(), t[2].into());
+                let d = (back * (*q * (linear * local))).normalize_or(local);
+                [d.x as f32, d.y as f32, d.z as f32, t[3]]
+            })
+            .collect();
+        Some(self.glb.vec4(&turned))
+    }
+
     pub(super) fn primitive(&mut self, k: usize, inst: &Instance) -> &mut serde_json::Value {
         &mut self.meshes[self.targets[k]]["primitives"][inst.primitive]
     }
@@ -145,6 +172,38 @@ impl LikeSource {
         }
         write_glb_container(out, &self.doc, &self.glb.bin)
     }
+}
+
+/// Accessor `index` of the source as `count` float VEC4s (tightly packed or strided, in bounds,
+/// not sparse); None where it is anything else.
+fn read_vec4s(source: &GltfSource, index: usize, count: usize) -> Option<Vec<[f32; 4]>> {
+    use serde_json::Value;
+    let a = source.json.get("accessors")?.get(index)?;
+    let float_vec4 = a.get("componentType")?.as_u64()? == 5126 && a.get("type")?.as_str()? == "VEC4";
+    if !float_vec4 || a.get("sparse").is_some() || a.get("count")?.as_u64()? as usize != count {
+        return None;
+    }
+    let view = source.json.get("bufferViews")?.get(a.get("bufferView")?.as_u64()? as usize)?;
+    let bytes = source.buffers.get(view.get("buffer").and_then(Value::as_u64).unwrap_or(0) as usize)?;
+    let start = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize
+        + a.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
+    let stride = view.get("byteStride").and_then(Value::as_u64).unwrap_or(16) as usize;
+    let end = start.checked_add(stride.checked_mul(count.checked_sub(1)?)?)?.checked_add(16)?;
+    let length = view.get("byteLength").and_then(Value::as_u64)? as usize
+        + view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
+    if stride < 16 || end > bytes.len() || end > length {
+        return None;
+    }
+    Some(
+        (0..count)
+            .map(|i| {
+                let at = start + i * stride;
+                std::array::from_fn(|c| {
+                    f32::from_le_bytes(bytes[at + 4 * c..at + 4 * c + 4].try_into().expect("4 bytes"))
+                })
+            })
+            .collect(),
+    )
 }
 
 /// World-space positions and normals of one instance in its node's space (normals by the
@@ -176,17 +235,44 @@ pub fn write_glb_like(
     normals: &[DVec3],
     colors: Option<&[[f32; 3]]>,
 ) -> std::io::Result<()> {
+    write_glb_like_turned(out, source, positions, normals, colors, None)
+}
+
+/// [`write_glb_like`], with each primitive's `TANGENT` turned by its vertices' `rotations`
+/// (world space, one a vertex: [`crate::BoundScene::vertex_rotations`]) so that normal maps
+/// follow the bend; without them `TANGENT` is the input's.
+pub fn write_glb_like_turned(
+    out: &mut impl Write,
+    source: &GltfSource,
+    positions: &[DVec3],
+    normals: &[DVec3],
+    colors: Option<&[[f32; 3]]>,
+    rotations: Option<&[glam::DQuat]>,
+) -> std::io::Result<()> {
     let n = source.vertex_count();
     let colors_len = colors.map_or(n, <[_]>::len);
-    super::check_lengths(n, &[("positions", positions.len()), ("normals", normals.len()), ("colours", colors_len)])?;
+    let rotations_len = rotations.map_or(n, <[_]>::len);
+    super::check_lengths(
+        n,
+        &[
+            ("positions", positions.len()),
+            ("normals", normals.len()),
+            ("colours", colors_len),
+            ("rotations", rotations_len),
+        ],
+    )?;
     let mut like = LikeSource::new(source)?;
     for (k, inst) in source.instances.iter().enumerate() {
         let (position, normal, color) = like.attributes(inst, positions, normals, colors);
+        let tangent = rotations.and_then(|r| like.turned_tangents(source, inst, r));
         let attributes = &mut like.primitive(k, inst)["attributes"];
         attributes["POSITION"] = serde_json::json!(position);
         attributes["NORMAL"] = serde_json::json!(normal);
         if let Some(c) = color {
             attributes["COLOR_0"] = serde_json::json!(c);
+        }
+        if let Some(t) = tangent {
+            attributes["TANGENT"] = serde_json::json!(t);
         }
     }
     like.finish(out, None)
