@@ -23,7 +23,7 @@ enum Command {
         /// Rig file (JSON, version 1).
         #[arg(long)]
         rig: PathBuf,
-        /// Output mesh (.obj, .ply or .glb).
+        /// Output mesh (.obj, .ply, .glb, or .gltf with its buffer beside it as NAME.bin).
         #[arg(long)]
         out: PathBuf,
         #[arg(long, value_enum, default_value = "auto")]

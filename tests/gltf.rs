@@ -316,8 +316,10 @@ fn validate(path: &Path) -> Option<(u64, u64)> {
     let script = path.with_extension("validate.js");
     std::fs::write(
         &script,
-        "const v = require('gltf-validator'); const fs = require('fs');\n\
-         v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[2]))).then(r => {\n\
+        "const v = require('gltf-validator'); const fs = require('fs'); const path = require('path');\n\
+         const file = process.argv[2];\n\
+         const external = (uri) => Promise.resolve(new Uint8Array(fs.readFileSync(path.join(path.dirname(file), decodeURIComponent(uri)))));\n\
+         v.validateBytes(new Uint8Array(fs.readFileSync(file)), {uri: path.basename(file), externalResourceFunction: external}).then(r => {\n\
            console.log(JSON.stringify({errors: r.issues.numErrors, warnings: r.issues.numWarnings}));\n\
          }).catch(e => { console.error(e); process.exit(1); });\n",
     )
@@ -763,4 +765,44 @@ fn tangents_turn_with_the_mesh() {
     if let Some((errors, warnings)) = validate(&out) {
         assert_eq!((errors, warnings), (0, 0), "{}", out.display());
     }
+}
+
+/// `--out x.gltf` writes the document as JSON beside its buffer, `x.bin` (a name with a space
+/// percent-encoded in the URI): it reads back as the `.glb` of the same run does, both pass the
+/// validator, and a failed run leaves neither file.
+#[test]
+fn gltf_out_is_json_beside_its_buffer() {
+    let dir = scratch("gltf_out");
+    std::fs::write(dir.join("pair.gltf"), textured_pair()).unwrap();
+    std::fs::write(
+        dir.join("rig.json"),
+        r#"{"version":1,"curves":[{"name":"c","control_points":[[-2.5,0,0],[-1,0,0],[1,0,0],[2.5,0,0]],
+            "pose":{"control_points":[[-2.5,0,0],[-1,0.6,0],[1,0.6,0],[2.5,0,0]]}}]}"#,
+    )
+    .unwrap();
+    let (glb, gltf) = (dir.join("posed.glb"), dir.join("posed pair.gltf"));
+    for out in [&glb, &gltf] {
+        let (code, err) = crate::cli::deform_cpu(&dir.join("pair.gltf"), &dir.join("rig.json"), out, &["--detect"]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let bin = dir.join("posed pair.bin");
+    assert!(bin.exists(), "the buffer beside the document");
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&gltf).unwrap()).unwrap();
+    assert_eq!(doc["buffers"][0]["uri"], "posed%20pair.bin");
+    assert_eq!(doc["buffers"][0]["byteLength"].as_u64(), Some(std::fs::metadata(&bin).unwrap().len()));
+    let (a, b) = (mesh::read_mesh(&glb).unwrap(), mesh::read_mesh(&gltf).unwrap());
+    assert_eq!(a, b, "the .gltf holds what the .glb holds");
+    assert_eq!(doc["materials"], glb_json(&std::fs::read(&glb).unwrap())["materials"]);
+    for path in [&glb, &gltf] {
+        if let Some((errors, warnings)) = validate(path) {
+            assert_eq!((errors, warnings), (0, 0), "{}", path.display());
+        }
+    }
+    // A run that fails (its report cannot be written) leaves neither file.
+    let (again, again_bin) = (dir.join("again.gltf"), dir.join("again.bin"));
+    let bad_report = dir.join("no/such/dir/r.json").display().to_string();
+    let (code, _) =
+        crate::cli::deform_cpu(&dir.join("pair.gltf"), &dir.join("rig.json"), &again, &["--report", &bad_report]);
+    assert_eq!(code, 2);
+    assert!(!again.exists() && !again_bin.exists(), "all or nothing");
 }

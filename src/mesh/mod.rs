@@ -4,6 +4,7 @@ pub mod gltf;
 pub mod obj;
 pub mod ply;
 
+use std::io::Write;
 use std::path::Path;
 
 use glam::DVec3;
@@ -200,10 +201,10 @@ fn extension(path: &Path) -> String {
 /// Checks that `path` names a mesh format axdeform can write, before any work is done.
 pub fn check_output_path(path: &Path) -> Result<(), Error> {
     match extension(path).as_str() {
-        "obj" | "ply" | "glb" => Ok(()),
+        "obj" | "ply" | "glb" | "gltf" => Ok(()),
         other => Err(Error::Usage {
             place: path.display().to_string(),
-            message: format!("unknown output format `.{other}` (use .obj, .ply or .glb)"),
+            message: format!("unknown output format `.{other}` (use .obj, .ply, .glb or .gltf)"),
         }),
     }
 }
@@ -261,6 +262,22 @@ pub fn stage_mesh_like(
         }
     }
     let ext = extension(path);
+    if ext == "gltf" {
+        // JSON beside its buffer, `<stem>.bin` in the same folder: the GLB the same document
+        // makes, split in two.
+        let mut glb = Vec::new();
+        match source {
+            Some(s) => gltf::write_glb_like_turned(&mut glb, s, &mesh.positions, normals, colors, rotations),
+            None => gltf::write_glb(&mut glb, mesh, normals, colors),
+        }
+        .map_err(|e| Error::io(path, e))?;
+        let stem = path.file_stem().map_or_else(|| "mesh".into(), |s| s.to_string_lossy().into_owned());
+        let bin_path = path.with_file_name(format!("{stem}.bin"));
+        let (json, bin) =
+            gltf::glb_to_gltf(&glb, &gltf::relative_uri(&format!("{stem}.bin"))).map_err(|e| Error::io(path, e))?;
+        outputs.stage(path, |w| w.write_all(&json))?;
+        return outputs.stage(&bin_path, |w| w.write_all(&bin));
+    }
     outputs.stage(path, |w| match (ext.as_str(), source) {
         ("obj", _) => obj::write_obj(w, mesh, normals, colors),
         ("glb", Some(s)) => gltf::write_glb_like_turned(w, s, &mesh.positions, normals, colors, rotations),

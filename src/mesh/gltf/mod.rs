@@ -24,7 +24,7 @@ use crate::mesh::Mesh;
 
 pub use animation::{write_animation_glb, write_animation_glb_like};
 pub use read::{HANDLED_EXTENSIONS, parse_gltf, parse_gltf_source, read_gltf, read_gltf_source};
-pub use write::write_glb;
+pub use write::{glb_to_gltf, relative_uri, write_glb};
 pub use write_like::{write_glb_like, write_glb_like_turned};
 
 /// One primitive as merged into the mesh: which node drew which mesh's primitive, where its

@@ -184,9 +184,60 @@ pub(super) fn write_glb_container(out: &mut impl Write, json: &serde_json::Value
     out.write_all(bin)
 }
 
+/// A `.glb` as a `.gltf` document and its one `.bin` buffer: the JSON chunk with `buffers[0].uri`
+/// set to `bin_uri` (already a URI: percent-encoded where it needs to be), and the binary chunk.
+/// Images the GLB held in buffer views stay there, in the `.bin`.
+pub fn glb_to_gltf(glb: &[u8], bin_uri: &str) -> std::io::Result<(Vec<u8>, Vec<u8>)> {
+    let bad = |m: &str| std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not a GLB: {m}"));
+    let word = |at: usize| -> std::io::Result<usize> {
+        let b = glb.get(at..at + 4).ok_or_else(|| bad("it ends early"))?;
+        Ok(u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize)
+    };
+    if glb.get(..4) != Some(b"glTF".as_slice()) {
+        return Err(bad("no glTF magic"));
+    }
+    let json_len = word(12)?;
+    let text = glb.get(20..20 + json_len).ok_or_else(|| bad("its JSON chunk runs past its end"))?;
+    let mut doc: serde_json::Value = serde_json::from_slice(text).map_err(|e| bad(&e.to_string()))?;
+    let bin_at = 20 + json_len;
+    let bin = if glb.len() > bin_at {
+        let len = word(bin_at)?;
+        glb.get(bin_at + 8..bin_at + 8 + len).ok_or_else(|| bad("its binary chunk runs past its end"))?.to_vec()
+    } else {
+        Vec::new()
+    };
+    if let Some(buffer) = doc.get_mut("buffers").and_then(|b| b.get_mut(0)) {
+        buffer["uri"] = serde_json::json!(bin_uri);
+    }
+    let mut json = serde_json::to_vec_pretty(&doc).map_err(std::io::Error::other)?;
+    json.push(b'\n');
+    Ok((json, bin))
+}
+
+/// `name` as a relative URI: every byte but the unreserved ones percent-encoded.
+#[must_use]
+pub fn relative_uri(name: &str) -> String {
+    name.bytes()
+        .map(|b| {
+            if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
+                (b as char).to_string()
+            } else {
+                format!("%{b:02X}")
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn relative_uris_are_percent_encoded() {
+        assert_eq!(relative_uri("my mesh.bin"), "my%20mesh.bin");
+        assert_eq!(relative_uri("a%b/c.bin"), "a%25b%2Fc.bin");
+        assert_eq!(relative_uri("ok-name_1.bin"), "ok-name_1.bin");
+    }
 
     #[test]
     fn container_length_refuses_past_4_gib() {
