@@ -23,8 +23,9 @@
 //!
 //! An application embeds [`gpu::GpuEngine`] on its own device ([`gpu::GpuContext::from_device`];
 //! `examples/embed.rs`). `commands` is the `axdeform` command line's (each command a function
-//! the tests drive), [`scenes`] and [`shapes`] are the demo's and the tests' embedded scenes and
-//! generated meshes: public so the CLI, the benches and the tests share them, not a stable API.
+//! the tests drive); `scenes` and `shapes` are the demo's and the tests' embedded scenes and
+//! generated meshes, behind the `scenes` feature (on with `cli`): shared by the CLI, the page,
+//! the benches and the tests, not a stable API, and out of an engine-only build.
 
 // Every public item is documented: an undocumented one fails the build (CI's included).
 #![deny(missing_docs)]
@@ -51,7 +52,9 @@ pub mod prevent;
 pub mod render;
 pub mod rig;
 pub mod scene;
+#[cfg(any(test, feature = "scenes"))]
 pub mod scenes;
+#[cfg(any(test, feature = "scenes"))]
 pub mod shapes;
 pub mod view;
 

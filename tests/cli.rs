@@ -213,6 +213,7 @@ fn info_lists_adapters() {
 }
 
 #[test]
+#[cfg_attr(not(feature = "fault-injection"), ignore = "the fault hook: cargo test --features fault-injection")]
 fn auto_falls_back_to_cpu_when_the_gpu_fails_mid_run() {
     let Some(ctx) = crate::common::gpu("auto_falls_back_to_cpu_when_the_gpu_fails_mid_run") else {
         return;

@@ -66,6 +66,7 @@ fn a_failed_deform_writes_none_of_its_outputs() {
 }
 
 #[test]
+#[cfg_attr(not(feature = "fault-injection"), ignore = "the fault hook: cargo test --features fault-injection")]
 fn every_command_falls_back_to_the_cpu_when_the_gpu_dies_mid_run() {
     let Some(ctx) = gpu("every_command_falls_back_to_the_cpu_when_the_gpu_dies_mid_run") else {
         return;

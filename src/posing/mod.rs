@@ -9,6 +9,7 @@ mod deformer;
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
+#[cfg(feature = "fault-injection")]
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::DVec3;
@@ -109,9 +110,19 @@ pub fn run_with_fallback<T>(
     cpu()
 }
 
-/// Fault injection for the test suite: with `AXDEFORM_TEST_LOSE_DEVICE=N` the device is
-/// destroyed, as a driver reset would, at the N-th call in this process (1 = the first; any
-/// other value: the first). Commands call it once per pose, after the engine is uploaded.
+/// Fault injection for the test suite, built only with the cargo feature `fault-injection`
+/// (the README's test command enables it; a default build has no hook, and this is a no-op):
+/// with `AXDEFORM_TEST_LOSE_DEVICE=N` the device is destroyed, as a driver reset would, at the
+/// N-th call in this process (1 = the first; any other value: the first). Commands call it
+/// once per pose, after the engine is uploaded.
+#[cfg(not(feature = "fault-injection"))]
+pub fn fault_point(_ctx: &GpuContext) {}
+
+/// Fault injection for the test suite (the cargo feature `fault-injection` is on): with
+/// `AXDEFORM_TEST_LOSE_DEVICE=N` the device is destroyed, as a driver reset would, at the N-th
+/// call in this process (1 = the first; any other value: the first). Commands call it once per
+/// pose, after the engine is uploaded.
+#[cfg(feature = "fault-injection")]
 pub fn fault_point(ctx: &GpuContext) {
     static CALLS: AtomicUsize = AtomicUsize::new(0);
     let Some(v) = std::env::var_os("AXDEFORM_TEST_LOSE_DEVICE") else { return };
