@@ -258,3 +258,24 @@ fn threads_sharing_an_engine_each_read_their_own_pose() {
         }
     });
 }
+
+/// A rig's pose has one source: `CurveRig::set_pose` changes the points and the spline
+/// together (posing then follows it), and a rig whose spline was changed alone is refused
+/// wherever a rig enters, naming the curve.
+#[test]
+fn a_rigs_pose_is_changed_through_its_points() {
+    use axdeform::rig::{CurvePoints, PointKind};
+    let rig = axdeform::rig::parse_rig(Path::new("rod.json"), ROD).unwrap();
+    let scene = BoundScene::bind(rig.clone(), tube().positions).unwrap();
+    let mut lifted = rig.clone();
+    let points: Vec<DVec3> = rig.curves[0].pose_points.points.iter().map(|p| *p + DVec3::Z).collect();
+    lifted.curves[0].set_pose(CurvePoints { kind: PointKind::Control, points }).unwrap();
+    lifted.validate().unwrap();
+    let (before, after) = (scene.deform(&rig).unwrap(), scene.deform(&lifted).unwrap());
+    assert!(before.iter().zip(&after).all(|(a, b)| (*b - *a - DVec3::Z).length() < 1e-9), "the pose moved by +Z");
+    let mut stale = rig.clone();
+    stale.curves[0].pose = stale.curves[0].pose.map_points(|p| p + DVec3::Z);
+    invalid(scene.deform(&stale).map(drop), "curves[0].pose", "the pose spline is not the one its points make");
+    let few = CurvePoints { kind: PointKind::Control, points: vec![DVec3::ZERO; 2] };
+    assert!(lifted.curves[0].set_pose(few).is_err(), "two points make no cubic");
+}

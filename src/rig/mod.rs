@@ -380,6 +380,33 @@ pub struct Rig {
     pub bind: BindSettings,
 }
 
+impl CurveRig {
+    /// Sets the pose from its points (control or through points, as many as the rest's), the
+    /// spline rebuilt from them: the one way to change a pose in code that keeps the points and
+    /// the spline one ([`Rig::validate`] refuses a rig where they differ).
+    pub fn set_pose(&mut self, points: CurvePoints) -> Result<(), crate::Error> {
+        let spline = points.spline(self.degree, self.closed).map_err(|e| crate::Error::Invalid {
+            place: format!("curve `{}`: pose", self.name),
+            message: e.to_string(),
+        })?;
+        self.pose = spline;
+        self.pose_points = points;
+        Ok(())
+    }
+
+    /// Sets the rest geometry from its points, the spline rebuilt from them (the scene binds to
+    /// the rest: rebind after).
+    pub fn set_rest(&mut self, points: CurvePoints) -> Result<(), crate::Error> {
+        let spline = points.spline(self.degree, self.closed).map_err(|e| crate::Error::Invalid {
+            place: format!("curve `{}`: rest", self.name),
+            message: e.to_string(),
+        })?;
+        self.rest = spline;
+        self.rest_points = points;
+        Ok(())
+    }
+}
+
 impl CurvePoints {
     /// Builds the B-spline these points describe.
     pub fn spline(&self, degree: usize, closed: bool) -> Result<BSpline, crate::curve::CurveDefectKind> {

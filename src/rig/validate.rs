@@ -90,6 +90,16 @@ fn check_curve(i: usize, c: &CurveRig, curves: usize) -> Result<(), Error> {
     for (what, points, spline) in [("rest", &c.rest_points, &c.rest), ("pose", &c.pose_points, &c.pose)] {
         check_points(&at(what), points, c.degree, c.closed)?;
         check_spline(&at(what), spline, c.degree, c.closed)?;
+        // One source: the spline every path evaluates is the one its points make (posing reads
+        // the spline; prevention's blends and `Rig::at_time` read the points).
+        if points.spline(c.degree, c.closed).as_ref() != Ok(spline) {
+            return Err(invalid(
+                at(what),
+                format!(
+                    "the {what} spline is not the one its points make: change both together (CurveRig::set_{what})"
+                ),
+            ));
+        }
     }
     if c.pose_points.points.len() != c.rest_points.points.len() {
         return Err(invalid(
@@ -340,7 +350,20 @@ mod tests {
             "curves[0].handles[0].position",
         );
         broken(&|b| b.curves[0].frames.up = DVec3::ZERO, "curves[0].frames.up");
-        // A curve's points cannot be changed without its cache: its fields are private.
+        // A curve's points cannot be changed without its cache (its fields are private); the
+        // pose spline and its points must agree.
+        broken(
+            &|b| b.curves[0].pose = b.curves[0].rest.map_points(|p| p * 2.0),
+            "curves[0].pose: the pose spline is not the one its points make",
+        );
+        broken(
+            &|b| {
+                let mut points = b.curves[0].pose_points.clone();
+                points.points[1].y += 1.0;
+                b.curves[0].pose_points = points;
+            },
+            "curves[0].pose: the pose spline is not the one its points make",
+        );
         broken(&|b| b.samples_per_curve = 3, "samples_per_curve");
     }
 }
