@@ -54,7 +54,10 @@ pub enum Error {
         /// The rule it breaks.
         message: String,
     },
-    /// A command-line argument is unusable (named in `place`).
+    /// A command-line argument is unusable, or a library call is out of order or mismatched
+    /// with the engine it is made on (a pose of another rig's curve count, a read before the
+    /// pass that writes it): `place` names the argument or the call. Bad data — a value that
+    /// breaks a rule — is [`Error::Invalid`] (or a file's own error).
     #[error("{place}: {message}")]
     Usage {
         /// The argument or call.

@@ -111,7 +111,7 @@ pub fn resolve(rig: &Rig, rest: &[FrameTable]) -> Result<Vec<PosedCurve>, Error>
 fn check_inputs(rig: &Rig, rest: &[FrameTable]) -> Result<(), Error> {
     rig.validate()?;
     if rest.len() != rig.curves.len() {
-        return Err(Error::Usage {
+        return Err(Error::Invalid {
             place: "pose::hierarchy".into(),
             message: format!(
                 "{} rest tables for a rig of {} curves (pass the scene's rest_tables)",

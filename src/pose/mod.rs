@@ -66,13 +66,13 @@ pub fn check_rig(file: &Path, rig: &Rig) -> Result<(), Error> {
 /// evaluated by the same [`crate::frames::FrameTable::lcf_at`].
 pub fn lcfs(rig: &Rig, curve: usize, ts: &[f64], rest: bool) -> Result<Vec<crate::frames::table::Lcf>, Error> {
     if curve >= rig.curves.len() {
-        return Err(Error::Usage {
+        return Err(Error::Invalid {
             place: "pose::lcfs".into(),
             message: format!("curve {curve} of a rig of {} curves", rig.curves.len()),
         });
     }
     if let Some(bad) = ts.iter().find(|t| !(t.is_finite() && (0.0..=1.0).contains(*t))) {
-        return Err(Error::Usage { place: "t".into(), message: format!("t = {bad} is outside [0, 1]") });
+        return Err(Error::Invalid { place: "t".into(), message: format!("t = {bad} is outside [0, 1]") });
     }
     let rest_tables = hierarchy::rest_tables(rig);
     let table = if rest {

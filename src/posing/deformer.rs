@@ -349,7 +349,7 @@ impl Deformer {
         self.last("read_positions_into")?;
         let n = self.scene.rest_positions.len();
         if out.len() != n {
-            return Err(Error::Usage {
+            return Err(Error::Invalid {
                 place: "Deformer::read_positions_into".into(),
                 message: format!("room for {} vertices given; the scene has {n}", out.len()),
             });

@@ -450,7 +450,7 @@ impl Rig {
     pub fn at_time(&self, time: f64) -> Result<Rig, crate::Error> {
         self.validate()?;
         if !time.is_finite() {
-            return Err(crate::Error::Usage {
+            return Err(crate::Error::Invalid {
                 place: "Rig::at_time".into(),
                 message: format!("time {time} is not finite"),
             });

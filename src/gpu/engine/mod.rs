@@ -324,7 +324,7 @@ impl GpuEngine {
             });
         }
         rig.validate()?;
-        let mismatch = |message: String| Error::Usage { place: "GpuEngine::new".into(), message };
+        let mismatch = |message: String| Error::Invalid { place: "GpuEngine::new".into(), message };
         // Rest positions are read only where an influence weight blends towards them.
         let blended_part_zoned = blends.iter().any(|b| b.each().any(|(p, _)| p.weight < 1.0));
         if rest.len() < bindings.len() && (blended_part_zoned || bindings.iter().any(|b| b.weight < 1.0)) {

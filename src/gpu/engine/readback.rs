@@ -176,7 +176,7 @@ impl GpuEngine {
     /// Reads an output buffer's first `out.len()` values (mesh order) into `out`.
     fn read_per_vertex_into<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer, out: &mut [T]) -> Result<(), Error> {
         if out.len() != self.vertex_count {
-            return Err(Error::Usage {
+            return Err(Error::Invalid {
                 place: "GpuEngine::read_*_into".into(),
                 message: format!("room for {} vertices given; the mesh has {}", out.len(), self.vertex_count),
             });
