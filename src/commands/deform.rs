@@ -143,8 +143,9 @@ pub fn run(args: &DeformArgs) -> Result<DeformOutcome, Error> {
     report.prevent = prevented;
     // All outputs or none: each is written to a temporary file, and they are renamed together.
     let mut outputs = crate::output::Outputs::new();
-    // A glTF's tangents turn with the mesh (normal maps follow the bend).
-    let rotations = source.as_ref().map(|_| scene.vertex_rotations(&tables));
+    // A glTF's tangents turn with the mesh (normal maps follow the bend): only a glTF output
+    // keeps them.
+    let rotations = (source.is_some() && mesh::is_gltf_output(&args.out)).then(|| scene.vertex_rotations(&tables));
     mesh::stage_mesh_like(
         &mut outputs,
         &args.out,

@@ -306,6 +306,26 @@ impl SegmentBends {
     }
 }
 
+/// Segment `m` of a run around a closed curve's seam, its indices in (−n, 2n): its index on the
+/// curve and the laps it is away (−1, 0 or 1). One comparison each, no integer division: this
+/// runs for every step of every segment's window.
+fn lap(m: isize, n: isize) -> (usize, f64) {
+    if m < 0 {
+        ((m + n) as usize, -1.0)
+    } else if m >= n {
+        ((m - n) as usize, 1.0)
+    } else {
+        (m as usize, 0.0)
+    }
+}
+
+/// Arc length of segments lo..=hi of a curve of `n` segments (indices may run past a closed
+/// curve's seam).
+fn run_length(table: &FrameTable, lo: isize, hi: isize, n: isize) -> f64 {
+    let ((a, lap_a), (b, lap_b)) = (lap(lo, n), lap(hi, n));
+    table.samples[b + 1].arc_length - table.samples[a].arc_length + (lap_b - lap_a) * table.length
+}
+
 /// Segment k's **monotone window** on its curve: the largest run of segments around k over which
 /// κ_max·(R + W) < 1, W the farthest arc length from segment k to the run's ends and R the
 /// segment's reach (None where not even k itself qualifies). For every vertex of segment k,
@@ -320,21 +340,8 @@ impl SegmentBends {
 /// the sparse table) — the same run as growing it a segment at a time (tested), in O(log K)
 /// instead of O(K) a segment.
 fn monotone_window(table: &FrameTable, bends: &SegmentBends, k: usize, reach: f64, per_curve: usize) -> Option<Window> {
-    let arc = |m: usize| table.samples[m].arc_length;
     let n = per_curve as isize;
-    let lap = |m: isize| -> (usize, f64) {
-        if m < 0 {
-            ((m + n) as usize, -1.0)
-        } else if m >= n {
-            ((m - n) as usize, 1.0)
-        } else {
-            (m as usize, 0.0)
-        }
-    };
-    let length_of = |lo: isize, hi: isize| {
-        let ((a, lap_a), (b, lap_b)) = (lap(lo), lap(hi));
-        arc(b + 1) - arc(a) + (lap_b - lap_a) * table.length
-    };
+    let length_of = |lo: isize, hi: isize| run_length(table, lo, hi, n);
     let k = k as isize;
     let reach_of = |lo: isize, hi: isize| length_of(k, hi).max(length_of(lo, k));
     let holds = |lo: isize, hi: isize| bends.over(lo, hi, n) * (reach + reach_of(lo, hi)) < 1.0;
@@ -373,22 +380,9 @@ mod tests {
     /// The run grown a segment at a time, a side in turn (the definition the bisection
     /// computes).
     fn stepwise(table: &FrameTable, k: usize, reach: f64, per_curve: usize) -> Option<Window> {
-        let arc = |m: usize| table.samples[m].arc_length;
         let kappa = |m: usize| table.samples[m].curvature.max(table.samples[m + 1].curvature);
         let n = per_curve as isize;
-        let lap = |m: isize| -> (usize, f64) {
-            if m < 0 {
-                ((m + n) as usize, -1.0)
-            } else if m >= n {
-                ((m - n) as usize, 1.0)
-            } else {
-                (m as usize, 0.0)
-            }
-        };
-        let length_of = |lo: isize, hi: isize| {
-            let ((a, lap_a), (b, lap_b)) = (lap(lo), lap(hi));
-            arc(b + 1) - arc(a) + (lap_b - lap_a) * table.length
-        };
+        let length_of = |lo: isize, hi: isize| run_length(table, lo, hi, n);
         let reach_of = |lo: isize, hi: isize| length_of(k as isize, hi).max(length_of(lo, k as isize));
         let (mut lo, mut hi) = (k as isize, k as isize);
         let mut bend = kappa(k);
@@ -405,7 +399,7 @@ mod tests {
                 if nhi - nlo + 1 >= n {
                     continue;
                 }
-                let m = lap(if side < 0 { nlo } else { nhi }).0;
+                let m = lap(if side < 0 { nlo } else { nhi }, n).0;
                 let b = bend.max(kappa(m));
                 if b * (reach + reach_of(nlo, nhi)) < 1.0 {
                     (lo, hi, bend, grew) = (nlo, nhi, b, true);

@@ -266,11 +266,7 @@ pub fn stage_mesh_like(
         // JSON beside its buffer, `<stem>.bin` in the same folder: the GLB the same document
         // makes, split in two.
         let mut glb = Vec::new();
-        match source {
-            Some(s) => gltf::write_glb_like_turned(&mut glb, s, &mesh.positions, normals, colors, rotations),
-            None => gltf::write_glb(&mut glb, mesh, normals, colors),
-        }
-        .map_err(|e| Error::io(path, e))?;
+        write_glb_of(&mut glb, mesh, normals, colors, source, rotations).map_err(|e| Error::io(path, e))?;
         let stem = path.file_stem().map_or_else(|| "mesh".into(), |s| s.to_string_lossy().into_owned());
         let bin_path = path.with_file_name(format!("{stem}.bin"));
         let (json, bin) =
@@ -280,10 +276,32 @@ pub fn stage_mesh_like(
     }
     outputs.stage(path, |w| match (ext.as_str(), source) {
         ("obj", _) => obj::write_obj(w, mesh, normals, colors),
-        ("glb", Some(s)) => gltf::write_glb_like_turned(w, s, &mesh.positions, normals, colors, rotations),
-        ("glb", None) => gltf::write_glb(w, mesh, normals, colors),
+        ("glb", _) => write_glb_of(w, mesh, normals, colors, source, rotations),
         _ => ply::write_ply(w, mesh, normals, colors),
     })
+}
+
+/// A GLB of the posed mesh: the source's own document where the mesh was read from glTF (its
+/// tangents turned by `rotations` where given), else a document of our own.
+fn write_glb_of(
+    w: &mut impl Write,
+    mesh: &Mesh,
+    normals: &[DVec3],
+    colors: Option<&[[f32; 3]]>,
+    source: Option<&gltf::GltfSource>,
+    rotations: Option<&[glam::DQuat]>,
+) -> std::io::Result<()> {
+    match source {
+        Some(s) => gltf::write_glb_like_turned(w, s, &mesh.positions, normals, colors, rotations),
+        None => gltf::write_glb(w, mesh, normals, colors),
+    }
+}
+
+/// Whether `path` names a glTF output (`.glb` or `.gltf`): the outputs that keep a glTF
+/// source's document, and so its tangents.
+#[must_use]
+pub fn is_gltf_output(path: &Path) -> bool {
+    matches!(extension(path).as_str(), "glb" | "gltf")
 }
 
 /// Writes through a temporary file in the destination folder, then renames it over `path`

@@ -101,15 +101,7 @@ impl Deformer {
         scene: Arc<BoundScene>,
         triangles: Arc<[[u32; 3]]>,
     ) -> Result<Self, Error> {
-        let n = scene.rest_positions.len();
-        if let Some((f, &v)) =
-            triangles.iter().enumerate().find_map(|(f, t)| t.iter().find(|&&v| v as usize >= n).map(|v| (f, v)))
-        {
-            return Err(Error::Invalid {
-                place: "Deformer::new".into(),
-                message: format!("face {f} names vertex {v} of a scene of {n} vertices"),
-            });
-        }
+        crate::mesh::check_faces(scene.rest_positions.len(), &triangles)?;
         let mut d = Self {
             scene,
             triangles,

@@ -385,11 +385,7 @@ impl CurveRig {
     /// spline rebuilt from them: the one way to change a pose in code that keeps the points and
     /// the spline one ([`Rig::validate`] refuses a rig where they differ).
     pub fn set_pose(&mut self, points: CurvePoints) -> Result<(), crate::Error> {
-        let spline = points.spline(self.degree, self.closed).map_err(|e| crate::Error::Invalid {
-            place: format!("curve `{}`: pose", self.name),
-            message: e.to_string(),
-        })?;
-        self.pose = spline;
+        self.pose = self.spline_of(&points, "pose")?;
         self.pose_points = points;
         Ok(())
     }
@@ -397,13 +393,18 @@ impl CurveRig {
     /// Sets the rest geometry from its points, the spline rebuilt from them (the scene binds to
     /// the rest: rebind after).
     pub fn set_rest(&mut self, points: CurvePoints) -> Result<(), crate::Error> {
-        let spline = points.spline(self.degree, self.closed).map_err(|e| crate::Error::Invalid {
-            place: format!("curve `{}`: rest", self.name),
-            message: e.to_string(),
-        })?;
-        self.rest = spline;
+        self.rest = self.spline_of(&points, "rest")?;
         self.rest_points = points;
         Ok(())
+    }
+
+    /// This curve's spline on `points` (its degree and closure), an error naming `what` where
+    /// they make none.
+    fn spline_of(&self, points: &CurvePoints, what: &str) -> Result<BSpline, crate::Error> {
+        points.spline(self.degree, self.closed).map_err(|e| crate::Error::Invalid {
+            place: format!("curve `{}`: {what}", self.name),
+            message: e.to_string(),
+        })
     }
 }
 
